@@ -1,0 +1,1 @@
+"""Problem statements built from setnmpc objects: walls, distances, rewards, planning."""

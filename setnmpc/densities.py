@@ -1,0 +1,99 @@
+"""Sets of Gaussian densities with a common covariance: ``{N(m, C) : m ∈ E(c, X)}``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validation import as_psd, as_rng, as_vector
+from .ellipsoid import Ellipsoid
+from .minkowski import Method, minkowski_sum
+
+
+class GaussianSet:
+    """The set of densities ``S = { N(m, C) : m ∈ E(c, X) }``.
+
+    Parameters
+    ----------
+    mean_set : Ellipsoid
+        The ellipsoid of means ``E(c, X)`` (set-valued, systematic uncertainty).
+    cov : array_like, shape (n, n)
+        The common covariance ``C`` (stochastic uncertainty), symmetric PSD.
+
+    Raises
+    ------
+    TypeError
+        If ``mean_set`` is not an :class:`Ellipsoid`.
+    ValueError
+        If ``cov`` is not symmetric PSD or does not match the dimension.
+    """
+
+    __slots__ = ("_cov", "_mean_set")
+
+    def __init__(self, mean_set: Ellipsoid, cov: object) -> None:
+        if not isinstance(mean_set, Ellipsoid):
+            raise TypeError(f"mean_set must be an Ellipsoid, got {type(mean_set).__name__}")
+        self._mean_set = mean_set
+        self._cov = as_psd(cov, "cov", dim=mean_set.dim)
+        self._cov.setflags(write=False)
+
+    @classmethod
+    def from_arrays(cls, center: object, shape: object, cov: object) -> GaussianSet:
+        """``GaussianSet(Ellipsoid(center, shape), cov)``."""
+        return cls(Ellipsoid(center, shape), cov)
+
+    @property
+    def mean_set(self) -> Ellipsoid:
+        """The ellipsoid of means ``E(c, X)``."""
+        return self._mean_set
+
+    @property
+    def cov(self) -> np.ndarray:
+        """The common covariance ``C``."""
+        return self._cov
+
+    @property
+    def center(self) -> np.ndarray:
+        """The centre ``c`` of the mean set."""
+        return self._mean_set.center
+
+    @property
+    def dim(self) -> int:
+        """State dimension ``n``."""
+        return self._mean_set.dim
+
+    def __repr__(self) -> str:
+        return f"GaussianSet(mean_set={self._mean_set!r}, cov={self._cov.tolist()})"
+
+    def member(self, mean: object) -> tuple[np.ndarray, np.ndarray]:
+        """The member density ``N(mean, C)`` as ``(mean, C)``.
+
+        Raises ``ValueError`` if ``mean`` is not in the mean set.
+        """
+        m = as_vector(mean, "mean", self.dim)
+        if not self._mean_set.contains(m, tol=1e-9):
+            raise ValueError("mean is not in the mean set of this GaussianSet")
+        return m, self._cov
+
+    def member_means(self, n: int, rng: object = None) -> np.ndarray:
+        """Means of ``n`` members drawn uniformly from the mean set, shape ``(n, dim)``."""
+        return self._mean_set.sample(n, as_rng(rng))
+
+    def sample(self, n: int, rng: object = None, mean: object | None = None) -> np.ndarray:
+        """``n`` draws ``x ~ N(m, C)``.
+
+        With ``mean`` given, all draws come from that one member; otherwise each draw
+        uses its own member mean drawn uniformly from the mean set.
+        """
+        gen = as_rng(rng)
+        means = (np.tile(self.member(mean)[0], (n, 1)) if mean is not None
+                 else self.member_means(n, gen))
+        val, vec = np.linalg.eigh(self._cov)
+        root = vec * np.sqrt(np.clip(val, 0.0, None))
+        return means + gen.standard_normal((n, self.dim)) @ root.T
+
+    def confidence_set(self, kappa: float = 3.0, method: Method = "trace") -> Ellipsoid:
+        """Outer ellipsoid of ``E(c, X) ⊕ E(0, κ² C)``: mean set plus a κ-σ ellipse."""
+        if not np.isfinite(kappa) or kappa < 0:
+            raise ValueError(f"kappa must be finite and >= 0, got {kappa!r}")
+        sigma = Ellipsoid(np.zeros(self.dim), kappa**2 * self._cov)
+        return minkowski_sum(self._mean_set, sigma, method=method)

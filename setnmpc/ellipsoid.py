@@ -1,0 +1,252 @@
+"""Ellipsoids with positive semi-definite shape: ``E(c, X) = {c + L v : ‖v‖ ≤ 1}``.
+
+The shape ``X`` is never inverted. All geometry goes through the eigendecomposition
+``X = V diag(λ) Vᵀ`` and the square root ``L = V diag(√λ)``, so singular shapes
+(rank-1 biases, states without set-valued uncertainty) are handled exactly.
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+from math import gamma, pi
+
+import numpy as np
+
+from ._validation import as_float_array, as_matrix, as_psd, as_rng, as_vector, check_finite
+
+#: Eigenvalues below ``RANK_RTOL * λ_max`` count as zero semi-axes.
+RANK_RTOL = 1e-12
+
+
+class Ellipsoid:
+    """The ellipsoid ``E(c, X) = { x : (x − c)ᵀ X⁺ (x − c) ≤ 1, x − c ∈ range X }``.
+
+    Parameters
+    ----------
+    center : array_like, shape (n,)
+        The centre ``c``.
+    shape : array_like, shape (n, n)
+        Symmetric positive semi-definite shape matrix ``X``. Matrices that are
+        symmetric PSD up to round-off are symmetrized and clipped.
+
+    Raises
+    ------
+    ValueError
+        If ``shape`` is not square, not symmetric, has a clearly negative
+        eigenvalue, does not match ``center`` or either holds NaN/inf.
+    """
+
+    __slots__ = ("__dict__", "_center", "_shape")
+
+    def __init__(self, center: object, shape: object) -> None:
+        self._center = as_vector(center, "center")
+        self._shape = as_psd(shape, "shape", dim=self._center.size)
+        self._center.setflags(write=False)
+        self._shape.setflags(write=False)
+
+    # --- constructors -------------------------------------------------------
+    @classmethod
+    def ball(cls, center: object, radius: float) -> Ellipsoid:
+        """The Euclidean ball of the given radius, ``E(c, r² I)``."""
+        c = as_vector(center, "center")
+        if not np.isfinite(radius) or radius < 0:
+            raise ValueError(f"radius must be finite and >= 0, got {radius!r}")
+        return cls(c, radius**2 * np.eye(c.size))
+
+    @classmethod
+    def point(cls, center: object) -> Ellipsoid:
+        """The degenerate ellipsoid ``E(c, 0)`` holding one point."""
+        c = as_vector(center, "center")
+        return cls(c, np.zeros((c.size, c.size)))
+
+    @classmethod
+    def from_semi_axes(cls, center: object, semi_axes: object,
+                       directions: object | None = None) -> Ellipsoid:
+        """``E(c, V diag(s²) Vᵀ)`` from semi-axis lengths ``s`` and directions ``V``."""
+        c = as_vector(center, "center")
+        s = as_vector(semi_axes, "semi_axes", dim=c.size)
+        if np.any(s < 0):
+            raise ValueError("semi_axes must be >= 0")
+        v = np.eye(c.size) if directions is None else as_matrix(directions, "directions",
+                                                                c.size, c.size)
+        return cls(c, (v * s**2) @ v.T)
+
+    # --- basic attributes -----------------------------------------------------
+    @property
+    def center(self) -> np.ndarray:
+        """The centre ``c``, shape ``(n,)``."""
+        return self._center
+
+    @property
+    def shape(self) -> np.ndarray:
+        """The shape matrix ``X``, shape ``(n, n)``."""
+        return self._shape
+
+    @property
+    def dim(self) -> int:
+        """The dimension ``n`` of the space."""
+        return self._center.size
+
+    @cached_property
+    def _eig(self) -> tuple[np.ndarray, np.ndarray]:
+        val, vec = np.linalg.eigh(self._shape)
+        val = np.clip(val, 0.0, None)
+        cut = RANK_RTOL * (val[-1] if val.size else 0.0)
+        val = np.where(val > cut, val, 0.0)
+        order = np.argsort(val)[::-1]
+        return val[order], vec[:, order]
+
+    @property
+    def semi_axes(self) -> np.ndarray:
+        """Semi-axis lengths ``√λᵢ``, largest first (zeros for singular directions)."""
+        return np.sqrt(self._eig[0])
+
+    @property
+    def axes(self) -> np.ndarray:
+        """Unit principal directions as columns, matching :attr:`semi_axes`."""
+        return self._eig[1]
+
+    @property
+    def sqrt(self) -> np.ndarray:
+        """Square root ``L = V diag(√λ)`` with ``L Lᵀ = X`` (never a Cholesky factor)."""
+        return self._eig[1] * np.sqrt(self._eig[0])
+
+    @property
+    def rank(self) -> int:
+        """Number of non-zero semi-axes."""
+        return int(np.count_nonzero(self._eig[0]))
+
+    @property
+    def trace(self) -> float:
+        """``tr X``, the sum of squared semi-axes."""
+        return float(np.trace(self._shape))
+
+    @property
+    def volume(self) -> float:
+        """Lebesgue volume ``π^{n/2}/Γ(n/2+1) · √det X`` (zero when singular)."""
+        n = self.dim
+        return float(pi ** (n / 2) / gamma(n / 2 + 1) * np.prod(self.semi_axes))
+
+    def __repr__(self) -> str:
+        return f"Ellipsoid(center={self._center.tolist()}, shape={self._shape.tolist()})"
+
+    # --- exact operations -----------------------------------------------------
+    def affine(self, A: object, b: object | None = None) -> Ellipsoid:
+        """Image under ``x ↦ A x + b``: ``E(A c + b, A X Aᵀ)`` (exact).
+
+        ``A`` may be rectangular, ``(k, n)``; a scalar scales the ellipsoid.
+        """
+        a = as_float_array(A, "A")
+        if a.ndim == 0:
+            a = float(a) * np.eye(self.dim)
+        a = as_matrix(a, "A", cols=self.dim)
+        c = a @ self._center
+        if b is not None:
+            c = c + as_vector(b, "b", dim=a.shape[0])
+        return Ellipsoid(c, a @ self._shape @ a.T)
+
+    def translate(self, offset: object) -> Ellipsoid:
+        """``E(c + offset, X)``."""
+        return Ellipsoid(self._center + as_vector(offset, "offset", self.dim), self._shape)
+
+    def support(self, direction: object) -> np.ndarray | float:
+        """Support function ``h(a) = max_{x∈E} aᵀx = aᵀc + √(aᵀXa)`` (exact).
+
+        ``direction`` of shape ``(n,)`` gives a float; ``(k, n)`` gives ``k`` values.
+        """
+        a = as_float_array(direction, "direction")
+        single = a.ndim == 1
+        a = np.atleast_2d(a)
+        if a.ndim != 2 or a.shape[1] != self.dim:
+            raise ValueError(f"direction must have shape ({self.dim},) or (k, {self.dim}), "
+                             f"got {np.shape(direction)}")
+        check_finite(a, "direction")
+        quad = np.einsum("ki,ij,kj->k", a, self._shape, a)
+        val = a @ self._center + np.sqrt(np.clip(quad, 0.0, None))
+        return float(val[0]) if single else val
+
+    def support_point(self, direction: object) -> np.ndarray:
+        """A maximiser ``c + X a / √(aᵀXa)`` of ``aᵀx`` over ``E`` (the centre if ``Xa = 0``)."""
+        a = as_vector(direction, "direction", self.dim)
+        xa = self._shape @ a
+        norm = np.sqrt(max(float(a @ xa), 0.0))
+        return self._center + (xa / norm if norm > 0 else 0.0)
+
+    def project(self, indices: object) -> Ellipsoid:
+        """Projection onto coordinates: ``E(P c, P X Pᵀ)`` with ``P`` selecting ``indices``."""
+        idx = np.asarray(indices)
+        if idx.ndim != 1 or idx.size == 0 or not np.issubdtype(idx.dtype, np.integer):
+            raise TypeError("indices must be a non-empty sequence of integers")
+        if np.any(idx < 0) or np.any(idx >= self.dim):
+            raise ValueError(f"indices must lie in 0..{self.dim - 1}, got {idx.tolist()}")
+        return Ellipsoid(self._center[idx], self._shape[np.ix_(idx, idx)])
+
+    def contains(self, points: object, tol: float = 1e-9) -> np.ndarray | bool:
+        """Membership test ``(x − c)ᵀ X⁺ (x − c) ≤ 1`` with tolerance.
+
+        A point counts as inside when it lies in ``E`` enlarged by ``tol`` relative
+        to the largest semi-axis (at least ``tol`` absolute): along a zero semi-axis
+        the offset must be below that absolute slack.
+
+        Returns a bool for one point ``(n,)`` and a bool array for ``(k, n)``.
+        """
+        pts = as_float_array(points, "points")
+        single = pts.ndim == 1
+        pts = np.atleast_2d(pts)
+        if pts.ndim != 2 or pts.shape[1] != self.dim:
+            raise ValueError(f"points must have shape ({self.dim},) or (k, {self.dim}), "
+                             f"got {np.shape(points)}")
+        check_finite(pts, "points")
+        val, vec = self._eig
+        z = (pts - self._center) @ vec
+        slack = tol * max(1.0, float(np.sqrt(val[0])) if val.size else 0.0)
+        pos = val > 0
+        radial = np.sqrt(np.sum(z[:, pos] ** 2 / val[pos], axis=1)) if pos.any() else 0.0
+        # Distance outside along the non-degenerate axes, scaled back to length.
+        scale = np.sqrt(val[0]) if pos.any() else 0.0
+        inside_range = np.all(np.abs(z[:, ~pos]) <= slack, axis=1)
+        inside = (radial - 1.0) * scale <= slack
+        result = inside & inside_range
+        return bool(result[0]) if single else result
+
+    def axis_points(self, m: int) -> np.ndarray:
+        """Points on the principal axes: the centre, then ``c ± (k/m) sᵢ vᵢ``, ``k = 1..m``.
+
+        Returns ``1 + 2 m n`` points as rows, ordered axis by axis (``+`` then ``−``
+        for each ``k``). Zero-length axes give copies of the centre, so the layout
+        does not depend on the rank.
+        """
+        if not isinstance(m, (int, np.integer)) or isinstance(m, bool) or m < 1:
+            raise ValueError(f"m must be an integer >= 1, got {m!r}")
+        steps = np.arange(1, m + 1) / m
+        offsets = self.sqrt.T  # row i: s_i v_i
+        signed = np.concatenate([steps, -steps])  # (2m,)
+        pts = self._center + (signed[None, :, None] * offsets[:, None, :]).reshape(-1, self.dim)
+        return np.vstack([self._center, pts])
+
+    def boundary(self, num: int = 100) -> np.ndarray:
+        """``num`` points ``c + L [cos θ, sin θ]`` on the boundary of a 2-D ellipsoid."""
+        if self.dim != 2:
+            raise ValueError(f"boundary() needs a 2-D ellipsoid, this one is {self.dim}-D; "
+                             "project() it first")
+        if not isinstance(num, (int, np.integer)) or num < 3:
+            raise ValueError(f"num must be an integer >= 3, got {num!r}")
+        theta = np.linspace(0.0, 2.0 * np.pi, num, endpoint=False)
+        return self._center + np.column_stack([np.cos(theta), np.sin(theta)]) @ self.sqrt.T
+
+    def sample(self, n: int, rng: object = None) -> np.ndarray:
+        """``n`` points uniformly distributed in ``E`` (on its affine hull when singular).
+
+        Draws uniformly in the unit ball of dimension ``r = rank X`` and maps by the
+        non-zero columns of ``L``.
+        """
+        if not isinstance(n, (int, np.integer)) or n < 0:
+            raise ValueError(f"n must be an integer >= 0, got {n!r}")
+        gen = as_rng(rng)
+        r = self.rank
+        if r == 0:
+            return np.tile(self._center, (n, 1))
+        g = gen.standard_normal((n, r))
+        g /= np.linalg.norm(g, axis=1, keepdims=True)
+        radius = gen.random(n) ** (1.0 / r)
+        return self._center + (g * radius[:, None]) @ self.sqrt[:, :r].T

@@ -1,0 +1,1 @@
+"""Algorithms that solve formulations: distances, planners, closed-loop simulation."""
