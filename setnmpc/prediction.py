@@ -1,16 +1,31 @@
-"""Prediction of sets of densities through linear dynamics.
+"""Prediction of sets of densities through linear and nonlinear dynamics.
 
 For ``x⁺ = A x + B_u u + B_w w + B_d d`` with ``w ~ N(0, C_w)`` and
 ``d ∈ E(d̂, D)`` every member ``N(m, C)`` maps to ``N(A m + B_u u + B_d d, C⁺)``,
 so the predicted set is again a set of Gaussians with a common covariance.
+Nonlinear dynamics ``x⁺ = a(x, u, w, d)`` are first fitted by one affine model over
+the whole set of means (:mod:`setnmpc.linearization`), then predicted the same way.
 """
 
 from __future__ import annotations
 
-from ._validation import as_matrix, as_psd, as_vector
+from typing import NamedTuple
+
+import numpy as np
+
+from ._validation import as_float_array, as_matrix, as_psd, as_vector, check_finite
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
+from .linearization import (
+    axis_points_batch,
+    check_finite_batch,
+    check_psd_batch,
+    fit_affine,
+    minkowski_trace_batch,
+    sandwich,
+)
 from .minkowski import Method, minkowski_sum
+from .model import Model
 
 
 def _check_set(state_set: object) -> GaussianSet:
@@ -69,3 +84,176 @@ def predict_linear(state_set: GaussianSet, A: object, B_u: object, u: object, B_
     return GaussianSet(minkowski_sum(mapped, bias, method=method), 0.5 * (cov + cov.T))
 
 
+class BatchPrediction(NamedTuple):
+    """The nonlinear prediction of ``B`` sets of densities (see :func:`predict_batch`)."""
+
+    centers: np.ndarray
+    """``(B, n)`` predicted centres ``c⁺ = b``."""
+    shapes: np.ndarray
+    """``(B, n, n)`` predicted mean-set shapes ``X⁺``."""
+    covs: np.ndarray
+    """``(B, n, n)`` predicted covariances ``C⁺``."""
+    residuals: np.ndarray
+    """``(B,)`` largest fit residual ``max_j ‖a(z_j) − b − A(x_j − c) − B_d(d_j − d̂)‖``."""
+    A: np.ndarray
+    """``(B, n, n)`` fitted state matrices."""
+    B_d: np.ndarray
+    """``(B, n, nd)`` fitted systematic-error matrices."""
+    B_w: np.ndarray
+    """``(B, n, nw)`` noise matrices ``∂a/∂w`` at the centre."""
+
+
+def _check_model(model: object) -> Model:
+    if not isinstance(model, Model):
+        raise TypeError(f"model must be a setnmpc.Model, got {type(model).__name__}")
+    return model
+
+
+def _batch_arrays(centers: object, shapes: object, covs: object, n: int
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    c = check_finite_batch(as_float_array(centers, "centers"), "centers")
+    if c.ndim != 2 or c.shape[1] != n:
+        raise ValueError(f"centers must have shape (B, {n}), got {c.shape}")
+    out = [c]
+    for name, value in (("shapes", shapes), ("covs", covs)):
+        arr = as_float_array(value, name)
+        if arr.shape != (c.shape[0], n, n):
+            raise ValueError(f"{name} must have shape ({c.shape[0]}, {n}, {n}), got {arr.shape}")
+        out.append(check_finite_batch(arr, name))
+    return out[0], out[1], out[2]
+
+
+def _fit_options(points_per_axis: object, jacobian_weight: object) -> tuple[int, float]:
+    if (not isinstance(points_per_axis, (int, np.integer)) or isinstance(points_per_axis, bool)
+            or points_per_axis < 1):
+        raise ValueError(f"points_per_axis must be an integer >= 1, got {points_per_axis!r}")
+    try:
+        weight = float(jacobian_weight)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as err:
+        raise TypeError("jacobian_weight must be a number") from err
+    if not np.isfinite(weight) or weight < 0.0:
+        raise ValueError(f"jacobian_weight must be finite and >= 0, got {jacobian_weight!r}")
+    return int(points_per_axis), weight
+
+
+def predict_batch(centers: object, shapes: object, covs: object, inputs: object, model: Model,
+                  noise_cov: object, bias_set: Ellipsoid, *, points_per_axis: int = 1,
+                  jacobian_weight: float = 1.0, inflate: bool = False) -> BatchPrediction:
+    """Nonlinear prediction of ``B`` sets of densities in one mapped CasADi call.
+
+    Parameters
+    ----------
+    centers : array_like, shape (B, n)
+        Centres ``c`` of the mean sets.
+    shapes : array_like, shape (B, n, n)
+        Shapes ``X`` of the mean sets (PSD, may be singular).
+    covs : array_like, shape (B, n, n)
+        Covariances ``C``.
+    inputs : array_like, shape (B, nu) or (nu,)
+        The input of each set (one vector is used for all).
+    model : Model
+        ``x⁺ = a(x, u, w, d)``.
+    noise_cov : array_like, shape (nw, nw)
+        ``C_w`` of the zero-mean Gaussian noise ``w``.
+    bias_set : Ellipsoid
+        ``E(d̂, D)``, the bound of the systematic error ``d``.
+    points_per_axis : int
+        ``m``, the points per principal semi-axis of the joint ellipsoid.
+    jacobian_weight : float
+        ``ω``: weight of the exact Jacobians in the fit (0 = values only).
+    inflate : bool
+        Also add a ball of radius the largest fit residual to ``X⁺``.
+
+    Returns
+    -------
+    BatchPrediction
+
+    Raises
+    ------
+    TypeError, ValueError
+        On bad arguments; ``ValueError`` naming the batch index when a result is
+        not finite or not PSD.
+
+    Notes
+    -----
+    The joint ellipsoid of ``(x, d)`` is ``E((c, d̂), blkdiag(X, D))``; ``a`` is
+    evaluated with ``w = 0`` at its axis points and fitted as
+    ``a ≈ b + A (x − c) + B_d (d − d̂)`` (:func:`setnmpc.linearization.fit_affine`).
+    With ``B_w = ∂a/∂w`` at the centre:
+
+        c⁺ = b,   C⁺ = A C Aᵀ + B_w C_w B_wᵀ,   X⁺ = outer(A X Aᵀ ⊕ B_d D B_dᵀ) [⊕ E(0, r² I)],
+
+    each outer sum with the trace-optimal ``p`` (exact when a summand is zero).
+    """
+    mdl = _check_model(model)
+    n, nd, nw = mdl.nx, mdl.nd, mdl.nw
+    c, x_shape, cov = _batch_arrays(centers, shapes, covs, n)
+    bsz = c.shape[0]
+    u = as_float_array(inputs, "inputs")
+    u = u.reshape(1, -1) if u.ndim <= 1 else u
+    if u.ndim != 2 or u.shape[1] != mdl.nu or u.shape[0] not in (1, bsz):
+        raise ValueError(f"inputs must have shape ({bsz}, {mdl.nu}) or ({mdl.nu},), "
+                         f"got {np.shape(inputs)}")
+    check_finite(u, "inputs")
+    c_w = as_psd(noise_cov, "noise_cov", nw)
+    if not isinstance(bias_set, Ellipsoid):
+        raise TypeError(f"bias_set must be an Ellipsoid, got {type(bias_set).__name__}")
+    if bias_set.dim != nd:
+        raise ValueError(f"bias_set must have dimension {nd} (model.nd), got {bias_set.dim}")
+    m, weight = _fit_options(points_per_axis, jacobian_weight)
+
+    joint_c = np.concatenate([c, np.broadcast_to(bias_set.center, (bsz, nd))], axis=1)
+    joint_x = np.zeros((bsz, n + nd, n + nd))
+    joint_x[:, :n, :n] = x_shape
+    joint_x[:, n:, n:] = bias_set.shape
+    samples = axis_points_batch(joint_c, joint_x, m)
+    n_pts = samples.points.shape[1]
+    flat = samples.points.reshape(-1, n + nd)
+    u_pts = np.repeat(np.broadcast_to(u, (bsz, mdl.nu)), n_pts, axis=0)
+    if weight > 0.0:
+        values, a_x, a_d, a_w = mdl.evaluate_batch(flat[:, :n], u_pts, None, flat[:, n:])
+        jac = np.concatenate([a_x, a_d], axis=2).reshape(bsz, n_pts, n, n + nd)
+        b_w = a_w.reshape(bsz, n_pts, n, nw)[:, 0]
+    else:
+        values = mdl.step_batch(flat[:, :n], u_pts, None, flat[:, n:])
+        _, a_x, a_d, b_w = mdl.evaluate_batch(c, u, None, bias_set.center)
+        jac = np.concatenate([a_x, a_d], axis=2)[:, None]
+    b, fitted, residual = fit_affine(samples, values.reshape(bsz, n_pts, n), jac, weight)
+    a_mat, b_d = fitted[:, :, :n], fitted[:, :, n:]
+
+    cov_next = sandwich(a_mat, cov) + sandwich(b_w, c_w)
+    shape_next = minkowski_trace_batch(sandwich(a_mat, x_shape), sandwich(b_d, bias_set.shape))
+    if inflate:
+        ball = residual[:, None, None] ** 2 * np.eye(n)
+        shape_next = minkowski_trace_batch(shape_next, ball)
+    check_finite_batch(b, "predicted centre")
+    return BatchPrediction(b, check_psd_batch(shape_next, "predicted mean-set shape"),
+                           check_psd_batch(cov_next, "predicted covariance"), residual,
+                           a_mat, b_d, b_w)
+
+
+def predict(state_set: GaussianSet, model: Model, u: object, noise_cov: object,
+            bias_set: Ellipsoid, *, points_per_axis: int = 1, jacobian_weight: float = 1.0,
+            inflate: bool = False, return_info: bool = False
+            ) -> GaussianSet | tuple[GaussianSet, BatchPrediction]:
+    """Nonlinear prediction of one set of densities through ``x⁺ = a(x, u, w, d)``.
+
+    A thin wrapper around :func:`predict_batch` with ``B = 1``; see there for the
+    parameters and the equations.
+
+    Returns
+    -------
+    GaussianSet
+        ``(E(c⁺, X⁺), C⁺)``.
+    BatchPrediction
+        Only with ``return_info=True``: the diagnostics (fitted ``A``, ``B_d``,
+        ``B_w`` and the largest fit residual), with a leading batch axis of 1.
+    """
+    s = _check_set(state_set)
+    mdl = _check_model(model)
+    u_vec = as_vector(u, "u", mdl.nu)
+    out = predict_batch(s.center[None], s.mean_set.shape[None], s.cov[None], u_vec, mdl,
+                        noise_cov, bias_set, points_per_axis=points_per_axis,
+                        jacobian_weight=jacobian_weight, inflate=inflate)
+    result = GaussianSet(Ellipsoid(out.centers[0], out.shapes[0]), out.covs[0])
+    return (result, out) if return_info else result

@@ -1,0 +1,356 @@
+"""Symbolic system models: CasADi dynamics and measurements, exact Jacobians, batched maps.
+
+A :class:`Model` is defined once from CasADi symbols and expressions,
+
+    x⁺ = a(x, u, w, d),        z_name = h_name(x)  (one or several sensors),
+
+with state ``x``, input ``u``, stochastic noise ``w`` and systematic error ``d``.
+From it the compiled functions for the values and the exact Jacobians
+``∂a/∂x, ∂a/∂d, ∂a/∂w`` and ``∂h/∂x`` are derived once, together with mapped
+(``Function.map``) versions that evaluate many points in one CasADi call.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from ._validation import as_float_array, check_finite
+
+#: How many mapped functions (one per batch size) each compiled function keeps.
+MAP_CACHE_SIZE = 32
+
+_SYMBOL_NAMES = ("x", "u", "w", "d")
+
+
+def _symbol_kind(value: object, name: str) -> type:
+    if isinstance(value, ca.SX):
+        return ca.SX
+    if isinstance(value, ca.MX):
+        return ca.MX
+    raise TypeError(f"{name} must be a CasADi SX or MX symbol, got {type(value).__name__}")
+
+
+def _check_symbol(value: object, name: str, kind: type) -> ca.SX | ca.MX:
+    if value is None:
+        return kind(0, 1)
+    if _symbol_kind(value, name) is not kind:
+        raise TypeError(f"{name} must be a {kind.__name__} symbol like x, got "
+                        f"{type(value).__name__}")
+    if value.size2() != 1 and value.numel() > 0:
+        raise ValueError(f"{name} must be a column vector symbol, got shape {value.shape}")
+    if not value.is_valid_input():
+        raise ValueError(f"{name} must be purely symbolic (e.g. {kind.__name__}.sym), "
+                         "not an expression")
+    return value
+
+
+def _check_expression(expr: object, name: str, kind: type, rows: int | None) -> ca.SX | ca.MX:
+    if isinstance(expr, (ca.SX, ca.MX)) and not isinstance(expr, kind):
+        raise TypeError(f"{name} must be a {kind.__name__} expression like the symbols, "
+                        f"got {type(expr).__name__}")
+    if not isinstance(expr, kind):
+        try:
+            expr = kind(expr)
+        except (NotImplementedError, TypeError, RuntimeError) as err:
+            raise TypeError(f"{name} must be a CasADi {kind.__name__} expression, "
+                            f"got {type(expr).__name__}") from err
+    if expr.size2() != 1:
+        raise ValueError(f"{name} must be a column vector expression, got shape {expr.shape}")
+    if rows is not None and expr.size1() != rows:
+        raise ValueError(f"{name} must have {rows} rows (the state dimension), "
+                         f"got {expr.size1()}")
+    return expr
+
+
+def _function(fname: str, inputs: list, outputs: list, arg: str) -> ca.Function:
+    try:
+        return ca.Function(fname, inputs, outputs)
+    except RuntimeError as err:
+        if "free" in str(err):
+            raise ValueError(f"{arg} depends on symbols that are not declared model symbols "
+                             f"({', '.join(_SYMBOL_NAMES)})") from err
+        raise
+
+
+class _Mapped:
+    """A compiled function plus its mapped versions, cached per batch size (LRU).
+
+    One map per batch size was measured against padding to powers of two: creating a
+    serial map costs under half a call of the same size, while padding can double
+    every call, so exact sizes with a bounded cache win for the planner's repeated
+    level sizes.
+    """
+
+    __slots__ = ("function", "maps")
+
+    def __init__(self, function: ca.Function) -> None:
+        self.function = function
+        self.maps: OrderedDict[int, ca.Function] = OrderedDict()
+
+    def __call__(self, columns: list[np.ndarray]) -> list[np.ndarray]:
+        size = columns[0].shape[1]
+        mapped = self.maps.get(size)
+        if mapped is None:
+            mapped = self.function.map(size, "serial")
+            self.maps[size] = mapped
+            if len(self.maps) > MAP_CACHE_SIZE:
+                self.maps.popitem(last=False)
+        else:
+            self.maps.move_to_end(size)
+        return [out.full() for out in mapped.call(columns)]
+
+
+def _unstack(block: np.ndarray, count: int) -> np.ndarray:
+    """(rows, count·cols) horizontally stacked matrices → (count, rows, cols)."""
+    rows = block.shape[0]
+    return block.reshape(rows, count, -1).transpose(1, 0, 2)
+
+
+class Model:
+    """A discrete-time system ``x⁺ = a(x, u, w, d)`` with measurements ``z = h(x)``.
+
+    Parameters
+    ----------
+    x, u, w, d : casadi.SX or casadi.MX
+        Column-vector symbols of the state (``n``), input, stochastic noise and
+        systematic error. All of one kind (SX or MX); ``w`` or ``d`` may be ``None``
+        for a model without them.
+    dynamics : casadi expression, shape (n, 1)
+        ``a(x, u, w, d)``, depending on the declared symbols only.
+    measurements : expression, sequence or mapping of expressions, optional
+        Measurement functions ``h(x)`` (depending on ``x`` only). A mapping gives
+        each sensor a name; a single expression is named ``"z"``, a sequence
+        ``"z0", "z1", ...``.
+    name : str
+        A label for the model.
+
+    Raises
+    ------
+    TypeError
+        If a symbol or expression is not CasADi, or SX and MX are mixed.
+    ValueError
+        On non-vector symbols, a dynamics expression whose size is not the state
+        dimension, an expression depending on undeclared symbols, or a measurement
+        depending on anything but ``x``.
+
+    Notes
+    -----
+    Batched methods take points as rows (``(M, dim)`` arrays) and evaluate all of
+    them in one mapped CasADi call. Models pickle: the compiled functions are
+    serialized with ``casadi.Function.serialize`` and rebuilt on load.
+    """
+
+    def __init__(self, x: ca.SX | ca.MX, u: ca.SX | ca.MX, w: ca.SX | ca.MX | None,
+                 d: ca.SX | ca.MX | None, dynamics: object, measurements: object = None,
+                 name: str = "") -> None:
+        if not isinstance(name, str):
+            raise TypeError(f"name must be a str, got {type(name).__name__}")
+        kind = _symbol_kind(x, "x")
+        syms = [_check_symbol(s, n, kind) for s, n in zip((x, u, w, d), _SYMBOL_NAMES, strict=True)]
+        if syms[0].numel() == 0:
+            raise ValueError("x must have at least one element")
+        a = _check_expression(dynamics, "dynamics", kind, syms[0].size1())
+        jac = [ca.jacobian(a, syms[0]), ca.jacobian(a, syms[3]), ca.jacobian(a, syms[2])]
+        dyn = _function("dynamics", syms, [a], "dynamics")
+        dyn_jac = _function("dynamics_jacobians", syms, [a, *jac], "dynamics")
+        meas: dict[str, tuple[ca.Function, ca.Function]] = {}
+        for key, expr in self._named_measurements(measurements).items():
+            label = f"measurements[{key!r}]"
+            h = _check_expression(expr, label, kind, None)
+            meas[key] = (_function(f"h_{key}", [syms[0]], [h], label),
+                         _function(f"H_{key}", [syms[0]], [h, ca.jacobian(h, syms[0])],
+                                   label))
+        self._setup(name, dyn, dyn_jac, meas)
+
+    @staticmethod
+    def _named_measurements(measurements: object) -> dict[str, object]:
+        if measurements is None:
+            return {}
+        if isinstance(measurements, Mapping):
+            for key in measurements:
+                if not isinstance(key, str):
+                    raise TypeError(f"measurements keys must be str, got {type(key).__name__}")
+            return dict(measurements)
+        if isinstance(measurements, (ca.SX, ca.MX)):
+            return {"z": measurements}
+        if isinstance(measurements, Sequence) and not isinstance(measurements, str):
+            return {f"z{i}": expr for i, expr in enumerate(measurements)}
+        raise TypeError("measurements must be a CasADi expression, a sequence or a mapping "
+                        f"of them, got {type(measurements).__name__}")
+
+    def _setup(self, name: str, dyn: ca.Function, dyn_jac: ca.Function,
+               meas: dict[str, tuple[ca.Function, ca.Function]]) -> None:
+        self.name = name
+        self._dyn = _Mapped(dyn)
+        self._dyn_jac = _Mapped(dyn_jac)
+        self._meas = {k: (_Mapped(h), _Mapped(hj)) for k, (h, hj) in meas.items()}
+        self._dims = tuple(dyn.size1_in(i) for i in range(4))
+
+    # --- pickling -------------------------------------------------------------
+    def __reduce__(self) -> tuple:
+        meas = {k: (h.function.serialize(), hj.function.serialize())
+                for k, (h, hj) in self._meas.items()}
+        return (_rebuild, (self.name, self._dyn.function.serialize(),
+                           self._dyn_jac.function.serialize(), meas))
+
+    # --- description ----------------------------------------------------------
+    @property
+    def nx(self) -> int:
+        """State dimension ``n``."""
+        return self._dims[0]
+
+    @property
+    def nu(self) -> int:
+        """Input dimension."""
+        return self._dims[1]
+
+    @property
+    def nw(self) -> int:
+        """Stochastic-noise dimension."""
+        return self._dims[2]
+
+    @property
+    def nd(self) -> int:
+        """Systematic-error dimension."""
+        return self._dims[3]
+
+    @property
+    def is_sx(self) -> bool:
+        """Whether the model was built from SX (scalar) rather than MX symbols."""
+        return self._dyn.function.is_a("SXFunction")
+
+    @property
+    def dynamics_function(self) -> ca.Function:
+        """The CasADi ``Function`` ``(x, u, w, d) ↦ a`` (callable symbolically too)."""
+        return self._dyn.function
+
+    @property
+    def measurement_names(self) -> tuple[str, ...]:
+        """The names of the measurement functions."""
+        return tuple(self._meas)
+
+    def measurement_function(self, name: str) -> ca.Function:
+        """The CasADi ``Function`` ``x ↦ h_name(x)``."""
+        return self._meas[self._check_name(name)][0].function
+
+    def measurement_dim(self, name: str) -> int:
+        """Number of components of measurement ``name``."""
+        return self._meas[self._check_name(name)][0].function.size1_out(0)
+
+    def __repr__(self) -> str:
+        kind = "SX" if self.is_sx else "MX"
+        return (f"Model(name={self.name!r}, {kind}, nx={self.nx}, nu={self.nu}, nw={self.nw}, "
+                f"nd={self.nd}, measurements={list(self._meas)})")
+
+    # --- argument handling ------------------------------------------------------
+    def _check_name(self, name: object) -> str:
+        if not isinstance(name, str):
+            raise TypeError(f"measurement name must be a str, got {type(name).__name__}")
+        if name not in self._meas:
+            raise ValueError(f"unknown measurement {name!r}; this model has "
+                             f"{list(self._meas) or 'none'}")
+        return name
+
+    def _rows(self, value: object, name: str, dim: int, count: int | None) -> np.ndarray:
+        """Points as rows ``(M, dim)``; ``None`` is zeros, one vector is broadcast."""
+        if value is None:
+            return np.zeros((count or 1, dim))
+        arr = check_finite(as_float_array(value, name), name)
+        if arr.ndim == 0:
+            arr = arr.reshape(1, 1)
+        if arr.ndim == 1:
+            arr = arr.reshape(1, -1) if arr.size == dim else arr.reshape(-1, 1)
+        if arr.ndim != 2 or arr.shape[1] != dim:
+            raise ValueError(f"{name} must have shape (M, {dim}) or ({dim},), "
+                             f"got {np.shape(value)}")
+        if count is not None and arr.shape[0] not in (1, count):
+            raise ValueError(f"{name} must have 1 or {count} rows, got {arr.shape[0]}")
+        return arr
+
+    def _columns(self, x: object, u: object, w: object, d: object) -> tuple[list, int]:
+        xs = self._rows(x, "x", self.nx, None)
+        count = xs.shape[0]
+        rest = zip((u, w, d), _SYMBOL_NAMES[1:], self._dims[1:], strict=True)
+        rows = [xs] + [self._rows(v, n, dim, count) for v, n, dim in rest]
+        return [np.broadcast_to(r, (count, r.shape[1])).T for r in rows], count
+
+    # --- evaluation -------------------------------------------------------------
+    def step(self, x: object, u: object, w: object = None, d: object = None) -> np.ndarray:
+        """One step ``a(x, u, w, d)`` for a single point, shape ``(n,)``.
+
+        ``w`` and ``d`` default to zero.
+        """
+        for name, val in (("x", x), ("u", u), ("w", w), ("d", d)):
+            if val is not None and np.ndim(val) > 1:
+                raise ValueError(f"{name} must be a vector for step(); use step_batch()")
+        return self.step_batch(x, u, w, d)[0]
+
+    def step_batch(self, x: object, u: object, w: object = None,
+                   d: object = None) -> np.ndarray:
+        """``a`` at ``M`` points in one mapped call: rows in, rows out, shape ``(M, n)``.
+
+        Each of ``u, w, d`` may be one vector (used for every point) or ``M`` rows.
+        """
+        cols, _ = self._columns(x, u, w, d)
+        return self._dyn(cols)[0].T
+
+    def jacobians(self, x: object, u: object, w: object = None,
+                  d: object = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Exact ``(∂a/∂x, ∂a/∂d, ∂a/∂w)`` at one point, shapes ``(n, n), (n, nd), (n, nw)``."""
+        _, a_x, a_d, a_w = self.evaluate_batch(x, u, w, d)
+        return a_x[0], a_d[0], a_w[0]
+
+    def evaluate_batch(self, x: object, u: object, w: object = None, d: object = None
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Values and exact Jacobians at ``M`` points in one mapped call.
+
+        Returns
+        -------
+        values : ndarray, shape (M, n)
+        a_x : ndarray, shape (M, n, n)
+            ``∂a/∂x`` at each point.
+        a_d : ndarray, shape (M, n, nd)
+        a_w : ndarray, shape (M, n, nw)
+        """
+        cols, count = self._columns(x, u, w, d)
+        values, a_x, a_d, a_w = self._dyn_jac(cols)
+        return (values.T, _unstack(a_x, count), _unstack(a_d, count), _unstack(a_w, count))
+
+    def measure(self, x: object, name: str | None = None) -> np.ndarray:
+        """``h_name(x)`` for one state, shape ``(k,)`` (``name`` optional with one sensor)."""
+        if np.ndim(x) > 1:
+            raise ValueError("x must be a vector for measure(); use measure_batch()")
+        return self.measure_batch(x, name)[0][0]
+
+    def measure_batch(self, x: object, name: str | None = None
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """``h_name`` and its exact Jacobian ``∂h/∂x`` at ``M`` states in one mapped call.
+
+        Returns
+        -------
+        values : ndarray, shape (M, k)
+        jacobians : ndarray, shape (M, k, n)
+        """
+        if name is None:
+            if len(self._meas) != 1:
+                raise ValueError(f"name is required: this model has measurements "
+                                 f"{list(self._meas) or 'none'}")
+            name = next(iter(self._meas))
+        _, h_jac = self._meas[self._check_name(name)]
+        xs = self._rows(x, "x", self.nx, None)
+        values, jac = h_jac([xs.T])
+        return values.T, _unstack(jac, xs.shape[0])
+
+
+def _rebuild(name: str, dyn: str, dyn_jac: str,
+             meas: dict[str, tuple[str, str]]) -> Model:
+    """Unpickle a :class:`Model` from serialized CasADi functions."""
+    model = Model.__new__(Model)
+    load = ca.Function.deserialize
+    model._setup(name, load(dyn), load(dyn_jac),
+                 {k: (load(h), load(hj)) for k, (h, hj) in meas.items()})
+    return model
