@@ -6,9 +6,34 @@ for stochastic noise and an ellipsoid of means for bounded systematic errors.
 
 from .densities import GaussianSet as GaussianSet
 from .ellipsoid import Ellipsoid as Ellipsoid
+from .estimation import BiasAugmentedEKF as BiasAugmentedEKF
+from .estimation import SetOfDensitiesFilter as SetOfDensitiesFilter
 from .minkowski import minkowski_sum as minkowski_sum
+from .model import Model as Model
+from .prediction import BatchPrediction as BatchPrediction
+from .prediction import predict as predict
+from .prediction import predict_batch as predict_batch
 from .prediction import predict_linear as predict_linear
+from .update import BatchUpdate as BatchUpdate
+from .update import UpdateInfo as UpdateInfo
+from .update import update as update
+from .update import update_batch as update_batch
 
 __version__ = "0.1.0"
 
-__all__ = ["Ellipsoid", "GaussianSet", "minkowski_sum", "predict_linear"]
+__all__ = [
+    "BatchPrediction",
+    "BatchUpdate",
+    "BiasAugmentedEKF",
+    "Ellipsoid",
+    "GaussianSet",
+    "Model",
+    "SetOfDensitiesFilter",
+    "UpdateInfo",
+    "minkowski_sum",
+    "predict",
+    "predict_batch",
+    "predict_linear",
+    "update",
+    "update_batch",
+]

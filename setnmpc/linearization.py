@@ -11,7 +11,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._validation import as_float_array
 from .ellipsoid import RANK_RTOL
+from .model import Model
 
 
 class AxisPoints(NamedTuple):
@@ -178,3 +180,39 @@ def check_finite_batch(arr: np.ndarray, name: str) -> np.ndarray:
         raise ValueError(f"{name} at batch index {int(np.flatnonzero(~finite)[0])} "
                          "is not finite")
     return arr
+
+
+def check_model(model: object) -> Model:
+    """Raise ``TypeError`` unless ``model`` is a :class:`Model`."""
+    if not isinstance(model, Model):
+        raise TypeError(f"model must be a setnmpc.Model, got {type(model).__name__}")
+    return model
+
+
+def check_batch_sets(centers: object, shapes: object, covs: object, n: int
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Validate batched sets: centres ``(B, n)``, shapes and covariances ``(B, n, n)``."""
+    c = check_finite_batch(as_float_array(centers, "centers"), "centers")
+    if c.ndim != 2 or c.shape[1] != n:
+        raise ValueError(f"centers must have shape (B, {n}), got {c.shape}")
+    out = [c]
+    for name, value in (("shapes", shapes), ("covs", covs)):
+        arr = as_float_array(value, name)
+        if arr.shape != (c.shape[0], n, n):
+            raise ValueError(f"{name} must have shape ({c.shape[0]}, {n}, {n}), got {arr.shape}")
+        out.append(check_finite_batch(arr, name))
+    return out[0], out[1], out[2]
+
+
+def check_fit_options(points_per_axis: object, jacobian_weight: object) -> tuple[int, float]:
+    """Validate ``m >= 1`` (int) and the Jacobian weight ``ω >= 0``."""
+    if (not isinstance(points_per_axis, (int, np.integer)) or isinstance(points_per_axis, bool)
+            or points_per_axis < 1):
+        raise ValueError(f"points_per_axis must be an integer >= 1, got {points_per_axis!r}")
+    try:
+        weight = float(jacobian_weight)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as err:
+        raise TypeError("jacobian_weight must be a number") from err
+    if not np.isfinite(weight) or weight < 0.0:
+        raise ValueError(f"jacobian_weight must be finite and >= 0, got {jacobian_weight!r}")
+    return int(points_per_axis), weight

@@ -18,7 +18,10 @@ from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
 from .linearization import (
     axis_points_batch,
+    check_batch_sets,
     check_finite_batch,
+    check_fit_options,
+    check_model,
     check_psd_batch,
     fit_affine,
     minkowski_trace_batch,
@@ -103,39 +106,6 @@ class BatchPrediction(NamedTuple):
     """``(B, n, nw)`` noise matrices ``∂a/∂w`` at the centre."""
 
 
-def _check_model(model: object) -> Model:
-    if not isinstance(model, Model):
-        raise TypeError(f"model must be a setnmpc.Model, got {type(model).__name__}")
-    return model
-
-
-def _batch_arrays(centers: object, shapes: object, covs: object, n: int
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    c = check_finite_batch(as_float_array(centers, "centers"), "centers")
-    if c.ndim != 2 or c.shape[1] != n:
-        raise ValueError(f"centers must have shape (B, {n}), got {c.shape}")
-    out = [c]
-    for name, value in (("shapes", shapes), ("covs", covs)):
-        arr = as_float_array(value, name)
-        if arr.shape != (c.shape[0], n, n):
-            raise ValueError(f"{name} must have shape ({c.shape[0]}, {n}, {n}), got {arr.shape}")
-        out.append(check_finite_batch(arr, name))
-    return out[0], out[1], out[2]
-
-
-def _fit_options(points_per_axis: object, jacobian_weight: object) -> tuple[int, float]:
-    if (not isinstance(points_per_axis, (int, np.integer)) or isinstance(points_per_axis, bool)
-            or points_per_axis < 1):
-        raise ValueError(f"points_per_axis must be an integer >= 1, got {points_per_axis!r}")
-    try:
-        weight = float(jacobian_weight)  # type: ignore[arg-type]
-    except (TypeError, ValueError) as err:
-        raise TypeError("jacobian_weight must be a number") from err
-    if not np.isfinite(weight) or weight < 0.0:
-        raise ValueError(f"jacobian_weight must be finite and >= 0, got {jacobian_weight!r}")
-    return int(points_per_axis), weight
-
-
 def predict_batch(centers: object, shapes: object, covs: object, inputs: object, model: Model,
                   noise_cov: object, bias_set: Ellipsoid, *, points_per_axis: int = 1,
                   jacobian_weight: float = 1.0, inflate: bool = False) -> BatchPrediction:
@@ -185,9 +155,9 @@ def predict_batch(centers: object, shapes: object, covs: object, inputs: object,
 
     each outer sum with the trace-optimal ``p`` (exact when a summand is zero).
     """
-    mdl = _check_model(model)
+    mdl = check_model(model)
     n, nd, nw = mdl.nx, mdl.nd, mdl.nw
-    c, x_shape, cov = _batch_arrays(centers, shapes, covs, n)
+    c, x_shape, cov = check_batch_sets(centers, shapes, covs, n)
     bsz = c.shape[0]
     u = as_float_array(inputs, "inputs")
     u = u.reshape(1, -1) if u.ndim <= 1 else u
@@ -200,7 +170,7 @@ def predict_batch(centers: object, shapes: object, covs: object, inputs: object,
         raise TypeError(f"bias_set must be an Ellipsoid, got {type(bias_set).__name__}")
     if bias_set.dim != nd:
         raise ValueError(f"bias_set must have dimension {nd} (model.nd), got {bias_set.dim}")
-    m, weight = _fit_options(points_per_axis, jacobian_weight)
+    m, weight = check_fit_options(points_per_axis, jacobian_weight)
 
     joint_c = np.concatenate([c, np.broadcast_to(bias_set.center, (bsz, nd))], axis=1)
     joint_x = np.zeros((bsz, n + nd, n + nd))
@@ -250,7 +220,7 @@ def predict(state_set: GaussianSet, model: Model, u: object, noise_cov: object,
         ``B_w`` and the largest fit residual), with a leading batch axis of 1.
     """
     s = _check_set(state_set)
-    mdl = _check_model(model)
+    mdl = check_model(model)
     u_vec = as_vector(u, "u", mdl.nu)
     out = predict_batch(s.center[None], s.mean_set.shape[None], s.cov[None], u_vec, mdl,
                         noise_cov, bias_set, points_per_axis=points_per_axis,

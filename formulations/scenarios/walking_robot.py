@@ -1,0 +1,168 @@
+"""The source paper's walking robot: an omnidirectional robot in the plane.
+
+State ``(x, y, φ)``, constant step size ``T``, steering input ``u``, a systematic
+steering error ``d`` added to the commanded steering and Gaussian noise on all
+three states (the paper's eq. 3):
+
+    φ⁺ = φ + u + d + w_φ,   x⁺ = x + T cos(φ + u + d) + w_x,   y⁺ = y + T sin(φ + u + d) + w_y.
+
+Range measurements to landmarks, ``z_i = ‖(x, y) − ℓ_i‖ + v``, every seventh step.
+The paper gives no bias bound, range noise or landmark positions; the defaults
+below were found plausible and informative by a numpy prototype of the whole
+experiment run over hundreds of seeds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+
+import casadi as ca
+import numpy as np
+
+from setnmpc import Ellipsoid, GaussianSet, Model
+
+_DEG = np.pi / 180.0
+
+
+@dataclass(frozen=True)
+class WalkingRobotParameters:
+    """Parameters of the walking-robot experiment (metres, radians)."""
+
+    step_size: float = 0.01
+    """``T``, the distance walked per step (10 mm in the paper)."""
+    sigma_position: float = 0.0002
+    """σ_x = σ_y of the per-step position noise (0.2 mm, the paper's)."""
+    sigma_heading: float = 0.2 * _DEG
+    """σ_φ of the per-step heading noise. The paper prints 0.2 rad, larger than the
+    largest steering input (4°), so 0.2° is used."""
+    initial_sigma_position: float = 0.02
+    """Initial standard deviation of x and y (20 mm, the paper's)."""
+    initial_sigma_heading: float = 0.02
+    """Initial standard deviation of φ (0.02 rad, the paper's)."""
+    initial_bound_position: float = 0.01
+    """Half-width of the initial set of means in x and y (10 mm, the paper's); the
+    heading has no set-valued uncertainty at start."""
+    bias_bound: float = 0.2 * _DEG
+    """``d_max``: the steering bias lies in ``[−d_max, d_max]`` per step (≈ 20°/m of
+    drift). Not in the paper; at 0.5° the prototype's set no longer held the truth."""
+    landmarks: tuple[tuple[float, float], ...] = ((0.0, 1.0), (1.5, 1.0), (3.0, 1.0))
+    """Landmark positions ``ℓ_i`` for the range measurements (not in the paper)."""
+    range_sigma: float = 0.01
+    """σ_v of the range measurements (1 cm; not in the paper)."""
+    measurement_period: int = 7
+    """Ranges are measured every ``measurement_period``-th step (the paper's 7)."""
+    start: tuple[float, float, float] = (0.0, 0.12, 0.0)
+    """The true start state ``(x, y, φ)``: 12 cm from the wall ``y = 0``, heading along it."""
+    inputs_deg: tuple[float, ...] = (-4.0, -2.0, 0.0, 2.0, 4.0)
+    """The discrete steering inputs in degrees (the paper's {0°, ±2°, ±4°})."""
+    ekf_bias_walk_factor: float = 0.1
+    """σ_b of the EKF baseline's bias random walk as a fraction of ``bias_bound``
+    (0.1, the best of the values the prototype tried)."""
+    symbolic: str = "SX"
+    """Build the model from CasADi ``"SX"`` or ``"MX"`` symbols."""
+
+    def __post_init__(self) -> None:
+        for name in ("step_size", "sigma_position", "sigma_heading", "initial_sigma_position",
+                     "initial_sigma_heading", "range_sigma"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        for name in ("initial_bound_position", "bias_bound", "ekf_bias_walk_factor"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        if not isinstance(self.measurement_period, int) or self.measurement_period < 1:
+            raise ValueError("measurement_period must be an integer >= 1, "
+                             f"got {self.measurement_period!r}")
+        if np.shape(self.landmarks)[1:] != (2,) or len(self.landmarks) == 0:
+            raise ValueError(f"landmarks must be a non-empty sequence of (x, y) pairs, "
+                             f"got {self.landmarks!r}")
+        if len(self.start) != 3:
+            raise ValueError(f"start must be (x, y, φ), got {self.start!r}")
+        if self.symbolic not in ("SX", "MX"):
+            raise ValueError(f"symbolic must be 'SX' or 'MX', got {self.symbolic!r}")
+
+
+def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX") -> Model:
+    """The robot's :class:`setnmpc.Model` with measurement ``"ranges"`` to ``landmarks``."""
+    sym = ca.SX if symbolic == "SX" else ca.MX
+    x, u, w, d = sym.sym("x", 3), sym.sym("u"), sym.sym("w", 3), sym.sym("d")
+    heading = x[2] + u + d
+    dynamics = ca.vertcat(x[0] + step_size * ca.cos(heading) + w[0],
+                          x[1] + step_size * ca.sin(heading) + w[1],
+                          heading + w[2])
+    marks = np.asarray(landmarks, dtype=float)
+    ranges = ca.vertcat(*[ca.sqrt((x[0] - lx) ** 2 + (x[1] - ly) ** 2) for lx, ly in marks])
+    return Model(x, u, w, d, dynamics, {"ranges": ranges}, name="walking robot")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A ready-made walking-robot problem built from :class:`WalkingRobotParameters`."""
+
+    parameters: WalkingRobotParameters
+    """The parameters everything below was built from."""
+    model: Model = field(repr=False)
+    """Dynamics ``a(x, u, w, d)`` and the measurement ``"ranges"``."""
+    noise_cov: np.ndarray = field(repr=False)
+    """``C_w = diag(σ_x², σ_y², σ_φ²)``."""
+    bias_set: Ellipsoid = field(repr=False)
+    """``E(0, d_max²)``, the steering-bias bound."""
+    initial_set: GaussianSet = field(repr=False)
+    """``(E(start, diag(b², b², 0)), diag(σ_p², σ_p², σ_φ0²))``."""
+    inputs: np.ndarray = field(repr=False)
+    """The discrete steering inputs in radians, shape ``(5,)``."""
+    landmarks: np.ndarray = field(repr=False)
+    """Landmark positions, shape ``(L, 2)``."""
+    measurement_noise_cov: np.ndarray = field(repr=False)
+    """``R = σ_v² I`` of the stacked ranges."""
+
+    @property
+    def step_size(self) -> float:
+        """``T``."""
+        return self.parameters.step_size
+
+    @property
+    def start_state(self) -> np.ndarray:
+        """The true start state ``(x, y, φ)``."""
+        return np.array(self.parameters.start, dtype=float)
+
+    @property
+    def measurement_period(self) -> int:
+        """Ranges are measured every this many steps."""
+        return self.parameters.measurement_period
+
+    @property
+    def ekf_bias_sigma(self) -> float:
+        """σ_b of the EKF baseline's bias random walk per step."""
+        return self.parameters.ekf_bias_walk_factor * self.parameters.bias_bound
+
+
+def paper_scenario(**overrides: object) -> Scenario:
+    """The source paper's walking robot, with any :class:`WalkingRobotParameters` overridden.
+
+    Raises
+    ------
+    TypeError
+        For a keyword that is not a parameter name.
+    """
+    known = {f.name for f in fields(WalkingRobotParameters)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise TypeError(f"unknown scenario parameter(s) {unknown}; known: {sorted(known)}")
+    par = WalkingRobotParameters(**overrides)  # type: ignore[arg-type]
+    marks = np.asarray(par.landmarks, dtype=float)
+    b = par.initial_bound_position
+    initial_set = GaussianSet(
+        Ellipsoid(par.start, np.diag([b**2, b**2, 0.0])),
+        np.diag([par.initial_sigma_position**2] * 2 + [par.initial_sigma_heading**2]))
+    return Scenario(
+        parameters=par,
+        model=walking_robot_model(par.step_size, marks, par.symbolic),
+        noise_cov=np.diag([par.sigma_position**2] * 2 + [par.sigma_heading**2]),
+        bias_set=Ellipsoid([0.0], [[par.bias_bound**2]]),
+        initial_set=initial_set,
+        inputs=np.asarray(par.inputs_deg, dtype=float) * _DEG,
+        landmarks=marks,
+        measurement_noise_cov=par.range_sigma**2 * np.eye(len(marks)),
+    )

@@ -1,0 +1,222 @@
+"""State estimators: the set-of-densities filter and the bias-augmented EKF baseline.
+
+:class:`SetOfDensitiesFilter` keeps a :class:`GaussianSet` and alternates the
+nonlinear prediction (:func:`setnmpc.predict`) with measurement updates
+(:func:`setnmpc.update.update`). :class:`BiasAugmentedEKF` is the paper's baseline:
+an EKF whose state is augmented by the systematic error ``d``, modelled as a slowly
+varying random walk ``d⁺ = d + w_b``, ``w_b ~ N(0, diag(σ_b²))``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from scipy.linalg import block_diag
+
+from ._validation import as_psd, as_vector
+from .densities import GaussianSet
+from .ellipsoid import Ellipsoid
+from .linearization import check_model
+from .model import Model
+from .prediction import _check_set, predict
+from .update import Gain, gain_matrix, joseph, measurement_names, update
+
+
+def _noise_by_name(model: Model, measurement_noise: object) -> dict[str, np.ndarray]:
+    """``R`` per measurement name; a single matrix serves a one-sensor model."""
+    if isinstance(measurement_noise, Mapping):
+        noise = dict(measurement_noise)
+    else:
+        if len(model.measurement_names) != 1:
+            raise TypeError("measurement_noise must be a mapping from measurement name to R "
+                            "for a model with several measurements")
+        noise = {model.measurement_names[0]: measurement_noise}
+    out = {}
+    for name, value in noise.items():
+        measurement_names(model, name)
+        out[name] = as_psd(value, f"measurement_noise[{name!r}]", model.measurement_dim(name))
+    return out
+
+
+def _stacked_noise(noise: dict[str, np.ndarray], names: list[str]) -> np.ndarray:
+    missing = [name for name in names if name not in noise]
+    if missing:
+        raise ValueError(f"no measurement_noise given for {missing}")
+    return block_diag(*(noise[name] for name in names))
+
+
+class SetOfDensitiesFilter:
+    """Recursive estimator whose state is a set of densities ``(E(c, X), C)``.
+
+    Parameters
+    ----------
+    model : Model
+        Dynamics ``a(x, u, w, d)`` and measurements ``h(x)``.
+    initial_set : GaussianSet
+        The prior ``(E(c₀, X₀), C₀)``.
+    noise_cov : array_like, shape (nw, nw)
+        Covariance of the process noise ``w``.
+    bias_set : Ellipsoid
+        The bound ``E(d̂, D)`` of the systematic error.
+    measurement_noise : array_like or mapping
+        ``R`` per measurement name (one matrix for a one-sensor model).
+    measurement_bias : mapping, optional
+        ``R_s`` per measurement name, a bounded measurement bias ``e ∈ E(0, R_s)``.
+    gain : {"kalman", "combined"}
+        The update gain (see :func:`setnmpc.update.update_batch`).
+    lam : float
+        ``λ`` of the combined gain.
+    points_per_axis, jacobian_weight, inflate
+        Options of the fits in prediction and update.
+    """
+
+    def __init__(self, model: Model, initial_set: GaussianSet, noise_cov: object,
+                 bias_set: Ellipsoid, measurement_noise: object, *,
+                 measurement_bias: Mapping[str, object] | None = None, gain: Gain = "kalman",
+                 lam: float = 1.0, points_per_axis: int = 1, jacobian_weight: float = 1.0,
+                 inflate: bool = False) -> None:
+        self.model = check_model(model)
+        self._state = _check_set(initial_set)
+        if self._state.dim != model.nx:
+            raise ValueError(f"initial_set must have dimension {model.nx}, "
+                             f"got {self._state.dim}")
+        self.noise_cov = as_psd(noise_cov, "noise_cov", model.nw)
+        if not isinstance(bias_set, Ellipsoid):
+            raise TypeError(f"bias_set must be an Ellipsoid, got {type(bias_set).__name__}")
+        self.bias_set = bias_set
+        self._noise = _noise_by_name(model, measurement_noise)
+        self._bias = ({} if measurement_bias is None
+                      else _noise_by_name(model, dict(measurement_bias)))
+        self.gain = gain
+        self.lam = lam
+        self.fit_options = {"points_per_axis": points_per_axis,
+                            "jacobian_weight": jacobian_weight, "inflate": inflate}
+        self.last_residual = 0.0
+
+    @property
+    def state(self) -> GaussianSet:
+        """The current set of densities."""
+        return self._state
+
+    def predict(self, u: object) -> GaussianSet:
+        """Predict through the dynamics with input ``u``; returns the new state."""
+        self._state, info = predict(self._state, self.model, u, self.noise_cov, self.bias_set,
+                                    return_info=True, **self.fit_options)
+        self.last_residual = float(info.residuals[0])
+        return self._state
+
+    def update(self, z: object, measurement: str | Sequence[str] | None = None) -> GaussianSet:
+        """Update with the measured value(s) ``z`` of ``measurement`` (names stacked)."""
+        names = measurement_names(self.model, measurement)
+        r_bias = None
+        if any(name in self._bias for name in names):
+            zero = {name: np.zeros_like(r) for name, r in self._noise.items()}
+            r_bias = _stacked_noise({**zero, **self._bias}, names)
+        self._state = update(self._state, self.model, z, names,
+                             _stacked_noise(self._noise, names), measurement_bias=r_bias,
+                             gain=self.gain, lam=self.lam, **self.fit_options)
+        return self._state
+
+
+class BiasAugmentedEKF:
+    """EKF on the augmented state ``(x, d)`` with a random-walk systematic error.
+
+    Parameters
+    ----------
+    model : Model
+        Dynamics ``a(x, u, w, d)`` and measurements ``h(x)``.
+    initial_mean : array_like, shape (n,)
+    initial_cov : array_like, shape (n, n)
+        Prior of the state ``x``.
+    noise_cov : array_like, shape (nw, nw)
+        Covariance of the process noise ``w``.
+    bias_mean : array_like, shape (nd,)
+    bias_cov : array_like, shape (nd, nd)
+        Prior of the systematic error ``d`` (e.g. ``d_max²/3`` for a uniform bound).
+    bias_random_walk : float or array_like, shape (nd,)
+        ``σ_b``, the standard deviation of the per-step random walk of ``d``.
+    measurement_noise : array_like or mapping
+        ``R`` per measurement name (one matrix for a one-sensor model).
+
+    Notes
+    -----
+    Prediction, with ``F = [[∂a/∂x, ∂a/∂d], [0, I]]`` at the mean ``(x̂, d̂)``:
+
+        x̂⁺ = a(x̂, u, 0, d̂),  d̂⁺ = d̂,  P⁺ = F P Fᵀ + blkdiag(B_w C_w B_wᵀ, diag(σ_b²)).
+
+    Update with ``H = [∂h/∂x, 0]`` at ``x̂``, ``K = P Hᵀ (H P Hᵀ + R)⁻¹``:
+    ``(x̂, d̂) += K (z − h(x̂))`` and the Joseph form for ``P``.
+    """
+
+    def __init__(self, model: Model, initial_mean: object, initial_cov: object,
+                 noise_cov: object, bias_mean: object, bias_cov: object,
+                 bias_random_walk: object, measurement_noise: object) -> None:
+        self.model = check_model(model)
+        n, nd = model.nx, model.nd
+        x0 = as_vector(initial_mean, "initial_mean", n)
+        d0 = as_vector(bias_mean, "bias_mean", nd)
+        sigma_b = as_vector(bias_random_walk, "bias_random_walk")
+        if sigma_b.size == 1:
+            sigma_b = np.full(nd, float(sigma_b[0]))
+        if sigma_b.size != nd or np.any(sigma_b < 0):
+            raise ValueError(f"bias_random_walk must be one or {nd} values >= 0")
+        self.noise_cov = as_psd(noise_cov, "noise_cov", model.nw)
+        self._bias_q = np.diag(sigma_b**2)
+        self._noise = _noise_by_name(model, measurement_noise)
+        self.mean = np.concatenate([x0, d0])
+        self.cov = np.zeros((n + nd, n + nd))
+        self.cov[:n, :n] = as_psd(initial_cov, "initial_cov", n)
+        self.cov[n:, n:] = as_psd(bias_cov, "bias_cov", nd)
+
+    @property
+    def state_mean(self) -> np.ndarray:
+        """The estimate ``x̂`` of the state."""
+        return self.mean[: self.model.nx].copy()
+
+    @property
+    def state_cov(self) -> np.ndarray:
+        """The covariance of ``x̂``."""
+        n = self.model.nx
+        return self.cov[:n, :n].copy()
+
+    @property
+    def bias_mean(self) -> np.ndarray:
+        """The estimate ``d̂`` of the systematic error."""
+        return self.mean[self.model.nx:].copy()
+
+    def as_gaussian_set(self) -> GaussianSet:
+        """The estimate as a set of densities with a one-point mean set ``E(x̂, 0)``."""
+        return GaussianSet(Ellipsoid.point(self.state_mean), self.state_cov)
+
+    def predict(self, u: object) -> np.ndarray:
+        """Predict with input ``u``; returns the augmented mean ``(x̂, d̂)``."""
+        n, nd = self.model.nx, self.model.nd
+        x, d = self.mean[:n], self.mean[n:]
+        value, a_x, a_d, a_w = self.model.evaluate_batch(x, as_vector(u, "u", self.model.nu),
+                                                         None, d)
+        f = np.eye(n + nd)
+        f[:n, :n], f[:n, n:] = a_x[0], a_d[0]
+        q = np.zeros_like(self.cov)
+        q[:n, :n] = a_w[0] @ self.noise_cov @ a_w[0].T
+        q[n:, n:] = self._bias_q
+        cov = f @ self.cov @ f.T + q
+        self.mean = np.concatenate([value[0], d])
+        self.cov = 0.5 * (cov + cov.T)
+        return self.mean.copy()
+
+    def update(self, z: object, measurement: str | Sequence[str] | None = None) -> np.ndarray:
+        """Update with the measured value(s) ``z``; returns the augmented mean."""
+        names = measurement_names(self.model, measurement)
+        r_cov = _stacked_noise(self._noise, names)
+        z_vec = as_vector(z, "z", r_cov.shape[0])
+        n = self.model.nx
+        x = self.mean[:n]
+        evaluated = [self.model.measure_batch(x, name) for name in names]
+        h = np.concatenate([v[0] for v, _ in evaluated])
+        H = np.zeros((h.size, self.mean.size))
+        H[:, :n] = np.concatenate([j[0] for _, j in evaluated], axis=0)
+        K = gain_matrix(self.cov, H, r_cov)
+        self.mean = self.mean + K @ (z_vec - h)
+        self.cov = joseph(self.cov, K, H, r_cov)
+        return self.mean.copy()

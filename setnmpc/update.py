@@ -1,0 +1,223 @@
+"""Measurement update of sets of densities, ``z = h(x) + v``, ``v ~ N(0, R)``.
+
+``h`` is linearized over the whole set of means, ``h ≈ h₀ + H (x − c)``, with the
+same least-squares fit as the prediction. For one gain ``K`` every member's
+posterior mean is affine in its prior mean, ``m' = m + K (z − h₀ − H (m − c))``,
+so the posterior set of means is exact for the linearized model:
+
+    c' = c + K (z − h₀),   X' = (I − KH) X (I − KH)ᵀ,
+    C' = (I − KH) C (I − KH)ᵀ + K R Kᵀ          (Joseph form, valid for any K).
+
+The shapes and covariances do not depend on the measured value ``z``, which only
+shifts the centre; the planner uses that to predict updates before measuring.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal, NamedTuple
+
+import numpy as np
+
+from ._validation import as_float_array, as_psd, as_vector, check_finite
+from .densities import GaussianSet
+from .ellipsoid import Ellipsoid
+from .linearization import (
+    axis_points_batch,
+    check_batch_sets,
+    check_finite_batch,
+    check_fit_options,
+    check_model,
+    check_psd_batch,
+    fit_affine,
+    minkowski_trace_batch,
+    sandwich,
+)
+from .model import Model
+from .prediction import _check_set
+
+Gain = Literal["kalman", "combined"]
+
+
+class BatchUpdate(NamedTuple):
+    """Posterior of ``B`` sets of densities (see :func:`update_batch`)."""
+
+    centers: np.ndarray
+    """``(B, n)`` posterior centres ``c'`` (the prior centres when ``z`` is None)."""
+    shapes: np.ndarray
+    """``(B, n, n)`` posterior mean-set shapes ``X'``."""
+    covs: np.ndarray
+    """``(B, n, n)`` posterior covariances ``C'``."""
+
+
+class UpdateInfo(NamedTuple):
+    """Diagnostics of a batched measurement update."""
+
+    gains: np.ndarray
+    """``(B, n, k)`` the gains ``K``."""
+    H: np.ndarray
+    """``(B, k, n)`` the fitted measurement matrices."""
+    h0: np.ndarray
+    """``(B, k)`` the fitted measurement at the centre."""
+    residuals: np.ndarray
+    """``(B,)`` the largest fit residual of ``h`` over the sample points."""
+
+
+def measurement_names(model: Model, measurement: str | Sequence[str] | None) -> list[str]:
+    """The measurement names to stack (``None``: the model's only measurement)."""
+    if measurement is None:
+        if len(model.measurement_names) != 1:
+            raise ValueError("measurement is required: this model has measurements "
+                             f"{list(model.measurement_names) or 'none'}")
+        return list(model.measurement_names)
+    names = [measurement] if isinstance(measurement, str) else list(measurement)
+    for name in names:
+        if name not in model.measurement_names:
+            raise ValueError(f"measurement {name!r} is not one of the model's "
+                             f"{list(model.measurement_names)}")
+    return names
+
+
+def gain_matrix(cov: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Batched ``K = P Hᵀ (H P Hᵀ + R)⁻¹``; ``ValueError`` if the innovation is singular."""
+    innovation = sandwich(H, cov) + R
+    try:
+        return np.swapaxes(np.linalg.solve(innovation, H @ cov), -1, -2)
+    except np.linalg.LinAlgError as err:
+        raise ValueError("the innovation covariance H P Hᵀ + R is singular; "
+                         "R must be positive definite on the measured directions") from err
+
+
+def joseph(cov: np.ndarray, K: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Joseph form ``(I − KH) C (I − KH)ᵀ + K R Kᵀ`` (batched)."""
+    ikh = np.eye(cov.shape[-1]) - K @ H
+    return sandwich(ikh, cov) + sandwich(K, R)
+
+
+def update_batch(centers: object, shapes: object, covs: object, model: Model,
+                 measurement: str | Sequence[str] | None, R: object, z: object = None, *,
+                 measurement_bias: object = None, gain: Gain = "kalman", lam: float = 1.0,
+                 points_per_axis: int = 1, jacobian_weight: float = 1.0,
+                 inflate: bool = False, return_info: bool = False
+                 ) -> BatchUpdate | tuple[BatchUpdate, UpdateInfo]:
+    """Measurement update of ``B`` sets of densities with one gain per set.
+
+    Parameters
+    ----------
+    centers, shapes, covs : array_like, shapes (B, n), (B, n, n), (B, n, n)
+        The prior sets ``(E(c, X), C)``.
+    model : Model
+        Provides ``h``.
+    measurement : str or sequence of str or None
+        The measurement name(s) of ``model``, stacked in this order (``None``:
+        the model's only one).
+    R : array_like, shape (k, k)
+        Covariance of the measurement noise ``v`` (PSD).
+    z : array_like, shape (B, k) or (k,), optional
+        The measured values; ``None`` returns the prior centres (the shapes and
+        covariances do not depend on ``z``).
+    measurement_bias : array_like, shape (k, k), optional
+        ``R_s``: a bounded measurement bias ``e ∈ E(0, R_s)`` adds ``⊕ K R_s Kᵀ`` to ``X'``.
+    gain : {"kalman", "combined"}
+        ``"kalman"``: ``K = C Hᵀ (H C Hᵀ + R)⁻¹``. ``"combined"``: the minimizer of
+        ``tr C' + λ tr X'``, ``K = P Hᵀ (H P Hᵀ + R + λ R_s)⁻¹`` with ``P = C + λ X``.
+    lam : float
+        ``λ ≥ 0`` of the combined gain.
+    points_per_axis, jacobian_weight : int, float
+        The fit of ``h`` over the mean set (as in :func:`setnmpc.predict_batch`).
+    inflate : bool
+        Add ``⊕ r² K Kᵀ`` to ``X'``, ``r`` the largest fit residual of ``h``: the
+        members' nonlinear posterior means then stay in the set.
+    return_info : bool
+        Also return :class:`UpdateInfo`.
+
+    Returns
+    -------
+    BatchUpdate
+        ``(centers, shapes, covs)``; with ``return_info`` also :class:`UpdateInfo`.
+
+    Raises
+    ------
+    TypeError, ValueError
+        On bad arguments (non-PSD ``R``, wrong sizes, NaN); ``ValueError`` naming
+        the batch index when a result is not finite or not PSD.
+
+    Notes
+    -----
+    With ``R_s`` the combined gain minimizes ``tr C' + λ tr((I−KH)X(I−KH)ᵀ + K R_s Kᵀ)``,
+    a quadratic in ``K``; the trace-optimal outer sum used for ``X'`` has trace
+    ``(√tr X₁ + √tr X₂)²``, larger by the cross term. Without ``R_s`` the objective
+    is exact and, being quadratic, has the closed-form minimizer above
+    (``∂/∂K = 0 ⇔ K (H P Hᵀ + R) = P Hᵀ``).
+    """
+    mdl = check_model(model)
+    names = measurement_names(mdl, measurement)
+    n = mdl.nx
+    c, x_shape, cov = check_batch_sets(centers, shapes, covs, n)
+    bsz = c.shape[0]
+    k = sum(mdl.measurement_dim(name) for name in names)
+    r_cov = as_psd(R, "R", k)
+    r_bias = None if measurement_bias is None else as_psd(measurement_bias,
+                                                          "measurement_bias", k)
+    if gain not in ("kalman", "combined"):
+        raise ValueError(f"gain must be 'kalman' or 'combined', got {gain!r}")
+    lam_val = float(lam)
+    if not np.isfinite(lam_val) or lam_val < 0.0:
+        raise ValueError(f"lam must be finite and >= 0, got {lam!r}")
+    m, weight = check_fit_options(points_per_axis, jacobian_weight)
+    z_arr = None
+    if z is not None:
+        z_arr = check_finite(as_float_array(z, "z"), "z")
+        z_arr = z_arr.reshape(1, -1) if z_arr.ndim <= 1 else z_arr
+        if z_arr.ndim != 2 or z_arr.shape[1] != k or z_arr.shape[0] not in (1, bsz):
+            raise ValueError(f"z must have shape ({bsz}, {k}) or ({k},), got {np.shape(z)}")
+
+    samples = axis_points_batch(c, x_shape, m)
+    n_pts = samples.points.shape[1]
+    flat = samples.points.reshape(-1, n)
+    evaluated = [mdl.measure_batch(flat, name) for name in names]
+    values = np.concatenate([v for v, _ in evaluated], axis=1).reshape(bsz, n_pts, k)
+    jac = np.concatenate([j for _, j in evaluated], axis=1).reshape(bsz, n_pts, k, n)
+    h0, H, residual = fit_affine(samples, values, jac, weight)
+
+    if gain == "kalman":
+        K = gain_matrix(cov, H, r_cov)
+    else:
+        K = gain_matrix(cov + lam_val * x_shape, H,
+                        r_cov if r_bias is None else r_cov + lam_val * r_bias)
+    ikh = np.eye(n) - K @ H
+    cov_post = joseph(cov, K, H, r_cov)
+    shape_post = sandwich(ikh, x_shape)
+    if r_bias is not None:
+        shape_post = minkowski_trace_batch(shape_post, sandwich(K, r_bias))
+    if inflate:
+        shape_post = minkowski_trace_batch(
+            shape_post, residual[:, None, None] ** 2 * sandwich(K, np.eye(k)))
+    centers_post = c if z_arr is None else c + np.einsum("bnk,bk->bn", K, z_arr - h0)
+    result = BatchUpdate(check_finite_batch(centers_post, "posterior centre"),
+                         check_psd_batch(shape_post, "posterior mean-set shape"),
+                         check_psd_batch(cov_post, "posterior covariance"))
+    return (result, UpdateInfo(K, H, h0, residual)) if return_info else result
+
+
+def update(state_set: GaussianSet, model: Model, z: object,
+           measurement: str | Sequence[str] | None, R: object, *,
+           measurement_bias: object = None, gain: Gain = "kalman", lam: float = 1.0,
+           points_per_axis: int = 1, jacobian_weight: float = 1.0,
+           inflate: bool = False) -> GaussianSet:
+    """Measurement update of one set of densities: :func:`update_batch` with ``B = 1``.
+
+    Returns
+    -------
+    GaussianSet
+        ``(E(c + K (z − h₀), (I−KH) X (I−KH)ᵀ [⊕ K R_s Kᵀ]), (I−KH) C (I−KH)ᵀ + K R Kᵀ)``.
+    """
+    s = _check_set(state_set)
+    mdl = check_model(model)
+    k = sum(mdl.measurement_dim(name) for name in measurement_names(mdl, measurement))
+    z_vec = as_vector(z, "z", k)
+    out = update_batch(s.center[None], s.mean_set.shape[None], s.cov[None], mdl, measurement,
+                       R, z_vec, measurement_bias=measurement_bias, gain=gain, lam=lam,
+                       points_per_axis=points_per_axis, jacobian_weight=jacobian_weight,
+                       inflate=inflate)
+    return GaussianSet(Ellipsoid(out.centers[0], out.shapes[0]), out.covs[0])
