@@ -1,0 +1,269 @@
+r"""Exact and approximate distances between ellipsoids and walls.
+
+``d(E, W) = min_{x∈E, y∈W} ‖x − y‖`` for ``E = E(c, X)`` and a wall ``W``
+(a :class:`~formulations.geometry.Walls` union takes the minimum over members).
+
+The batched functions are the primitives (the planner scores a whole tree level
+in one call); :func:`exact_distance` and :func:`approximate_distance` are thin
+wrappers on a batch of one.
+
+Exact methods (``method=``): ``"closed_form"`` (half-planes, lines),
+``"edges"`` and ``"dual"`` (2-D segments and convex polygons), ``"socp"`` (the
+cvxpy + Clarabel reference; any convex wall and dimension) and ``"auto"`` (the
+fastest that accepts the wall). Approximations: ``"center"`` (optimistic),
+``"ball"`` (``≤`` exact) and ``"sampled"`` (``≥`` exact).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from formulations.distance import batch_sqrt
+from formulations.geometry import Wall
+from setnmpc.ellipsoid import Ellipsoid
+
+from .distance_backends import (
+    FAILED,
+    INACCURATE,
+    OPTIMAL,
+    Ellipsoids,
+    backend,
+    backend_names,
+    exact_backends_for,
+)
+
+__all__ = ["DistanceAccuracyWarning", "DistanceBatch", "DistanceSolverError",
+           "approximate_distance", "approximate_distance_batch", "exact_distance",
+           "exact_distance_batch"]
+
+_SEVERITY = {OPTIMAL: 0, INACCURATE: 1, FAILED: 2}
+
+
+class DistanceSolverError(RuntimeError):
+    """A distance backend failed (the message names solver, status and a reproducer)."""
+
+
+class DistanceAccuracyWarning(UserWarning):
+    """A distance was computed but its solver reported it as inaccurate."""
+
+
+@dataclass(frozen=True)
+class DistanceBatch:
+    """Distances of ``B`` ellipsoids to one wall, with their diagnostics.
+
+    Attributes
+    ----------
+    distances : ndarray, shape (B,)
+        ``d(Eᵢ, W)`` (0 when they touch or overlap).
+    ellipsoid_points, wall_points : ndarray, shape (B, k)
+        A closest pair ``xᵢ ∈ Eᵢ``, ``yᵢ ∈ W`` (equal witness points at distance 0).
+        For ``"ball"`` the ellipsoid point lies on the bounding ball.
+    status : ndarray of str, shape (B,)
+        ``"optimal"`` or ``"inaccurate"`` per item (failures raise).
+    method : str
+        The method(s) used, e.g. ``"edges"``, or ``"socp→edges (fallback)"``.
+    fallback : ndarray of bool, shape (B,)
+        Items recomputed by the next exact method after an inaccurate solve.
+    """
+
+    distances: np.ndarray
+    ellipsoid_points: np.ndarray
+    wall_points: np.ndarray
+    status: np.ndarray
+    method: str
+    fallback: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.distances)
+
+
+def _validate(centers: object, shapes: object, wall: object) -> Ellipsoids:
+    if not isinstance(wall, Wall):
+        raise TypeError(f"wall must be a formulations Wall, got {type(wall).__name__}")
+    try:
+        c = np.asarray(centers, dtype=float)
+        x = np.asarray(shapes, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise TypeError("centers and shapes must be arrays of numbers") from err
+    if c.ndim != 2 or c.shape[1] != wall.dim:
+        raise ValueError(f"centers must have shape (B, {wall.dim}) to match the wall, "
+                         f"got {c.shape}")
+    if x.shape != (len(c), wall.dim, wall.dim):
+        raise ValueError(f"shapes must have shape ({len(c)}, {wall.dim}, {wall.dim}), "
+                         f"got {x.shape}")
+    if not np.all(np.isfinite(c)):
+        raise ValueError("centers contains NaN or inf")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("shapes contains NaN or inf")
+    scale = np.maximum(1.0, np.max(np.abs(x), axis=(1, 2))) if len(x) else np.ones(0)
+    asym = np.max(np.abs(x - np.swapaxes(x, 1, 2)), axis=(1, 2)) if len(x) else np.zeros(0)
+    if np.any(asym > 1e-8 * scale):
+        raise ValueError(f"shapes must be symmetric (item {int(np.argmax(asym / scale))})")
+    x = 0.5 * (x + np.swapaxes(x, 1, 2))
+    semi, axes, root = batch_sqrt(x) if len(x) else (np.zeros((0, wall.dim)),) * 1 + (
+        np.zeros((0, wall.dim, wall.dim)),) * 2
+    if len(x):
+        low = np.linalg.eigvalsh(x)[:, 0]
+        bad = low < -1e-8 * scale
+        if np.any(bad):
+            raise ValueError("shapes must be positive semi-definite "
+                             f"(item {int(np.argmax(bad))} has eigenvalue {low[bad][0]:.3g})")
+    return Ellipsoids(c, x, semi, axes, root)
+
+
+def _reproducer(batch: Ellipsoids, i: int, wall: Wall, method: str) -> str:
+    return (f"exact_distance(Ellipsoid(center={batch.centers[i].tolist()}, "
+            f"shape={batch.shapes[i].tolist()}), {wall!r}, method={method!r})")
+
+
+def _exact_convex(batch: Ellipsoids, wall: Wall, method: str,
+                  fallback: bool) -> DistanceBatch:
+    candidates = exact_backends_for(wall)
+    if method == "auto":
+        if not candidates:
+            raise ValueError(f"no installed exact method accepts {wall!r}")
+        method = candidates[0]
+    b = backend(method)
+    if not b.exact:
+        raise ValueError(f"method {method!r} is an approximation; use approximate_distance")
+    if not b.accepts(wall):
+        raise ValueError(f"method {method!r} does not accept {wall!r}; "
+                         f"exact methods for it: {candidates}")
+    raw = b.compute(batch, wall)
+    status = b.fold_status(raw.raw_status)
+    failed = np.flatnonzero(status == FAILED)
+    if failed.size:
+        i = int(failed[0])
+        raise DistanceSolverError(
+            f"distance backend {b.name!r} (solver {b.solver}) "
+            f"returned status {raw.raw_status[i]!r} for {failed.size} of {len(status)} items; "
+            f"reproduce with {_reproducer(batch, i, wall, b.name)}")
+    used = np.zeros(len(status), dtype=bool)
+    d, x, y = raw.distances.copy(), raw.ellipsoid_points.copy(), raw.wall_points.copy()
+    label = b.name
+    inexact = np.flatnonzero(status == INACCURATE)
+    rest = [n for n in candidates if n != b.name]
+    if fallback and inexact.size and rest:
+        sub = Ellipsoids(*(getattr(batch, f)[inexact] for f in
+                           ("centers", "shapes", "semi_axes", "axes", "sqrt")))
+        second = _exact_convex(sub, wall, rest[0], fallback=False)
+        d[inexact], x[inexact], y[inexact] = (second.distances, second.ellipsoid_points,
+                                              second.wall_points)
+        status[inexact] = second.status
+        used[inexact] = True
+        label = f"{b.name}→{second.method} (fallback)"
+    return DistanceBatch(d, x, y, status.astype(str), label, used)
+
+
+def _min_over_members(results: list[DistanceBatch]) -> DistanceBatch:
+    if len(results) == 1:
+        return results[0]
+    dist = np.stack([r.distances for r in results])
+    j = dist.argmin(axis=0)
+    rows = np.arange(dist.shape[1])
+    pick = lambda name: np.stack([getattr(r, name) for r in results])[j, rows]  # noqa: E731
+    # A union is as trustworthy as its least accurate member.
+    worst = np.max(np.stack([[_SEVERITY[s] for s in r.status] for r in results]), axis=0)
+    status = np.array([OPTIMAL, INACCURATE, FAILED], dtype=object)[worst].astype(str)
+    methods = " | ".join(dict.fromkeys(r.method for r in results))
+    return DistanceBatch(dist[j, rows], pick("ellipsoid_points"), pick("wall_points"), status,
+                         methods, np.any(np.stack([r.fallback for r in results]), axis=0))
+
+
+def exact_distance_batch(centers: object, shapes: object, wall: Wall, method: str = "auto",
+                         fallback: bool = True) -> DistanceBatch:
+    r"""Exact distances of ``B`` ellipsoids ``E(cᵢ, Xᵢ)`` to one wall.
+
+    Parameters
+    ----------
+    centers : array_like, shape (B, k)
+    shapes : array_like, shape (B, k, k)
+        Symmetric PSD (singular allowed).
+    wall : Wall
+        Convex wall or :class:`~formulations.geometry.Walls` union (minimum over members).
+    method : {"auto", "closed_form", "edges", "dual", "socp"}
+        ``"auto"`` picks the fastest exact method per member: closed forms for
+        half-planes and lines, ``"edges"`` for 2-D segments/polygons, the SOCP
+        otherwise (e.g. 3-D polytopes).
+    fallback : bool
+        Recompute items an SOCP reports as inaccurate with the next exact method
+        (recorded in ``method`` and ``fallback`` of the result).
+
+    Returns
+    -------
+    DistanceBatch
+
+    Raises
+    ------
+    TypeError, ValueError
+        Bad input (names the argument) or a method that does not accept the wall.
+    DistanceSolverError
+        A backend failed; the message names solver, status and a reproducer.
+
+    Notes
+    -----
+    The SOCP is ``min t`` s.t. ``‖c + L v − y‖ ≤ t``, ``‖v‖ ≤ 1``, ``y ∈ W``; the
+    closed form for a half-plane ``{nᵀy ≤ b}`` is ``max(0, nᵀc − b − √(nᵀXn))``.
+    """
+    batch = _validate(centers, shapes, wall)
+    if not isinstance(method, str):
+        raise TypeError(f"method must be a string, got {type(method).__name__}")
+    return _min_over_members([_exact_convex(batch, w, method, fallback) for w in wall.members])
+
+
+def approximate_distance_batch(centers: object, shapes: object, wall: Wall,
+                               method: str = "center", **options: object) -> DistanceBatch:
+    """Approximate distances of ``B`` ellipsoids to one wall.
+
+    Parameters
+    ----------
+    centers, shapes, wall
+        As in :func:`exact_distance_batch`.
+    method : {"center", "ball", "sampled"}
+        ``"center"``: ``‖c − P_W(c)‖`` (EKF style, optimistic); ``"ball"``:
+        ``max(0, ‖c − P_W(c)‖ − s_max)`` (never above the exact value);
+        ``"sampled"``: minimum over boundary points (never below it).
+    **options
+        ``num_samples`` (default 64) and ``rng`` for ``"sampled"``.
+
+    Returns
+    -------
+    DistanceBatch
+    """
+    batch = _validate(centers, shapes, wall)
+    if method not in backend_names(exact=False):
+        raise ValueError(f"method must be one of {backend_names(exact=False)}, got {method!r}")
+    raw = backend(method).compute(batch, wall, **options)
+    n = len(raw.distances)
+    return DistanceBatch(raw.distances, raw.ellipsoid_points, raw.wall_points,
+                         np.full(n, OPTIMAL), method, np.zeros(n, dtype=bool))
+
+
+def _single(ellipsoid: Ellipsoid) -> tuple[np.ndarray, np.ndarray]:
+    if not isinstance(ellipsoid, Ellipsoid):
+        raise TypeError(f"ellipsoid must be a setnmpc Ellipsoid, got {type(ellipsoid).__name__}")
+    return ellipsoid.center[None, :], ellipsoid.shape[None, :, :]
+
+
+def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "auto",
+                   full_output: bool = False) -> float | DistanceBatch:
+    """Exact ``d(E, W)`` for one ellipsoid: :func:`exact_distance_batch` on a batch of one.
+
+    Returns the float distance, or the one-item :class:`DistanceBatch` when
+    ``full_output``. An inaccurate result issues a :class:`DistanceAccuracyWarning`.
+    """
+    res = exact_distance_batch(*_single(ellipsoid), wall, method=method)
+    if res.status[0] != OPTIMAL:
+        warnings.warn(f"distance by {res.method!r} has status {res.status[0]!r}",
+                      DistanceAccuracyWarning, stacklevel=2)
+    return res if full_output else float(res.distances[0])
+
+
+def approximate_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "center",
+                         full_output: bool = False, **options: object) -> float | DistanceBatch:
+    """Approximate ``d(E, W)`` for one ellipsoid (see :func:`approximate_distance_batch`)."""
+    res = approximate_distance_batch(*_single(ellipsoid), wall, method=method, **options)
+    return res if full_output else float(res.distances[0])

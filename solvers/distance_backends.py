@@ -1,0 +1,268 @@
+"""Distance backends behind one small contract, and their registry.
+
+A backend states what it can do as class attributes (``name``, ``wall_types``,
+``dims``, ``exact``, ``modules``) and folds its solver's statuses into three of
+ours with ``status_map``: ``"optimal"``, ``"inaccurate"``, ``"failed"``.
+:func:`backend` looks one up by name; :func:`exact_backends_for` lists the exact
+ones that accept a wall, fastest first (the order of :data:`EXACT_ORDER`).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from formulations.distance import BATCH_SIZES, distance_socp
+from formulations.geometry import HalfPlane, Line, Polygon, Segment, Wall
+
+from . import distance_exact as fx
+
+OPTIMAL, INACCURATE, FAILED = "optimal", "inaccurate", "failed"
+
+#: Exact methods in the order "auto" tries them (fastest first).
+EXACT_ORDER = ("closed_form", "edges", "dual", "socp")
+
+
+@dataclass(frozen=True)
+class Ellipsoids:
+    """A validated batch: centres ``(B, k)``, shapes ``(B, k, k)`` and their square roots."""
+
+    centers: np.ndarray
+    shapes: np.ndarray
+    semi_axes: np.ndarray
+    axes: np.ndarray
+    sqrt: np.ndarray
+
+
+@dataclass(frozen=True)
+class RawResult:
+    """What a backend returns: numbers plus its own per-item status strings."""
+
+    distances: np.ndarray
+    ellipsoid_points: np.ndarray
+    wall_points: np.ndarray
+    raw_status: np.ndarray
+
+
+class DistanceBackend:
+    """Base class: one way of computing ``d(E, W)`` for a batch of ellipsoids."""
+
+    #: Registry key and the ``method=`` string.
+    name: ClassVar[str] = ""
+    #: Convex wall classes handled directly (unions are split by the caller).
+    wall_types: ClassVar[tuple[type[Wall], ...]] = ()
+    #: Dimensions handled (``None``: any).
+    dims: ClassVar[tuple[int, ...] | None] = None
+    #: Whether the result is the exact distance (up to solver tolerance).
+    exact: ClassVar[bool] = True
+    #: The numerical engine, named in error messages.
+    solver: ClassVar[str] = "numpy"
+    #: Python modules the backend imports when it runs.
+    modules: ClassVar[tuple[str, ...]] = ()
+    #: Backend status → ``optimal`` / ``inaccurate`` / ``failed``.
+    status_map: ClassVar[dict[str, str]] = {OPTIMAL: OPTIMAL}
+    #: Takes a :class:`~formulations.geometry.Walls` union as a whole.
+    handles_unions: ClassVar[bool] = False
+
+    @classmethod
+    def is_installed(cls) -> bool:
+        """Whether the required modules are importable (without importing them)."""
+        return all(importlib.util.find_spec(m) is not None for m in cls.modules)
+
+    @classmethod
+    def accepts(cls, wall: Wall) -> bool:
+        """Whether this backend computes the distance to ``wall``."""
+        if cls.handles_unions:
+            return cls.dims is None or wall.dim in cls.dims
+        return isinstance(wall, cls.wall_types) and (cls.dims is None or wall.dim in cls.dims)
+
+    @classmethod
+    def fold_status(cls, raw: np.ndarray) -> np.ndarray:
+        """Map raw statuses to ours; unknown statuses count as ``failed``."""
+        return np.array([cls.status_map.get(str(s), FAILED) for s in raw], dtype=object)
+
+    def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
+        """Distances for every ellipsoid of ``batch`` to ``wall``."""
+        raise NotImplementedError
+
+    @staticmethod
+    def _ok(d: np.ndarray, x: np.ndarray, y: np.ndarray) -> RawResult:
+        return RawResult(d, x, y, np.full(len(d), OPTIMAL, dtype=object))
+
+
+_REGISTRY: dict[str, type[DistanceBackend]] = {}
+
+
+def register_backend(cls: type[DistanceBackend]) -> type[DistanceBackend]:
+    """Class decorator adding a backend to the registry under ``cls.name``."""
+    if not cls.name or cls.name in _REGISTRY:
+        raise ValueError(f"backend name {cls.name!r} is empty or already registered")
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def backend(name: str) -> DistanceBackend:
+    """An instance of the backend registered as ``name``."""
+    if name not in _REGISTRY:
+        raise ValueError(f"method must be one of {sorted(_REGISTRY)}, got {name!r}")
+    return _REGISTRY[name]()
+
+
+def backend_names(exact: bool | None = None) -> list[str]:
+    """Registered names (only exact or only approximate ones when ``exact`` is given)."""
+    return [n for n, c in _REGISTRY.items() if exact is None or c.exact == exact]
+
+
+def exact_backends_for(wall: Wall) -> list[str]:
+    """Installed exact backends accepting ``wall``, fastest first."""
+    return [n for n in EXACT_ORDER
+            if n in _REGISTRY and _REGISTRY[n].accepts(wall) and _REGISTRY[n].is_installed()]
+
+
+@register_backend
+class ClosedFormBackend(DistanceBackend):
+    """``max(0, nᵀc − b − √(nᵀXn))`` (half-plane) and ``max(0, |nᵀc − b| − √(nᵀXn))`` (line)."""
+
+    name = "closed_form"
+    wall_types = (HalfPlane, Line)
+
+    def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
+        if isinstance(wall, HalfPlane):
+            return self._ok(*fx.halfplane_closed_form(batch.centers, batch.shapes, wall))
+        return self._ok(*fx.line_closed_form(batch.centers, batch.shapes, wall))
+
+
+@register_backend
+class EdgesBackend(DistanceBackend):
+    """Exact 2-D segment/polygon distance from line closed forms and end-point projections."""
+
+    name = "edges"
+    wall_types = (Segment, Polygon)
+    dims = (2,)
+
+    def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
+        return self._ok(*fx.edges_2d(batch.centers, batch.shapes, batch.semi_axes, batch.axes,
+                                     wall))  # type: ignore[arg-type]
+
+
+@register_backend
+class DualBackend(DistanceBackend):
+    """The separating-direction dual, exact in 2-D (see :func:`distance_exact.dual_2d`)."""
+
+    name = "dual"
+    wall_types = (Segment, Polygon)
+    dims = (2,)
+
+    def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
+        return self._ok(*fx.dual_2d(batch.centers, batch.shapes, batch.semi_axes, batch.axes,
+                                    wall))  # type: ignore[arg-type]
+
+
+@register_backend
+class SOCPBackend(DistanceBackend):
+    """The reference: the batched cvxpy SOCP solved by Clarabel (any convex wall, any dim)."""
+
+    name = "socp"
+    wall_types = (HalfPlane, Line, Segment, Polygon)
+    modules = ("cvxpy", "clarabel")
+    solver = "CLARABEL (via cvxpy)"
+    status_map: ClassVar[dict[str, str]] = {"optimal": OPTIMAL,
+                                            "optimal_inaccurate": INACCURATE}
+
+    def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
+        n, k = batch.centers.shape
+        d, x, y = np.empty(n), np.empty((n, k)), np.empty((n, k))
+        status = np.empty(n, dtype=object)
+        start = 0
+        while start < n:
+            size = next((s for s in BATCH_SIZES if s >= n - start), BATCH_SIZES[-1])
+            stop = min(start + size, n)
+            c, root = _padded(batch.centers[start:stop], batch.sqrt[start:stop], size)
+            res = distance_socp(wall, size).solve(c, root, **options)  # type: ignore[arg-type]
+            if self.status_map.get(res.status) == INACCURATE:
+                # One retry with Clarabel's iterative refinement back on.
+                res = distance_socp(wall, size).solve(c, root, iterative_refinement_enable=True)
+            m = stop - start
+            d[start:stop], x[start:stop] = res.distances[:m], res.ellipsoid_points[:m]
+            y[start:stop], status[start:stop] = res.wall_points[:m], res.status
+            start = stop
+        return RawResult(d, x, y, status)
+
+
+def _padded(centers: np.ndarray, sqrt: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pad a chunk to the compiled batch size with copies of its first ellipsoid."""
+    m = len(centers)
+    if m == size:
+        return centers, sqrt
+    return (np.concatenate([centers, np.repeat(centers[:1], size - m, axis=0)]),
+            np.concatenate([sqrt, np.repeat(sqrt[:1], size - m, axis=0)]))
+
+
+@register_backend
+class CenterBackend(DistanceBackend):
+    """Centre distance ``min_{y∈W} ‖c − y‖`` (what an EKF controller uses; optimistic)."""
+
+    name = "center"
+    exact = False
+    handles_unions = True
+
+    def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
+        y = wall.project(batch.centers)
+        return self._ok(np.linalg.norm(batch.centers - y, axis=1), batch.centers.copy(), y)
+
+
+@register_backend
+class BallBackend(DistanceBackend):
+    """Bounding ball: ``max(0, ‖c − P_W(c)‖ − s_max)`` — never larger than the exact value.
+
+    The ellipsoid point is on the bounding ball ``B(c, s_max) ⊇ E``, not
+    necessarily on ``E``.
+    """
+
+    name = "ball"
+    exact = False
+    handles_unions = True
+
+    def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
+        c = batch.centers
+        y = wall.project(c)
+        dc = np.linalg.norm(c - y, axis=1)
+        radius = batch.semi_axes.max(axis=1)
+        step = np.minimum(radius, dc) / np.where(dc > 0, dc, 1.0)
+        return self._ok(np.maximum(dc - radius, 0.0), c + step[:, None] * (y - c), y)
+
+
+@register_backend
+class SampledBackend(DistanceBackend):
+    """Minimum over ``num_samples`` boundary points ``c + L u`` — never smaller than exact.
+
+    In 2-D ``u = (cos θ, sin θ)`` on an even angle grid; in higher dimensions ``u``
+    are unit vectors drawn from ``rng`` (default seed 0, so results are repeatable).
+    """
+
+    name = "sampled"
+    exact = False
+    handles_unions = True
+
+    def compute(self, batch: Ellipsoids, wall: Wall, num_samples: int = 64,
+                rng: object = 0, **options: object) -> RawResult:
+        from setnmpc._validation import as_rng
+
+        n, k = batch.centers.shape
+        if not isinstance(num_samples, (int, np.integer)) or num_samples < 3:
+            raise ValueError(f"num_samples must be an integer >= 3, got {num_samples!r}")
+        if k == 2:
+            theta = np.linspace(0.0, 2.0 * np.pi, num_samples, endpoint=False)
+            u = np.column_stack([np.cos(theta), np.sin(theta)])
+        else:
+            u = as_rng(rng).standard_normal((num_samples, k))
+            u /= np.linalg.norm(u, axis=1, keepdims=True)
+        pts = batch.centers[:, None, :] + np.einsum("bij,mj->bmi", batch.sqrt, u)
+        proj = wall.project(pts.reshape(-1, k)).reshape(n, num_samples, k)
+        dist = np.linalg.norm(pts - proj, axis=2)
+        j = dist.argmin(axis=1)
+        rows = np.arange(n)
+        return self._ok(dist[rows, j], pts[rows, j], proj[rows, j])

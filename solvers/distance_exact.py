@@ -1,0 +1,206 @@
+r"""Fast exact ellipsoid-to-wall distances, vectorized over many ellipsoids.
+
+All functions take ``B`` ellipsoids as ``centers (B, k)`` and the eigen-square-roots
+of their shapes (:func:`formulations.distance.batch_sqrt`) and return
+``(distances (B,), ellipsoid_points (B, k), wall_points (B, k))``.
+
+* :func:`halfplane_closed_form`, :func:`line_closed_form` — with unit normal ``n``,
+  ``σ = √(nᵀXn)``: ``d = max(0, nᵀc − b − σ)`` for ``{nᵀy ≤ b}`` and
+  ``d = max(0, |nᵀc − b| − σ)`` for ``{nᵀy = b}``.
+* :func:`project_onto_ellipsoids` — the nearest point of ``E`` to ``p`` solves the
+  trust-region secular equation ``Σᵢ sᵢ² rᵢ² / (sᵢ² + μ)² = 1`` (``r`` the offset in
+  the eigenbasis, ``sᵢ`` the semi-axes), found by Newton's method on the concave,
+  increasing ``1/‖v(μ)‖ − 1`` from a lower bound of the root (monotone, no overshoot).
+* :func:`edges_2d` — segment and convex-polygon distances in 2-D. For one edge
+  ``{s + λ(e − s) : λ ∈ [0, 1]}`` the distance ``g(λ)`` from ``E`` is convex in
+  ``λ``; its minimiser over the whole line is the foot ``λ*`` of the line's closed
+  form. If ``λ* ∈ [0, 1]`` the edge distance is the line distance, otherwise it is
+  the distance of the nearer end point (``g`` is monotone on ``[0, 1]``). A convex
+  polygon is at distance 0 if it contains ``c``, else at the minimum over its edges.
+* :func:`dual_2d` — the separating-direction dual
+  ``d = max(0, max_{‖a‖=1} [min_{y∈W} aᵀy − aᵀc − √(aᵀXa)])``, evaluated at the
+  finite set of directions that provably contains the maximiser in 2-D: the
+  inward edge normals and, for every vertex ``v`` outside ``E``, the direction
+  ``(v − P_E(v))/‖v − P_E(v)‖``. Every evaluated value is a valid lower bound
+  (weak duality), so the dual certifies the primal :func:`edges_2d`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from formulations.geometry import HalfPlane, Line, Polygon, Segment
+
+#: Newton iterations cap for the secular equation (quadratic convergence; ~6 typical).
+SECULAR_MAX_ITER = 60
+
+Points = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _line_parts(centers: np.ndarray, shapes: np.ndarray, normal: np.ndarray,
+                offset: float | np.ndarray) -> Points:
+    """Closed form for ``{nᵀy = b}``; ``normal`` (k,) or (B, M, k) broadcast by the caller."""
+    xn = np.einsum("...ij,...j->...i", shapes, normal)
+    sigma = np.sqrt(np.clip(np.einsum("...i,...i->...", normal, xn), 0.0, None))
+    gap = np.einsum("...i,...i->...", centers, normal) - offset
+    apart = np.abs(gap) > sigma
+    safe = np.where(sigma > 0, sigma, 1.0)
+    # Apart: the support point towards the line; touching: the point of E on the line.
+    coef = np.where(apart, np.sign(gap) / safe, gap / safe**2)
+    coef = np.where(sigma > 0, coef, 0.0)
+    x = centers - coef[..., None] * xn
+    y = x - (np.einsum("...i,...i->...", x, normal) - offset)[..., None] * normal
+    y = np.where(apart[..., None], y, x)
+    return np.maximum(np.abs(gap) - sigma, 0.0), x, y
+
+
+def halfplane_closed_form(centers: np.ndarray, shapes: np.ndarray, wall: HalfPlane) -> Points:
+    r"""``d = max(0, nᵀc − b − √(nᵀXn))``; ``x = c − Xn/√(nᵀXn)``, ``y = x − (nᵀx − b)₊ n``."""
+    n, b = wall.normal, wall.offset
+    xn = shapes @ n
+    sigma = np.sqrt(np.clip(xn @ n, 0.0, None))
+    x = centers - np.where(sigma > 0, 1.0 / np.where(sigma > 0, sigma, 1.0), 0.0)[:, None] * xn
+    excess = x @ n - b
+    y = x - np.maximum(excess, 0.0)[:, None] * n
+    return np.maximum(centers @ n - b - sigma, 0.0), x, y
+
+
+def line_closed_form(centers: np.ndarray, shapes: np.ndarray, wall: Line) -> Points:
+    r"""``d = max(0, |nᵀc − b| − √(nᵀXn))``; a witness on the line when they meet."""
+    return _line_parts(centers, shapes, wall.normal, wall.offset)
+
+
+def project_onto_ellipsoids(points: np.ndarray, centers: np.ndarray, semi_axes: np.ndarray,
+                            axes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    r"""Nearest points of ``E_b`` to ``points[b, m]``.
+
+    Parameters
+    ----------
+    points : ndarray, shape (B, M, k)
+    centers : ndarray, shape (B, k)
+    semi_axes, axes : ndarray, shapes (B, k) and (B, k, k)
+        ``√λ`` and eigenvectors of each shape.
+
+    Returns
+    -------
+    nearest : ndarray, shape (B, M, k)
+    distances : ndarray, shape (B, M)
+
+    Notes
+    -----
+    With ``r = Vᵀ(p − c)`` and ``x = c + V diag(s) w``, the optimal
+    ``wᵢ = sᵢ rᵢ / (sᵢ² + μ)`` with ``μ = 0`` if ``‖w(0)‖ ≤ 1`` (``p ∈ E``), else
+    the root of ``φ(μ) = 1/‖w(μ)‖ − 1``, with
+    ``φ'(μ) = Σ sᵢ² rᵢ² / (sᵢ² + μ)³ / ‖w‖³``. Start:
+    ``μ₀ = max(0, maxᵢ (sᵢ|rᵢ| − sᵢ²)) ≤ μ*`` because ``‖w(μ)‖ ≥ sᵢ|rᵢ|/(sᵢ² + μ)``.
+    """
+    r = np.einsum("bmk,bkj->bmj", points - centers[:, None, :], axes)
+    s = semi_axes[:, None, :]
+    s2 = s * s
+    sr = s * r
+    pos = s > 0
+    w0 = np.divide(r, s, out=np.zeros_like(r), where=pos)
+    outside = np.sum(w0 * w0, axis=-1) > 1.0
+    mu = np.where(outside, np.maximum(np.max(np.abs(sr) - s2, axis=-1), 0.0), 0.0)
+    scale = np.max(s2, axis=-1) + 1e-300
+    for _ in range(SECULAR_MAX_ITER):
+        denom = s2 + mu[..., None]
+        w = np.divide(sr, denom, out=np.zeros_like(sr), where=pos)
+        nw2 = np.sum(w * w, axis=-1)
+        nw = np.sqrt(nw2)
+        d3 = np.sum(np.divide(sr * sr, denom**3, out=np.zeros_like(sr), where=pos), axis=-1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.where(outside & (d3 > 0), (1.0 - 1.0 / nw) * nw2 * nw / d3, 0.0)
+        step = np.maximum(step, 0.0)
+        mu = mu + step
+        if np.all(step <= 1e-15 * (mu + scale)):
+            break
+    denom = s2 + mu[..., None]
+    w = np.divide(sr, denom, out=np.zeros_like(sr), where=pos)
+    # Round-off can leave ‖w‖ a hair above 1; keep the point inside E.
+    w = w / np.maximum(np.linalg.norm(w, axis=-1, keepdims=True), 1.0)
+    nearest = centers[:, None, :] + np.einsum("bkj,bmj->bmk", axes, s * w)
+    return nearest, np.linalg.norm(points - nearest, axis=-1)
+
+
+def _edge_data(wall: Segment | Polygon) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices (V, 2), edge index pairs (m, 2) and edge unit normals (m, 2)."""
+    verts = wall.vertices
+    if isinstance(wall, Segment):
+        pairs = np.array([[0, 1]]) if len(verts) == 2 else np.zeros((0, 2), dtype=int)
+    else:
+        pairs = np.column_stack([np.arange(len(verts)), np.roll(np.arange(len(verts)), -1)])
+    d = verts[pairs[:, 1]] - verts[pairs[:, 0]]
+    normals = np.column_stack([d[:, 1], -d[:, 0]])
+    norm = np.linalg.norm(normals, axis=1, keepdims=True)
+    return verts, pairs, normals / np.where(norm > 0, norm, 1.0)
+
+
+def edges_2d(centers: np.ndarray, shapes: np.ndarray, semi_axes: np.ndarray, axes: np.ndarray,
+             wall: Segment | Polygon) -> Points:
+    """Exact distance to a 2-D segment or convex polygon (see the module notes)."""
+    n_b = len(centers)
+    verts, pairs, normals = _edge_data(wall)
+    vx, vd = project_onto_ellipsoids(np.broadcast_to(verts, (n_b, *verts.shape)), centers,
+                                     semi_axes, axes)
+    best_d, best_x = vd.min(axis=1), vx[np.arange(n_b), vd.argmin(axis=1)]
+    best_y = verts[vd.argmin(axis=1)]
+    if len(pairs):
+        start, end = verts[pairs[:, 0]], verts[pairs[:, 1]]
+        offsets = np.einsum("ij,ij->i", normals, start)
+        ld, lx, ly = _line_parts(centers[:, None, :], shapes[:, None, :, :],
+                                 normals[None, :, :], offsets[None, :])
+        dvec = end - start
+        lam = np.einsum("bmk,mk->bm", ly - start, dvec) / np.einsum("mk,mk->m", dvec, dvec)
+        on_edge = (lam >= 0.0) & (lam <= 1.0)
+        ed = np.where(on_edge, ld, np.inf)
+        j = ed.argmin(axis=1)
+        rows = np.arange(n_b)
+        better = ed[rows, j] < best_d
+        best_d = np.where(better, ed[rows, j], best_d)
+        best_x = np.where(better[:, None], lx[rows, j], best_x)
+        best_y = np.where(better[:, None], ly[rows, j], best_y)
+    if isinstance(wall, Polygon):
+        inside = np.all(centers @ wall.normals.T <= wall.offsets, axis=1)
+        best_d = np.where(inside, 0.0, best_d)
+        best_x = np.where(inside[:, None], centers, best_x)
+        best_y = np.where(inside[:, None], centers, best_y)
+    return best_d, best_x, best_y
+
+
+def dual_2d(centers: np.ndarray, shapes: np.ndarray, semi_axes: np.ndarray, axes: np.ndarray,
+            wall: Segment | Polygon) -> Points:
+    r"""Separating-direction dual ``max(0, max_a [min_W aᵀy − aᵀc − √(aᵀXa)])``.
+
+    The points are the support point ``x = c + Xa*/√(a*ᵀXa*)`` and its projection
+    onto ``W``; when the dual value is 0 (touching/overlap) the witness comes from
+    :func:`edges_2d`.
+    """
+    n_b = len(centers)
+    verts, _, normals = _edge_data(wall)
+    vx, vd = project_onto_ellipsoids(np.broadcast_to(verts, (n_b, *verts.shape)), centers,
+                                     semi_axes, axes)
+    to_vertex = verts[None] - vx
+    to_vertex /= np.where(vd > 0, vd, 1.0)[..., None]
+    edge_dirs = -normals if isinstance(wall, Polygon) else np.vstack([normals, -normals])
+    cands = np.concatenate([to_vertex, np.broadcast_to(edge_dirs, (n_b, *edge_dirs.shape))],
+                           axis=1)  # (B, C, 2)
+    valid = np.concatenate([vd > 0, np.ones((n_b, len(edge_dirs)), dtype=bool)], axis=1)
+    min_wall = np.min(np.einsum("bck,vk->bcv", cands, verts), axis=2)
+    quad = np.einsum("bci,bij,bcj->bc", cands, shapes, cands)
+    value = min_wall - np.einsum("bck,bk->bc", cands, centers) - np.sqrt(np.clip(quad, 0, None))
+    value = np.where(valid, value, -np.inf)
+    best = value.argmax(axis=1)
+    rows = np.arange(n_b)
+    dist = np.maximum(value[rows, best], 0.0)
+    a = cands[rows, best]
+    xa = np.einsum("bij,bj->bi", shapes, a)
+    root = np.sqrt(np.clip(quad[rows, best], 0, None))
+    x = centers + np.where(root > 0, 1.0 / np.where(root > 0, root, 1.0), 0.0)[:, None] * xa
+    y = wall.project(x)
+    touching = dist <= 0.0
+    if np.any(touching):
+        _, ex, ey = edges_2d(centers[touching], shapes[touching], semi_axes[touching],
+                             axes[touching], wall)
+        x[touching], y[touching] = ex, ey
+    return dist, x, y
