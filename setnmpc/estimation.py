@@ -19,7 +19,7 @@ from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
 from .linearization import check_model
 from .model import Model
-from .prediction import _check_set, predict
+from .prediction import predict
 from .update import Gain, gain_matrix, joseph, measurement_names, update
 
 
@@ -77,7 +77,9 @@ class SetOfDensitiesFilter:
                  lam: float = 1.0, points_per_axis: int = 1, jacobian_weight: float = 1.0,
                  inflate: bool = False) -> None:
         self.model = check_model(model)
-        self._state = _check_set(initial_set)
+        if not isinstance(initial_set, GaussianSet):
+            raise TypeError(f"initial_set must be a GaussianSet, got {type(initial_set).__name__}")
+        self._state = initial_set
         if self._state.dim != model.nx:
             raise ValueError(f"initial_set must have dimension {model.nx}, "
                              f"got {self._state.dim}")

@@ -198,7 +198,7 @@ def test_bad_input_names_the_argument():
         sn.predict(s, u=0.0, points_per_axis=0, **kw)
     with pytest.raises(ValueError, match="jacobian_weight"):
         sn.predict(s, u=0.0, jacobian_weight=-1.0, **kw)
-    with pytest.raises(ValueError, match="centers contains NaN|centers at batch index 0"):
+    with pytest.raises(ValueError, match="centers at batch index 0"):
         sn.predict_batch(np.full((1, 3), np.nan), np.zeros((1, 3, 3)), np.zeros((1, 3, 3)),
                          0.0, **kw)
     with pytest.raises(ValueError, match="shapes must have shape"):

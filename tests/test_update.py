@@ -73,7 +73,7 @@ def combined_objective(K, C, X, H, R, lam):
 
 @pytest.mark.parametrize("lam", [0.0, 0.5, 3.0])
 def test_combined_gain_minimizes_the_trace_objective(lam):
-    rng, H, model, state, R = random_case(12)
+    _, H, model, state, R = random_case(12)
     C, X = state.cov, state.mean_set.shape
     post, info = sn.update_batch(state.center[None], X[None], C[None], model, "lin", R,
                                  gain="combined", lam=lam, return_info=True)
@@ -93,7 +93,7 @@ def test_combined_gain_minimizes_the_trace_objective(lam):
 
 
 def test_shapes_and_covariances_do_not_depend_on_the_measured_value():
-    rng, H, model, state, R = random_case(13)
+    rng, _, model, state, R = random_case(13)
     args = (state.center[None], state.mean_set.shape[None], state.cov[None], model, "lin", R)
     blind = sn.update_batch(*args, gain="combined", lam=2.0)
     seen = sn.update_batch(*args, z=rng.normal(size=2), gain="combined", lam=2.0)
@@ -136,7 +136,7 @@ def test_nonlinear_range_update_with_inflation_encloses_member_posteriors():
 
 
 def test_batch_equals_single_updates():
-    rng, H, model, state, R = random_case(16)
+    rng, _, model, _, R = random_case(16)
     centers = rng.normal(size=(5, 3))
     shapes = np.stack([psd(rng, 3, 2, 0.3) for _ in range(5)])
     covs = np.stack([psd(rng, 3, 3, 0.3) + 0.01 * np.eye(3) for _ in range(5)])

@@ -1,0 +1,140 @@
+"""Filters on the walking robot over whole runs: enclosure of a noise-free truth, 3σ
+coverage with noise, bias convergence of the augmented EKF, and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import setnmpc as sn
+from formulations.scenarios import paper_scenario
+
+SC = paper_scenario()
+PAR = SC.parameters
+STEPS = 300
+
+
+def steering(rng: np.random.Generator, state: np.ndarray) -> float:
+    """A random walk along the wall: random inputs, pulled back towards heading 0."""
+    u = rng.choice(SC.inputs) * 0.5 - 0.3 * state[2]
+    return float(np.clip(u, SC.inputs[0], SC.inputs[-1]))
+
+
+def run_filter(seed: int, noisy: bool, steps: int = STEPS, **options):
+    """Simulate the true plant with a constant bias in its bound; filter it with a set of
+    densities. Returns per-step flags (true state in the mean set, true position in the
+    mean set ⊕ 3σ) and whether every shape stayed symmetric PSD."""
+    rng = np.random.default_rng(seed)
+    bias = rng.uniform(-1.0, 1.0) * PAR.bias_bound
+    truth = SC.initial_set.mean_set.sample(1, rng)[0]
+    if noisy:
+        truth = truth + rng.multivariate_normal(np.zeros(3), SC.initial_set.cov)
+    flt = sn.SetOfDensitiesFilter(SC.model, SC.initial_set, SC.noise_cov, SC.bias_set,
+                                  {"ranges": SC.measurement_noise_cov}, **options)
+    in_set, in_3sigma, psd_ok = [], [], True
+    for k in range(steps):
+        u = steering(rng, flt.state.center)
+        w = rng.multivariate_normal(np.zeros(3), SC.noise_cov) if noisy else None
+        truth = SC.model.step(truth, u, w, [bias])
+        flt.predict(u)
+        if (k + 1) % SC.measurement_period == 0:
+            z = SC.model.measure(truth, "ranges")
+            if noisy:
+                z = z + rng.normal(size=z.size) * PAR.range_sigma
+            flt.update(z, "ranges")
+        state = flt.state
+        in_set.append(bool(state.mean_set.contains(truth, tol=1e-9)))
+        in_3sigma.append(bool(state.confidence_set(3.0).project([0, 1]).contains(truth[:2])))
+        for mat in (state.mean_set.shape, state.cov):
+            psd_ok &= bool(np.allclose(mat, mat.T, atol=0) and np.linalg.eigvalsh(mat)[0] >= 0)
+    return np.array(in_set), np.array(in_3sigma), psd_ok
+
+
+@pytest.mark.parametrize("options", [{"gain": "kalman", "inflate": True},
+                                     {"gain": "combined", "lam": 1.0}],
+                         ids=["kalman-inflated", "combined"])
+def test_noise_free_truth_stays_in_the_mean_set_over_whole_runs(options):
+    for seed in range(4):
+        in_set, _, psd_ok = run_filter(seed, noisy=False, **options)
+        assert in_set.all(), (seed, np.flatnonzero(~in_set)[:5])
+        assert psd_ok
+
+
+def test_noisy_run_keeps_the_true_position_within_three_sigma():
+    in_3sigma_all = []
+    for seed in range(3):
+        _, in_3sigma, psd_ok = run_filter(100 + seed, noisy=True, steps=400)
+        assert psd_ok
+        in_3sigma_all.append(in_3sigma)
+    assert np.mean(np.concatenate(in_3sigma_all)) >= 0.99
+
+
+def run_ekf(seed: int, bias_walk: float, steps: int):
+    rng = np.random.default_rng(seed)
+    bias = 0.8 * PAR.bias_bound * (1 if seed % 2 else -1)
+    truth = SC.start_state + rng.multivariate_normal(np.zeros(3), SC.initial_set.cov)
+    ekf = sn.BiasAugmentedEKF(SC.model, SC.start_state,
+                              SC.initial_set.cov + SC.initial_set.mean_set.shape, SC.noise_cov,
+                              [0.0], [[PAR.bias_bound**2 / 3]], bias_walk,
+                              SC.measurement_noise_cov)
+    errors = []
+    for k in range(steps):
+        u = steering(rng, ekf.state_mean)
+        truth = SC.model.step(truth, u, rng.multivariate_normal(np.zeros(3), SC.noise_cov),
+                              [bias])
+        ekf.predict(u)
+        if (k + 1) % SC.measurement_period == 0:
+            z = SC.model.measure(truth, "ranges") + rng.normal(size=3) * PAR.range_sigma
+            ekf.update(z, "ranges")
+        errors.append(ekf.bias_mean[0] - bias)
+        assert np.allclose(ekf.cov, ekf.cov.T) and np.linalg.eigvalsh(ekf.cov)[0] > 0
+    return np.abs(errors) / PAR.bias_bound, ekf
+
+
+def test_bias_augmented_ekf_converges_to_a_constant_bias():
+    for seed in range(2):
+        errors, ekf = run_ekf(seed, 0.01 * PAR.bias_bound, steps=600)
+        assert errors[-100:].mean() < 0.2 < errors[:10].mean()
+        assert ekf.as_gaussian_set().mean_set.rank == 0
+    # with the scenario's faster random walk the estimate stays consistent with its σ
+    errors, ekf = run_ekf(3, SC.ekf_bias_sigma, steps=400)
+    assert errors[-1] * PAR.bias_bound < 3 * np.sqrt(ekf.cov[3, 3])
+
+
+def test_filter_with_measurement_bias_and_several_names():
+    flt = sn.SetOfDensitiesFilter(SC.model, SC.initial_set, SC.noise_cov, SC.bias_set,
+                                  SC.measurement_noise_cov,
+                                  measurement_bias={"ranges": 1e-4 * np.eye(3)})
+    before = flt.state.mean_set.shape.copy()
+    flt.update(SC.model.measure(SC.start_state, "ranges"))
+    plain = sn.update(SC.initial_set, SC.model, SC.model.measure(SC.start_state, "ranges"),
+                      "ranges", SC.measurement_noise_cov)
+    assert np.trace(flt.state.mean_set.shape) > np.trace(plain.mean_set.shape)
+    assert np.trace(before) > 0
+    flt.predict(0.0)
+    assert flt.last_residual >= 0.0
+
+
+def test_bad_filter_arguments_name_them():
+    with pytest.raises(TypeError, match="model"):
+        sn.SetOfDensitiesFilter(None, SC.initial_set, SC.noise_cov, SC.bias_set,
+                                SC.measurement_noise_cov)
+    with pytest.raises(TypeError, match="initial_set"):
+        sn.SetOfDensitiesFilter(SC.model, SC.initial_set.mean_set, SC.noise_cov, SC.bias_set,
+                                SC.measurement_noise_cov)
+    with pytest.raises(ValueError, match="measurement_noise\\['ranges'\\] must be positive"):
+        sn.SetOfDensitiesFilter(SC.model, SC.initial_set, SC.noise_cov, SC.bias_set,
+                                -SC.measurement_noise_cov)
+    with pytest.raises(ValueError, match="measurement 'gps'"):
+        sn.SetOfDensitiesFilter(SC.model, SC.initial_set, SC.noise_cov, SC.bias_set,
+                                {"gps": np.eye(2)})
+    with pytest.raises(ValueError, match="bias_random_walk"):
+        sn.BiasAugmentedEKF(SC.model, SC.start_state, np.eye(3), SC.noise_cov, [0.0], [[1.0]],
+                            [-1.0], SC.measurement_noise_cov)
+    with pytest.raises(ValueError, match="initial_mean contains NaN"):
+        sn.BiasAugmentedEKF(SC.model, [np.nan, 0, 0], np.eye(3), SC.noise_cov, [0.0], [[1.0]],
+                            0.1, SC.measurement_noise_cov)
+    ekf = sn.BiasAugmentedEKF(SC.model, SC.start_state, np.eye(3), SC.noise_cov, [0.0],
+                              [[1.0]], 0.1, SC.measurement_noise_cov)
+    with pytest.raises(ValueError, match="z must have length 3"):
+        ekf.update([1.0, 2.0], "ranges")
