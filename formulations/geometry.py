@@ -16,6 +16,7 @@ members.
 
 from __future__ import annotations
 
+from functools import cached_property
 from itertools import combinations
 
 import numpy as np
@@ -342,13 +343,16 @@ class Polygon(Wall):
         # Chebyshev centre: max r s.t. a_iᵀx + r ≤ b_i; gives an interior point.
         res = linprog(np.r_[np.zeros(k), -1.0], A_ub=np.column_stack([a, np.ones(len(a))]),
                       b_ub=bb, bounds=[(None, None)] * k + [(None, None)], method="highs")
-        if res.status == 2:
-            raise ValueError("A y <= b is empty (infeasible)")
-        if res.status == 3:
-            raise ValueError("A y <= b is unbounded; a Polygon must be bounded")
+        for direction in np.vstack([np.eye(k), -np.eye(k)]):
+            extent = linprog(-direction, A_ub=a, b_ub=bb, bounds=[(None, None)] * k,
+                             method="highs")
+            if extent.status == 3:
+                raise ValueError("A y <= b is unbounded; a Polygon must be bounded")
         if res.status != 0:
             raise ValueError(f"could not analyse A y <= b (linprog status {res.status})")
         scale = max(1.0, float(np.max(np.abs(bb))))
+        if res.x[-1] < -GEOMETRY_RTOL * scale:
+            raise ValueError("A y <= b is empty (infeasible)")
         if res.x[-1] <= GEOMETRY_RTOL * scale:
             raise ValueError("A y <= b has no interior (degenerate polytope)")
         hs = HalfspaceIntersection(np.column_stack([a, -bb]), res.x[:k])
@@ -386,6 +390,13 @@ class Polygon(Wall):
     def inequalities(self) -> tuple[np.ndarray, np.ndarray]:
         return self.normals, self.offsets
 
+    @cached_property
+    def _faces(self) -> list[tuple[list[int], np.ndarray]]:
+        """Facet index sets of size ``1..k`` with the pseudo-inverses ``A_S⁺``."""
+        rows = range(len(self.normals))
+        return [(list(s), np.linalg.pinv(self.normals[list(s)]))
+                for size in range(1, self.dim + 1) for s in combinations(rows, size)]
+
     def project(self, points: object) -> np.ndarray:
         """Nearest point by enumerating faces.
 
@@ -400,15 +411,13 @@ class Polygon(Wall):
         tol = 1e-9 * scale
         best = pts.copy()
         best_d = np.where(np.all(pts @ a.T <= b + tol, axis=1), 0.0, np.inf)
-        for size in range(1, self.dim + 1):
-            for subset in combinations(range(len(a)), size):
-                a_s = a[list(subset)]
-                corr = np.linalg.pinv(a_s) @ (a_s @ pts.T - b[list(subset)][:, None])
-                cand = pts - corr.T
-                ok = np.all(cand @ a.T <= b + tol, axis=1)
-                d = np.where(ok, np.linalg.norm(cand - pts, axis=1), np.inf)
-                better = d < best_d
-                best[better], best_d[better] = cand[better], d[better]
+        for idx, pinv in self._faces:
+            corr = pinv @ (a[idx] @ pts.T - b[idx][:, None])
+            cand = pts - corr.T
+            ok = np.all(cand @ a.T <= b + tol, axis=1)
+            d = np.where(ok, np.linalg.norm(cand - pts, axis=1), np.inf)
+            better = d < best_d
+            best[better], best_d[better] = cand[better], d[better]
         return best[0] if single else best
 
     def min_dot(self, directions: object) -> np.ndarray | float:
