@@ -67,15 +67,28 @@ class SetOfDensitiesFilter:
         The update gain (see :func:`setnmpc.update.update_batch`).
     lam : float
         ``λ`` of the combined gain.
-    points_per_axis, jacobian_weight, inflate
+    points_per_axis, jacobian_weight : int, float
         Options of the fits in prediction and update.
+    inflate : bool
+        Inflate the mean set by the fit residuals in prediction and update (default
+        on): the set then stays an enclosure over whole runs.
+
+    Notes
+    -----
+    Why inflation is on by default: on the walking robot (300 steps, ranges every
+    7th step, noise-free plant with a constant bias inside its bound) the Kalman-gain
+    filter without inflation lost the true state in 7 of 10 runs — the secant fit
+    over a heading width of several degrees biases the prediction of the members
+    near the centre by ``O(T s_φ²)`` per step, which accumulates across the thin
+    direction of the mean set. With inflation (or with the combined gain, which
+    keeps the set small) no run lost it.
     """
 
     def __init__(self, model: Model, initial_set: GaussianSet, noise_cov: object,
                  bias_set: Ellipsoid, measurement_noise: object, *,
                  measurement_bias: Mapping[str, object] | None = None, gain: Gain = "kalman",
                  lam: float = 1.0, points_per_axis: int = 1, jacobian_weight: float = 1.0,
-                 inflate: bool = False) -> None:
+                 inflate: bool = True) -> None:
         self.model = check_model(model)
         if not isinstance(initial_set, GaussianSet):
             raise TypeError(f"initial_set must be a GaussianSet, got {type(initial_set).__name__}")

@@ -158,11 +158,12 @@ class Model:
         dyn = _function("dynamics", syms, [a], "dynamics")
         dyn_jac = _function("dynamics_jacobians", syms, [a, *jac], "dynamics")
         meas: dict[str, tuple[ca.Function, ca.Function]] = {}
-        for key, expr in self._named_measurements(measurements).items():
+        # CasADi function names must be identifiers; the user's names stay the keys
+        for i, (key, expr) in enumerate(self._named_measurements(measurements).items()):
             label = f"measurements[{key!r}]"
             h = _check_expression(expr, label, kind, None)
-            meas[key] = (_function(f"h_{key}", [syms[0]], [h], label),
-                         _function(f"H_{key}", [syms[0]], [h, ca.jacobian(h, syms[0])],
+            meas[key] = (_function(f"h{i}", [syms[0]], [h], label),
+                         _function(f"h{i}_jacobian", [syms[0]], [h, ca.jacobian(h, syms[0])],
                                    label))
         self._setup(name, dyn, dyn_jac, meas)
 

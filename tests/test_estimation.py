@@ -51,7 +51,7 @@ def run_filter(seed: int, noisy: bool, steps: int = STEPS, **options):
 
 
 @pytest.mark.parametrize("options", [{"gain": "kalman", "inflate": True},
-                                     {"gain": "combined", "lam": 1.0}],
+                                     {"gain": "combined", "lam": 1.0, "inflate": False}],
                          ids=["kalman-inflated", "combined"])
 def test_noise_free_truth_stays_in_the_mean_set_over_whole_runs(options):
     for seed in range(4):

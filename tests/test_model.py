@@ -125,6 +125,15 @@ def test_pickle_round_trip_in_a_worker_process(kind):
     np.testing.assert_array_equal(remote_ranges[0], model.measure_batch(xs, "ranges")[0])
 
 
+def test_mx_model_without_noise_and_free_measurement_names():
+    x, u = ca.MX.sym("x", 2), ca.MX.sym("u")
+    model = sn.Model(x, u, None, None, x + u, {"range 0": x[0], "gps-1": x})
+    clone = pickle.loads(pickle.dumps(model))
+    np.testing.assert_allclose(clone.measure([1.0, 2.0], "gps-1"), [1.0, 2.0])
+    np.testing.assert_allclose(model.step([1.0, 2.0], 1.0), [2.0, 3.0])
+    assert clone.measurement_dim("range 0") == 1
+
+
 def test_models_without_noise_or_bias_and_single_measurement():
     x, u = ca.SX.sym("x", 2), ca.SX.sym("u")
     model = sn.Model(x, u, None, None, ca.vertcat(x[1], -x[0] + u), x[0])
