@@ -78,6 +78,32 @@ def measurement_names(model: Model, measurement: str | Sequence[str] | None) -> 
     return names
 
 
+Measurement = str | Sequence[str] | int | Sequence[int] | None
+
+
+def measurement_rows(model: Model, measurement: Measurement
+                     ) -> tuple[list[str], np.ndarray | None, int]:
+    """Resolve names or row indices: ``(names to evaluate, rows to keep or None, k)``.
+
+    Integers index the rows of all of the model's measurements stacked in order.
+    """
+    is_int = isinstance(measurement, (int, np.integer)) and not isinstance(measurement, bool)
+    if not is_int and isinstance(measurement, Sequence) and not isinstance(measurement, str):
+        items = list(measurement)
+        is_int = bool(items) and all(isinstance(i, (int, np.integer)) and not isinstance(i, bool)
+                                     for i in items)
+    if not is_int:
+        names = measurement_names(model, measurement)  # type: ignore[arg-type]
+        return names, None, sum(model.measurement_dim(name) for name in names)
+    names = list(model.measurement_names)
+    total = sum(model.measurement_dim(name) for name in names)
+    rows = np.atleast_1d(np.asarray(measurement, dtype=int))
+    if np.any(rows < 0) or np.any(rows >= total):
+        raise ValueError(f"measurement row indices must lie in 0..{total - 1}, "
+                         f"got {rows.tolist()}")
+    return names, rows, rows.size
+
+
 def gain_matrix(cov: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Batched ``K = P Hᵀ (H P Hᵀ + R)⁻¹``; ``ValueError`` if the innovation is singular."""
     innovation = sandwich(H, cov) + R
@@ -95,7 +121,7 @@ def joseph(cov: np.ndarray, K: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.n
 
 
 def update_batch(centers: object, shapes: object, covs: object, model: Model,
-                 measurement: str | Sequence[str] | None, R: object, z: object = None, *,
+                 measurement: Measurement, R: object, z: object = None, *,
                  measurement_bias: object = None, gain: Gain = "kalman", lam: float = 1.0,
                  points_per_axis: int = 1, jacobian_weight: float = 1.0,
                  inflate: bool = False, return_info: bool = False
@@ -108,9 +134,10 @@ def update_batch(centers: object, shapes: object, covs: object, model: Model,
         The prior sets ``(E(c, X), C)``.
     model : Model
         Provides ``h``.
-    measurement : str or sequence of str or None
+    measurement : str, sequence of str, int, sequence of int or None
         The measurement name(s) of ``model``, stacked in this order (``None``:
-        the model's only one).
+        the model's only one), or row indices into all of its measurements stacked
+        (e.g. a subset of landmarks).
     R : array_like, shape (k, k)
         Covariance of the measurement noise ``v`` (PSD).
     z : array_like, shape (B, k) or (k,), optional
@@ -151,11 +178,10 @@ def update_batch(centers: object, shapes: object, covs: object, model: Model,
     (``∂/∂K = 0 ⇔ K (H P Hᵀ + R) = P Hᵀ``).
     """
     mdl = check_model(model)
-    names = measurement_names(mdl, measurement)
+    names, rows, k = measurement_rows(mdl, measurement)
     n = mdl.nx
     c, x_shape, cov = check_batch_sets(centers, shapes, covs, n)
     bsz = c.shape[0]
-    k = sum(mdl.measurement_dim(name) for name in names)
     r_cov = as_psd(R, "R", k)
     r_bias = None if measurement_bias is None else as_psd(measurement_bias,
                                                           "measurement_bias", k)
@@ -176,8 +202,11 @@ def update_batch(centers: object, shapes: object, covs: object, model: Model,
     n_pts = samples.points.shape[1]
     flat = samples.points.reshape(-1, n)
     evaluated = [mdl.measure_batch(flat, name) for name in names]
-    values = np.concatenate([v for v, _ in evaluated], axis=1).reshape(bsz, n_pts, k)
-    jac = np.concatenate([j for _, j in evaluated], axis=1).reshape(bsz, n_pts, k, n)
+    values = np.concatenate([v for v, _ in evaluated], axis=1)
+    jac = np.concatenate([j for _, j in evaluated], axis=1)
+    if rows is not None:
+        values, jac = values[:, rows], jac[:, rows]
+    values, jac = values.reshape(bsz, n_pts, k), jac.reshape(bsz, n_pts, k, n)
     h0, H, residual = fit_affine(samples, values, jac, weight)
 
     if gain == "kalman":
@@ -200,8 +229,8 @@ def update_batch(centers: object, shapes: object, covs: object, model: Model,
     return (result, UpdateInfo(K, H, h0, residual)) if return_info else result
 
 
-def update(state_set: GaussianSet, model: Model, z: object,
-           measurement: str | Sequence[str] | None, R: object, *,
+def update(state_set: GaussianSet, model: Model, z: object, measurement: Measurement,
+           R: object, *,
            measurement_bias: object = None, gain: Gain = "kalman", lam: float = 1.0,
            points_per_axis: int = 1, jacobian_weight: float = 1.0,
            inflate: bool = False) -> GaussianSet:
@@ -214,8 +243,7 @@ def update(state_set: GaussianSet, model: Model, z: object,
     """
     s = _check_set(state_set)
     mdl = check_model(model)
-    k = sum(mdl.measurement_dim(name) for name in measurement_names(mdl, measurement))
-    z_vec = as_vector(z, "z", k)
+    z_vec = as_vector(z, "z", measurement_rows(mdl, measurement)[2])
     out = update_batch(s.center[None], s.mean_set.shape[None], s.cov[None], mdl, measurement,
                        R, z_vec, measurement_bias=measurement_bias, gain=gain, lam=lam,
                        points_per_axis=points_per_axis, jacobian_weight=jacobian_weight,

@@ -150,6 +150,21 @@ def test_batch_equals_single_updates():
         np.testing.assert_allclose(batch.covs[i], one.cov, atol=1e-14)
 
 
+def test_row_indices_select_a_subset_of_the_stacked_measurements():
+    s = SC.initial_set
+    R = SC.measurement_noise_cov[:2, :2]
+    z = SC.model.measure(SC.start_state + 0.01, "ranges")
+    by_rows = sn.update(s, SC.model, z[[0, 2]], [0, 2], R)
+    # independent: a model measuring only the first and third landmark
+    sub = paper_scenario(landmarks=(SC.parameters.landmarks[0], SC.parameters.landmarks[2]))
+    ref = sn.update(s, sub.model, z[[0, 2]], "ranges", R)
+    np.testing.assert_allclose(by_rows.center, ref.center, atol=1e-14)
+    np.testing.assert_allclose(by_rows.mean_set.shape, ref.mean_set.shape, atol=1e-14)
+    np.testing.assert_allclose(by_rows.cov, ref.cov, atol=1e-14)
+    with pytest.raises(ValueError, match=r"row indices must lie in 0\.\.2"):
+        sn.update(s, SC.model, z[:1], [3], R[:1, :1])
+
+
 def test_bad_input_names_the_argument():
     s = SC.initial_set
     R = SC.measurement_noise_cov
