@@ -1,5 +1,8 @@
 """Algorithms that solve formulations: distances, planners, closed-loop simulation."""
 
+from .discrete import DiscreteMaxMinPlanner as DiscreteMaxMinPlanner
+from .discrete import Plan as Plan
+from .discrete import PlanningError as PlanningError
 from .distance import approximate_distance as approximate_distance
 from .distance import approximate_distance_batch as approximate_distance_batch
 from .distance import exact_distance as exact_distance

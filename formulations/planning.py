@@ -1,0 +1,226 @@
+"""The planning problem: predict a set of densities along an input sequence and score it.
+
+The cumulative reward of an input sequence ``u_0, …, u_{N−1}`` from the set ``S_0``
+is (the paper's eq. 17 with the set reward)
+
+    V = Σ_{i=0}^{N−1} [ r(S_i) + q(u_i) ] + r_T(S_N),     S_{i+1} = predict(S_i, u_i),
+
+where ``r``/``q`` are the state and input parts of the stage reward and ``r_T``
+the terminal reward. Planners in :mod:`solvers` maximise ``V``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from setnmpc import Ellipsoid, GaussianSet, Model
+from setnmpc._validation import as_float_array, as_psd
+from setnmpc.prediction import predict_batch
+from setnmpc.update import update_batch
+
+from .distance import batch_sqrt, distance_socp
+from .geometry import Wall
+from .rewards import DistanceFunction, SetReward
+
+
+@dataclass(frozen=True)
+class ScheduledMeasurement:
+    """A measurement the planner knows will be taken after ``step`` predictions.
+
+    Its update shrinks the predicted shapes and covariances; neither depends on the
+    measured value, so the planner can apply it before the value exists.
+
+    Attributes
+    ----------
+    step : int
+        1-based index of the predicted set it updates (``1..N``).
+    name : str
+        The model's measurement function.
+    noise_cov : ndarray
+        ``R`` of the measurement noise.
+    bias_shape : ndarray or None
+        ``R_s``: a systematic measurement error bounded by ``E(0, R_s)``, if any.
+    """
+
+    step: int
+    name: str
+    noise_cov: np.ndarray
+    bias_shape: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class PlanningProblem:
+    """A max–min planning problem over sets of densities.
+
+    Attributes
+    ----------
+    model : Model
+        Symbolic dynamics ``x⁺ = a(x, u, w, d)`` (and measurements).
+    noise_cov : ndarray
+        Covariance ``C_w`` of the stochastic noise ``w``.
+    bias_set : Ellipsoid
+        Bound ``E(d̂, D)`` of the systematic error ``d``.
+    horizon : int
+        ``N ≥ 1``.
+    stage_reward : SetReward
+        ``g(S, u) = r(S) + q(u)``.
+    terminal_reward : SetReward or None
+        ``r_T``; ``None`` uses ``stage_reward``'s state part.
+    inputs : ndarray or None
+        Discrete input set ``U`` as rows ``(K, nu)`` (a 1-D array means ``nu = 1``).
+    input_bounds : (ndarray, ndarray) or None
+        Box ``lo ≤ u ≤ hi`` for continuous planners.
+    measurements : tuple of ScheduledMeasurement
+        Updates applied to the predicted sets (measurement-aware planning).
+    points_per_axis, jacobian_weight, inflate
+        Options of :func:`setnmpc.predict_batch`.
+    gain, gain_weight
+        Gain of the scheduled updates (``"kalman"`` or ``"combined"``) and its ``λ``.
+    """
+
+    model: Model
+    noise_cov: np.ndarray
+    bias_set: Ellipsoid
+    horizon: int
+    stage_reward: SetReward
+    terminal_reward: SetReward | None = None
+    inputs: np.ndarray | None = None
+    input_bounds: tuple[np.ndarray, np.ndarray] | None = None
+    measurements: tuple[ScheduledMeasurement, ...] = field(default_factory=tuple)
+    points_per_axis: int = 1
+    jacobian_weight: float = 1.0
+    inflate: bool = False
+    gain: str = "kalman"
+    gain_weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.model, Model):
+            raise TypeError(f"model must be a setnmpc.Model, got {type(self.model).__name__}")
+        if not isinstance(self.bias_set, Ellipsoid) or self.bias_set.dim != self.model.nd:
+            raise ValueError(f"bias_set must be an Ellipsoid of dimension {self.model.nd}")
+        object.__setattr__(self, "noise_cov", as_psd(self.noise_cov, "noise_cov", self.model.nw))
+        if (not isinstance(self.horizon, (int, np.integer)) or isinstance(self.horizon, bool)
+                or self.horizon < 1):
+            raise ValueError(f"horizon must be an integer >= 1, got {self.horizon!r}")
+        for name in ("stage_reward", "terminal_reward"):
+            rew = getattr(self, name)
+            if rew is not None and not isinstance(rew, SetReward):
+                raise TypeError(f"{name} must be a SetReward, got {type(rew).__name__}")
+            need = getattr(rew, "required_dim", None)
+            if need is not None and need() > self.model.nx:
+                raise ValueError(f"{name} reads state coordinate {need() - 1}, but the model "
+                                 f"has only {self.model.nx} states")
+        if self.inputs is None and self.input_bounds is None:
+            raise ValueError("give a discrete input set (inputs) or input_bounds")
+        if self.inputs is not None:
+            object.__setattr__(self, "inputs", self._input_rows(self.inputs))
+        if self.input_bounds is not None:
+            lo, hi = (np.atleast_1d(as_float_array(b, "input_bounds")) for b in self.input_bounds)
+            if lo.shape != (self.model.nu,) or hi.shape != (self.model.nu,):
+                raise ValueError(f"input_bounds must be two vectors of length {self.model.nu}")
+            if np.any(lo > hi) or not np.all(np.isfinite(lo) & np.isfinite(hi)):
+                raise ValueError("input_bounds must be finite with lo <= hi")
+            object.__setattr__(self, "input_bounds", (lo, hi))
+        for meas in self.measurements:
+            if not isinstance(meas, ScheduledMeasurement):
+                raise TypeError("measurements must hold ScheduledMeasurement entries")
+            if not 1 <= meas.step <= self.horizon:
+                raise ValueError(f"a scheduled measurement step must lie in 1..{self.horizon}, "
+                                 f"got {meas.step}")
+            if meas.name not in self.model.measurement_names:
+                raise ValueError(f"the model has no measurement {meas.name!r}")
+
+    def _input_rows(self, inputs: object) -> np.ndarray:
+        arr = as_float_array(inputs, "inputs")
+        if arr.ndim == 1 and self.model.nu == 1:
+            arr = arr.reshape(-1, 1)
+        if arr.ndim != 2 or arr.shape[1] != self.model.nu or arr.shape[0] == 0:
+            raise ValueError(f"inputs must be a non-empty set of rows of length {self.model.nu}, "
+                             f"got shape {np.shape(inputs)}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError("inputs contains NaN or inf")
+        return arr
+
+    @property
+    def terminal(self) -> SetReward:
+        """The terminal reward ``r_T`` (the stage reward's state part by default)."""
+        return self.stage_reward if self.terminal_reward is None else self.terminal_reward
+
+    def predict_step(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+                     inputs: np.ndarray, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sets ``S_step`` from ``S_{step−1}`` for a batch: prediction, then scheduled updates."""
+        pred = predict_batch(centers, shapes, covs, inputs, self.model, self.noise_cov,
+                             self.bias_set, points_per_axis=self.points_per_axis,
+                             jacobian_weight=self.jacobian_weight, inflate=self.inflate)
+        c, x, cov = pred.centers, pred.shapes, pred.covs
+        for meas in self.measurements:
+            if meas.step == step:
+                upd = update_batch(c, x, cov, self.model, meas.name, meas.noise_cov, z=None,
+                                   measurement_bias=meas.bias_shape, gain=self.gain,
+                                   lam=self.gain_weight, points_per_axis=self.points_per_axis,
+                                   jacobian_weight=self.jacobian_weight)
+                c, x, cov = upd.centers, upd.shapes, upd.covs
+        return c, x, cov
+
+    def predict_sequence(self, state_set: GaussianSet, inputs: object) -> list[GaussianSet]:
+        """``[S_0, S_1, …, S_N]`` along one input sequence of length ``N``."""
+        seq = self._sequence(inputs)
+        c = state_set.center[None]
+        x = state_set.mean_set.shape[None]
+        cov = state_set.cov[None]
+        sets = [state_set]
+        for i, u in enumerate(seq):
+            c, x, cov = self.predict_step(c, x, cov, u[None], i + 1)
+            sets.append(GaussianSet(Ellipsoid(c[0], x[0]), cov[0]))
+        return sets
+
+    def _sequence(self, inputs: object) -> np.ndarray:
+        seq = as_float_array(inputs, "inputs")
+        if seq.ndim == 1 and self.model.nu == 1:
+            seq = seq.reshape(-1, 1)
+        if seq.shape != (self.horizon, self.model.nu):
+            raise ValueError(f"an input sequence must have shape ({self.horizon}, "
+                             f"{self.model.nu}), got {np.shape(inputs)}")
+        return seq
+
+    def evaluate(self, state_set: GaussianSet, inputs: Sequence[float] | np.ndarray,
+                 distance: DistanceFunction | None = None) -> float:
+        """Cumulative reward ``V`` of one input sequence from ``state_set``.
+
+        ``distance`` defaults to the exact SOCP of :mod:`formulations.distance`.
+        """
+        if not isinstance(state_set, GaussianSet):
+            raise TypeError(f"state_set must be a GaussianSet, got {type(state_set).__name__}")
+        dist = reference_distance if distance is None else distance
+        sets = self.predict_sequence(state_set, inputs)
+        seq = self._sequence(inputs)
+        c = np.array([s.center for s in sets])
+        x = np.array([s.mean_set.shape for s in sets])
+        cov = np.array([s.cov for s in sets])
+        stage = self.stage_reward.state_values(c[:-1], x[:-1], cov[:-1], dist)
+        stage = stage + self.stage_reward.input_values(seq)
+        final = self.terminal.state_values(c[-1:], x[-1:], cov[-1:], dist)
+        value = float(np.sum(stage) + final[0])
+        if not np.isfinite(value):
+            raise ValueError("the reward returned a non-finite value")
+        return value
+
+
+def reference_distance(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
+    """Exact distances by the cvxpy/Clarabel SOCP (the reference), minimum over a union.
+
+    Raises ``RuntimeError`` when Clarabel does not report an optimal solution.
+    """
+    _, sqrts, _ = batch_sqrt(shapes)
+    out = np.full(len(centers), np.inf)
+    for member in wall.members:
+        res = distance_socp(member, len(centers)).solve(centers, sqrts)
+        if res.status != "optimal":
+            raise RuntimeError(f"Clarabel returned {res.status!r} for the distance SOCP "
+                               f"against {member!r}; use solvers.exact_distance_batch for "
+                               "fallbacks")
+        out = np.minimum(out, res.distances)
+    return out

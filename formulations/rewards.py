@@ -1,0 +1,264 @@
+"""Set rewards: a stage reward of one density lifted to a set by its worst member.
+
+A stochastic stage reward ``g(f, u)`` of one density ``f`` becomes, for a set of
+densities ``S``, the set ``{ g(f, u) : f ∈ S }``; the controller uses its infimum
+(the max–min principle, the paper's Sec. IV). Rewards here are *batched*: they
+score many predicted sets (a whole level of the planner's tree) in one numpy call.
+
+A reward splits as ``g(S, u) = r(S) + q(u)``: :meth:`SetReward.state_values` gives
+``r`` and :meth:`SetReward.input_values` gives ``q``. Distances to walls are not
+computed here (that is the solvers' job): a reward asks a *distance function*
+``distance(centers, shapes, wall) -> (B,)`` for the ellipsoids it needs.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from setnmpc.linearization import axis_points_batch, minkowski_trace_batch
+
+#: ``distance(centers (B, k), shapes (B, k, k), wall) -> distances (B,)``.
+DistanceFunction = Callable[[np.ndarray, np.ndarray, object], np.ndarray]
+
+
+class SetReward(ABC):
+    """Base class of batched set rewards ``g(S, u) = r(S) + q(u)``.
+
+    Subclasses implement :meth:`state_values`; :meth:`input_values` defaults to 0.
+    :attr:`state_sup` and :attr:`input_sup` are upper bounds of ``r`` and ``q`` over
+    all sets and inputs; the planner's branch and bound uses them to prune (``+inf``
+    disables pruning, which is always correct).
+    """
+
+    #: ``sup_S r(S)``: no set scores higher.
+    state_sup: float = np.inf
+    #: ``sup_u q(u)``: no input scores higher.
+    input_sup: float = np.inf
+
+    @abstractmethod
+    def state_values(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+                     distance: DistanceFunction) -> np.ndarray:
+        """``r(Sᵦ)`` for the sets ``(E(cᵦ, Xᵦ), Cᵦ)``; shape ``(B,)``."""
+
+    def input_values(self, inputs: np.ndarray) -> np.ndarray:
+        """``q(uᵦ)`` for inputs of shape ``(B, nu)``; zero unless a subclass says otherwise."""
+        return np.zeros(len(inputs))
+
+    def state_bounds(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+                     lower: DistanceFunction, upper: DistanceFunction
+                     ) -> tuple[np.ndarray, np.ndarray] | None:
+        """Cheap bounds ``r_lo ≤ r ≤ r_hi`` from distance bounds, or ``None`` if unknown."""
+        return None
+
+
+@dataclass(frozen=True)
+class WallFollowingReward(SetReward):
+    """The paper's wall-following reward (its eq. 18) with the worst member of the set.
+
+    ``g(S) = −( d̃(S, W)² + α·|φ̂ − φ_wall| )`` where ``d(S, W)`` is the distance
+    between the position projection of the measured ellipsoid and the wall ``W``
+    and ``d̃ = d`` when ``d ≥ s`` (the safety distance). Below ``s``:
+
+    * ``penalty="flat"`` (the paper): ``d̃ = C``. Once every candidate sequence
+      violates, all score the same and the planner cannot tell which one recovers:
+      in a 100-seed prototype of the paper's experiment the sets-of-densities
+      controller then crashed in 47 runs and the EKF one in 22.
+    * ``penalty="graded"`` (default): ``d̃ = C + (s − d)``, so deeper violations
+      score worse and the planner steers out. With a 20° heading cap the same
+      prototype crashed in none of 200 runs.
+
+    ``heading_cap`` (radians, optional) scores a centre heading with
+    ``|φ̂ − φ_wall| > φ_max`` like a violation, ``d̃ = C + (|φ̂ − φ_wall| − φ_max)``
+    (graded) or ``C`` (flat), so the planner does not turn towards the wall
+    further than it could recover from.
+
+    Which ellipsoid is measured:
+
+    * ``use="set"`` — the mean set ``E(c, X)``; its distance is the worst member's,
+      ``d(S, W) = min_{m ∈ E} d(m, W)``. As in the paper, the max–min principle is
+      applied to the member distance (the safety measure, a reward "larger is
+      safer"), and eq. 18 is then evaluated at that worst-case distance.
+    * ``use="mean"`` — the centre point only (what an EKF-based controller uses).
+    * ``kappa > 0`` adds a stochastic margin: the measured ellipsoid is enlarged by
+      the κ-σ ellipse of the covariance, ``E ⊕ E(0, κ² C_pos)`` (trace-optimal
+      outer sum; exact for ``use="mean"``, where it shrinks the point's distance by
+      ``κ √(nᵀ C n)`` on a half-plane). ``kappa = 0`` reproduces the paper.
+
+    Parameters
+    ----------
+    wall : object
+        The wall ``W`` handed to the distance function (a ``formulations`` wall).
+    safety_distance : float
+        ``s`` (the paper: 0.05 m).
+    alpha : float
+        Heading weight ``α``; about 2·10⁻³ with ``N = 3`` makes the robot settle
+        near the safety distance, so the constraint is active.
+    position_indices : tuple of int
+        State coordinates of the position (``Pos``).
+    heading_index : int or None
+        State coordinate of the heading ``φ`` (``None``: no heading term).
+    wall_heading : float
+        ``φ_wall``, the heading along the wall.
+    penalty : {"graded", "flat"}
+    penalty_value : float
+        ``C``; large against ``s``.
+    heading_cap : float or None
+        ``φ_max`` in radians.
+    use : {"set", "mean"}
+    kappa : float
+        Stochastic margin in standard deviations.
+    """
+
+    wall: object
+    safety_distance: float
+    alpha: float = 2e-3
+    position_indices: tuple[int, ...] = (0, 1)
+    heading_index: int | None = 2
+    wall_heading: float = 0.0
+    penalty: Literal["graded", "flat"] = "graded"
+    penalty_value: float = 1.0
+    heading_cap: float | None = None
+    use: Literal["set", "mean"] = "set"
+    kappa: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("safety_distance", "alpha", "penalty_value", "kappa", "wall_heading"):
+            val = getattr(self, name)
+            if not isinstance(val, (int, float, np.floating, np.integer)) or not np.isfinite(val):
+                raise ValueError(f"{name} must be a finite number, got {val!r}")
+        if self.safety_distance < 0 or self.alpha < 0 or self.kappa < 0:
+            raise ValueError("safety_distance, alpha and kappa must be >= 0")
+        if self.penalty_value <= self.safety_distance:
+            raise ValueError("penalty_value C must exceed safety_distance")
+        if self.penalty not in ("graded", "flat"):
+            raise ValueError(f"penalty must be 'graded' or 'flat', got {self.penalty!r}")
+        if self.use not in ("set", "mean"):
+            raise ValueError(f"use must be 'set' or 'mean', got {self.use!r}")
+        if self.heading_cap is not None and not self.heading_cap > 0:
+            raise ValueError(f"heading_cap must be > 0 radians or None, got {self.heading_cap!r}")
+        idx = tuple(int(i) for i in self.position_indices)
+        if not idx or len(set(idx)) != len(idx) or min(idx) < 0:
+            raise ValueError("position_indices must be distinct non-negative integers")
+        object.__setattr__(self, "position_indices", idx)
+
+    # -- the pieces ------------------------------------------------------------
+    @property
+    def state_sup(self) -> float:  # type: ignore[override]
+        """``−s²``: the best a set can score (at the safety distance, heading along the wall)."""
+        return -float(self.safety_distance) ** 2
+
+    @property
+    def input_sup(self) -> float:  # type: ignore[override]
+        """The reward has no input term."""
+        return 0.0
+
+    def required_dim(self) -> int:
+        """Smallest state dimension that has every coordinate this reward reads."""
+        idx = list(self.position_indices)
+        if self.heading_index is not None:
+            idx.append(self.heading_index)
+        return max(idx) + 1
+
+    def measured_ellipsoids(self, centers: np.ndarray, shapes: np.ndarray,
+                            covs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Centres ``(B, k)`` and shapes ``(B, k, k)`` of the position ellipsoids to measure."""
+        idx = np.asarray(self.position_indices)
+        block = (slice(None), idx[:, None], idx[None, :])
+        pos_c = centers[:, idx]
+        if self.use == "mean":
+            pos_x = np.zeros((len(centers), idx.size, idx.size))
+        else:
+            pos_x = shapes[block]
+        if self.kappa > 0:
+            pos_x = minkowski_trace_batch(pos_x, self.kappa**2 * covs[block])
+        return pos_c, pos_x
+
+    def _heading_excess(self, centers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if self.heading_index is None:
+            zero = np.zeros(len(centers))
+            return zero, zero
+        dev = np.abs(centers[:, self.heading_index] - self.wall_heading)
+        cap = np.inf if self.heading_cap is None else self.heading_cap
+        return dev, np.maximum(dev - cap, 0.0)
+
+    def from_distances(self, distances: np.ndarray, centers: np.ndarray) -> np.ndarray:
+        """``r = −(d̃² + α|φ̂ − φ_wall|)`` from distances ``d`` and set centres.
+
+        A NaN distance gives a NaN reward, which planners and
+        :meth:`PlanningProblem.evaluate` report as an error.
+        """
+        d = np.asarray(distances, dtype=float)
+        dev, excess = self._heading_excess(centers)
+        s, big = float(self.safety_distance), float(self.penalty_value)
+        violation = (d < s) | (excess > 0)
+        if self.penalty == "flat":
+            d_pen = np.full_like(d, big)
+        else:
+            d_pen = big + np.maximum(s - d, 0.0) + excess
+        d_eff = np.where(violation, d_pen, d)
+        return -(d_eff**2 + self.alpha * dev)
+
+    def state_values(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+                     distance: DistanceFunction) -> np.ndarray:
+        """``r(S)`` with the worst member's distance from ``distance``."""
+        pos_c, pos_x = self.measured_ellipsoids(centers, shapes, covs)
+        return self.from_distances(distance(pos_c, pos_x, self.wall), centers)
+
+    def state_bounds(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+                     lower: DistanceFunction, upper: DistanceFunction
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds of ``r`` from ``d_lo ≤ d ≤ d_hi`` (e.g. bounding ball and sampled boundary).
+
+        ``r`` as a function of ``d`` rises up to ``d = s`` and falls after it, so
+        over ``[d_lo, d_hi]`` its minimum is at an end and its maximum at an end or
+        at ``s``.
+        """
+        pos_c, pos_x = self.measured_ellipsoids(centers, shapes, covs)
+        d_lo = np.maximum(lower(pos_c, pos_x, self.wall), 0.0)
+        d_hi = np.maximum(upper(pos_c, pos_x, self.wall), d_lo)
+        r_lo_end = self.from_distances(d_lo, centers)
+        r_hi_end = self.from_distances(d_hi, centers)
+        s = float(self.safety_distance)
+        peak = self.from_distances(np.clip(np.full_like(d_lo, s), d_lo, d_hi), centers)
+        return np.minimum(r_lo_end, r_hi_end), np.maximum(np.maximum(r_lo_end, r_hi_end), peak)
+
+
+@dataclass(frozen=True)
+class WorstMemberReward(SetReward):
+    """Lift any reward of one density ``N(m, C)`` to a set by its worst member.
+
+    ``r(S) = min_{m ∈ M} member_reward(m, C)`` over the members whose means ``M``
+    are the axis points of the mean set (``points_per_axis`` per semi-axis, both
+    signs, and the centre). For a reward that is concave in the mean, or monotone
+    along the principal axes, the minimum is attained on these points; in general it
+    is an upper estimate of the infimum that tightens as ``points_per_axis`` grows.
+
+    Parameters
+    ----------
+    member_reward : callable
+        ``member_reward(means (K, n), cov (n, n)) -> (K,)``.
+    points_per_axis : int
+    state_sup : float
+        An upper bound of ``member_reward`` (``inf`` if unknown).
+    """
+
+    member_reward: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    points_per_axis: int = 3
+    state_sup: float = np.inf  # type: ignore[misc]
+
+    def state_values(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+                     distance: DistanceFunction) -> np.ndarray:
+        """``min`` of the member reward over the axis points of each mean set."""
+        pts = axis_points_batch(centers, shapes, self.points_per_axis).points
+        out = np.empty(len(centers))
+        for b in range(len(centers)):  # a user callable: one call per set, not per point
+            vals = np.asarray(self.member_reward(pts[b], covs[b]), dtype=float)
+            if vals.shape != (pts.shape[1],) or np.any(np.isnan(vals)):
+                raise ValueError("member_reward must return one finite value per mean")
+            out[b] = vals.min()
+        return out

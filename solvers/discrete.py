@@ -1,0 +1,289 @@
+"""The discrete max–min planner: batched tree search with branch and bound.
+
+Maximises the cumulative set reward (the paper's eq. 17 with the worst-member
+reward) over all input sequences in ``Uᴺ``:
+
+    max_{u ∈ Uᴺ}  Σ_{i=0}^{N−1} [ r(S_i) + q(u_i) ] + r_T(S_N).
+
+The tree is evaluated level by level: all children of a level are predicted in one
+call of :meth:`PlanningProblem.predict_step` (one mapped CasADi evaluation) and
+scored in one batched distance evaluation. Branch and bound drops a node when an
+upper bound of everything it could still collect,
+
+    acc + (N − d)·sup q + (N − d − 1)·sup r + sup r_T,
+
+does not beat the best complete sequence found so far (the incumbent: the shifted
+previous plan or a greedy dive). Cheap distance bounds (bounding ball below,
+sampled boundary above) bound each new node's reward before any exact distance is
+solved, so exact solves are spent only on nodes that survive them.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from formulations.planning import PlanningProblem
+from formulations.rewards import DistanceFunction
+from setnmpc import GaussianSet
+
+from .planner_distance import CountingDistance, distance_function, is_exact
+
+
+class PlanningError(RuntimeError):
+    """A prediction or reward failed inside the search tree.
+
+    Attributes
+    ----------
+    prefix : tuple
+        The input prefix (values of the inputs) whose prediction failed.
+    """
+
+    def __init__(self, message: str, prefix: tuple) -> None:
+        super().__init__(f"{message} (input prefix {prefix})")
+        self.prefix = prefix
+
+
+@dataclass
+class Plan:
+    """The result of a planner.
+
+    Attributes
+    ----------
+    inputs : ndarray
+        The best sequence, shape ``(N,)`` for scalar inputs, else ``(N, nu)``.
+    value : float
+        Its cumulative reward ``V``.
+    stats : dict
+        ``nodes_evaluated`` (predicted sets), ``nodes_pruned``, ``exact_solves``
+        (exact distance evaluations), ``seconds``, plus planner-specific entries.
+    indices : ndarray or None
+        Indices into the discrete input set (discrete planners).
+    predicted : list of GaussianSet
+        ``S_0, …, S_N`` along the plan.
+    status : str
+        ``"optimal"`` when the planner proved optimality over its search space.
+    """
+
+    inputs: np.ndarray
+    value: float
+    stats: dict = field(default_factory=dict)
+    indices: np.ndarray | None = None
+    predicted: list[GaussianSet] = field(default_factory=list)
+    status: str = "optimal"
+
+
+class _Level:
+    """Frontier of the tree: index paths and their sets, batched."""
+
+    def __init__(self, paths: np.ndarray, centers: np.ndarray, shapes: np.ndarray,
+                 covs: np.ndarray, acc: np.ndarray) -> None:
+        self.paths, self.centers, self.shapes, self.covs, self.acc = (
+            paths, centers, shapes, covs, acc)
+
+    def take(self, keep: np.ndarray) -> _Level:
+        return _Level(self.paths[keep], self.centers[keep], self.shapes[keep], self.covs[keep],
+                      self.acc[keep])
+
+
+class DiscreteMaxMinPlanner:
+    """Exact maximiser of the set reward over a discrete input set, batched per level.
+
+    Parameters
+    ----------
+    distance : str or callable
+        Distance method inside the rewards: ``"socp"`` (default, the batched
+        cvxpy/Clarabel SOCP, one solve per tree level), ``"auto"`` (the fastest exact
+        method for the wall), another exact method of :mod:`solvers.distance`, an
+        approximation (``"center"``, ``"ball"``, ``"sampled"``) to compare, or a
+        callable ``(centers, shapes, wall) -> distances``.
+    prune : bool
+        Branch and bound (the result equals exhaustive enumeration either way).
+    distance_bounds : bool
+        Use bounding-ball / sampled-boundary distance bounds to skip exact solves
+        (only with an exact ``distance``, whose value they bound).
+    warm_start : bool
+        Start the incumbent from the previous plan shifted by one step.
+    """
+
+    def __init__(self, distance: str | DistanceFunction = "socp", prune: bool = True,
+                 distance_bounds: bool = True, warm_start: bool = True) -> None:
+        self.distance = distance
+        self._distance = distance_function(distance)
+        self._bounds = distance_bounds and prune and is_exact(distance)
+        self._lower = distance_function("ball")
+        self._upper = distance_function("sampled")
+        self.prune = prune
+        self.warm_start = warm_start
+        self._previous: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the previous plan (no warm start for the next solve)."""
+        self._previous = None
+
+    # -- helpers -------------------------------------------------------------------
+    @staticmethod
+    def _remaining_sup(problem: PlanningProblem, depth: int) -> float:
+        """Upper bound of what a node at ``depth`` can still collect."""
+        n = problem.horizon
+        if depth >= n:
+            return 0.0
+        stage, term = problem.stage_reward, problem.terminal
+        total = term.state_sup + (n - depth) * stage.input_sup
+        if n - depth - 1 > 0:
+            total += (n - depth - 1) * stage.state_sup
+        return float(total)
+
+    def _expand(self, problem: PlanningProblem, level: _Level, depth: int,
+                dist: DistanceFunction, incumbent: float, stats: dict,
+                only: np.ndarray | None = None) -> _Level:
+        """Children at ``depth + 1`` of every node (or of inputs ``only``), scored."""
+        inputs = problem.inputs
+        choices = np.arange(len(inputs)) if only is None else np.asarray(only)
+        k = len(choices)
+        m = len(level.acc)
+        paths = np.concatenate([np.repeat(level.paths, k, axis=0),
+                                np.tile(choices, m)[:, None]], axis=1)
+        u = inputs[paths[:, -1]]
+        try:
+            c, x, cov = problem.predict_step(np.repeat(level.centers, k, axis=0),
+                                             np.repeat(level.shapes, k, axis=0),
+                                             np.repeat(level.covs, k, axis=0), u, depth + 1)
+        except ValueError as err:
+            bad = _batch_index(str(err))
+            prefix = tuple(inputs[paths[bad]].ravel().tolist()) if bad is not None else ()
+            raise PlanningError(f"prediction failed: {err}", prefix) from err
+        stats["nodes_evaluated"] += len(u)
+        acc = np.repeat(level.acc, k) + problem.stage_reward.input_values(u)
+        reward = problem.terminal if depth + 1 == problem.horizon else problem.stage_reward
+        remaining = self._remaining_sup(problem, depth + 1)
+        values = np.full(len(u), np.nan)
+        keep = np.ones(len(u), dtype=bool)
+        if self._bounds and np.isfinite(incumbent):
+            bounds = reward.state_bounds(c, x, cov, self._lower, self._upper)
+            if bounds is not None:
+                lo, hi = bounds
+                keep = acc + hi + remaining > incumbent
+                known = keep & (lo == hi)
+                values[known] = lo[known]
+                stats["bound_decided"] += int(np.count_nonzero(known))
+        need = keep & np.isnan(values)
+        if np.any(need):
+            values[need] = reward.state_values(c[need], x[need], cov[need], dist)
+        bad = keep & ~np.isfinite(values)
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            raise PlanningError("the reward returned a non-finite value",
+                                tuple(inputs[paths[i]].ravel().tolist()))
+        acc = acc + np.where(keep, values, 0.0)
+        if self.prune and np.isfinite(incumbent):
+            keep &= acc + remaining > incumbent
+        stats["nodes_pruned"] += int(np.count_nonzero(~keep))
+        return _Level(paths, c, x, cov, acc).take(keep)
+
+    def _root(self, problem: PlanningProblem, state_set: GaussianSet,
+              dist: DistanceFunction) -> _Level:
+        c = state_set.center[None]
+        x = state_set.mean_set.shape[None]
+        cov = state_set.cov[None]
+        r0 = problem.stage_reward.state_values(c, x, cov, dist)
+        if not np.all(np.isfinite(r0)):
+            raise PlanningError("the reward of the current set is not finite", ())
+        return _Level(np.zeros((1, 0), dtype=int), c, x, cov, r0)
+
+    def _follow(self, problem: PlanningProblem, root: _Level, seq: np.ndarray,
+                dist: DistanceFunction, stats: dict) -> float:
+        """Value of one complete index sequence."""
+        level = root
+        for depth, idx in enumerate(seq):
+            level = self._expand(problem, level, depth, dist, -np.inf, stats, only=[idx])
+        return float(level.acc[0])
+
+    def _greedy(self, problem: PlanningProblem, root: _Level, dist: DistanceFunction,
+                stats: dict) -> tuple[np.ndarray, float]:
+        """Best child at each depth: a cheap first incumbent."""
+        level = root
+        for depth in range(problem.horizon):
+            level = self._expand(problem, level, depth, dist, -np.inf, stats)
+            level = level.take(np.array([int(np.argmax(level.acc))]))
+        return level.paths[0], float(level.acc[0])
+
+    # -- the search -----------------------------------------------------------------
+    def solve(self, problem: PlanningProblem, state_set: GaussianSet,
+              warm_start: object | None = None) -> Plan:
+        """Best input sequence of ``problem`` from ``state_set``.
+
+        Parameters
+        ----------
+        problem : PlanningProblem
+            Needs a discrete input set.
+        state_set : GaussianSet
+            The current set ``S_0``.
+        warm_start : sequence of int, optional
+            Indices into ``problem.inputs`` of a sequence to start the incumbent
+            from; by default the previous plan shifted by one step.
+
+        Returns
+        -------
+        Plan
+        """
+        t0 = time.perf_counter()
+        if not isinstance(problem, PlanningProblem):
+            raise TypeError(f"problem must be a PlanningProblem, got {type(problem).__name__}")
+        if problem.inputs is None:
+            raise ValueError("DiscreteMaxMinPlanner needs a discrete input set (problem.inputs)")
+        if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
+            raise TypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}")
+        n, k = problem.horizon, len(problem.inputs)
+        stats = {"nodes_evaluated": 0, "nodes_pruned": 0, "bound_decided": 0,
+                 "exact_solves": 0, "tree_size": int(sum(k**d for d in range(1, n + 1)))}
+        dist = CountingDistance(self._distance)
+        root = self._root(problem, state_set, dist)
+
+        best_seq, best = None, -np.inf
+        if self.prune:
+            start = self._warm_sequence(warm_start, n, k)
+            if start is not None:
+                best_seq, best = start, self._follow(problem, root, start, dist, stats)
+            else:
+                best_seq, best = self._greedy(problem, root, dist, stats)
+        level = root
+        for depth in range(n):
+            level = self._expand(problem, level, depth, dist, best, stats)
+            if len(level.acc) == 0:
+                break
+        if len(level.acc) and level.paths.shape[1] == n:
+            i = int(np.argmax(level.acc))
+            if level.acc[i] > best:
+                best_seq, best = level.paths[i], float(level.acc[i])
+        stats["exact_solves"] = dist.count
+        indices = np.asarray(best_seq, dtype=int)
+        self._previous = indices
+        u = problem.inputs[indices]
+        stats["seconds"] = time.perf_counter() - t0
+        return Plan(inputs=u[:, 0] if problem.model.nu == 1 else u, value=best, stats=stats,
+                    indices=indices, predicted=problem.predict_sequence(state_set, u))
+
+    def _warm_sequence(self, warm_start: object | None, n: int, k: int) -> np.ndarray | None:
+        if warm_start is not None:
+            seq = np.asarray(warm_start)
+            if seq.shape != (n,) or not np.issubdtype(seq.dtype, np.integer) or \
+                    np.any(seq < 0) or np.any(seq >= k):
+                raise ValueError(f"warm_start must be {n} indices into the input set")
+            return seq
+        if self.warm_start and self._previous is not None and len(self._previous) == n and \
+                np.all(self._previous < k):
+            return np.concatenate([self._previous[1:], self._previous[-1:]])
+        return None
+
+
+def _batch_index(message: str) -> int | None:
+    """The batch index named in a prediction error message, if any."""
+    marker = "batch index "
+    if marker not in message:
+        return None
+    tail = message.split(marker, 1)[1]
+    digits = "".join(ch for ch in tail[:12] if ch.isdigit() or ch == " ").split()
+    return int(digits[0]) if digits else None

@@ -1,0 +1,64 @@
+"""Distance functions for planners: method names mapped to batched distance calls.
+
+A planner's reward asks ``distance(centers (B, k), shapes (B, k, k), wall) -> (B,)``;
+this module turns a method name of :mod:`solvers.distance` into such a function
+and counts how many distances it evaluated.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .distance import approximate_distance_batch, exact_distance_batch
+from .distance_backends import backend_names
+
+DistanceFunction = Callable[[np.ndarray, np.ndarray, object], np.ndarray]
+
+
+def exact_methods() -> list[str]:
+    """Names of the exact methods, ``"auto"`` first."""
+    return ["auto", *backend_names(exact=True)]
+
+
+def is_exact(method: object) -> bool:
+    """Whether ``method`` names an exact distance method."""
+    return isinstance(method, str) and method in exact_methods()
+
+
+def distance_function(method: str | DistanceFunction) -> DistanceFunction:
+    """``(centers, shapes, wall) -> distances`` for a method name or a callable.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method name.
+    """
+    if callable(method):
+        return method
+    if is_exact(method):
+        def exact(centers: np.ndarray, shapes: np.ndarray, wall: object) -> np.ndarray:
+            return exact_distance_batch(centers, shapes, wall, method=method).distances
+        return exact
+    if method in backend_names(exact=False):
+        def approx(centers: np.ndarray, shapes: np.ndarray, wall: object) -> np.ndarray:
+            return approximate_distance_batch(centers, shapes, wall, method=method).distances
+        return approx
+    names = exact_methods() + backend_names(exact=False)
+    raise ValueError(f"distance must be one of {names} or a callable, got {method!r}")
+
+
+class CountingDistance:
+    """Wraps a distance function and counts the distances it evaluated."""
+
+    def __init__(self, function: DistanceFunction) -> None:
+        self.function = function
+        self.count = 0
+
+    def __call__(self, centers: np.ndarray, shapes: np.ndarray, wall: object) -> np.ndarray:
+        """Evaluate and count ``len(centers)`` distances (skips empty batches)."""
+        if len(centers) == 0:
+            return np.zeros(0)
+        self.count += len(centers)
+        return self.function(centers, shapes, wall)

@@ -1,0 +1,152 @@
+"""The discrete max–min planner against brute-force enumeration of all sequences."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+import setnmpc as sn
+from formulations.planning import ScheduledMeasurement
+from solvers import DiscreteMaxMinPlanner
+from solvers.discrete import PlanningError
+from tests.planning_cases import halfplane_distance, random_start, robot_problem
+
+
+def brute_force(problem, state, distance):
+    best = -np.inf
+    values = {}
+    for seq in itertools.product(range(len(problem.inputs)), repeat=problem.horizon):
+        v = problem.evaluate(state, problem.inputs[list(seq)], distance=distance)
+        values[seq] = v
+        best = max(best, v)
+    return best, values
+
+
+CASES = [(3, "graded", "set", 0.0), (3, "flat", "set", 0.0), (2, "graded", "mean", 0.0),
+         (3, "graded", "mean", 3.0), (4, "graded", "set", 0.0)]
+
+
+@pytest.mark.parametrize(("horizon", "penalty", "use", "kappa"), CASES)
+@pytest.mark.parametrize("prune", [True, False])
+def test_planner_equals_enumeration(horizon, penalty, use, kappa, prune):
+    _, problem = robot_problem(horizon, penalty=penalty, use=use, kappa=kappa)
+    rng = np.random.default_rng(horizon * 10 + len(penalty))
+    starts = [random_start(rng, near_wall=True), random_start(rng, near_wall=False)]
+    for state in starts:
+        best, values = brute_force(problem, state, halfplane_distance)
+        plan = DiscreteMaxMinPlanner(distance=halfplane_distance, prune=prune).solve(problem,
+                                                                                      state)
+        assert plan.value == pytest.approx(best, rel=1e-12, abs=1e-15)
+        # The returned sequence is optimal, and its value is the reported value.
+        assert values[tuple(plan.indices)] == pytest.approx(best, rel=1e-12, abs=1e-15)
+        assert plan.stats["nodes_evaluated"] > 0
+        if not prune:
+            assert plan.stats["nodes_pruned"] == 0
+
+
+@pytest.mark.parametrize("method", ["auto", "center", "ball", "sampled"])
+def test_planner_with_library_distances_equals_enumeration(method):
+    from solvers.planner_distance import distance_function
+
+    _, problem = robot_problem(3)
+    rng = np.random.default_rng(7)
+    state = random_start(rng)
+    best, _ = brute_force(problem, state, distance_function(method))
+    plan = DiscreteMaxMinPlanner(distance=method).solve(problem, state)
+    assert plan.value == pytest.approx(best, rel=1e-12, abs=1e-15)
+
+
+def test_socp_planner_matches_enumeration_at_solver_accuracy():
+    _, problem = robot_problem(2)
+    state = random_start(np.random.default_rng(3))
+    best, _ = brute_force(problem, state, halfplane_distance)
+    plan = DiscreteMaxMinPlanner(distance="socp").solve(problem, state)
+    # The SOCP is solved by an interior-point method: agreement at its accuracy.
+    assert plan.value == pytest.approx(best, rel=1e-7, abs=1e-9)
+    assert plan.stats["exact_solves"] > 0
+
+
+def test_pruning_saves_work_and_bounds_skip_exact_solves():
+    _, problem = robot_problem(4)
+    state = random_start(np.random.default_rng(11))
+    full = DiscreteMaxMinPlanner(distance="auto", prune=False).solve(problem, state)
+    pruned = DiscreteMaxMinPlanner(distance="auto").solve(problem, state)
+    assert pruned.value == pytest.approx(full.value, rel=1e-12)
+    assert full.stats["nodes_evaluated"] == full.stats["tree_size"]
+    assert pruned.stats["exact_solves"] < full.stats["exact_solves"]
+
+
+def test_warm_start_from_the_shifted_plan():
+    _, problem = robot_problem(3)
+    state = random_start(np.random.default_rng(5))
+    planner = DiscreteMaxMinPlanner(distance=halfplane_distance)
+    first = planner.solve(problem, state)
+    second = planner.solve(problem, first.predicted[1])
+    cold = DiscreteMaxMinPlanner(distance=halfplane_distance).solve(problem, first.predicted[1])
+    assert second.value == pytest.approx(cold.value, rel=1e-12)
+    explicit = planner.solve(problem, state, warm_start=[0, 0, 0])
+    assert explicit.value == pytest.approx(first.value, rel=1e-12)
+    with pytest.raises(ValueError, match="warm_start"):
+        planner.solve(problem, state, warm_start=[9, 9, 9])
+
+
+def test_measurement_aware_prediction_matches_a_filter_update_for_any_value():
+    sc, problem = robot_problem(3)
+    meas = ScheduledMeasurement(2, "ranges", sc.measurement_noise_cov)
+    _, aware = robot_problem(3, measurements=[meas])
+    state = random_start(np.random.default_rng(2))
+    u = problem.inputs[[1, 3, 2]]
+    plain = problem.predict_sequence(state, u)
+    with_update = aware.predict_sequence(state, u)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        z = sc.model.measure(plain[2].center, "ranges") + rng.normal(0, 0.05, 3)
+        filtered = sn.update(plain[2], sc.model, z, "ranges", sc.measurement_noise_cov)
+        assert np.allclose(with_update[2].mean_set.shape, filtered.mean_set.shape,
+                           rtol=1e-10, atol=1e-16)
+        assert np.allclose(with_update[2].cov, filtered.cov, rtol=1e-10, atol=1e-16)
+    # The update shrinks the uncertainty the planner sees afterwards.
+    assert with_update[3].mean_set.trace < plain[3].mean_set.trace
+    assert np.trace(with_update[3].cov) < np.trace(plain[3].cov)
+
+
+def test_set_reward_uses_the_worst_members_distance():
+    # Independent check of the max–min lifting of the safety distance: the set's
+    # distance is the smallest distance of any member mean (sampled densely, plus the
+    # member closest to the wall), and the reward is the paper's eq. 18 of it.
+    _, set_problem = robot_problem(1, use="set")
+    reward = set_problem.stage_reward
+    rng = np.random.default_rng(4)
+    for near in (True, False):
+        state = random_start(rng, near_wall=near)
+        r_set = reward.state_values(state.center[None], state.mean_set.shape[None],
+                                    state.cov[None], halfplane_distance)[0]
+        means = np.vstack([state.mean_set.sample(20_000, rng),
+                           [state.mean_set.support_point([0.0, -1.0, 0.0])]])
+        worst = np.maximum(means[:, 1], 0.0).min()  # member distances to y <= 0
+        dev = abs(state.center[2])
+        d_eff = worst if worst >= 0.05 and dev <= np.deg2rad(20) else \
+            1.0 + max(0.05 - worst, 0.0) + max(dev - np.deg2rad(20), 0.0)
+        assert r_set == pytest.approx(-(d_eff**2 + 2e-3 * dev), rel=1e-9)
+
+
+def test_bad_input_is_reported():
+    sc, problem = robot_problem(2)
+    with pytest.raises(ValueError, match="horizon"):
+        robot_problem(0)
+    from formulations.planning import PlanningProblem
+
+    with pytest.raises(ValueError, match="inputs"):
+        PlanningProblem(model=sc.model, noise_cov=sc.noise_cov, bias_set=sc.bias_set, horizon=2,
+                        stage_reward=problem.stage_reward, inputs=np.zeros((0, 1)))
+    with pytest.raises(ValueError, match="lo <= hi"):
+        PlanningProblem(model=sc.model, noise_cov=sc.noise_cov, bias_set=sc.bias_set, horizon=2,
+                        stage_reward=problem.stage_reward, input_bounds=([1.0], [0.0]))
+    with pytest.raises(ValueError, match="distance"):
+        DiscreteMaxMinPlanner(distance="nearest")
+
+    def nan_distance(c, x, wall):
+        return np.full(len(c), np.nan)
+
+    with pytest.raises(PlanningError, match="not finite"):
+        DiscreteMaxMinPlanner(distance=nan_distance).solve(problem, sc.initial_set)
