@@ -1,5 +1,6 @@
 """Algorithms that solve formulations: distances, planners, closed-loop simulation."""
 
+from .continuous import ContinuousPlanner as ContinuousPlanner
 from .discrete import DiscreteMaxMinPlanner as DiscreteMaxMinPlanner
 from .discrete import Plan as Plan
 from .discrete import PlanningError as PlanningError

@@ -1,0 +1,309 @@
+r"""The continuous-input planner: the set reward maximised over a box by IPOPT.
+
+Maximises the cumulative set reward of :class:`formulations.PlanningProblem`,
+
+    max_{lo ≤ u_i ≤ hi}  Σ_{i=0}^{N−1} r(S_i) + r_T(S_N),
+
+for the wall-following reward, as a CasADi NLP (:mod:`solvers.continuous_nlp`):
+the predicted centres are symbolic in the inputs, the safety distance is a robust
+constraint, ``|·|`` is smoothed and the shapes and covariances of the predicted
+sets are frozen at the previous iterate (a zero-order scheme). After every IPOPT
+solve the prediction is re-linearized along the new inputs and the NLP re-solved
+until the inputs stop changing.
+
+The NLP is an approximation of the true reward (frozen shapes, smoothing, the
+constraint in place of the penalty branch), so every candidate — the warm start
+and each NLP solution — is scored with :meth:`PlanningProblem.evaluate`, and the
+best by that true value is returned.
+"""
+
+from __future__ import annotations
+
+import time
+from functools import partial
+
+import numpy as np
+
+from formulations.planning import PlanningProblem
+from formulations.rewards import DistanceFunction, WallFollowingReward
+from setnmpc import GaussianSet
+
+from .continuous_nlp import (
+    BuiltNLP,
+    NLPCache,
+    auxiliary_guess,
+    build_nlp,
+    stage_parameters,
+    wall_members,
+)
+from .discrete import DiscreteMaxMinPlanner, Plan
+from .planner_distance import CountingDistance, distance_function
+
+_IPOPT_QUIET = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
+
+
+def _positive(value: object, name: str, integer: bool = False, allow_zero: bool = False) -> None:
+    kinds = (int, np.integer) if integer else (int, float, np.integer, np.floating)
+    if not isinstance(value, kinds) or isinstance(value, bool) or not np.isfinite(value) or (
+            value < 0 if allow_zero else value <= 0):
+        what = "an integer" if integer else "a finite number"
+        raise ValueError(f"{name} must be {what} {'>=' if allow_zero else '>'} 0, got {value!r}")
+
+
+class ContinuousPlanner:
+    r"""Local maximiser of the wall-following set reward over a box of inputs (IPOPT).
+
+    Parameters
+    ----------
+    max_iterations : int
+        IPOPT's ``max_iter`` per solve.
+    tol : float
+        IPOPT's ``tol`` (on the objective scaled by ``1/(N s²)``).
+    relinearize : bool
+        Re-linearize the prediction at each new solution and re-solve (zero-order
+        scheme); ``False`` solves once at the warm start's linearization.
+    max_relinearizations : int
+        Most NLP solves per plan.
+    smoothing : float
+        ``ε`` of ``|x| ≈ √(x² + ε²)`` (radians for the heading term; also the
+        regularisation of ``√(aᵀPa)`` in the polygon constraint, in the wall's units).
+    ipopt_options : dict, optional
+        Extra ``nlpsol`` options (``"ipopt.*"`` keys; a key without a prefix is
+        taken as an IPOPT option).
+    input_tol : float
+        The re-linearization stops when ``max_i ‖u_i⁺ − u_i‖_∞ < input_tol``.
+    violation_weight : float
+        ``ρ``: reward lost per unit of slack in the safety (metres) and heading-cap
+        (radians) constraints. The constraints are soft so that a start from which
+        every sequence violates still gives a plan; ``ρ`` far above the reward's
+        sensitivity to the distance (``2d``) makes them exact whenever feasible.
+    margin : float
+        Added to the safety distance in the constraint, so that the solver's
+        tolerance and the frozen linearization do not land the plan just below
+        ``s``, where the true reward drops to the penalty.
+    distance : str or callable
+        Distance method of the true evaluation and of the discrete warm start
+        (see :class:`solvers.DiscreteMaxMinPlanner`); ``"auto"`` by default.
+
+    Notes
+    -----
+    The NLP and its constraints are described in :mod:`solvers.continuous_nlp`.
+    It is built once per problem structure (model, horizon, rewards, walls) and
+    cached on the planner. ``Plan.status`` is ``"locally_optimal"`` when the last
+    IPOPT solve succeeded and the re-linearization settled (a KKT point of the
+    NLP at its final linearization — not a global optimum), otherwise
+    ``"not_converged: <reason>"``; the returned inputs are then the best of the
+    candidates by true value, never IPOPT's last iterate labelled optimal.
+    """
+
+    def __init__(self, max_iterations: int = 200, tol: float = 1e-10, relinearize: bool = True,
+                 max_relinearizations: int = 5, smoothing: float = 1e-4,
+                 ipopt_options: dict | None = None, input_tol: float = 1e-6,
+                 violation_weight: float = 10.0, margin: float = 1e-6,
+                 distance: str | DistanceFunction = "auto") -> None:
+        _positive(max_iterations, "max_iterations", integer=True)
+        _positive(max_relinearizations, "max_relinearizations", integer=True)
+        for name, val in (("tol", tol), ("smoothing", smoothing), ("input_tol", input_tol),
+                          ("violation_weight", violation_weight)):
+            _positive(val, name)
+        _positive(margin, "margin", allow_zero=True)
+        if ipopt_options is not None and not isinstance(ipopt_options, dict):
+            raise TypeError(f"ipopt_options must be a dict, got {type(ipopt_options).__name__}")
+        self.max_iterations, self.tol = int(max_iterations), float(tol)
+        self.relinearize = bool(relinearize)
+        self.max_relinearizations = int(max_relinearizations)
+        self.smoothing, self.input_tol = float(smoothing), float(input_tol)
+        self.violation_weight, self.margin = float(violation_weight), float(margin)
+        self.distance = distance
+        self._distance = distance_function(distance)
+        self._options = {**_IPOPT_QUIET, "ipopt.max_iter": self.max_iterations,
+                         "ipopt.tol": self.tol}
+        for key, val in (ipopt_options or {}).items():
+            full = key if "." in key or key in ("print_time", "expand") else f"ipopt.{key}"
+            self._options[full] = val
+        self._cache = NLPCache()
+
+    # -- checks ------------------------------------------------------------------
+    @staticmethod
+    def _check(problem: object, state_set: object) -> PlanningProblem:
+        if not isinstance(problem, PlanningProblem):
+            raise TypeError(f"problem must be a PlanningProblem, got {type(problem).__name__}")
+        if problem.input_bounds is None:
+            raise ValueError("ContinuousPlanner needs a box of inputs: problem.input_bounds "
+                             "is None")
+        if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
+            raise TypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}")
+        for name, reward in (("stage_reward", problem.stage_reward),
+                             ("terminal_reward", problem.terminal)):
+            if not isinstance(reward, WallFollowingReward):
+                raise ValueError(f"ContinuousPlanner supports WallFollowingReward only; "
+                                 f"problem.{name} is {type(reward).__name__}")
+            wall_members(reward, f"problem.{name}")
+        if problem.stage_reward.input_sup != 0.0:
+            raise ValueError("ContinuousPlanner supports rewards without an input term")
+        return problem
+
+    @staticmethod
+    def _box_sequence(problem: PlanningProblem, seq: object, name: str) -> np.ndarray:
+        lo, hi = problem.input_bounds  # type: ignore[misc]
+        arr = np.asarray(seq, dtype=float)
+        n, nu = problem.horizon, problem.model.nu
+        if arr.ndim == 1 and nu == 1:
+            arr = arr.reshape(-1, 1)
+        if arr.shape != (n, nu) or not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} must be a finite input sequence of shape ({n}, {nu})"
+                             f"{' or (' + str(n) + ',)' if nu == 1 else ''}, got {np.shape(seq)}")
+        scale = 1e-9 * np.maximum(1.0, np.abs(hi - lo))
+        if np.any(arr < lo - scale) or np.any(arr > hi + scale):
+            raise ValueError(f"{name} must lie in problem.input_bounds")
+        return np.clip(arr, lo, hi)
+
+    # -- one linearization and one NLP solve -----------------------------------------
+    def _parameters(self, problem: PlanningProblem, built: BuiltNLP, state_set: GaussianSet,
+                    u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """NLP parameters at the linearization along ``u`` and the auxiliary start values."""
+        sets = problem.predict_sequence(state_set, u)
+        c = np.array([s.center for s in sets])
+        x = np.array([s.mean_set.shape for s in sets])
+        cov = np.array([s.cov for s in sets])
+        d_hat = problem.bias_set.center
+        nominal = problem.model.step_batch(c[:-1], u, None, d_hat)
+        parts = [c[0], d_hat, (c[1:] - nominal).ravel()]
+        guess = []
+        for i, stage in enumerate(built.stages):
+            pos_c, pos_x = stage.reward.measured_ellipsoids(c[i + 1:i + 2], x[i + 1:i + 2],
+                                                            cov[i + 1:i + 2])
+            if len(stage.members) > 1:
+                dists = np.array([self._distance(pos_c, pos_x, m)[0] for m in stage.members])
+            else:
+                dists = np.zeros(1)
+            parts.append(stage_parameters(stage, pos_c[0], pos_x[0], dists))
+            guess.extend(auxiliary_guess(stage, pos_c[0], pos_x[0]))
+        return np.concatenate(parts), np.concatenate([np.zeros(0), *guess])
+
+    @staticmethod
+    def _bounds(problem: PlanningProblem, built: BuiltNLP) -> tuple[np.ndarray, np.ndarray]:
+        lo, hi = problem.input_bounds  # type: ignore[misc]
+        n = problem.horizon
+        lbx = np.full(built.n_vars, -np.inf)
+        ubx = np.full(built.n_vars, np.inf)
+        lbx[:built.n_inputs] = np.tile(lo, n)
+        ubx[:built.n_inputs] = np.tile(hi, n)
+        lbx[built.n_inputs:built.n_inputs + 2 * n] = 0.0  # slacks ξ, η
+        for stage, vslices in zip(built.stages, built.var_slices, strict=True):
+            for member, sl in zip(stage.members, vslices, strict=True):
+                if sl.stop > sl.start:
+                    lbx[sl.stop - len(member.vertices):sl.stop] = 0.0  # λ ≥ 0
+        return lbx, ubx
+
+    def _solve_nlp(self, built: BuiltNLP, params: np.ndarray, x0: np.ndarray,
+                   lbx: np.ndarray, ubx: np.ndarray) -> tuple[np.ndarray, dict]:
+        try:
+            res = built.solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=built.lbg, ubg=built.ubg)
+        except RuntimeError as err:
+            return x0, {"success": False, "return_status": f"error: {err}", "iter_count": 0}
+        return np.asarray(res["x"]).ravel(), built.solver.stats()
+
+    # -- the plan ----------------------------------------------------------------
+    def solve(self, problem: PlanningProblem, state_set: GaussianSet,
+              warm_start: object | None = None) -> Plan:
+        """Best input sequence in the box of ``problem`` from ``state_set``.
+
+        Parameters
+        ----------
+        problem : PlanningProblem
+            Needs ``input_bounds`` and wall-following rewards.
+        state_set : GaussianSet
+            ``S_0``.
+        warm_start : array_like, shape (N,) or (N, nu), optional
+            Input values (inside the box) to start from. By default the discrete
+            planner's best sequence over ``problem.inputs`` (if given and inside
+            the box), else the box centre.
+
+        Returns
+        -------
+        Plan
+            ``stats`` holds ``nodes_evaluated``, ``nodes_pruned`` and
+            ``exact_solves`` (of the discrete warm start and the true evaluations),
+            ``seconds``, ``ipopt_iterations`` (total), ``relinearizations`` (NLP
+            solves), ``ipopt_status`` (the last solve's ``return_status``),
+            ``used_warm_start`` (the warm start scored higher than every NLP
+            solution), ``warm_start_value``, ``nlp_value`` (true value of the last
+            NLP solution) and ``nlp_cached``.
+
+        Raises
+        ------
+        TypeError, ValueError
+            On a bad problem, state set or warm start.
+        """
+        t0 = time.perf_counter()
+        prob = self._check(problem, state_set)
+        dist = CountingDistance(self._distance)
+        stats = {"nodes_evaluated": 0, "nodes_pruned": 0, "exact_solves": 0}
+        start = self._start(prob, state_set, warm_start, stats)
+        evaluate = partial(prob.evaluate, state_set, distance=dist)
+        build = partial(build_nlp, smoothing=self.smoothing,
+                        violation_weight=self.violation_weight, margin=self.margin,
+                        options=self._options)
+        built, cached = self._cache.get(prob, build)
+        lbx, ubx = self._bounds(prob, built)
+        lo, hi = prob.input_bounds  # type: ignore[misc]
+
+        best_u, best = start, evaluate(start)
+        warm_value, used_warm = best, True
+        u, x0 = start, None
+        iterations, solves, status, settled = 0, 0, "", False
+        value, step, last_change = -np.inf, 1.0, np.inf
+        for _ in range(self.max_relinearizations if self.relinearize else 1):
+            params, aux = self._parameters(prob, built, state_set, u)
+            guess = np.concatenate([u.ravel(), np.zeros(2 * prob.horizon), aux])
+            if x0 is not None:
+                guess[:built.n_inputs] = x0[:built.n_inputs]
+            x_opt, info = self._solve_nlp(built, params, guess, lbx, ubx)
+            solves += 1
+            iterations += int(info.get("iter_count", 0))
+            status = str(info.get("return_status", "unknown"))
+            if not info.get("success", False):
+                break
+            x0 = x_opt
+            u_new = np.clip(x_opt[:built.n_inputs].reshape(u.shape), lo, hi)
+            value = evaluate(u_new)
+            if value >= best:
+                best_u, best, used_warm = u_new, value, False
+            change = float(np.max(np.abs(u_new - u)))
+            if change < self.input_tol:
+                settled = True
+                break
+            # A fixed-point step that does not contract (e.g. a 2-cycle) is damped.
+            if change > 0.5 * last_change:
+                step = max(0.5 * step, 1.0 / 16.0)
+            last_change = change
+            u = u + step * (u_new - u)
+        success = bool(info.get("success", False))
+        if not success:
+            plan_status = f"not_converged: {status}"
+        elif self.relinearize and not settled:
+            plan_status = "not_converged: relinearization limit"
+        else:
+            plan_status = "locally_optimal"
+        stats["exact_solves"] += dist.count
+        stats.update(seconds=time.perf_counter() - t0, ipopt_iterations=iterations,
+                     relinearizations=solves, ipopt_status=status, ipopt_success=success,
+                     used_warm_start=used_warm, warm_start_value=warm_value,
+                     nlp_value=value, nlp_cached=cached)
+        out = best_u[:, 0] if prob.model.nu == 1 else best_u
+        return Plan(inputs=out, value=best, stats=stats, indices=None,
+                    predicted=prob.predict_sequence(state_set, best_u), status=plan_status)
+
+    def _start(self, problem: PlanningProblem, state_set: GaussianSet, warm_start: object,
+               stats: dict) -> np.ndarray:
+        """The warm-start sequence ``(N, nu)``: given, discrete plan, or box centre."""
+        if warm_start is not None:
+            return self._box_sequence(problem, warm_start, "warm_start")
+        lo, hi = problem.input_bounds  # type: ignore[misc]
+        if problem.inputs is not None and np.all((problem.inputs >= lo) & (problem.inputs <= hi)):
+            plan = DiscreteMaxMinPlanner(distance=self.distance).solve(problem, state_set)
+            for key in ("nodes_evaluated", "nodes_pruned", "exact_solves"):
+                stats[key] += int(plan.stats.get(key, 0))
+            return self._box_sequence(problem, plan.inputs, "the discrete plan")
+        return np.tile(0.5 * (lo + hi), (problem.horizon, 1))

@@ -1,0 +1,287 @@
+r"""The NLP of :class:`solvers.continuous.ContinuousPlanner`, built once and cached.
+
+Decision variables: the inputs ``u_0, …, u_{N−1}`` in a box, one slack ``ξ_i ≥ 0``
+for the safety constraint and one ``η_i ≥ 0`` for the heading cap of each predicted
+set ``S_i`` (``i = 1..N``), and per wall member the auxiliary variables of the
+separating-direction formulation.
+
+Centres are symbolic; shapes, covariances and fit offsets are parameters frozen at
+the last linearization (the zero-order scheme):
+
+    c_{i+1} = a(c_i, u_i, 0, d̂) + o_i,      o_i = c̄_{i+1} − a(c̄_i, ū_i, 0, d̂),
+
+with ``c̄, ū`` the linearization point, so the NLP's centres equal the true
+predicted centres there. With ``p_i = Pos c_i`` and ``P_i`` the (frozen) shape of
+the measured position ellipsoid (:meth:`WallFollowingReward.measured_ellipsoids`),
+each wall member ``W`` gives a distance ``d_i`` and a robust constraint
+``d_i + ξ_i ≥ s + margin``:
+
+* half-plane ``{nᵀy ≤ b}``: ``d_i = nᵀp_i − b − σ_i``, ``σ_i = √(nᵀP_i n)`` (exact);
+* line ``{nᵀy = b}``: the same with the side ``ς = sign(nᵀp̄_i − b)`` of the
+  linearization point, ``d_i = ς(nᵀp_i − b) − σ_i``;
+* segment or polygon with vertices ``v_j``: a direction ``a_i``, ``‖a_i‖² ≤ 1``, with
+  ``a_iᵀv_j − a_iᵀp_i − √(a_iᵀP_i a_i + ε²) + ξ_i ≥ s + margin`` for every ``j``
+  (the dual ``d = max_{‖a‖≤1} [min_{y∈W} aᵀy − aᵀp − √(aᵀPa)]``; ``ε`` makes the
+  root differentiable and the constraint at most ``ε`` more conservative). The
+  objective needs the distance itself, ``d² = min ‖p + L v − Σ_j λ_j v_j‖²`` over
+  ``‖v‖ ≤ 1`` and the simplex ``λ`` (``P = L Lᵀ``); since the objective maximises
+  ``−d²``, that inner minimum merges into the outer maximisation.
+
+The objective maximised is the paper's reward with the constraint in place of the
+penalty branch and ``|·|`` smoothed,
+
+    Σ_{i=1}^{N} −[ Σ_W ω_{iW} d_{iW}² + α √((φ̂_i − φ_wall)² + ε²) ] − ρ Σ_i (ξ_i + η_i),
+
+where ``ω_{iW} = 1`` for the wall member nearest at the linearization (a union of
+walls scores its nearest member, every member is constrained) and the heading cap
+is ``|φ̂_i − φ_wall| ≤ φ_max + η_i``. ``S_0`` does not depend on the inputs and is
+left out.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from formulations.geometry import HalfPlane, Line, Polygon, Segment, Wall
+from formulations.planning import PlanningProblem
+from formulations.rewards import WallFollowingReward
+
+#: How many built NLPs one planner keeps (least recently used are dropped).
+NLP_CACHE_SIZE = 8
+
+
+def wall_members(reward: WallFollowingReward, name: str) -> tuple[Wall, ...]:
+    """The convex members of the reward's wall; ``ValueError`` for an unsupported wall."""
+    wall = reward.wall
+    if not isinstance(wall, Wall):
+        raise ValueError(f"{name}.wall must be a formulations wall, got {type(wall).__name__}")
+    k = len(reward.position_indices)
+    for member in wall.members:
+        if not isinstance(member, (HalfPlane, Line, Segment, Polygon)):
+            raise ValueError(f"{name}.wall: ContinuousPlanner does not support "
+                             f"{type(member).__name__} walls")
+        if member.dim != k:
+            raise ValueError(f"{name}.wall has dimension {member.dim}, but the reward has "
+                             f"{k} position coordinates")
+    return wall.members
+
+
+def _member_key(member: Wall) -> tuple:
+    if isinstance(member, (HalfPlane, Line)):
+        return (type(member).__name__, tuple(member.normal.tolist()), member.offset)
+    return (type(member).__name__, member.vertices.tobytes(), member.vertices.shape)
+
+
+def reward_key(reward: WallFollowingReward) -> tuple:
+    """Everything of a reward the NLP's structure and constants depend on."""
+    return (reward.safety_distance, reward.alpha, reward.position_indices,
+            reward.heading_index, reward.wall_heading, reward.heading_cap,
+            tuple(_member_key(m) for m in reward.wall.members))
+
+
+@dataclass
+class StageLayout:
+    """Where a stage's wall data sits in the parameter vector."""
+
+    reward: WallFollowingReward
+    members: tuple[Wall, ...]
+    param_slices: list[slice]
+
+
+@dataclass
+class BuiltNLP:
+    """A compiled IPOPT solver and the layout of its variables and parameters."""
+
+    solver: ca.Function
+    dynamics: ca.Function
+    n_vars: int
+    n_inputs: int
+    stages: list[StageLayout]
+    var_slices: list[list[slice]]
+    n_params: int
+    lbg: np.ndarray
+    ubg: np.ndarray
+
+
+class _Vars:
+    """Allocates a flat decision (or parameter) vector piece by piece."""
+
+    def __init__(self, sym: type) -> None:
+        self.sym, self.parts, self.size = sym, [], 0
+
+    def add(self, name: str, n: int) -> tuple[object, slice]:
+        part = self.sym.sym(name, n)
+        self.parts.append(part)
+        sl = slice(self.size, self.size + n)
+        self.size += n
+        return part, sl
+
+    def vector(self) -> object:
+        return ca.vertcat(*self.parts)
+
+
+def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: float,
+              margin: float, options: dict) -> BuiltNLP:
+    """Build the NLP described in the module docstring for ``problem``."""
+    model = problem.model
+    n, nu, horizon = model.nx, model.nu, problem.horizon
+    dyn = model.dynamics_function
+    sym: type = ca.SX
+    if not model.is_sx:
+        try:
+            dyn = dyn.expand()
+        except RuntimeError:
+            sym = ca.MX
+    z, p = _Vars(sym), _Vars(sym)
+    u_all, _ = z.add("u", horizon * nu)
+    xi, _ = z.add("xi", horizon)
+    eta, _ = z.add("eta", horizon)
+    c0, _ = p.add("c0", n)
+    d_hat, _ = p.add("d_hat", model.nd)
+    offsets, _ = p.add("offsets", horizon * n)
+    eps2 = smoothing**2
+    lower_b: list[float] = []
+    upper_b: list[float] = []
+    g: list[object] = []
+
+    def constrain(expr: object, lo: float, hi: float) -> None:
+        g.append(expr)
+        lower_b.extend([lo] * expr.numel())
+        upper_b.extend([hi] * expr.numel())
+
+    reward_sum: object = 0
+    stages: list[StageLayout] = []
+    var_slices: list[list[slice]] = []
+    c = c0
+    for i in range(horizon):
+        u_i = u_all[i * nu:(i + 1) * nu]
+        c = dyn(c, u_i, ca.DM.zeros(model.nw), d_hat) + offsets[i * n:(i + 1) * n]
+        reward = problem.terminal if i == horizon - 1 else problem.stage_reward
+        members = reward.wall.members
+        pos = ca.vertcat(*[c[j] for j in reward.position_indices])
+        k = len(reward.position_indices)
+        s_min = float(reward.safety_distance) + margin
+        slices, vslices = [], []
+        for j, member in enumerate(members):
+            weight, _ = p.add(f"w_{i}_{j}", 1)
+            if isinstance(member, (HalfPlane, Line)):
+                data, sl = p.add(f"sig_{i}_{j}", 2)  # (σ, side)
+                side = 1.0 if isinstance(member, HalfPlane) else data[1]
+                dist = side * (ca.dot(ca.DM(member.normal), pos) - member.offset) - data[0]
+                constrain(dist + xi[i], s_min, ca.inf)
+                reward_sum -= weight * dist**2
+                vslices.append(slice(0, 0))
+            else:
+                verts = np.asarray(member.vertices, dtype=float)
+                data, sl = p.add(f"L_{i}_{j}", k * k)
+                chol = ca.reshape(data, k, k)
+                a, sa = z.add(f"a_{i}_{j}", k)
+                v, _ = z.add(f"v_{i}_{j}", k)
+                lam, sl_lam = z.add(f"lam_{i}_{j}", len(verts))
+                root = ca.sqrt(ca.sumsqr(ca.mtimes(chol.T, a)) + eps2)
+                gaps = ca.mtimes(ca.DM(verts), a) - ca.dot(a, pos) - root
+                constrain(gaps + xi[i], s_min, ca.inf)
+                constrain(ca.sumsqr(a), -ca.inf, 1.0)
+                constrain(ca.sumsqr(v), -ca.inf, 1.0)
+                constrain(ca.sum1(lam), 1.0, 1.0)
+                gap = pos + ca.mtimes(chol, v) - ca.mtimes(ca.DM(verts.T), lam)
+                reward_sum -= weight * ca.sumsqr(gap)
+                vslices.append(slice(sa.start, sl_lam.stop))
+            slices.append(slice(sl.start - 1, sl.stop))  # weight, then the data
+        if reward.heading_index is not None:
+            dev = c[reward.heading_index] - reward.wall_heading
+            reward_sum -= reward.alpha * ca.sqrt(dev**2 + eps2)
+            if reward.heading_cap is not None:
+                constrain(dev - eta[i], -ca.inf, float(reward.heading_cap))
+                constrain(dev + eta[i], -float(reward.heading_cap), ca.inf)
+        stages.append(StageLayout(reward, members, slices))
+        var_slices.append(vslices)
+    scale = max(max(float(r.safety_distance) ** 2 for r in
+                    (problem.stage_reward, problem.terminal)), 1e-8) * horizon
+    objective = -(reward_sum - violation_weight * (ca.sum1(xi) + ca.sum1(eta))) / scale
+    nlp = {"x": z.vector(), "p": p.vector(), "f": objective, "g": ca.vertcat(*g)}
+    solver = ca.nlpsol("solver", "ipopt", nlp, options)
+    return BuiltNLP(solver, dyn, z.size, horizon * nu, stages, var_slices, p.size,
+                    np.array(lower_b), np.array(upper_b))
+
+
+class NLPCache:
+    """Built NLPs keyed by problem structure and horizon (LRU, :data:`NLP_CACHE_SIZE`)."""
+
+    def __init__(self) -> None:
+        self._items: OrderedDict[tuple, tuple[object, BuiltNLP]] = OrderedDict()
+        self.hits = 0
+
+    @staticmethod
+    def key(problem: PlanningProblem) -> tuple:
+        """The structure the NLP depends on (the model is compared by identity)."""
+        return (id(problem.model.dynamics_function), problem.horizon, problem.model.nu,
+                reward_key(problem.stage_reward), reward_key(problem.terminal))
+
+    def get(self, problem: PlanningProblem, build: object) -> tuple[BuiltNLP, bool]:
+        """The cached NLP for ``problem`` (``build(problem)`` on a miss) and whether it hit."""
+        key = self.key(problem)
+        item = self._items.get(key)
+        if item is not None and item[0] is problem.model.dynamics_function:
+            self._items.move_to_end(key)
+            self.hits += 1
+            return item[1], True
+        built = build(problem)  # type: ignore[operator]
+        self._items[key] = (problem.model.dynamics_function, built)
+        if len(self._items) > NLP_CACHE_SIZE:
+            self._items.popitem(last=False)
+        return built, False
+
+
+def stage_parameters(stage: StageLayout, pos_c: np.ndarray, pos_x: np.ndarray,
+                     member_distances: np.ndarray) -> np.ndarray:
+    """Parameter values of one stage's wall members at the linearization point.
+
+    ``pos_c (k,)`` and ``pos_x (k, k)`` are the measured position ellipsoid;
+    ``member_distances`` the distance to each member (the nearest gets weight 1).
+    """
+    out = []
+    nearest = int(np.argmin(member_distances))
+    for j, member in enumerate(stage.members):
+        weight = 1.0 if j == nearest else 0.0
+        if isinstance(member, (HalfPlane, Line)):
+            sigma = float(np.sqrt(max(member.normal @ pos_x @ member.normal, 0.0)))
+            side = 1.0 if member.normal @ pos_c - member.offset >= 0 else -1.0
+            out.append([weight, sigma, side])
+        else:
+            val, vec = np.linalg.eigh(0.5 * (pos_x + pos_x.T))
+            chol = vec * np.sqrt(np.clip(val, 0.0, None))
+            out.append([weight, *chol.ravel(order="F")])
+    return np.concatenate([np.asarray(o, dtype=float) for o in out])
+
+
+def auxiliary_guess(stage: StageLayout, pos_c: np.ndarray, pos_x: np.ndarray) -> list[np.ndarray]:
+    """Starting values of each vertex member's ``(a, v, λ)``; empty for closed forms.
+
+    ``a`` points from the centre to its nearest wall point ``y``, ``v`` gives the
+    support point ``c + P a/√(aᵀPa)`` of the ellipsoid in that direction and ``λ``
+    writes ``y`` as a convex combination of the vertices (non-negative least squares).
+    """
+    from scipy.optimize import nnls
+
+    out = []
+    val, vec = np.linalg.eigh(0.5 * (pos_x + pos_x.T))
+    chol = vec * np.sqrt(np.clip(val, 0.0, None))
+    for member in stage.members:
+        if isinstance(member, (HalfPlane, Line)):
+            out.append(np.zeros(0))
+            continue
+        verts = np.asarray(member.vertices, dtype=float)
+        nearest = member.project(pos_c)
+        toward = nearest - pos_c
+        norm = float(np.linalg.norm(toward))
+        a = toward / norm if norm > 0 else np.eye(pos_c.size)[0]
+        la = chol.T @ a
+        v = la / np.linalg.norm(la) if np.linalg.norm(la) > 0 else np.zeros(pos_c.size)
+        lam, _ = nnls(np.vstack([verts.T, np.ones(len(verts))]), np.append(nearest, 1.0))
+        out.append(np.concatenate([a, v, lam / max(lam.sum(), 1e-300)]))
+    return out
