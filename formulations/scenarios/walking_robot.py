@@ -21,6 +21,10 @@ import numpy as np
 
 from setnmpc import Ellipsoid, GaussianSet, Model
 
+from ..geometry import HalfPlane
+from ..planning import PlanningProblem
+from ..rewards import WallFollowingReward
+
 _DEG = np.pi / 180.0
 
 
@@ -60,6 +64,21 @@ class WalkingRobotParameters:
     (0.1, the best of the values the prototype tried)."""
     symbolic: str = "SX"
     """Build the model from CasADi ``"SX"`` or ``"MX"`` symbols."""
+    safety_distance: float = 0.05
+    """``s``: the distance to keep from the wall ``y = 0`` (5 cm, the paper's)."""
+    horizon: int = 3
+    """``N`` of the planner."""
+    alpha: float = 2e-3
+    """Heading weight ``α`` of the reward; with ``N = 3`` the robot settles at about
+    the safety distance, so the constraint is active."""
+    penalty: str = "graded"
+    """``"graded"`` (default) or the paper's ``"flat"``; see
+    :class:`formulations.rewards.WallFollowingReward` for why graded is the default."""
+    penalty_value: float = 1.0
+    """``C`` of the penalty (metres; large against ``s``)."""
+    heading_cap_deg: float | None = 20.0
+    """Predicted headings beyond ±this many degrees score like a violation (``None``:
+    no cap, the paper's reward)."""
 
     def __post_init__(self) -> None:
         for name in ("step_size", "sigma_position", "sigma_heading", "initial_sigma_position",
@@ -81,6 +100,19 @@ class WalkingRobotParameters:
             raise ValueError(f"start must be (x, y, φ), got {self.start!r}")
         if self.symbolic not in ("SX", "MX"):
             raise ValueError(f"symbolic must be 'SX' or 'MX', got {self.symbolic!r}")
+        if not isinstance(self.horizon, int) or self.horizon < 1:
+            raise ValueError(f"horizon must be an integer >= 1, got {self.horizon!r}")
+        if self.penalty not in ("graded", "flat"):
+            raise ValueError(f"penalty must be 'graded' or 'flat', got {self.penalty!r}")
+        for name in ("safety_distance", "alpha"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        if not np.isfinite(self.penalty_value) or self.penalty_value <= self.safety_distance:
+            raise ValueError("penalty_value must be finite and larger than safety_distance")
+        if self.heading_cap_deg is not None and not 0 < self.heading_cap_deg < 180:
+            raise ValueError(f"heading_cap_deg must lie in (0, 180) or be None, "
+                             f"got {self.heading_cap_deg!r}")
 
 
 def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX") -> Model:
@@ -116,6 +148,51 @@ class Scenario:
     """Landmark positions, shape ``(L, 2)``."""
     measurement_noise_cov: np.ndarray = field(repr=False)
     """``R = σ_v² I`` of the stacked ranges."""
+
+    wall: HalfPlane = field(default_factory=lambda: HalfPlane([0.0, 1.0], 0.0), repr=False)
+    """The wall: the half-plane ``y ≤ 0``; the robot walks along it at ``y > 0``."""
+
+    @property
+    def safety_distance(self) -> float:
+        """``s``, the distance to keep from the wall."""
+        return self.parameters.safety_distance
+
+    def reward(self, use: str = "set", kappa: float = 0.0, penalty: str | None = None
+               ) -> WallFollowingReward:
+        """The wall-following reward of the paper's eq. 18 with this scenario's settings.
+
+        ``use="set"`` scores the mean set (the sets-of-densities controller),
+        ``use="mean"`` the centre (EKF style); ``kappa`` adds a κ-σ margin.
+        """
+        par = self.parameters
+        cap = None if par.heading_cap_deg is None else par.heading_cap_deg * _DEG
+        return WallFollowingReward(
+            wall=self.wall, safety_distance=par.safety_distance, alpha=par.alpha,
+            position_indices=(0, 1), heading_index=2, wall_heading=0.0,
+            penalty=par.penalty if penalty is None else penalty,  # type: ignore[arg-type]
+            penalty_value=par.penalty_value, heading_cap=cap, use=use,  # type: ignore[arg-type]
+            kappa=kappa)
+
+    def problem(self, horizon: int | None = None, use: str = "set", kappa: float = 0.0,
+                **options: object) -> PlanningProblem:
+        """The wall-following :class:`~formulations.planning.PlanningProblem`.
+
+        Parameters
+        ----------
+        horizon : int, optional
+            ``N`` (default: the parameters' ``horizon``).
+        use, kappa
+            Passed to :meth:`reward`.
+        **options
+            Further :class:`PlanningProblem` fields (``measurements``, ``inflate``, ...).
+        """
+        max_u = float(np.max(np.abs(self.inputs)))
+        return PlanningProblem(
+            model=self.model, noise_cov=self.noise_cov, bias_set=self.bias_set,
+            horizon=self.parameters.horizon if horizon is None else horizon,
+            stage_reward=self.reward(use=use, kappa=kappa), inputs=self.inputs,
+            input_bounds=(np.array([-max_u]), np.array([max_u])),
+            **options)  # type: ignore[arg-type]
 
     @property
     def step_size(self) -> float:

@@ -1,0 +1,60 @@
+"""Metrics of one closed-loop run: safety, estimation consistency, smoothness, speed."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from .closed_loop import ClosedLoopLog
+
+#: Metric names in the order campaigns write them.
+METRIC_NAMES = ("steps", "crash", "crash_step", "violation", "violation_steps",
+                "deep_violation", "deep_violation_steps", "min_distance", "mean_distance",
+                "input_variation", "heading_variation", "containment_rate",
+                "mean_plan_seconds")
+
+
+def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float | int | bool]:
+    """Metrics of one run.
+
+    * ``crash`` — the true position reached the wall (``d ≤ 0``); ``crash_step``
+      when (−1 if never).
+    * ``violation_steps`` — steps with the true distance below the safety distance
+      ``s``; ``violation`` if any.
+    * ``deep_violation_steps`` — steps with ``d < s − κσ`` (``κ = 3``), ``σ`` the
+      controller's own standard deviation along the wall normal: a violation its
+      own uncertainty model cannot explain. ``deep_violation`` if any.
+    * ``min_distance``, ``mean_distance`` of the true position over the run.
+    * ``input_variation = Σ|u_{k+1} − u_k|`` and ``heading_variation =
+      Σ|φ_{k+1} − φ_k|`` of the true heading (path smoothness).
+    * ``containment_rate`` — fraction of steps whose true position lies in the
+      estimated mean set ⊕ its 3σ ellipse.
+    * ``mean_plan_seconds`` — wall-clock time per plan.
+    """
+    d = np.asarray(log.true_distances[1:]) if len(log.true_distances) > 1 else \
+        np.asarray(log.true_distances)
+    sigma = np.asarray(log.normal_sigmas[1:]) if len(log.normal_sigmas) > 1 else \
+        np.asarray(log.normal_sigmas)
+    s = log.safety_distance
+    below = d < s
+    deep = d < s - deep_kappa * sigma
+    u = np.asarray(log.inputs)
+    heading = np.asarray(log.true_states)[:, 2]
+    crash_at = np.flatnonzero(d <= 0.0)
+    return {
+        "steps": len(u),
+        "crash": bool(log.crashed),
+        "crash_step": int(crash_at[0] + 1) if crash_at.size else -1,
+        "violation": bool(below.any()),
+        "violation_steps": int(below.sum()),
+        "deep_violation": bool(deep.any()),
+        "deep_violation_steps": int(deep.sum()),
+        "min_distance": float(d.min()),
+        "mean_distance": float(d.mean()),
+        "input_variation": float(np.abs(np.diff(u)).sum()) if u.size > 1 else 0.0,
+        "heading_variation": float(np.abs(np.diff(heading)).sum()),
+        "containment_rate": float(np.mean(log.contained)),
+        "mean_plan_seconds": float(np.mean(log.plan_seconds)) if log.plan_seconds else 0.0,
+    }

@@ -1,0 +1,58 @@
+"""Closed-loop simulation: paired disturbances, bias profile, logged metrics."""
+
+import numpy as np
+import pytest
+
+from formulations.scenarios import paper_scenario
+from solvers.closed_loop import CONTROLLERS, ClosedLoopSettings, Disturbances, simulate
+
+
+def test_bias_profile_is_piecewise_constant_within_the_bound():
+    sc = paper_scenario()
+    cfg = ClosedLoopSettings(steps=1000)
+    dist = Disturbances.draw(sc, cfg, seed=3)
+    bound = np.sqrt(sc.bias_set.shape[0, 0])
+    assert np.all(np.abs(dist.bias) <= bound)
+    jumps = np.flatnonzero(np.diff(dist.bias) != 0) + 1
+    lengths = np.diff(np.concatenate([[0], jumps]))
+    assert len(jumps) >= 1000 // 120 - 1
+    assert np.all((lengths >= 40) & (lengths <= 120))
+    # Same seed, same disturbances: the comparison between controllers is paired.
+    again = Disturbances.draw(sc, cfg, seed=3)
+    assert np.array_equal(dist.bias, again.bias)
+    assert np.array_equal(dist.process_noise, again.process_noise)
+    assert not np.array_equal(dist.bias, Disturbances.draw(sc, cfg, seed=4).bias)
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_short_run_logs_consistent_metrics(controller):
+    sc = paper_scenario()
+    log = simulate(sc, controller, seed=0, settings=ClosedLoopSettings(steps=30))
+    m = log.metrics()
+    states = np.array(log.true_states)
+    assert states.shape == (31, 3)
+    # Recount from the logged true states, independently of the metric code.
+    y = states[1:, 1]
+    assert m["violation_steps"] == int(np.sum(y < sc.safety_distance))
+    assert m["min_distance"] == pytest.approx(y.min())
+    assert m["steps"] == 30 and not m["crash"]
+    assert log.measured_steps == [7, 14, 21, 28]
+    assert 0.0 <= m["containment_rate"] <= 1.0
+
+
+def test_all_controllers_see_the_same_plant_noise():
+    sc = paper_scenario()
+    cfg = ClosedLoopSettings(steps=5)
+    logs = [simulate(sc, c, seed=11, settings=cfg) for c in CONTROLLERS]
+    starts = [log.true_states[0] for log in logs]
+    assert all(np.array_equal(starts[0], s) for s in starts)
+    assert all(log.true_bias == logs[0].true_bias for log in logs)
+
+
+def test_bad_settings_and_controller():
+    with pytest.raises(ValueError, match="steps"):
+        ClosedLoopSettings(steps=0)
+    with pytest.raises(ValueError, match="bias_jump"):
+        ClosedLoopSettings(bias_jump_min=50, bias_jump_max=10)
+    with pytest.raises(ValueError, match="controller"):
+        simulate(paper_scenario(), "lqr", seed=0, settings=ClosedLoopSettings(steps=2))
