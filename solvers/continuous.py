@@ -61,7 +61,9 @@ class ContinuousPlanner:
         IPOPT's ``tol`` (on the objective scaled by ``1/(N s²)``).
     relinearize : bool
         Re-linearize the prediction at each new solution and re-solve (zero-order
-        scheme); ``False`` solves once at the warm start's linearization.
+        scheme, ``u ← u + β (u* − u)`` with ``β`` halved, down to 1/16, whenever a
+        step fails to halve the change); ``False`` solves once at the warm start's
+        linearization.
     max_relinearizations : int
         Most NLP solves per plan.
     smoothing : float
@@ -139,8 +141,6 @@ class ContinuousPlanner:
                 raise ValueError(f"ContinuousPlanner supports WallFollowingReward only; "
                                  f"problem.{name} is {type(reward).__name__}")
             wall_members(reward, f"problem.{name}")
-        if problem.stage_reward.input_sup != 0.0:
-            raise ValueError("ContinuousPlanner supports rewards without an input term")
         return problem
 
     @staticmethod
@@ -229,7 +229,11 @@ class ContinuousPlanner:
             solves), ``ipopt_status`` (the last solve's ``return_status``),
             ``used_warm_start`` (the warm start scored higher than every NLP
             solution), ``warm_start_value``, ``nlp_value`` (true value of the last
-            NLP solution) and ``nlp_cached``.
+            NLP solution), ``nlp_cached``, and ``safety_violation`` /
+            ``heading_violation``: the largest ``s − d(S_i, W)`` and
+            ``|φ̂_i − φ_wall| − φ_max`` along the plan (0 when the constraints hold; the
+            soft constraints let a start from which every sequence violates still
+            get a plan, and ``status`` then still describes the NLP solve).
 
         Raises
         ------
@@ -286,14 +290,33 @@ class ContinuousPlanner:
             plan_status = "not_converged: relinearization limit"
         else:
             plan_status = "locally_optimal"
+        predicted = prob.predict_sequence(state_set, best_u)
+        safety, heading = self._violations(prob, predicted, dist)
         stats["exact_solves"] += dist.count
         stats.update(seconds=time.perf_counter() - t0, ipopt_iterations=iterations,
                      relinearizations=solves, ipopt_status=status, ipopt_success=success,
                      used_warm_start=used_warm, warm_start_value=warm_value,
-                     nlp_value=value, nlp_cached=cached)
+                     nlp_value=value, nlp_cached=cached, safety_violation=safety,
+                     heading_violation=heading)
         out = best_u[:, 0] if prob.model.nu == 1 else best_u
         return Plan(inputs=out, value=best, stats=stats, indices=None,
-                    predicted=prob.predict_sequence(state_set, best_u), status=plan_status)
+                    predicted=predicted, status=plan_status)
+
+    @staticmethod
+    def _violations(problem: PlanningProblem, predicted: list[GaussianSet],
+                    dist: DistanceFunction) -> tuple[float, float]:
+        """Largest ``s − d(S_i, W)`` and ``|φ̂_i − φ_wall| − φ_max`` over ``i ≥ 1`` (≥ 0)."""
+        safety = heading = 0.0
+        for i, s in enumerate(predicted[1:]):
+            reward = problem.terminal if i == problem.horizon - 1 else problem.stage_reward
+            pos_c, pos_x = reward.measured_ellipsoids(s.center[None], s.mean_set.shape[None],
+                                                      s.cov[None])
+            d = float(dist(pos_c, pos_x, reward.wall)[0])
+            safety = max(safety, float(reward.safety_distance) - d)
+            if reward.heading_index is not None and reward.heading_cap is not None:
+                dev = abs(s.center[reward.heading_index] - reward.wall_heading)
+                heading = max(heading, dev - float(reward.heading_cap))
+        return safety, heading
 
     def _start(self, problem: PlanningProblem, state_set: GaussianSet, warm_start: object,
                stats: dict) -> np.ndarray:
