@@ -82,3 +82,21 @@ def test_parameters_dataclass_documents_every_field():
     for name in names:
         after = text.split(f"    {name}:", 1)[1].split("\n", 2)[1]
         assert after.strip().startswith('"""'), name
+
+
+def test_ready_made_estimators_track_a_short_run():
+    sc = paper_scenario()
+    flt, ekf = sc.set_filter(gain="combined"), sc.bias_ekf()
+    assert ekf.mean.size == 4 and ekf.cov[3, 3] == pytest.approx(sc.parameters.bias_bound**2 / 3)
+    truth = sc.start_state
+    for k in range(21):
+        truth = sc.model.step(truth, 0.0, None, [0.5 * sc.parameters.bias_bound])
+        flt.predict(0.0)
+        ekf.predict(0.0)
+        if (k + 1) % sc.measurement_period == 0:
+            z = sc.model.measure(truth, "ranges")
+            flt.update(z, "ranges")
+            ekf.update(z, "ranges")
+    assert flt.state.mean_set.contains(truth)
+    assert np.linalg.norm(ekf.state_mean[:2] - truth[:2]) < 3 * np.sqrt(
+        np.linalg.eigvalsh(ekf.state_cov[:2, :2]).max())

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field, fields
 import casadi as ca
 import numpy as np
 
-from setnmpc import Ellipsoid, GaussianSet, Model
+from setnmpc import BiasAugmentedEKF, Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
 
 from ..geometry import HalfPlane
 from ..planning import PlanningProblem
@@ -213,6 +213,29 @@ class Scenario:
     def ekf_bias_sigma(self) -> float:
         """σ_b of the EKF baseline's bias random walk per step."""
         return self.parameters.ekf_bias_walk_factor * self.parameters.bias_bound
+
+    def set_filter(self, **options: object) -> SetOfDensitiesFilter:
+        """The set-of-densities filter started at :attr:`initial_set`.
+
+        ``options`` go to :class:`setnmpc.SetOfDensitiesFilter` (``gain``, ``lam``,
+        ``inflate``, ...).
+        """
+        return SetOfDensitiesFilter(self.model, self.initial_set, self.noise_cov, self.bias_set,
+                                    {"ranges": self.measurement_noise_cov}, **options)
+
+    def bias_ekf(self) -> BiasAugmentedEKF:
+        """The paper's baseline: an EKF on ``(x, y, φ, d)`` with a random-walk bias.
+
+        Prior: mean the centre of :attr:`initial_set`; state covariance ``C₀ + X₀/4``
+        (``X₀/4`` is the covariance of a uniform distribution on the initial disc of
+        means); bias ``N(0, d_max²/3)``, the variance of a uniform bias in its bound;
+        random walk σ_b = :attr:`ekf_bias_sigma` per step.
+        """
+        return BiasAugmentedEKF(
+            self.model, self.initial_set.center,
+            self.initial_set.cov + 0.25 * self.initial_set.mean_set.shape, self.noise_cov,
+            self.bias_set.center, self.bias_set.shape / 3.0, self.ekf_bias_sigma,
+            {"ranges": self.measurement_noise_cov})
 
 
 def paper_scenario(**overrides: object) -> Scenario:
