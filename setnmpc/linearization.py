@@ -55,7 +55,7 @@ def axis_points_batch(centers: np.ndarray, shapes: np.ndarray, m: int) -> AxisPo
     return AxisPoints(np.concatenate([centers[:, None, :], pts], axis=1), vec, semi, steps)
 
 
-def fit_affine(samples: AxisPoints, values: np.ndarray, jacobians: np.ndarray | None,
+def fit_affine(samples: AxisPoints, values: np.ndarray, jacobians: np.ndarray,
                jacobian_weight: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Least-squares affine fit ``f(z) ≈ b + J (z − ẑ)`` for each of ``B`` sets.
 
@@ -65,9 +65,9 @@ def fit_affine(samples: AxisPoints, values: np.ndarray, jacobians: np.ndarray | 
         The ``N`` sample points of each set.
     values : ndarray, shape (B, N, k)
         ``f`` at the sample points.
-    jacobians : ndarray, shape (B, N, k, nz), or None
-        Exact ``∂f/∂z`` at the sample points (``None`` only with weight 0 and then
-        only the centre's, ``(B, 1, k, nz)``, is needed — see Notes).
+    jacobians : ndarray, shape (B, N, k, nz)
+        Exact ``∂f/∂z`` at the sample points. With ``jacobian_weight = 0`` only the
+        centre's is used, so ``(B, 1, k, nz)`` suffices (see Notes).
     jacobian_weight : float
         ``ω ≥ 0``, the weight of the Jacobian rows.
 

@@ -116,9 +116,10 @@ def predict_batch(centers: object, shapes: object, covs: object, inputs: object,
     centers : array_like, shape (B, n)
         Centres ``c`` of the mean sets.
     shapes : array_like, shape (B, n, n)
-        Shapes ``X`` of the mean sets (PSD, may be singular).
+        Shapes ``X`` of the mean sets (PSD, may be singular; checked for shape and
+        NaN only, as the planner passes results of earlier calls).
     covs : array_like, shape (B, n, n)
-        Covariances ``C``.
+        Covariances ``C`` (checked like ``shapes``).
     inputs : array_like, shape (B, nu) or (nu,)
         The input of each set (one vector is used for all).
     model : Model
