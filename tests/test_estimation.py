@@ -22,8 +22,8 @@ def steering(rng: np.random.Generator, state: np.ndarray) -> float:
 
 def run_filter(seed: int, noisy: bool, steps: int = STEPS, **options):
     """Simulate the true plant with a constant bias in its bound; filter it with a set of
-    densities. Returns per-step flags (true state in the mean set, true position in the
-    mean set ⊕ 3σ) and whether every shape stayed symmetric PSD."""
+    densities. Returns flags (true state in the predicted and in the updated mean set;
+    true position in the mean set ⊕ 3σ) and whether every shape stayed symmetric PSD."""
     rng = np.random.default_rng(seed)
     bias = rng.uniform(-1.0, 1.0) * PAR.bias_bound
     truth = SC.initial_set.mean_set.sample(1, rng)[0]
@@ -36,7 +36,8 @@ def run_filter(seed: int, noisy: bool, steps: int = STEPS, **options):
         u = steering(rng, flt.state.center)
         w = rng.multivariate_normal(np.zeros(3), SC.noise_cov) if noisy else None
         truth = SC.model.step(truth, u, w, [bias])
-        flt.predict(u)
+        predicted = flt.predict(u)
+        in_set.append(bool(predicted.mean_set.contains(truth, tol=1e-9)))
         if (k + 1) % SC.measurement_period == 0:
             z = SC.model.measure(truth, "ranges")
             if noisy:
