@@ -27,7 +27,7 @@ import numpy as np
 
 from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
-from setnmpc import GaussianSet
+from setnmpc import Ellipsoid, GaussianSet
 
 from .planner_distance import CountingDistance, distance_function, is_exact
 
@@ -101,18 +101,21 @@ class DiscreteMaxMinPlanner:
         callable ``(centers, shapes, wall) -> distances``.
     prune : bool
         Branch and bound (the result equals exhaustive enumeration either way).
-    distance_bounds : bool
+    distance_bounds : bool or "auto"
         Use bounding-ball / sampled-boundary distance bounds to skip exact solves
-        (only with an exact ``distance``, whose value they bound).
+        (only with an exact ``distance``, whose value they bound). ``"auto"`` uses
+        them with the SOCP, where an exact solve costs far more than the bounds.
     warm_start : bool
         Start the incumbent from the previous plan shifted by one step.
     """
 
     def __init__(self, distance: str | DistanceFunction = "socp", prune: bool = True,
-                 distance_bounds: bool = True, warm_start: bool = True) -> None:
+                 distance_bounds: bool | str = "auto", warm_start: bool = True) -> None:
         self.distance = distance
         self._distance = distance_function(distance)
-        self._bounds = distance_bounds and prune and is_exact(distance)
+        if distance_bounds == "auto":
+            distance_bounds = distance == "socp"
+        self._bounds = bool(distance_bounds) and prune and is_exact(distance)
         self._lower = distance_function("ball")
         self._upper = distance_function("sampled")
         self.prune = prune
@@ -249,22 +252,24 @@ class DiscreteMaxMinPlanner:
                 best_seq, best = start, self._follow(problem, root, start, dist, stats)
             else:
                 best_seq, best = self._greedy(problem, root, dist, stats)
-        level = root
+        levels = [root]
         for depth in range(n):
-            level = self._expand(problem, level, depth, dist, best, stats)
-            if len(level.acc) == 0:
+            levels.append(self._expand(problem, levels[-1], depth, dist, best, stats))
+            if len(levels[-1].acc) == 0:
                 break
-        if len(level.acc) and level.paths.shape[1] == n:
-            i = int(np.argmax(level.acc))
-            if level.acc[i] > best:
-                best_seq, best = level.paths[i], float(level.acc[i])
+        leaves = levels[-1]
+        if len(leaves.acc) and leaves.paths.shape[1] == n:
+            i = int(np.argmax(leaves.acc))
+            if leaves.acc[i] > best:
+                best_seq, best = leaves.paths[i], float(leaves.acc[i])
         stats["exact_solves"] = dist.count
         indices = np.asarray(best_seq, dtype=int)
         self._previous = indices
         u = problem.inputs[indices]
+        predicted = _path_sets(levels, indices) or problem.predict_sequence(state_set, u)
         stats["seconds"] = time.perf_counter() - t0
         return Plan(inputs=u[:, 0] if problem.model.nu == 1 else u, value=best, stats=stats,
-                    indices=indices, predicted=problem.predict_sequence(state_set, u))
+                    indices=indices, predicted=predicted)
 
     def _warm_sequence(self, warm_start: object | None, n: int, k: int) -> np.ndarray | None:
         if warm_start is not None:
@@ -277,6 +282,20 @@ class DiscreteMaxMinPlanner:
                 np.all(self._previous < k):
             return np.concatenate([self._previous[1:], self._previous[-1:]])
         return None
+
+
+def _path_sets(levels: list[_Level], indices: np.ndarray) -> list[GaussianSet] | None:
+    """The sets along ``indices`` if the search kept that whole path, else ``None``."""
+    if len(levels) != len(indices) + 1:
+        return None
+    sets = []
+    for depth, level in enumerate(levels):
+        rows = np.flatnonzero(np.all(level.paths == indices[:depth], axis=1))
+        if rows.size == 0:
+            return None
+        i = int(rows[0])
+        sets.append(GaussianSet(Ellipsoid(level.centers[i], level.shapes[i]), level.covs[i]))
+    return sets
 
 
 def _batch_index(message: str) -> int | None:

@@ -68,12 +68,18 @@ def test_socp_planner_matches_enumeration_at_solver_accuracy():
 
 def test_pruning_saves_work_and_bounds_skip_exact_solves():
     _, problem = robot_problem(4)
-    state = random_start(np.random.default_rng(11))
+    # Close to the wall and heading into it: many branches violate, and their
+    # penalty lets branch and bound drop them before their subtrees are predicted.
+    state = sn.GaussianSet(sn.Ellipsoid([0.0, 0.07, np.deg2rad(-10)], np.diag([1e-4, 1e-4, 0])),
+                           np.diag([1e-4, 1e-4, 1e-4]))
     full = DiscreteMaxMinPlanner(distance="auto", prune=False).solve(problem, state)
     pruned = DiscreteMaxMinPlanner(distance="auto").solve(problem, state)
+    bounded = DiscreteMaxMinPlanner(distance="auto", distance_bounds=True).solve(problem, state)
     assert pruned.value == pytest.approx(full.value, rel=1e-12)
+    assert bounded.value == pytest.approx(full.value, rel=1e-12)
     assert full.stats["nodes_evaluated"] == full.stats["tree_size"]
-    assert pruned.stats["exact_solves"] < full.stats["exact_solves"]
+    assert pruned.stats["nodes_evaluated"] < full.stats["nodes_evaluated"]
+    assert bounded.stats["exact_solves"] < pruned.stats["exact_solves"]
 
 
 def test_warm_start_from_the_shifted_plan():
