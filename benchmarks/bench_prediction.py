@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 import setnmpc as sn
+import setnmpc.model as model_mod
 from formulations.scenarios import paper_scenario
 
 BATCH = 625
@@ -57,17 +58,22 @@ def main() -> None:
         }
         print(f"m={m}: predict_batch {1e6 * t_batch / BATCH:8.1f} µs/set, "
               f"loop of predict {1e6 * t_loop / BATCH:8.1f} µs/set, ratio {t_loop / t_batch:.1f}x")
-    # one mapped Function per batch size: cost of the first call at a new size (map
-    # creation included) against a cached call, to compare with padding to fixed sizes
-    points = np.tile(sc.start_state, (BATCH * 9 + 1, 1))
-    start = time.perf_counter()
-    sc.model.evaluate_batch(points, 0.0)
-    first = time.perf_counter() - start
-    cached = best_time(lambda: sc.model.evaluate_batch(points, 0.0))
-    results["map_per_size"] = {"points": len(points), "first_call_ms": 1e3 * first,
-                               "cached_call_ms": 1e3 * cached}
-    print(f"new batch size ({len(points)} points): first call {1e3 * first:.1f} ms, "
-          f"cached {1e3 * cached:.1f} ms")
+    # varying batch sizes (as a pruned tree search produces): padded sizes with a few
+    # cached maps against one new map per exact size
+    sizes = rng.integers(3000, 6000, size=20)
+    default_exact = model_mod.EXACT_SIZES
+    for label, exact in (("padded", default_exact), ("exact", 10**9)):
+        model_mod.EXACT_SIZES = exact
+        fresh = paper_scenario().model
+        start = time.perf_counter()
+        for size in sizes:
+            fresh.evaluate_batch(np.tile(sc.start_state, (int(size), 1)), 0.0)
+        elapsed = time.perf_counter() - start
+        results[f"varying_sizes_{label}"] = {"calls": len(sizes), "points": int(sizes.sum()),
+                                             "us_per_point": 1e6 * elapsed / sizes.sum()}
+        print(f"20 calls of 3000-6000 points, {label} sizes: "
+              f"{1e6 * elapsed / sizes.sum():.2f} µs/point")
+    model_mod.EXACT_SIZES = default_exact
     out = Path(__file__).parent / "results" / "prediction.json"
     out.parent.mkdir(exist_ok=True)
     out.write_text(json.dumps(results, indent=2) + "\n")

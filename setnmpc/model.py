@@ -12,6 +12,7 @@ From it the compiled functions for the values and the exact Jacobians
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 
@@ -22,6 +23,9 @@ from ._validation import as_float_array, check_finite
 
 #: How many mapped functions (one per batch size) each compiled function keeps.
 MAP_CACHE_SIZE = 32
+
+#: Batch sizes up to this get a map of their own; larger ones are padded.
+EXACT_SIZES = 64
 
 _SYMBOL_NAMES = ("x", "u", "w", "d")
 
@@ -76,38 +80,74 @@ def _function(fname: str, inputs: list, outputs: list, arg: str) -> ca.Function:
         raise
 
 
+def padded_size(size: int) -> int:
+    """The batch size a mapped call uses for ``size`` points (at most 25 % larger).
+
+    Exact up to :data:`EXACT_SIZES`; above, rounded up to a multiple of
+    ``2^(bit_length − 3)``, which leaves four sizes per power of two.
+    """
+    if size <= EXACT_SIZES:
+        return size
+    step = 1 << (size.bit_length() - 3)
+    return -(-size // step) * step
+
+
 class _Mapped:
     """A compiled function plus its mapped versions, cached per batch size (LRU).
 
-    One map per batch size was measured against padding to powers of two: creating a
-    serial map costs under half a call of the same size, while padding can double
-    every call, so exact sizes with a bounded cache win for the planner's repeated
-    level sizes.
+    A mapped call writes straight into numpy arrays through ``Function.buffer``
+    (about 4x faster at 5 000 points than ``call`` with its DM conversions). Points
+    are rows: CasADi's column-major ``(dim, M)`` argument is numpy's C-ordered
+    ``(M, dim)``, so no transpose is needed; outputs are dense (the functions are
+    built with ``densify``). A lock makes the shared buffers safe across threads.
+
+    Batch sizes above :data:`EXACT_SIZES` are padded (repeating the last point) up to
+    the next multiple of an eighth-to-a-quarter of their power of two, so at most 25 %
+    of the work is padding and a few maps per octave serve every size. Creating a
+    map for a new size costs about three cached calls of that size
+    (``benchmarks/bench_prediction.py``), so a planner whose level sizes vary from
+    step to step would otherwise pay that almost every call.
     """
 
-    __slots__ = ("function", "maps")
+    __slots__ = ("function", "lock", "maps")
 
     def __init__(self, function: ca.Function) -> None:
         self.function = function
-        self.maps: OrderedDict[int, ca.Function] = OrderedDict()
+        self.maps: OrderedDict[int, tuple] = OrderedDict()
+        self.lock = threading.Lock()
 
-    def __call__(self, columns: list[np.ndarray]) -> list[np.ndarray]:
-        size = columns[0].shape[1]
-        mapped = self.maps.get(size)
-        if mapped is None:
-            mapped = self.function.map(size, "serial")
-            self.maps[size] = mapped
+    def __call__(self, rows: list[np.ndarray]) -> list[np.ndarray]:
+        """Evaluate at ``M`` points; output ``i`` has shape ``(M, rows_i, cols_i)``."""
+        size = rows[0].shape[0]
+        padded = padded_size(size)
+        fun = self.function
+        outs = [np.empty((padded, fun.size2_out(i), fun.size1_out(i)))
+                for i in range(fun.n_out())]
+        if size == 0:
+            return [out.transpose(0, 2, 1) for out in outs]
+        if padded > size:
+            rows = [np.concatenate([r, np.broadcast_to(r[-1:], (padded - size, r.shape[1]))])
+                    for r in rows]
+        args = [np.ascontiguousarray(r, dtype=float) for r in rows]
+        with self.lock:
+            self._evaluate(padded, args, outs)
+        return [out[:size].transpose(0, 2, 1) for out in outs]
+
+    def _evaluate(self, size: int, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
+        entry = self.maps.get(size)
+        if entry is None:
+            entry = self.function.map(size, "serial").buffer()
+            self.maps[size] = entry
             if len(self.maps) > MAP_CACHE_SIZE:
                 self.maps.popitem(last=False)
         else:
             self.maps.move_to_end(size)
-        return [out.full() for out in mapped.call(columns)]
-
-
-def _unstack(block: np.ndarray, count: int) -> np.ndarray:
-    """(rows, count·cols) horizontally stacked matrices → (count, rows, cols)."""
-    rows = block.shape[0]
-    return block.reshape(rows, count, -1).transpose(1, 0, 2)
+        buffer, evaluate = entry
+        for i, arg in enumerate(args):
+            buffer.set_arg(i, memoryview(arg))
+        for i, out in enumerate(outs):
+            buffer.set_res(i, memoryview(out))
+        evaluate()
 
 
 class Model:
@@ -155,16 +195,17 @@ class Model:
             raise ValueError("x must have at least one element")
         a = _check_expression(dynamics, "dynamics", kind, syms[0].size1())
         jac = [ca.jacobian(a, syms[0]), ca.jacobian(a, syms[3]), ca.jacobian(a, syms[2])]
-        dyn = _function("dynamics", syms, [a], "dynamics")
-        dyn_jac = _function("dynamics_jacobians", syms, [a, *jac], "dynamics")
+        dense = [ca.densify(e) for e in (a, *jac)]
+        dyn = _function("dynamics", syms, dense[:1], "dynamics")
+        dyn_jac = _function("dynamics_jacobians", syms, dense, "dynamics")
         meas: dict[str, tuple[ca.Function, ca.Function]] = {}
         # CasADi function names must be identifiers; the user's names stay the keys
         for i, (key, expr) in enumerate(self._named_measurements(measurements).items()):
             label = f"measurements[{key!r}]"
             h = _check_expression(expr, label, kind, None)
-            meas[key] = (_function(f"h{i}", [syms[0]], [h], label),
-                         _function(f"h{i}_jacobian", [syms[0]], [h, ca.jacobian(h, syms[0])],
-                                   label))
+            outs = [ca.densify(h), ca.densify(ca.jacobian(h, syms[0]))]
+            meas[key] = (_function(f"h{i}", [syms[0]], outs[:1], label),
+                         _function(f"h{i}_jacobian", [syms[0]], outs, label))
         self._setup(name, dyn, dyn_jac, meas)
 
     @staticmethod
@@ -272,12 +313,12 @@ class Model:
             raise ValueError(f"{name} must have 1 or {count} rows, got {arr.shape[0]}")
         return arr
 
-    def _columns(self, x: object, u: object, w: object, d: object) -> tuple[list, int]:
+    def _points(self, x: object, u: object, w: object, d: object) -> list[np.ndarray]:
         xs = self._rows(x, "x", self.nx, None)
         count = xs.shape[0]
         rest = zip((u, w, d), _SYMBOL_NAMES[1:], self._dims[1:], strict=True)
         rows = [xs] + [self._rows(v, n, dim, count) for v, n, dim in rest]
-        return [np.broadcast_to(r, (count, r.shape[1])).T for r in rows], count
+        return [np.broadcast_to(r, (count, r.shape[1])) for r in rows]
 
     # --- evaluation -------------------------------------------------------------
     def step(self, x: object, u: object, w: object = None, d: object = None) -> np.ndarray:
@@ -296,8 +337,7 @@ class Model:
 
         Each of ``u, w, d`` may be one vector (used for every point) or ``M`` rows.
         """
-        cols, _ = self._columns(x, u, w, d)
-        return self._dyn(cols)[0].T
+        return self._dyn(self._points(x, u, w, d))[0][:, :, 0]
 
     def jacobians(self, x: object, u: object, w: object = None,
                   d: object = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -317,9 +357,8 @@ class Model:
         a_d : ndarray, shape (M, n, nd)
         a_w : ndarray, shape (M, n, nw)
         """
-        cols, count = self._columns(x, u, w, d)
-        values, a_x, a_d, a_w = self._dyn_jac(cols)
-        return (values.T, _unstack(a_x, count), _unstack(a_d, count), _unstack(a_w, count))
+        values, a_x, a_d, a_w = self._dyn_jac(self._points(x, u, w, d))
+        return values[:, :, 0], a_x, a_d, a_w
 
     def measure(self, x: object, name: str | None = None) -> np.ndarray:
         """``h_name(x)`` for one state, shape ``(k,)`` (``name`` optional with one sensor)."""
@@ -343,8 +382,8 @@ class Model:
             name = next(iter(self._meas))
         _, h_jac = self._meas[self._check_name(name)]
         xs = self._rows(x, "x", self.nx, None)
-        values, jac = h_jac([xs.T])
-        return values.T, _unstack(jac, xs.shape[0])
+        values, jac = h_jac([xs])
+        return values[:, :, 0], jac
 
 
 def _rebuild(name: str, dyn: str, dyn_jac: str,

@@ -71,7 +71,7 @@ def test_step_and_jacobians_match_numpy_and_finite_differences(x, u, w, d):
 def test_batched_calls_equal_single_calls_for_several_sizes():
     model = robot()
     rng = np.random.default_rng(1)
-    for size in (1, 7, 64, 7):  # a size seen again comes from the cache
+    for size in (1, 7, 64, 7, 65, 100):  # 7 again: from the cache; 65, 100: padded
         xs, us = rng.normal(size=(size, 3)), rng.normal(size=(size, 1))
         ds, ws = rng.normal(size=(size, 1)) * 0.01, rng.normal(size=(size, 3)) * 1e-3
         values, a_x, a_d, a_w = model.evaluate_batch(xs, us, ws, ds)
@@ -82,10 +82,24 @@ def test_batched_calls_equal_single_calls_for_several_sizes():
             single = model.jacobians(xs[i], us[i], ws[i], ds[i])
             for got, want in zip((a_x[i], a_d[i], a_w[i]), single, strict=True):
                 np.testing.assert_allclose(got, want, atol=1e-15)
+    values, a_x, _, _ = model.evaluate_batch(np.zeros((0, 3)), np.zeros((0, 1)))
+    assert values.shape == (0, 3) and a_x.shape == (0, 3, 3)
     # one input broadcast to all points, w and d default to zero
     xs = rng.normal(size=(5, 3))
     np.testing.assert_allclose(model.step_batch(xs, 0.1)[3],
                                robot_numpy(xs[3], 0.1, np.zeros(3), 0.0), atol=1e-14)
+
+
+@settings(derandomize=True, deadline=None, max_examples=50)
+@given(st.integers(0, 100_000))
+def test_padded_sizes_are_bounded_and_few(size):
+    from setnmpc.model import EXACT_SIZES, padded_size
+
+    padded = padded_size(size)
+    assert size <= padded <= max(size * 1.25, EXACT_SIZES)
+    low = 1 << max(size.bit_length() - 1, 0)  # the octave (low, 2 low] holding size
+    if low >= EXACT_SIZES:
+        assert len({padded_size(s) for s in range(low + 1, 2 * low + 1)}) <= 4
 
 
 def test_sx_and_mx_models_agree():
