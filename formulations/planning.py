@@ -214,7 +214,7 @@ def reference_distance(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> n
 
     Raises ``RuntimeError`` when Clarabel does not report an optimal solution.
     """
-    _, sqrts, _ = batch_sqrt(shapes)
+    _, _, sqrts = batch_sqrt(shapes)
     out = np.full(len(centers), np.inf)
     for member in wall.members:
         res = distance_socp(member, len(centers)).solve(centers, sqrts)

@@ -156,3 +156,15 @@ def test_bad_input_is_reported():
 
     with pytest.raises(PlanningError, match="not finite"):
         DiscreteMaxMinPlanner(distance=nan_distance).solve(problem, sc.initial_set)
+
+
+def test_evaluate_defaults_to_the_exact_socp():
+    # The default distance of PlanningProblem.evaluate is the cvxpy/Clarabel SOCP;
+    # check it against the independent closed form on a half-plane wall.
+    _, problem = robot_problem(3)
+    rng = np.random.default_rng(9)
+    for _ in range(3):
+        state = random_start(rng)
+        seq = problem.inputs[rng.integers(0, 5, 3)]
+        assert problem.evaluate(state, seq) == pytest.approx(
+            problem.evaluate(state, seq, distance=halfplane_distance), rel=1e-7, abs=1e-10)
