@@ -29,8 +29,11 @@ from setnmpc.ellipsoid import RANK_RTOL
 
 from .geometry import Wall
 
-#: Batch sizes the batched SOCP is compiled for; larger batches are chunked.
-BATCH_SIZES = (1, 8, 64, 256, 1024)
+#: Batch sizes the batched SOCP is compiled for; larger batches are chunked into
+#: blocks of the largest. cvxpy's first compile grows faster than linearly with the
+#: size (measured: 0.05 s at 256, 3 s at 1024 for a 2-D segment) while the solve
+#: time per distance does not improve beyond ~256.
+BATCH_SIZES = (1, 8, 64, 256)
 
 #: Clarabel settings: tighter than the defaults so the reference is good to ~1e-9.
 #: Iterative refinement is off: on these tiny well-scaled blocks it changed no

@@ -111,7 +111,9 @@ def _validate(centers: object, shapes: object, wall: object) -> Ellipsoids:
         if np.any(bad):
             raise ValueError("shapes must be positive semi-definite "
                              f"(item {int(np.argmax(bad))} has eigenvalue {low[bad][0]:.3g})")
-    return Ellipsoids(c, x, semi, axes, root)
+    # Rebuild X = L Lᵀ after the rank cut, so every method sees the same set as
+    # setnmpc.Ellipsoid (semi-axes below the cut are exactly zero).
+    return Ellipsoids(c, np.einsum("bij,bkj->bik", root, root), semi, axes, root)
 
 
 def _reproducer(batch: Ellipsoids, i: int, wall: Wall, method: str) -> str:

@@ -131,8 +131,8 @@ class ClosedFormBackend(DistanceBackend):
 
     def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
         if isinstance(wall, HalfPlane):
-            return self._ok(*fx.halfplane_closed_form(batch.centers, batch.shapes, wall))
-        return self._ok(*fx.line_closed_form(batch.centers, batch.shapes, wall))
+            return self._ok(*fx.halfplane_closed_form(batch.centers, batch.sqrt, wall))
+        return self._ok(*fx.line_closed_form(batch.centers, batch.sqrt, wall))
 
 
 @register_backend
@@ -144,7 +144,7 @@ class EdgesBackend(DistanceBackend):
     dims = (2,)
 
     def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
-        return self._ok(*fx.edges_2d(batch.centers, batch.shapes, batch.semi_axes, batch.axes,
+        return self._ok(*fx.edges_2d(batch.centers, batch.sqrt, batch.semi_axes, batch.axes,
                                      wall))  # type: ignore[arg-type]
 
 
@@ -157,7 +157,7 @@ class DualBackend(DistanceBackend):
     dims = (2,)
 
     def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
-        return self._ok(*fx.dual_2d(batch.centers, batch.shapes, batch.semi_axes, batch.axes,
+        return self._ok(*fx.dual_2d(batch.centers, batch.sqrt, batch.semi_axes, batch.axes,
                                     wall))  # type: ignore[arg-type]
 
 
@@ -188,8 +188,30 @@ class SOCPBackend(DistanceBackend):
             m = stop - start
             d[start:stop], x[start:stop] = res.distances[:m], res.ellipsoid_points[:m]
             y[start:stop], status[start:stop] = res.wall_points[:m], res.status
+            if self.status_map.get(res.status) == INACCURATE:
+                # The batch status is all-or-nothing; certify items one by one.
+                sl = slice(start, stop)
+                ok = certified(batch.centers[sl], batch.sqrt[sl], x[sl], y[sl], wall)
+                status[sl] = np.where(ok, "optimal", res.status)
             start = stop
         return RawResult(d, x, y, status)
+
+
+def certified(centers: np.ndarray, sqrt: np.ndarray, x: np.ndarray, y: np.ndarray,
+              wall: Wall, rtol: float = 1e-9) -> np.ndarray:
+    r"""Per-item optimality certificate from weak duality.
+
+    For any unit ``a``, ``φ(a) = min_{y∈W} aᵀy − aᵀc − √(aᵀXa) ≤ d(E, W) ≤ ‖x − y‖``
+    for a feasible pair ``(x, y)``. With ``a = (y − x)/‖y − x‖`` the gap
+    ``‖x − y‖ − max(φ(a), 0)`` certifies the item when it is at most
+    ``rtol (1 + ‖x − y‖)``.
+    """
+    gap_vec = y - x
+    dist = np.linalg.norm(gap_vec, axis=1)
+    a = gap_vec / np.where(dist > 0, dist, 1.0)[:, None]
+    lower = (np.atleast_1d(wall.min_dot(a)) - np.einsum("bi,bi->b", a, centers)
+             - np.linalg.norm(np.einsum("bji,bj->bi", sqrt, a), axis=1))
+    return dist - np.maximum(lower, 0.0) <= rtol * (1.0 + dist)
 
 
 def _padded(centers: np.ndarray, sqrt: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:

@@ -37,11 +37,16 @@ SECULAR_MAX_ITER = 60
 Points = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
-def _line_parts(centers: np.ndarray, shapes: np.ndarray, normal: np.ndarray,
+def _line_parts(centers: np.ndarray, sqrt: np.ndarray, normal: np.ndarray,
                 offset: float | np.ndarray) -> Points:
-    """Closed form for ``{nᵀy = b}``; ``normal`` (k,) or (B, M, k) broadcast by the caller."""
-    xn = np.einsum("...ij,...j->...i", shapes, normal)
-    sigma = np.sqrt(np.clip(np.einsum("...i,...i->...", normal, xn), 0.0, None))
+    """Closed form for ``{nᵀy = b}``; ``normal`` (k,) or (B, M, k) broadcast by the caller.
+
+    ``σ = ‖Lᵀn‖`` rather than ``√(nᵀXn)``: the square root of a rounded ``nᵀXn`` near
+    zero would turn 1e-16 into 1e-8 along singular directions.
+    """
+    ltn = np.einsum("...ji,...j->...i", sqrt, normal)
+    xn = np.einsum("...ij,...j->...i", sqrt, ltn)
+    sigma = np.linalg.norm(ltn, axis=-1)
     gap = np.einsum("...i,...i->...", centers, normal) - offset
     apart = np.abs(gap) > sigma
     safe = np.where(sigma > 0, sigma, 1.0)
@@ -54,20 +59,24 @@ def _line_parts(centers: np.ndarray, shapes: np.ndarray, normal: np.ndarray,
     return np.maximum(np.abs(gap) - sigma, 0.0), x, y
 
 
-def halfplane_closed_form(centers: np.ndarray, shapes: np.ndarray, wall: HalfPlane) -> Points:
-    r"""``d = max(0, nᵀc − b − √(nᵀXn))``; ``x = c − Xn/√(nᵀXn)``, ``y = x − (nᵀx − b)₊ n``."""
+def halfplane_closed_form(centers: np.ndarray, sqrt: np.ndarray, wall: HalfPlane) -> Points:
+    r"""``d = max(0, nᵀc − b − √(nᵀXn))``; ``x = c − Xn/√(nᵀXn)``, ``y = x − (nᵀx − b)₊ n``.
+
+    ``sqrt`` holds ``L`` with ``L Lᵀ = X``; ``√(nᵀXn)`` is evaluated as ``‖Lᵀn‖``.
+    """
     n, b = wall.normal, wall.offset
-    xn = shapes @ n
-    sigma = np.sqrt(np.clip(xn @ n, 0.0, None))
+    ltn = np.einsum("bji,j->bi", sqrt, n)
+    xn = np.einsum("bij,bj->bi", sqrt, ltn)
+    sigma = np.linalg.norm(ltn, axis=1)
     x = centers - np.where(sigma > 0, 1.0 / np.where(sigma > 0, sigma, 1.0), 0.0)[:, None] * xn
     excess = x @ n - b
     y = x - np.maximum(excess, 0.0)[:, None] * n
     return np.maximum(centers @ n - b - sigma, 0.0), x, y
 
 
-def line_closed_form(centers: np.ndarray, shapes: np.ndarray, wall: Line) -> Points:
-    r"""``d = max(0, |nᵀc − b| − √(nᵀXn))``; a witness on the line when they meet."""
-    return _line_parts(centers, shapes, wall.normal, wall.offset)
+def line_closed_form(centers: np.ndarray, sqrt: np.ndarray, wall: Line) -> Points:
+    r"""``d = max(0, |nᵀc − b| − ‖Lᵀn‖)``; a witness on the line when they meet."""
+    return _line_parts(centers, sqrt, wall.normal, wall.offset)
 
 
 def project_onto_ellipsoids(points: np.ndarray, centers: np.ndarray, semi_axes: np.ndarray,
@@ -84,7 +93,9 @@ def project_onto_ellipsoids(points: np.ndarray, centers: np.ndarray, semi_axes: 
     Returns
     -------
     nearest : ndarray, shape (B, M, k)
-    distances : ndarray, shape (B, M)
+    offsets : ndarray, shape (B, M, k)
+        ``p − x``, computed from the secular solution (accurate in direction and
+        length even when ``p`` is very close to ``E``); the distance is its norm.
 
     Notes
     -----
@@ -120,7 +131,12 @@ def project_onto_ellipsoids(points: np.ndarray, centers: np.ndarray, semi_axes: 
     # Round-off can leave ‖w‖ a hair above 1; keep the point inside E.
     w = w / np.maximum(np.linalg.norm(w, axis=-1, keepdims=True), 1.0)
     nearest = centers[:, None, :] + np.einsum("bkj,bmj->bmk", axes, s * w)
-    return nearest, np.linalg.norm(points - nearest, axis=-1)
+    # p − x = V (μ r / (s² + μ)) without the cancellation of subtracting two close
+    # points, so the direction stays accurate when p is within 1e-8 of E.
+    resid = np.where(pos, np.divide(mu[..., None] * r, denom, out=np.zeros_like(r),
+                                    where=denom > 0), r)
+    offsets = np.einsum("bkj,bmj->bmk", axes, resid)
+    return nearest, offsets
 
 
 def _edge_data(wall: Segment | Polygon) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -136,19 +152,20 @@ def _edge_data(wall: Segment | Polygon) -> tuple[np.ndarray, np.ndarray, np.ndar
     return verts, pairs, normals / np.where(norm > 0, norm, 1.0)
 
 
-def edges_2d(centers: np.ndarray, shapes: np.ndarray, semi_axes: np.ndarray, axes: np.ndarray,
+def edges_2d(centers: np.ndarray, sqrt: np.ndarray, semi_axes: np.ndarray, axes: np.ndarray,
              wall: Segment | Polygon) -> Points:
     """Exact distance to a 2-D segment or convex polygon (see the module notes)."""
     n_b = len(centers)
     verts, pairs, normals = _edge_data(wall)
-    vx, vd = project_onto_ellipsoids(np.broadcast_to(verts, (n_b, *verts.shape)), centers,
-                                     semi_axes, axes)
+    vx, voff = project_onto_ellipsoids(np.broadcast_to(verts, (n_b, *verts.shape)), centers,
+                                       semi_axes, axes)
+    vd = np.linalg.norm(voff, axis=-1)
     best_d, best_x = vd.min(axis=1), vx[np.arange(n_b), vd.argmin(axis=1)]
     best_y = verts[vd.argmin(axis=1)]
     if len(pairs):
         start, end = verts[pairs[:, 0]], verts[pairs[:, 1]]
         offsets = np.einsum("ij,ij->i", normals, start)
-        ld, lx, ly = _line_parts(centers[:, None, :], shapes[:, None, :, :],
+        ld, lx, ly = _line_parts(centers[:, None, :], sqrt[:, None, :, :],
                                  normals[None, :, :], offsets[None, :])
         dvec = end - start
         lam = np.einsum("bmk,mk->bm", ly - start, dvec) / np.einsum("mk,mk->m", dvec, dvec)
@@ -168,39 +185,30 @@ def edges_2d(centers: np.ndarray, shapes: np.ndarray, semi_axes: np.ndarray, axe
     return best_d, best_x, best_y
 
 
-def dual_2d(centers: np.ndarray, shapes: np.ndarray, semi_axes: np.ndarray, axes: np.ndarray,
+def dual_2d(centers: np.ndarray, sqrt: np.ndarray, semi_axes: np.ndarray, axes: np.ndarray,
             wall: Segment | Polygon) -> Points:
     r"""Separating-direction dual ``max(0, max_a [min_W aᵀy − aᵀc − √(aᵀXa)])``.
 
-    The points are the support point ``x = c + Xa*/√(a*ᵀXa*)`` and its projection
-    onto ``W``; when the dual value is 0 (touching/overlap) the witness comes from
-    :func:`edges_2d`.
+    The value is the dual's; the closest pair comes from :func:`edges_2d` (a
+    support point of ``E`` along ``a*`` is not unique when ``E`` is degenerate).
     """
     n_b = len(centers)
     verts, _, normals = _edge_data(wall)
-    vx, vd = project_onto_ellipsoids(np.broadcast_to(verts, (n_b, *verts.shape)), centers,
-                                     semi_axes, axes)
-    to_vertex = verts[None] - vx
-    to_vertex /= np.where(vd > 0, vd, 1.0)[..., None]
+    _, voff = project_onto_ellipsoids(np.broadcast_to(verts, (n_b, *verts.shape)), centers,
+                                      semi_axes, axes)
+    vd = np.linalg.norm(voff, axis=-1)
+    to_vertex = voff / np.where(vd > 0, vd, 1.0)[..., None]
     edge_dirs = -normals if isinstance(wall, Polygon) else np.vstack([normals, -normals])
     cands = np.concatenate([to_vertex, np.broadcast_to(edge_dirs, (n_b, *edge_dirs.shape))],
                            axis=1)  # (B, C, 2)
     valid = np.concatenate([vd > 0, np.ones((n_b, len(edge_dirs)), dtype=bool)], axis=1)
     min_wall = np.min(np.einsum("bck,vk->bcv", cands, verts), axis=2)
-    quad = np.einsum("bci,bij,bcj->bc", cands, shapes, cands)
-    value = min_wall - np.einsum("bck,bk->bc", cands, centers) - np.sqrt(np.clip(quad, 0, None))
+    ltc = np.einsum("bji,bcj->bci", sqrt, cands)  # Lᵀa; √(aᵀXa) = ‖Lᵀa‖
+    root = np.linalg.norm(ltc, axis=2)
+    value = min_wall - np.einsum("bck,bk->bc", cands, centers) - root
     value = np.where(valid, value, -np.inf)
-    best = value.argmax(axis=1)
-    rows = np.arange(n_b)
-    dist = np.maximum(value[rows, best], 0.0)
-    a = cands[rows, best]
-    xa = np.einsum("bij,bj->bi", shapes, a)
-    root = np.sqrt(np.clip(quad[rows, best], 0, None))
-    x = centers + np.where(root > 0, 1.0 / np.where(root > 0, root, 1.0), 0.0)[:, None] * xa
-    y = wall.project(x)
-    touching = dist <= 0.0
-    if np.any(touching):
-        _, ex, ey = edges_2d(centers[touching], shapes[touching], semi_axes[touching],
-                             axes[touching], wall)
-        x[touching], y[touching] = ex, ey
+    dist = np.maximum(value.max(axis=1), 0.0)
+    # The support point of E along a* is not unique when E is degenerate, so the
+    # closest pair comes from the primal; the dual value certifies it.
+    _, x, y = edges_2d(centers, sqrt, semi_axes, axes, wall)
     return dist, x, y

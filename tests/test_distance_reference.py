@@ -144,7 +144,7 @@ def test_bad_input_is_rejected_with_named_argument():
 
 def _fake_solve(status):
     def solve(self, centers, sqrts, **settings):
-        n, k = centers.shape
+        n = len(centers)
         return SOCPResult(np.ones(n), centers.copy(), centers.copy(), status, 0.0)
     return solve
 

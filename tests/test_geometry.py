@@ -66,7 +66,7 @@ def test_polygon_projection_matches_brute_force():
     samples = _square_samples()
     rng = np.random.default_rng(3)
     for p in rng.uniform(-2, 3, size=(30, 2)):
-        ref, dref = _brute_project(poly, p, samples)
+        _, dref = _brute_project(poly, p, samples)
         assert np.linalg.norm(poly.project(p) - p) == pytest.approx(dref, abs=3e-3)
 
 
