@@ -1,10 +1,62 @@
-"""The ``setnmpc`` command line."""
+"""The ``setnmpc`` command line.
+
+* ``setnmpc run`` — the three controllers on one seed of a scenario: a comparison
+  table and the closed-loop figures;
+* ``setnmpc compare`` — a Monte Carlo campaign over seeds (``runs.csv``,
+  ``summary.json``, a table), on a local process pool or a Dask cluster;
+* ``setnmpc demo`` — predict a set of densities and save a figure.
+
+The application shell: the one module that imports the layers above ``setnmpc``.
+Bad arguments and invalid scenario files end with a message on stderr and exit
+code 2.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from solvers.presets import CampaignScenario
+
+EXIT_USAGE = 2
+"""Exit code for bad arguments or an invalid scenario file."""
+EXIT_FAILED = 1
+"""Exit code when a simulation failed."""
+EXIT_INTERRUPTED = 130
+"""Exit code after Ctrl-C."""
+
+
+class UsageError(Exception):
+    """A user mistake reported without a traceback (exit code 2)."""
+
+
+def _count(least: int) -> Callable[[str], int]:
+    """An argparse type: an integer ``>= least``."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < least:
+            raise argparse.ArgumentTypeError(f"must be >= {least}, got {value}")
+        return value
+    return parse
+
+
+def _scenario(args: argparse.Namespace) -> CampaignScenario:
+    """The ``--scenario`` (preset or file) with ``--steps`` applied."""
+    from solvers.presets import load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    return scenario if args.steps is None else scenario.with_steps(args.steps)
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
@@ -14,24 +66,109 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from solvers.closed_loop import CONTROLLERS, simulate
+    from solvers.closed_loop_plots import plot_closed_loop
+    from solvers.tables import runs_table
+
+    campaign_scenario = _scenario(args)
+    scenario = campaign_scenario.build()
+    logs = {}
+    for name in CONTROLLERS:
+        print(f"simulating {name} on {campaign_scenario.name}, seed {args.seed}, "
+              f"{campaign_scenario.settings.steps} steps ...", file=sys.stderr, flush=True)
+        logs[name] = simulate(scenario, name, args.seed, campaign_scenario.settings)
+    print(f"scenario {campaign_scenario.name}, seed {args.seed}\n")
+    print(runs_table({name: log.metrics() for name, log in logs.items()}))
+    for path in plot_closed_loop(logs, scenario, args.out):
+        print(f"wrote {path}")
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from solvers.campaign import run_campaign
+
+    scenario = _scenario(args)
+    out = Path(args.out or f"out/compare-{scenario.name}")
+    t0 = time.perf_counter()
+    try:
+        result = run_campaign(scenario, args.runs, args.seed, out, workers=args.workers,
+                              scheduler=args.scheduler)
+    except (ValueError, ImportError, OSError) as exc:
+        raise UsageError(str(exc)) from None
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: finished runs are kept in {out / 'runs.csv'}; run the same "
+              "command again to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except RuntimeError as exc:
+        print(f"setnmpc compare: {exc}\nfinished runs are kept in {out / 'runs.csv'}",
+              file=sys.stderr)
+        return EXIT_FAILED
+    print(f"scenario {scenario.name}: {args.runs} runs from seed {args.seed}, "
+          f"{scenario.settings.steps} steps\n")
+    print(result.table())
+    print()
+    if result.resumed:
+        print(f"resumed {result.resumed} finished simulations from {out / 'runs.csv'}")
+    if result.simulated:
+        print(f"{result.simulated} simulations in {result.seconds:.1f} s "
+              f"({result.seconds / result.simulated:.2f} s each, wall clock)")
+    print(f"wrote {out / 'runs.csv'}, {out / 'summary.json'} "
+          f"({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``setnmpc``."""
     parser = argparse.ArgumentParser(
         prog="setnmpc", description="NMPC with sets of densities")
     sub = parser.add_subparsers(dest="command", required=True)
+
     demo = sub.add_parser("demo", help="predict a set of densities and save a figure")
     demo.add_argument("--out", default="out/demo.png", help="figure path")
     demo.set_defaults(func=_cmd_demo)
-    run = sub.add_parser("run", help="the main job (currently the prediction demo)")
-    run.add_argument("--out", default="out/demo.png", help="figure path")
-    run.set_defaults(func=_cmd_demo)
+
+    scenario_help = "a preset (paper, harsh) or a TOML scenario file (default: paper)"
+    steps_help = "control steps per run (default: the scenario's, 300 for the presets)"
+
+    run = sub.add_parser("run", help="the three controllers on one seed: a table and figures")
+    run.add_argument("--scenario", default="paper", help=scenario_help)
+    run.add_argument("--seed", type=_count(0), default=0, help="the run's seed (default 0)")
+    run.add_argument("--steps", type=_count(1), help=steps_help)
+    run.add_argument("--out", default="out", help="folder for the figures (default out/)")
+    run.set_defaults(func=_cmd_run)
+
+    compare = sub.add_parser(
+        "compare", help="a Monte Carlo campaign over seeds: runs.csv, summary.json, a table",
+        description="Run i uses seed S + i. Rows stream to DIR/runs.csv as runs finish; "
+                    "rerunning the same command resumes an interrupted campaign.")
+    compare.add_argument("--runs", type=_count(1), required=True, help="number of runs N")
+    compare.add_argument("--seed", type=_count(0), default=0, help="first seed S (default 0)")
+    compare.add_argument("--out", help="campaign folder DIR (default out/compare-SCENARIO)")
+    compare.add_argument("--scenario", default="paper", help=scenario_help)
+    compare.add_argument("--steps", type=_count(1), help=steps_help)
+    where = compare.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_count(1),
+                       help="processes of the local pool (default: the number of CPUs)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="a Dask scheduler address, e.g. tcp://host:8786 "
+                            "(needs setnmpc[dask])")
+    compare.set_defaults(func=_cmd_compare)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``setnmpc`` console script."""
-    args = build_parser().parse_args(argv)
-    return int(args.func(args))
+    """Entry point of the ``setnmpc`` console script; returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse has printed usage and the error
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+    try:
+        return int(args.func(args))
+    except UsageError as exc:
+        print(f"setnmpc {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
 
 
 if __name__ == "__main__":

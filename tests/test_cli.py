@@ -1,5 +1,10 @@
 """The command line runs end to end."""
 
+import csv
+import json
+
+import pytest
+
 from setnmpc.cli import main
 
 
@@ -8,3 +13,67 @@ def test_demo_writes_a_figure(tmp_path, capsys):
     assert main(["demo", "--out", str(out)]) == 0
     assert out.stat().st_size > 10_000
     assert "step 6" in capsys.readouterr().out
+
+
+def test_run_prints_a_table_and_writes_figures(tmp_path, capsys):
+    out = tmp_path / "figures"
+    assert main(["run", "--steps", "10", "--seed", "3", "--out", str(out)]) == 0
+    stdout = capsys.readouterr().out
+    table = [line for line in stdout.splitlines() if line.startswith("| ")]
+    assert [line.split("|")[1].strip() for line in table[2:]] == [
+        "sets-of-densities", "ekf", "ekf-margin"]
+    assert "min distance" in table[0] and "ms per plan" in table[0]
+    figures = sorted(out.glob("*.png"))
+    assert figures and all(f.stat().st_size > 10_000 for f in figures)
+    assert all(str(f) in stdout for f in figures)
+
+
+def test_compare_writes_runs_and_summary(tmp_path, capsys):
+    out = tmp_path / "campaign"
+    assert main(["compare", "--runs", "2", "--seed", "4", "--steps", "10", "--workers", "2",
+                 "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) == {"scenario", "runs", "seed", "controllers"}
+    assert (summary["scenario"], summary["runs"], summary["seed"]) == ("paper", 2, 4)
+    assert list(summary["controllers"]) == ["sets-of-densities", "ekf", "ekf-margin"]
+    with (out / "runs.csv").open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert sorted((r["seed"], r["controller"]) for r in rows) == sorted(
+        (s, c) for s in ("4", "5") for c in summary["controllers"])
+    captured = capsys.readouterr()
+    assert "| sets-of-densities |" in captured.out
+    assert "6/6" in captured.err  # the progress line
+    # The same command again resumes: nothing left to simulate.
+    assert main(["compare", "--runs", "2", "--seed", "4", "--steps", "10",
+                 "--out", str(out)]) == 0
+    assert "resumed 6 finished simulations" in capsys.readouterr().out
+    assert json.loads((out / "summary.json").read_text()) == summary
+
+
+@pytest.mark.parametrize("argv", [
+    ["compare", "--runs", "0"],
+    ["compare", "--seed", "1"],
+    ["compare", "--runs", "2", "--workers", "2", "--scheduler", "tcp://localhost:8786"],
+    ["compare", "--runs", "2", "--workers", "two"],
+    ["run", "--seed", "-1"],
+    ["run", "--steps", "0"],
+    ["run", "--scenario", "hardest"],
+    ["fly"],
+])
+def test_bad_arguments_exit_2_without_traceback(tmp_path, monkeypatch, capsys, argv):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "error" in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("command", [["run"], ["compare", "--runs", "2"]])
+def test_invalid_scenario_file_names_the_key_and_writes_nothing(tmp_path, capsys, command):
+    path = tmp_path / "bad.toml"
+    path.write_text("[scenario]\nhorizon = 3\nsafety_distanse = 0.04\n")
+    out = tmp_path / "out"
+    assert main([*command, "--scenario", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "safety_distanse" in err and "unknown key" in err and "Traceback" not in err
+    assert not out.exists()

@@ -1,0 +1,416 @@
+"""Monte Carlo campaigns: many closed-loop runs over seeds, on any executor, resumable.
+
+Run ``i`` of a campaign with seed ``S`` uses seed ``S + i``; every controller of a
+run sees the same disturbances (see :func:`solvers.closed_loop.simulate`). One
+task is one (seed, controller) simulation, submitted to a
+:class:`concurrent.futures.Executor`: a local process pool by default, or a Dask
+``distributed`` cluster given its scheduler address. Results stream to
+``DIR/runs.csv`` row by row as tasks finish, so an interrupted campaign keeps what
+it finished; running it again in the same directory runs only the missing
+(seed, controller) pairs. ``DIR/summary.json`` is computed from the rows of
+``runs.csv`` alone, so a pool, a cluster and a resumed campaign report the same
+numbers.
+
+Files in ``DIR``:
+
+* ``campaign.json`` — the full scenario (parameters and settings); a later campaign
+  in the same directory must use the same scenario;
+* ``runs.csv`` — :data:`RUN_COLUMNS`, one row per run and controller;
+* ``summary.json`` — ``{"scenario", "runs", "seed", "controllers": {name: M}}``,
+  ``M`` from :func:`summarize`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import multiprocessing
+import os
+import time
+from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from contextlib import ExitStack, closing, contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+
+from .closed_loop import CONTROLLERS, simulate
+from .closed_loop_metrics import METRIC_NAMES
+from .presets import CampaignScenario, load_scenario
+from .progress import Progress
+from .tables import summary_table
+
+#: Columns of ``runs.csv``.
+RUN_COLUMNS = ("scenario", "seed", "controller", *METRIC_NAMES)
+#: Summary entries that are wall-clock timings (differ between machines and executors).
+TIMING_KEYS = ("mean_plan_seconds",)
+
+Row = dict[str, object]
+
+
+@dataclass(frozen=True)
+class CampaignTask:
+    """One simulation of a campaign: a controller on a scenario with one seed."""
+
+    scenario: CampaignScenario
+    seed: int
+    controller: str
+
+
+def run_task(task: CampaignTask) -> Row:
+    """Simulate ``task`` and return its ``runs.csv`` row (runs in a worker)."""
+    log = simulate(task.scenario.build(), task.controller, task.seed, task.scenario.settings)
+    metrics = log.metrics()
+    return {"scenario": task.scenario.name, "seed": task.seed, "controller": task.controller,
+            **{name: metrics[name] for name in METRIC_NAMES}}
+
+
+@dataclass(frozen=True)
+class CampaignResult:
+    """What :func:`run_campaign` did and found."""
+
+    out_dir: Path
+    """The campaign directory."""
+    summary: dict[str, object]
+    """The content of ``summary.json``."""
+    simulated: int
+    """Simulations run by this call."""
+    resumed: int
+    """(seed, controller) rows taken from an earlier, interrupted campaign."""
+    seconds: float
+    """Wall-clock time of this call's simulations."""
+
+    def table(self) -> str:
+        """The summary as a markdown table."""
+        return summary_table(self.summary)
+
+
+@contextmanager
+def campaign_executor(workers: int | None = None, scheduler: str | None = None
+                      ) -> Iterator[Executor]:
+    """An executor for campaign tasks: a local process pool, or a Dask cluster.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Processes of the local pool (default: the number of CPUs).
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``); Dask's
+        ``distributed`` is imported only then (``pip install 'setnmpc[dask]'``).
+
+    Raises
+    ------
+    ValueError
+        For both arguments, or a bad ``workers``.
+    ImportError
+        For ``scheduler`` without Dask installed.
+    OSError
+        When the scheduler cannot be reached.
+    """
+    if workers is not None and scheduler is not None:
+        raise ValueError("give workers (a local pool) or scheduler (Dask), not both")
+    if scheduler is not None:
+        try:
+            from distributed import Client
+        except ImportError as exc:
+            raise ImportError("a Dask scheduler needs the optional dependency: "
+                              "pip install 'setnmpc[dask]'") from exc
+        try:
+            client = Client(scheduler)
+        except OSError as exc:
+            raise OSError(f"cannot reach the Dask scheduler at {scheduler!r}: {exc}") from None
+        with client:
+            # pure=False: never reuse a cached result of an equal task from earlier.
+            yield client.get_executor(pure=False)
+        return
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    # "spawn": forking a parent that may hold threads (Dask, BLAS) can deadlock.
+    with ProcessPoolExecutor(max_workers=workers,
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
+        yield pool
+
+
+def run_campaign(scenario: CampaignScenario | str | Path, runs: int, seed: int = 0,
+                 out_dir: str | Path = "out/campaign", *,
+                 controllers: Sequence[str] = CONTROLLERS, workers: int | None = None,
+                 scheduler: str | None = None, executor: Executor | None = None,
+                 progress: bool = True, stream: TextIO | None = None) -> CampaignResult:
+    """Run (or resume) a Monte Carlo campaign and write its files to ``out_dir``.
+
+    Parameters
+    ----------
+    scenario : CampaignScenario, str or Path
+        The scenario, or a preset name / TOML file for :func:`load_scenario`.
+    runs : int
+        Number of runs; run ``i`` uses seed ``seed + i``.
+    seed : int
+        First seed (``>= 0``).
+    out_dir : str or Path
+        Campaign directory (created); finished rows found there are reused.
+    controllers : sequence of str
+        Controllers per run (default all of :data:`~solvers.closed_loop.CONTROLLERS`).
+    workers : int, optional
+        Local process pool size (default: the number of CPUs, at most one per task).
+    scheduler : str, optional
+        A Dask scheduler address instead of the local pool.
+    executor : Executor, optional
+        Any executor instead (not shut down here); tasks are :func:`run_task` calls.
+    progress : bool
+        Show a progress line on ``stream``.
+    stream : TextIO, optional
+        Where the progress line goes (default ``sys.stderr``).
+
+    Returns
+    -------
+    CampaignResult
+
+    Raises
+    ------
+    ValueError
+        For bad arguments, or when ``out_dir`` holds a campaign of another scenario
+        (nothing is written then).
+    RuntimeError
+        When a simulation fails; the rows finished until then are kept.
+    """
+    sc = scenario if isinstance(scenario, CampaignScenario) else load_scenario(scenario)
+    _check_count(runs, "runs", 1)
+    _check_count(seed, "seed", 0)
+    runs, seed = int(runs), int(seed)  # type: ignore[call-overload]
+    controllers = tuple(controllers)
+    bad = [c for c in controllers if c not in CONTROLLERS]
+    if not controllers or bad or len(set(controllers)) != len(controllers):
+        raise ValueError(f"controllers must be distinct names out of {CONTROLLERS}, "
+                         f"got {list(controllers)}")
+    if executor is not None and (workers is not None or scheduler is not None):
+        raise ValueError("give executor, workers or scheduler, not several")
+    if workers is not None and scheduler is not None:
+        raise ValueError("give workers (a local pool) or scheduler (Dask), not both")
+    if workers is not None:
+        _check_count(workers, "workers", 1)
+    out = Path(out_dir)
+    record = json.loads(json.dumps(sc.to_dict()))
+    csv_path = out / "runs.csv"
+    _check_directory(out, record)
+    rows = read_runs(csv_path) if csv_path.exists() else []
+    seeds = range(seed, seed + runs)
+    done = {(r["seed"], r["controller"]) for r in rows}
+    todo = [CampaignTask(sc, s, c) for s in seeds for c in controllers if (s, c) not in done]
+    with ExitStack() as stack:
+        # Connect before writing anything: an unreachable scheduler leaves no files.
+        ex = stack.enter_context(_executor(executor, workers, scheduler, len(todo))) \
+            if todo else None
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "campaign.json").write_text(json.dumps(record, indent=2) + "\n",
+                                           encoding="utf-8")
+        bar = Progress(runs * len(controllers), runs * len(controllers) - len(todo),
+                       label=f"{sc.name}: simulations", stream=stream, enabled=progress)
+        stack.callback(bar.close)
+        t0 = time.perf_counter()
+        if ex is not None:
+            append = stack.enter_context(_appender(csv_path))
+            # closing: cancel unstarted tasks before the executor waits for its work.
+            for row in stack.enter_context(closing(_as_finished(ex, todo))):
+                append(row)
+                bar.advance()
+    seconds = time.perf_counter() - t0
+    summary = summarize(read_runs(csv_path), sc.name, runs, seed, controllers)
+    _write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    return CampaignResult(out, summary, len(todo),
+                          runs * len(controllers) - len(todo), seconds)
+
+
+def _check_count(value: object, name: str, least: int) -> None:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < least:
+        raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
+
+
+def _check_directory(out: Path, record: dict[str, object]) -> None:
+    """Refuse a directory whose campaign was run with another scenario."""
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out_dir {str(out)!r} exists and is not a directory")
+    path = out / "campaign.json"
+    if not path.exists():
+        if (out / "runs.csv").exists():
+            raise ValueError(f"{out} has runs.csv but no campaign.json; "
+                             "use another directory")
+        return
+    try:
+        old = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ValueError(f"{path}: unreadable ({exc}); use another directory") from None
+    if old != record:
+        diff = [f"{section}.{key}: {old.get(section, {}).get(key)!r} -> {value!r}"
+                for section in ("parameters", "settings")
+                for key, value in record[section].items()  # type: ignore[attr-defined]
+                if old.get(section, {}).get(key) != value]
+        if old.get("name") != record["name"]:
+            diff.insert(0, f"name: {old.get('name')!r} -> {record['name']!r}")
+        raise ValueError(f"{out} holds a campaign of another scenario ({'; '.join(diff)}); "
+                         "use another directory or the same scenario to resume it")
+
+
+@contextmanager
+def _executor(executor: Executor | None, workers: int | None, scheduler: str | None,
+              tasks: int) -> Iterator[Executor]:
+    if executor is not None:
+        yield executor
+        return
+    if scheduler is None:
+        workers = min((os.cpu_count() or 1) if workers is None else workers, tasks)
+    with campaign_executor(workers, scheduler) as ex:
+        yield ex
+
+
+def _as_finished(executor: Executor, tasks: Iterable[CampaignTask]) -> Iterator[Row]:
+    """Rows in the order their simulations finish; on failure, cancel what is left."""
+    pending: dict[Future, CampaignTask] = {executor.submit(run_task, t): t for t in tasks}
+    try:
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in finished:
+                task = pending.pop(future)
+                try:
+                    row = future.result()
+                except Exception as exc:
+                    raise RuntimeError(f"simulation of seed {task.seed}, controller "
+                                       f"{task.controller!r} failed: {exc!r}") from exc
+                yield row
+    finally:
+        for future in pending:
+            future.cancel()
+
+
+def _format(value: object) -> str:
+    if isinstance(value, (bool, np.bool_)):
+        return str(bool(value))
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))
+    return str(value)
+
+
+def _parse(value: str) -> object:
+    if value in ("True", "False"):
+        return value == "True"
+    try:
+        return int(value)
+    except ValueError:
+        return float(value)
+
+
+@contextmanager
+def _appender(path: Path) -> Iterator:
+    """``append(row)`` writes one ``runs.csv`` row and flushes it to the OS."""
+    new = not path.exists() or path.stat().st_size == 0
+    with path.open("a", newline="", encoding="utf-8") as handle:
+        writer = csv.writer(handle)
+        if new:
+            writer.writerow(RUN_COLUMNS)
+            handle.flush()
+
+        def append(row: Row) -> None:
+            writer.writerow([_format(row[c]) for c in RUN_COLUMNS])
+            handle.flush()
+
+        yield append
+
+
+def read_runs(path: str | Path) -> list[Row]:
+    """The rows of a ``runs.csv``, typed (bools, ints, floats; seed an int).
+
+    A last line cut short by an interruption is removed from the file, so that
+    simulation runs again when the campaign resumes.
+
+    Raises
+    ------
+    ValueError
+        When the header is not :data:`RUN_COLUMNS` or a complete row does not parse.
+    """
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    if text and not text.endswith("\n"):
+        text = text[:text.rfind("\n") + 1]
+        path.write_text(text, encoding="utf-8")
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, None)
+    if header is None:
+        return []
+    if tuple(header) != RUN_COLUMNS:
+        raise ValueError(f"{path}: columns {header} are not {list(RUN_COLUMNS)}; "
+                         "use another directory")
+    rows = []
+    for number, values in enumerate(reader, start=2):
+        if len(values) != len(RUN_COLUMNS):
+            raise ValueError(f"{path}, line {number}: {len(values)} fields, "
+                             f"expected {len(RUN_COLUMNS)}")
+        try:
+            row: Row = {c: (v if c in ("scenario", "controller") else _parse(v))
+                        for c, v in zip(RUN_COLUMNS, values, strict=True)}
+        except ValueError as exc:
+            raise ValueError(f"{path}, line {number}: {exc}") from None
+        rows.append(row)
+    return rows
+
+
+def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
+              controllers: Sequence[str] = CONTROLLERS) -> dict[str, object]:
+    """The campaign summary from ``runs.csv`` rows of seeds ``seed .. seed+runs−1``.
+
+    Per controller ``M``: ``runs``; ``crashes``, ``runs_with_violation``,
+    ``deep_violation_runs`` (runs with any); ``violation_steps``,
+    ``deep_violation_steps`` (summed over runs); ``min_distance`` (over all runs);
+    ``mean_distance``, ``mean_min_distance``, ``containment_rate``,
+    ``input_variation``, ``heading_variation``, ``mean_plan_seconds`` (means of
+    the per-run values); ``crash_seeds`` and ``deep_violation_seeds`` (to rerun
+    with ``setnmpc run --seed``). Rows are sorted by seed first, so the numbers do
+    not depend on the order runs finished in; a repeated (seed, controller) row
+    counts once (the first). Means of no runs are ``None``.
+    """
+    seeds = range(seed, seed + runs)
+    unique: dict[tuple[object, object], Row] = {}
+    for r in rows:
+        if r["seed"] in seeds:
+            unique.setdefault((r["seed"], r["controller"]), r)
+    by_controller: dict[str, object] = {}
+    for name in controllers:
+        mine = sorted((r for (_, c), r in unique.items() if c == name),
+                      key=lambda r: r["seed"])  # type: ignore[arg-type, return-value]
+        by_controller[name] = _controller_summary(mine)
+    return {"scenario": scenario, "runs": runs, "seed": seed, "controllers": by_controller}
+
+
+def _controller_summary(rows: list[Row]) -> dict[str, object]:
+    def values(key: str) -> np.ndarray:
+        return np.array([r[key] for r in rows], dtype=float)
+
+    def mean(key: str) -> float | None:
+        return float(values(key).mean()) if rows else None
+
+    return {
+        "runs": len(rows),
+        "crashes": sum(bool(r["crash"]) for r in rows),
+        "runs_with_violation": sum(bool(r["violation"]) for r in rows),
+        "deep_violation_runs": sum(bool(r["deep_violation"]) for r in rows),
+        "violation_steps": int(values("violation_steps").sum()),
+        "deep_violation_steps": int(values("deep_violation_steps").sum()),
+        "min_distance": float(values("min_distance").min()) if rows else None,
+        "mean_distance": mean("mean_distance"),
+        "mean_min_distance": mean("min_distance"),
+        "containment_rate": mean("containment_rate"),
+        "input_variation": mean("input_variation"),
+        "heading_variation": mean("heading_variation"),
+        "mean_plan_seconds": mean("mean_plan_seconds"),
+        "crash_seeds": [r["seed"] for r in rows if r["crash"]],
+        "deep_violation_seeds": [r["seed"] for r in rows if r["deep_violation"]],
+    }
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)

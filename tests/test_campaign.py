@@ -1,0 +1,221 @@
+"""Monte Carlo campaigns: pool and Dask agree, interrupted campaigns resume, summaries recount."""
+
+import csv
+import io
+import json
+import threading
+from concurrent.futures import Executor, ThreadPoolExecutor
+
+import pytest
+
+import solvers.campaign as campaign
+from solvers.campaign import (
+    RUN_COLUMNS,
+    TIMING_KEYS,
+    read_runs,
+    run_campaign,
+    summarize,
+)
+from solvers.closed_loop import CONTROLLERS
+from solvers.presets import PRESETS
+from solvers.progress import Progress
+from solvers.tables import summary_table
+
+SCENARIO = PRESETS["paper"].with_steps(15)
+RUNS, SEED = 3, 5
+
+
+def without_timing(summary):
+    return {**summary, "controllers": {
+        name: {k: v for k, v in m.items() if k not in TIMING_KEYS}
+        for name, m in summary["controllers"].items()}}
+
+
+@pytest.fixture(scope="module")
+def pool_campaign(tmp_path_factory):
+    """The reference campaign: a local process pool of two workers."""
+    out = tmp_path_factory.mktemp("pool")
+    result = run_campaign(SCENARIO, RUNS, SEED, out, workers=2, progress=False)
+    return result, out
+
+
+class CountingSimulate:
+    """Stands in for ``simulate`` in threads of this process and counts the calls."""
+
+    def __init__(self, fail_seed=None):
+        self.calls = []
+        self.fail_seed = fail_seed
+        self.lock = threading.Lock()
+        self.simulate = campaign.simulate
+
+    def __call__(self, scenario, controller, seed, settings):
+        with self.lock:
+            self.calls.append((seed, controller))
+        if seed == self.fail_seed:
+            raise FloatingPointError("planted failure")
+        return self.simulate(scenario, controller, seed, settings)
+
+
+def in_threads(out, runs, **kwargs):
+    with ThreadPoolExecutor(max_workers=1) as ex:
+        return run_campaign(SCENARIO, runs, SEED, out, executor=ex, progress=False, **kwargs)
+
+
+def test_files_have_the_documented_shape(pool_campaign):
+    result, out = pool_campaign
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary == result.summary
+    assert set(summary) == {"scenario", "runs", "seed", "controllers"}
+    assert (summary["scenario"], summary["runs"], summary["seed"]) == ("paper", RUNS, SEED)
+    assert list(summary["controllers"]) == list(CONTROLLERS)
+    required = {"runs", "crashes", "runs_with_violation", "deep_violation_runs",
+                "violation_steps", "min_distance", "mean_distance", "containment_rate",
+                "mean_plan_seconds"}
+    for m in summary["controllers"].values():
+        assert required <= set(m)
+        assert m["runs"] == RUNS
+    with (out / "runs.csv").open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    assert tuple(rows[0]) == RUN_COLUMNS
+    assert sorted((int(r["seed"]), r["controller"]) for r in rows) == sorted(
+        (s, c) for s in range(SEED, SEED + RUNS) for c in CONTROLLERS)
+    assert all(r["steps"] == "15" for r in rows)
+    assert (result.simulated, result.resumed) == (RUNS * 3, 0)
+    table = result.table()
+    assert all(name in table for name in CONTROLLERS)
+    assert table.count("\n") == 1 + len(CONTROLLERS)
+
+
+def test_summary_equals_a_recount_of_runs_csv(pool_campaign):
+    _, out = pool_campaign
+    summary = json.loads((out / "summary.json").read_text())
+    with (out / "runs.csv").open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    for name, m in summary["controllers"].items():
+        mine = [r for r in rows if r["controller"] == name]
+        flags = {key: [r[key] == "True" for r in mine]
+                 for key in ("crash", "violation", "deep_violation")}
+        assert m["crashes"] == sum(flags["crash"])
+        assert m["runs_with_violation"] == sum(flags["violation"])
+        assert m["deep_violation_runs"] == sum(flags["deep_violation"])
+        assert m["violation_steps"] == sum(int(r["violation_steps"]) for r in mine)
+        assert m["deep_violation_steps"] == sum(int(r["deep_violation_steps"]) for r in mine)
+        assert m["min_distance"] == min(float(r["min_distance"]) for r in mine)
+        for key in ("mean_distance", "containment_rate", "input_variation",
+                    "heading_variation", "mean_plan_seconds"):
+            assert m[key] == pytest.approx(sum(float(r[key]) for r in mine) / len(mine),
+                                           rel=1e-12)
+        assert m["crash_seeds"] == sorted(int(r["seed"]) for r in mine if r["crash"] == "True")
+
+
+def test_dask_local_cluster_gives_the_same_summary(pool_campaign, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        result = run_campaign(SCENARIO, RUNS, SEED, tmp_path, progress=False,
+                              scheduler=cluster.scheduler_address)
+    assert without_timing(result.summary) == without_timing(pool_campaign[0].summary)
+    assert result.simulated == RUNS * 3
+
+
+def test_interrupted_campaign_resumes_without_rerunning(pool_campaign, tmp_path, monkeypatch):
+    counter = CountingSimulate()
+    monkeypatch.setattr(campaign, "simulate", counter)
+    first = in_threads(tmp_path, runs=2)
+    assert len(counter.calls) == 2 * 3 and first.summary["runs"] == 2
+    # A kill in the middle of writing leaves a cut-off last line: that run reruns.
+    path = tmp_path / "runs.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    cut = lines[-1]
+    path.write_text("".join(lines[:-1]) + cut[:len(cut) // 2])
+    counter.calls.clear()
+    resumed = in_threads(tmp_path, runs=RUNS)
+    rerun = (int(cut.split(",")[1]), cut.split(",")[2])
+    assert sorted(counter.calls) == sorted(
+        [rerun] + [(SEED + 2, c) for c in CONTROLLERS])
+    assert (resumed.simulated, resumed.resumed) == (4, 5)
+    assert without_timing(resumed.summary) == without_timing(pool_campaign[0].summary)
+    assert len(read_runs(path)) == RUNS * 3
+    # Nothing left to do: no simulation at all, the same summary again.
+    counter.calls.clear()
+    again = in_threads(tmp_path, runs=RUNS)
+    assert counter.calls == [] and again.summary == resumed.summary
+    # Fewer runs than on disk: the summary covers only the requested seeds.
+    fewer = in_threads(tmp_path, runs=1)
+    assert counter.calls == [] and all(m["runs"] == 1
+                                       for m in fewer.summary["controllers"].values())
+
+
+def test_failed_simulation_keeps_finished_rows(tmp_path, monkeypatch):
+    counter = CountingSimulate(fail_seed=SEED + 1)
+    monkeypatch.setattr(campaign, "simulate", counter)
+    with pytest.raises(RuntimeError, match=f"seed {SEED + 1}, controller 'sets-of-densities'"):
+        in_threads(tmp_path, runs=2)
+    rows = read_runs(tmp_path / "runs.csv")
+    assert {(r["seed"], r["controller"]) for r in rows} == {(SEED, c) for c in CONTROLLERS}
+    assert not (tmp_path / "summary.json").exists()
+
+
+def test_directory_of_another_scenario_is_refused(tmp_path, monkeypatch):
+    monkeypatch.setattr(campaign, "simulate", CountingSimulate())
+    in_threads(tmp_path, runs=1)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    with ThreadPoolExecutor(1) as ex, pytest.raises(ValueError, match=r"settings\.steps: 15 -> 16"):
+        run_campaign(PRESETS["paper"].with_steps(16), 1, SEED, tmp_path, executor=ex,
+                     progress=False)
+    with ThreadPoolExecutor(1) as ex, pytest.raises(ValueError, match="another scenario"):
+        run_campaign(PRESETS["harsh"].with_steps(15), 1, SEED, tmp_path, executor=ex,
+                     progress=False)
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"runs": 0}, "runs"),
+    ({"runs": 2.0}, "runs"),
+    ({"seed": -1}, "seed"),
+    ({"controllers": ["lqr"]}, "controllers"),
+    ({"controllers": ["ekf", "ekf"]}, "controllers"),
+    ({"workers": 2, "scheduler": "tcp://localhost:8786"}, "not both"),
+    ({"workers": 0}, "workers"),
+    ({"executor": Executor(), "workers": 2}, "not several"),
+])
+def test_bad_arguments_write_nothing(tmp_path, kwargs, match):
+    args = {"runs": 1, "seed": 0, **kwargs}
+    out = tmp_path / "campaign"
+    with pytest.raises(ValueError, match=match):
+        run_campaign(SCENARIO, out_dir=out, progress=False, **args)
+    assert not out.exists()
+
+
+def test_summary_of_no_rows_and_foreign_header(tmp_path):
+    empty = summarize([], "paper", 2, 0)
+    assert empty["controllers"]["ekf"]["runs"] == 0
+    assert empty["controllers"]["ekf"]["mean_distance"] is None
+    assert "–" in summary_table(empty)
+    path = tmp_path / "runs.csv"
+    path.write_text("seed,controller,crash\n0,ekf,False\n")
+    with pytest.raises(ValueError, match="columns"):
+        read_runs(path)
+
+
+def test_progress_line_on_a_log_stream():
+    stream = io.StringIO()
+    bar = Progress(20, done=4, label="paper", stream=stream)
+    for _ in range(16):
+        bar.advance()
+    bar.close()
+    lines = stream.getvalue().splitlines()
+    assert lines[0].startswith("paper  4/20 [") and "20%" in lines[0]
+    assert lines[-1].startswith("paper  20/20 [") and "100%" in lines[-1]
+    assert len(lines) == 9  # one line per tenth reached, not per item
+    silent = io.StringIO()
+    Progress(3, stream=silent, enabled=False).advance()
+    assert silent.getvalue() == ""
+
+
+def test_repeated_rows_count_once(pool_campaign):
+    _, out = pool_campaign
+    rows = read_runs(out / "runs.csv")
+    once = summarize(rows, "paper", RUNS, SEED)
+    assert summarize(rows + rows[:4], "paper", RUNS, SEED) == once
+    assert once == pool_campaign[0].summary
