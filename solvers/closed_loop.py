@@ -50,6 +50,13 @@ class ClosedLoopSettings:
     """Apply the scheduled range updates to the predicted sets inside the horizon."""
     stop_on_crash: bool = True
     """End a run when the true position reaches the wall."""
+    filter_gain: str = "kalman"
+    """Gain of the set-of-densities filter: ``"kalman"`` (the paper's) or ``"combined"``
+    (minimises ``tr C' + λ tr X'``, keeps the mean set small)."""
+    filter_gain_weight: float = 1.0
+    """``λ`` of the combined gain."""
+    filter_inflate: bool = True
+    """Inflate the filter's mean set by the fit residuals (keeps it an enclosure)."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.steps, int) or self.steps < 1:
@@ -60,6 +67,9 @@ class ClosedLoopSettings:
                              f"1 <= min <= max, got {self.bias_jump_min!r}, {self.bias_jump_max!r}")
         if not np.isfinite(self.margin_kappa) or self.margin_kappa < 0:
             raise ValueError(f"margin_kappa must be >= 0, got {self.margin_kappa!r}")
+        if self.filter_gain not in ("kalman", "combined"):
+            raise ValueError(f"filter_gain must be 'kalman' or 'combined', "
+                             f"got {self.filter_gain!r}")
 
 
 @dataclass(frozen=True)
@@ -106,8 +116,10 @@ class _Controller:
         self.settings = settings
         sc = scenario
         if name == "sets-of-densities":
-            self.filter = SetOfDensitiesFilter(sc.model, sc.initial_set, sc.noise_cov,
-                                               sc.bias_set, sc.measurement_noise_cov)
+            self.filter = SetOfDensitiesFilter(
+                sc.model, sc.initial_set, sc.noise_cov, sc.bias_set, sc.measurement_noise_cov,
+                gain=settings.filter_gain, lam=settings.filter_gain_weight,  # type: ignore[arg-type]
+                inflate=settings.filter_inflate)
             self.problem = sc.problem(use="set")
         else:
             # The EKF's prior is the true start distribution's moments: a uniform mean
