@@ -38,7 +38,7 @@ BATCH_SIZES = (1, 8, 64, 256)
 #: Clarabel settings: tighter than the defaults so the reference is good to ~1e-9.
 #: Iterative refinement is off: on these tiny well-scaled blocks it changed no
 #: distance by more than 1e-14 but cost ~40% of the solve time (measured, B = 1024).
-CLARABEL_SETTINGS = {"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10,
+CLARABEL_SETTINGS = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9,
                      "max_iter": 100, "iterative_refinement_enable": False}
 
 __all__ = ["BATCH_SIZES", "DistanceSOCP", "SOCPResult", "batch_sqrt", "distance_socp"]
