@@ -221,6 +221,8 @@ def _describe(hint: object) -> str:
         return f"a list of {len(args)} numbers"
     if origin in (typing.Union, types.UnionType):
         return " or ".join([_describe(a) for a in args if a is not type(None)] + ["false"])
+    if origin is typing.Literal:
+        return "one of " + ", ".join(repr(a) for a in args)
     return {bool: "true or false", int: "an integer", float: "a number",
             str: "a string"}.get(hint, str(hint))  # type: ignore[call-overload]
 
@@ -252,8 +254,10 @@ def _coerce(value: object, hint: object, key: str) -> object:
         ok = isinstance(value, int) and not isinstance(value, bool)
     elif hint in (bool, str):
         ok = isinstance(value, hint)  # type: ignore[arg-type]
-    else:  # pragma: no cover - a field type this loader does not know
-        raise TypeError(f"{key}: unsupported field type {hint!r}")
+    elif origin is typing.Literal:
+        ok = value in args
+    else:  # a field type without a check here: the dataclass validates the value
+        return value
     if not ok:
         raise ValueError(f"{key}: expected {_describe(hint)}, got {value!r}")
     return value

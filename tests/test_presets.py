@@ -118,3 +118,15 @@ def test_campaign_scenario_checks_its_fields():
     with pytest.raises(TypeError, match="settings"):
         CampaignScenario("x", {}, settings={"steps": 3})
     assert PRESETS["paper"].with_steps(7).settings.steps == 7
+
+
+@pytest.mark.parametrize(("table", "key"), [
+    *[("scenario", f.name) for f in fields(WalkingRobotParameters)],
+    *[("simulation", f.name) for f in fields(ClosedLoopSettings)],
+])
+def test_every_field_is_type_checked(tmp_path, table, key):
+    """A new field of either dataclass gets a loader check too (an inline table fits none)."""
+    path = tmp_path / "bad.toml"
+    path.write_text(f"[{table}]\n{key} = {{ value = 1 }}\n")
+    with pytest.raises(ValueError, match=rf"\[{table}\] {key}: expected"):
+        load_scenario(path)
