@@ -1,0 +1,144 @@
+"""How much accuracy do the cheap distance approximations cost?
+
+:func:`compare_distances` evaluates every method on every (ellipsoid, wall) pair
+and tabulates, against the exact value ``d``, the absolute error ``|d̃ − d|``, the
+relative error ``|d̃ − d| / d`` (over pairs with ``d > 0``), the fraction of pairs
+where the method is *optimistic* (``d̃ > d``, i.e. it would let the controller
+believe it is farther from the wall than it is) and the time per evaluation.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from formulations.geometry import Wall
+from setnmpc.ellipsoid import Ellipsoid
+
+from .distance import approximate_distance_batch, exact_distance_batch
+from .distance_backends import backend_names
+
+__all__ = ["ComparisonRow", "ComparisonTable", "compare_distances", "random_ellipsoids"]
+
+#: A method counts as optimistic when it exceeds the exact value by more than this.
+OPTIMISM_ATOL = 1e-9
+
+
+@dataclass(frozen=True)
+class ComparisonRow:
+    """One method's errors against the exact distance and its cost."""
+
+    method: str
+    mean_abs: float
+    max_abs: float
+    mean_rel: float
+    max_rel: float
+    optimistic: float
+    us_per_eval: float
+
+
+@dataclass(frozen=True)
+class ComparisonTable:
+    """Rows per method plus the raw values (``values[method]`` has shape ``(W, B)``)."""
+
+    rows: list[ComparisonRow]
+    exact: np.ndarray
+    values: dict[str, np.ndarray]
+    exact_method: str
+
+    def to_markdown(self) -> str:
+        """The table as GitHub markdown."""
+        head = ("| method | mean abs err | max abs err | mean rel err | max rel err "
+                "| optimistic | µs / distance |\n|---|---:|---:|---:|---:|---:|---:|")
+        lines = [head]
+        for r in self.rows:
+            lines.append(f"| {r.method} | {r.mean_abs:.3g} | {r.max_abs:.3g} | {r.mean_rel:.3g} "
+                         f"| {r.max_rel:.3g} | {100 * r.optimistic:.1f} % "
+                         f"| {r.us_per_eval:.3g} |")
+        return "\n".join(lines)
+
+
+def random_ellipsoids(n: int, rng: object = None, dim: int = 2, box: float = 4.0,
+                      max_semi_axis: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` random ellipsoids: centres uniform in ``[−box, box]ᵈ``, random axes.
+
+    Returns ``(centers (n, d), shapes (n, d, d))``.
+    """
+    from setnmpc._validation import as_rng
+
+    gen = as_rng(rng)
+    q, _ = np.linalg.qr(gen.standard_normal((n, dim, dim)))
+    semi = gen.uniform(0.05, max_semi_axis, (n, dim))
+    return gen.uniform(-box, box, (n, dim)), np.einsum("bij,bj,bkj->bik", q, semi**2, q)
+
+
+def _as_batch(ellipsoids: object) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(ellipsoids, tuple) and len(ellipsoids) == 2:
+        return np.asarray(ellipsoids[0], float), np.asarray(ellipsoids[1], float)
+    items = list(ellipsoids)  # type: ignore[call-overload]
+    if not items or not all(isinstance(e, Ellipsoid) for e in items):
+        raise TypeError("ellipsoids must be a non-empty sequence of Ellipsoid or a "
+                        "(centers, shapes) pair")
+    return np.stack([e.center for e in items]), np.stack([e.shape for e in items])
+
+
+def compare_distances(ellipsoids: object, walls: Sequence[Wall],
+                      methods: Sequence[str] = ("center", "ball", "sampled", "socp"),
+                      exact: str = "auto", repeats: int = 3,
+                      **options: object) -> ComparisonTable:
+    """Tabulate each method's error against ``exact`` over all (ellipsoid, wall) pairs.
+
+    Parameters
+    ----------
+    ellipsoids : sequence of Ellipsoid or (centers, shapes)
+    walls : sequence of Wall
+    methods : sequence of str
+        Approximate (``"center"``, ``"ball"``, ``"sampled"``) or exact method names.
+    exact : str
+        The exact method the others are compared with (also timed as a row).
+    repeats : int
+        Timings are the best of this many batched evaluations.
+    **options
+        Passed to the approximations (e.g. ``num_samples``).
+
+    Returns
+    -------
+    ComparisonTable
+    """
+    centers, shapes = _as_batch(ellipsoids)
+    walls = list(walls)
+    if not walls or not all(isinstance(w, Wall) for w in walls):
+        raise TypeError("walls must be a non-empty sequence of Wall objects")
+    approx = set(backend_names(exact=False))
+
+    def run(method: str, wall: Wall) -> np.ndarray:
+        if method in approx:
+            return approximate_distance_batch(centers, shapes, wall, method, **options).distances
+        return exact_distance_batch(centers, shapes, wall, method).distances
+
+    def timed(method: str) -> tuple[np.ndarray, float]:
+        vals = [run(method, w) for w in walls]  # also warms up compiled problems
+        best = np.inf
+        for _ in range(max(1, repeats)):
+            start = time.perf_counter()
+            for w in walls:
+                run(method, w)
+            best = min(best, time.perf_counter() - start)
+        return np.stack(vals), best / (len(walls) * len(centers)) * 1e6
+
+    truth, exact_us = timed(exact)
+    rows, values = [], {}
+    for method in [exact, *[m for m in methods if m != exact]]:
+        vals, us = (truth, exact_us) if method == exact else timed(method)
+        values[method] = vals
+        err = np.abs(vals - truth)
+        pos = truth > 0
+        rel = err[pos] / truth[pos]
+        rows.append(ComparisonRow(method, float(err.mean()), float(err.max()),
+                                  float(rel.mean()) if rel.size else 0.0,
+                                  float(rel.max()) if rel.size else 0.0,
+                                  float(np.mean(vals > truth + OPTIMISM_ATOL)), us))
+    return ComparisonTable(rows, truth, values, exact)
