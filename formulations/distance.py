@@ -44,7 +44,7 @@ CLARABEL_SETTINGS = {"tol_gap_abs": 1e-9, "tol_gap_rel": 1e-9, "tol_feas": 1e-9,
 __all__ = ["BATCH_SIZES", "DistanceSOCP", "SOCPResult", "batch_sqrt", "distance_socp"]
 
 
-def batch_sqrt(shapes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def batch_sqrt(shapes: np.ndarray, return_min_eigenvalue: bool = False) -> tuple[np.ndarray, ...]:
     """Eigendecomposition square roots of a stack of PSD matrices.
 
     Parameters
@@ -61,12 +61,18 @@ def batch_sqrt(shapes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         Orthonormal eigenvectors as columns.
     sqrt : ndarray, shape (B, k, k)
         ``Lᵢ = Vᵢ diag(√λᵢ)`` with ``Lᵢ Lᵢᵀ = Xᵢ``.
+    min_eigenvalue : ndarray, shape (B,)
+        Only with ``return_min_eigenvalue``: the smallest eigenvalue before clipping
+        (for PSD checks without a second decomposition).
     """
     val, vec = np.linalg.eigh(0.5 * (shapes + np.swapaxes(shapes, 1, 2)))
+    low = val[:, 0].copy()
     val = np.clip(val, 0.0, None)
     cut = RANK_RTOL * val[:, -1:]
     val = np.where(val > cut, val, 0.0)
     semi = np.sqrt(val)
+    if return_min_eigenvalue:
+        return semi, vec, vec * semi[:, None, :], low
     return semi, vec, vec * semi[:, None, :]
 
 

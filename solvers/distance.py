@@ -103,14 +103,15 @@ def _validate(centers: object, shapes: object, wall: object) -> Ellipsoids:
     if np.any(asym > 1e-8 * scale):
         raise ValueError(f"shapes must be symmetric (item {int(np.argmax(asym / scale))})")
     x = 0.5 * (x + np.swapaxes(x, 1, 2))
-    semi, axes, root = batch_sqrt(x) if len(x) else (np.zeros((0, wall.dim)),) * 1 + (
-        np.zeros((0, wall.dim, wall.dim)),) * 2
+    k = wall.dim
     if len(x):
-        low = np.linalg.eigvalsh(x)[:, 0]
+        semi, axes, root, low = batch_sqrt(x, return_min_eigenvalue=True)
         bad = low < -1e-8 * scale
         if np.any(bad):
             raise ValueError("shapes must be positive semi-definite "
                              f"(item {int(np.argmax(bad))} has eigenvalue {low[bad][0]:.3g})")
+    else:
+        semi, axes, root = np.zeros((0, k)), np.zeros((0, k, k)), np.zeros((0, k, k))
     # Rebuild X = L Lᵀ after the rank cut, so every method sees the same set as
     # setnmpc.Ellipsoid (semi-axes below the cut are exactly zero).
     return Ellipsoids(c, np.einsum("bij,bkj->bik", root, root), semi, axes, root)

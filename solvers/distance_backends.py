@@ -9,6 +9,7 @@ ones that accept a wall, fastest first (the order of :data:`EXACT_ORDER`).
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 from dataclasses import dataclass
 from typing import ClassVar
@@ -70,7 +71,7 @@ class DistanceBackend:
     @classmethod
     def is_installed(cls) -> bool:
         """Whether the required modules are importable (without importing them)."""
-        return all(importlib.util.find_spec(m) is not None for m in cls.modules)
+        return _installed(cls.modules)
 
     @classmethod
     def accepts(cls, wall: Wall) -> bool:
@@ -91,6 +92,11 @@ class DistanceBackend:
     @staticmethod
     def _ok(d: np.ndarray, x: np.ndarray, y: np.ndarray) -> RawResult:
         return RawResult(d, x, y, np.full(len(d), OPTIMAL, dtype=object))
+
+
+@functools.cache
+def _installed(modules: tuple[str, ...]) -> bool:
+    return all(importlib.util.find_spec(m) is not None for m in modules)
 
 
 _REGISTRY: dict[str, type[DistanceBackend]] = {}

@@ -124,7 +124,8 @@ def project_onto_ellipsoids(points: np.ndarray, centers: np.ndarray, semi_axes: 
             step = np.where(outside & (d3 > 0), (1.0 - 1.0 / nw) * nw2 * nw / d3, 0.0)
         step = np.maximum(step, 0.0)
         mu = mu + step
-        if np.all(step <= 1e-15 * (mu + scale)):
+        # Quadratic convergence: one more step after this would change nothing.
+        if np.all(step <= 1e-12 * (mu + scale)):
             break
     denom = s2 + mu[..., None]
     w = np.divide(sr, denom, out=np.zeros_like(sr), where=pos)
