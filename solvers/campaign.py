@@ -268,17 +268,21 @@ def _executor(executor: Executor | None, workers: int | None, scheduler: str | N
 def _as_finished(executor: Executor, tasks: Iterable[CampaignTask]) -> Iterator[Row]:
     """Rows in the order their simulations finish; on failure, cancel what is left."""
     pending: dict[Future, CampaignTask] = {executor.submit(run_task, t): t for t in tasks}
+    tasks_of = dict(pending)
     try:
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            # Keep every run that finished before reporting a failure among them.
+            failed = [f for f in finished if f.exception() is not None]
             for future in finished:
                 task = pending.pop(future)
-                try:
-                    row = future.result()
-                except Exception as exc:
-                    raise RuntimeError(f"simulation of seed {task.seed}, controller "
-                                       f"{task.controller!r} failed: {exc!r}") from exc
-                yield row
+                if future not in failed:
+                    yield future.result()
+            if failed:
+                task = tasks_of[failed[0]]
+                raise RuntimeError(f"simulation of seed {task.seed}, controller "
+                                   f"{task.controller!r} failed: {failed[0].exception()!r}"
+                                   ) from failed[0].exception()
     finally:
         for future in pending:
             future.cancel()
