@@ -168,3 +168,50 @@ def test_evaluate_defaults_to_the_exact_socp():
         seq = problem.inputs[rng.integers(0, 5, 3)]
         assert problem.evaluate(state, seq) == pytest.approx(
             problem.evaluate(state, seq, distance=halfplane_distance), rel=1e-7, abs=1e-10)
+
+
+def _scalar_problem(inputs, horizon=2):
+    import casadi as ca
+
+    from formulations import PlanningProblem, WorstMemberReward
+
+    x, u, w, d = (ca.SX.sym(n) for n in "xuwd")
+    model = sn.Model(x, u, w, d, x + ca.sqrt(u) + w + d)
+    reward = WorstMemberReward(member_reward=lambda means, cov: -means[:, 0] ** 2, state_sup=0.0)
+    return PlanningProblem(model=model, noise_cov=[[1e-4]], bias_set=sn.Ellipsoid([0.0], [[1e-4]]),
+                           horizon=horizon, stage_reward=reward, inputs=inputs)
+
+
+def test_prediction_failure_names_the_input_prefix():
+    # sqrt(u) is NaN for u < 0: the failing branch is reported, not silently skipped.
+    problem = _scalar_problem([0.25, -1.0])
+    state = sn.GaussianSet(sn.Ellipsoid([-1.0], [[1e-2]]), [[1e-3]])
+    with pytest.raises(PlanningError) as info:
+        DiscreteMaxMinPlanner(distance="center", prune=False).solve(problem, state)
+    assert info.value.prefix == (-1.0,)
+
+
+def test_generic_worst_member_reward_equals_enumeration():
+    problem = _scalar_problem([0.0, 0.04, 0.25, 1.0], horizon=3)
+    state = sn.GaussianSet(sn.Ellipsoid([-1.5], [[0.04]]), [[1e-3]])
+    plan = DiscreteMaxMinPlanner(distance="center").solve(problem, state)
+    best, _ = brute_force(problem, state, None)
+    assert plan.value == pytest.approx(best, rel=1e-12)
+    # The worst member of x⁺ ∈ [c − r, c + r] under −x² is the end farther from 0.
+    c, r = state.center[0], np.sqrt(state.mean_set.shape[0, 0])
+    assert problem.stage_reward.state_values(
+        state.center[None], state.mean_set.shape[None], state.cov[None], None)[0] == \
+        pytest.approx(-max((c - r) ** 2, (c + r) ** 2))
+
+
+def test_reward_needing_missing_coordinates_is_refused():
+    import casadi as ca
+
+    from formulations import PlanningProblem, WallFollowingReward
+
+    x, u, w, d = (ca.SX.sym(n) for n in "xuwd")
+    model = sn.Model(x, u, w, d, x + u + w + d)
+    with pytest.raises(ValueError, match="reads state coordinate 2"):
+        PlanningProblem(model=model, noise_cov=[[1.0]], bias_set=sn.Ellipsoid([0.0], [[1.0]]),
+                        horizon=1, inputs=[0.0],
+                        stage_reward=WallFollowingReward(wall=None, safety_distance=0.05))
