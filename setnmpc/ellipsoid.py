@@ -149,18 +149,22 @@ class Ellipsoid:
         """``E(c + offset, X)``."""
         return Ellipsoid(self._center + as_vector(offset, "offset", self.dim), self._shape)
 
+    def _rows(self, value: object, name: str) -> tuple[np.ndarray, bool]:
+        """``value`` as finite rows of length ``n``, and whether it was one vector."""
+        arr = as_float_array(value, name)
+        single = arr.ndim == 1
+        arr = np.atleast_2d(arr)
+        if arr.ndim != 2 or arr.shape[1] != self.dim:
+            raise ValueError(f"{name} must have shape ({self.dim},) or (k, {self.dim}), "
+                             f"got {np.shape(value)}")
+        return check_finite(arr, name), single
+
     def support(self, direction: object) -> np.ndarray | float:
         """Support function ``h(a) = max_{x∈E} aᵀx = aᵀc + √(aᵀXa)`` (exact).
 
         ``direction`` of shape ``(n,)`` gives a float; ``(k, n)`` gives ``k`` values.
         """
-        a = as_float_array(direction, "direction")
-        single = a.ndim == 1
-        a = np.atleast_2d(a)
-        if a.ndim != 2 or a.shape[1] != self.dim:
-            raise ValueError(f"direction must have shape ({self.dim},) or (k, {self.dim}), "
-                             f"got {np.shape(direction)}")
-        check_finite(a, "direction")
+        a, single = self._rows(direction, "direction")
         quad = np.einsum("ki,ij,kj->k", a, self._shape, a)
         val = a @ self._center + np.sqrt(np.clip(quad, 0.0, None))
         return float(val[0]) if single else val
@@ -190,13 +194,7 @@ class Ellipsoid:
 
         Returns a bool for one point ``(n,)`` and a bool array for ``(k, n)``.
         """
-        pts = as_float_array(points, "points")
-        single = pts.ndim == 1
-        pts = np.atleast_2d(pts)
-        if pts.ndim != 2 or pts.shape[1] != self.dim:
-            raise ValueError(f"points must have shape ({self.dim},) or (k, {self.dim}), "
-                             f"got {np.shape(points)}")
-        check_finite(pts, "points")
+        pts, single = self._rows(points, "points")
         val, vec = self._eig
         z = (pts - self._center) @ vec
         slack = tol * max(1.0, float(np.sqrt(val[0])) if val.size else 0.0)
