@@ -119,8 +119,11 @@ def project_onto_ellipsoids(points: np.ndarray, centers: np.ndarray, semi_axes: 
         w = np.divide(sr, denom, out=np.zeros_like(sr), where=pos)
         nw2 = np.sum(w * w, axis=-1)
         nw = np.sqrt(nw2)
-        d3 = np.sum(np.divide(sr * sr, denom**3, out=np.zeros_like(sr), where=pos), axis=-1)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            # denom³ can underflow for semi-axes near 1e-100; such terms give inf and
+            # a zero step, which is the right limit.
+            d3 = np.sum(np.divide(sr * sr, denom**3, out=np.zeros_like(sr), where=pos),
+                        axis=-1)
             step = np.where(outside & (d3 > 0), (1.0 - 1.0 / nw) * nw2 * nw / d3, 0.0)
         step = np.maximum(step, 0.0)
         mu = mu + step

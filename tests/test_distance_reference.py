@@ -144,8 +144,10 @@ def test_bad_input_is_rejected_with_named_argument():
 
 def _fake_solve(status):
     def solve(self, centers, sqrts, **settings):
-        n = len(centers)
-        return SOCPResult(np.ones(n), centers.copy(), centers.copy(), status, 0.0)
+        # A pair 5 apart along the last axis: feasible-looking but not certifiable.
+        far = centers.copy()
+        far[:, -1] += 5.0
+        return SOCPResult(np.full(len(centers), 5.0), centers.copy(), far, status, 0.0)
     return solve
 
 
