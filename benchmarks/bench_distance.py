@@ -62,6 +62,22 @@ def rebuilt_socp(wall: Segment, center: np.ndarray, sqrt: np.ndarray) -> float:
     return float(prob.value)
 
 
+def tight_socp(wall, centers: np.ndarray, roots: np.ndarray) -> np.ndarray:
+    """The batched SOCP at Clarabel tolerance 1e-10 (refinement on): the reference."""
+    size = 256
+    out = []
+    for start in range(0, len(centers), size):
+        c, r = centers[start:start + size], roots[start:start + size]
+        m = len(c)
+        if m < size:
+            c = np.concatenate([c, np.repeat(c[:1], size - m, axis=0)])
+            r = np.concatenate([r, np.repeat(r[:1], size - m, axis=0)])
+        res = distance_socp(wall, size).solve(c, r, tol_gap_abs=1e-10, tol_gap_rel=1e-10,
+                                              tol_feas=1e-10, iterative_refinement_enable=True)
+        out.append(res.distances[:m])
+    return np.concatenate(out)
+
+
 def agreement(a: np.ndarray, ref: np.ndarray) -> dict[str, float]:
     err = np.abs(a - ref)
     rel = err / np.maximum(ref, 1e-300)
@@ -110,8 +126,9 @@ def main(argv: list[str] | None = None) -> dict:
     }
     us = {k: v * 1e6 for k, v in us.items()}
 
-    ref = exact_distance_batch(centers, shapes, wall, "socp").distances
-    plane_ref = exact_distance_batch(centers, shapes, plane, "socp").distances
+    ref = tight_socp(wall, centers, roots)
+    plane_ref = tight_socp(plane, centers, roots)
+    default_ref = exact_distance_batch(centers, shapes, wall, "socp").distances
     dpp_vals = np.array([dpp.solve(centers[i:i + 1], roots[i:i + 1]).distances[0]
                          for i in singles])
     rebuilt_vals = np.array([rebuilt_socp(wall, centers[i], roots[i])
@@ -124,6 +141,7 @@ def main(argv: list[str] | None = None) -> dict:
         "closed_form_vs_socp_batched": agreement(
             exact_distance_batch(centers, shapes, plane).distances, plane_ref),
         "socp_dpp_vs_socp_batched": agreement(dpp_vals, ref[singles]),
+        "socp_default_tol_vs_tight": agreement(default_ref, ref),
         "cvxpy_rebuilt_vs_socp_batched": agreement(rebuilt_vals, ref[:args.rebuilt]),
     }
     dpp_us = us["socp_dpp_one_at_a_time"]
@@ -152,7 +170,7 @@ def main(argv: list[str] | None = None) -> dict:
     print("ratios (measured in this run):")
     for k, v in ratios.items():
         print(f"  {k:34s} {v:10.1f}")
-    print("agreement with the batched SOCP:")
+    print("agreement with the batched SOCP (Clarabel tol 1e-10):")
     for k, v in agree.items():
         print(f"  {k:34s} max abs {v['max_abs']:.2e}, within target "
               f"{100 * v['fraction_within_target']:.1f} %")
