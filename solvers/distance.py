@@ -211,7 +211,10 @@ def exact_distance_batch(centers: object, shapes: object, wall: Wall, method: st
     The SOCP is ``min t`` s.t. ``‖c + L v − y‖ ≤ t``, ``‖v‖ ≤ 1``, ``y ∈ W``; the
     closed form for a half-plane ``{nᵀy ≤ b}`` is ``max(0, nᵀc − b − √(nᵀXn))``.
     """
-    batch = _validate(centers, shapes, wall)
+    return _exact(_validate(centers, shapes, wall), wall, method, fallback)
+
+
+def _exact(batch: Ellipsoids, wall: Wall, method: str, fallback: bool) -> DistanceBatch:
     if not isinstance(method, str):
         raise TypeError(f"method must be a string, got {type(method).__name__}")
     return _min_over_members([_exact_convex(batch, w, method, fallback) for w in wall.members])
@@ -236,7 +239,11 @@ def approximate_distance_batch(centers: object, shapes: object, wall: Wall,
     -------
     DistanceBatch
     """
-    batch = _validate(centers, shapes, wall)
+    return _approximate(_validate(centers, shapes, wall), wall, method, **options)
+
+
+def _approximate(batch: Ellipsoids, wall: Wall, method: str,
+                 **options: object) -> DistanceBatch:
     if method not in backend_names(exact=False):
         raise ValueError(f"method must be one of {backend_names(exact=False)}, got {method!r}")
     raw = backend(method).compute(batch, wall, **options)
@@ -245,10 +252,18 @@ def approximate_distance_batch(centers: object, shapes: object, wall: Wall,
                          np.full(n, OPTIMAL), method, np.zeros(n, dtype=bool))
 
 
-def _single(ellipsoid: Ellipsoid) -> tuple[np.ndarray, np.ndarray]:
+def _single(ellipsoid: Ellipsoid, wall: Wall) -> Ellipsoids:
+    """A batch of one from an already validated Ellipsoid (its cached square root)."""
     if not isinstance(ellipsoid, Ellipsoid):
         raise TypeError(f"ellipsoid must be a setnmpc Ellipsoid, got {type(ellipsoid).__name__}")
-    return ellipsoid.center[None, :], ellipsoid.shape[None, :, :]
+    if not isinstance(wall, Wall):
+        raise TypeError(f"wall must be a formulations Wall, got {type(wall).__name__}")
+    if ellipsoid.dim != wall.dim:
+        raise ValueError(f"ellipsoid has dimension {ellipsoid.dim} but the wall {wall.dim} "
+                         "(centers must match); project() the ellipsoid first")
+    root = ellipsoid.sqrt
+    return Ellipsoids(ellipsoid.center[None], (root @ root.T)[None],
+                      ellipsoid.semi_axes[None], ellipsoid.axes[None], root[None])
 
 
 def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "auto",
@@ -258,7 +273,7 @@ def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "auto",
     Returns the float distance, or the one-item :class:`DistanceBatch` when
     ``full_output``. An inaccurate result issues a :class:`DistanceAccuracyWarning`.
     """
-    res = exact_distance_batch(*_single(ellipsoid), wall, method=method)
+    res = _exact(_single(ellipsoid, wall), wall, method, fallback=True)
     if res.status[0] != OPTIMAL:
         warnings.warn(f"distance by {res.method!r} has status {res.status[0]!r}",
                       DistanceAccuracyWarning, stacklevel=2)
@@ -268,5 +283,5 @@ def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "auto",
 def approximate_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "center",
                          full_output: bool = False, **options: object) -> float | DistanceBatch:
     """Approximate ``d(E, W)`` for one ellipsoid (see :func:`approximate_distance_batch`)."""
-    res = approximate_distance_batch(*_single(ellipsoid), wall, method=method, **options)
+    res = _approximate(_single(ellipsoid, wall), wall, method, **options)
     return res if full_output else float(res.distances[0])
