@@ -258,5 +258,6 @@ def test_single_call_equals_batch_item(cx, cy, a, b, angle):
     ell = sn.Ellipsoid([cx, cy], rot @ np.diag([a * a, b * b]) @ rot.T)
     wall = WALLS_2D["polygon"]
     batch = exact_distance_batch(ell.center[None], ell.shape[None], wall)
-    assert exact_distance(ell, wall) == batch.distances[0]
+    # The single call uses the Ellipsoid's own square root; same set, same value.
+    assert exact_distance(ell, wall) == pytest.approx(batch.distances[0], abs=1e-12)
     assert exact_distance(ell, wall, "dual") == pytest.approx(batch.distances[0], abs=1e-12)

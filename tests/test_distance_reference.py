@@ -69,6 +69,9 @@ CASES = [
     ("cube_corner", sn.Ellipsoid.point([2, 2, 2]), CUBE, np.sqrt(3.0)),
     ("halfspace_3d", sn.Ellipsoid([5, 0, 0], np.diag([4.0, 1.0, 1.0])), HalfPlane([1, 0, 0], 0),
      3.0),
+    ("segment_3d", sn.Ellipsoid.ball([0, 0, 3], 1.0), Segment([-1, 0, 0], [1, 0, 0]), 2.0),
+    ("segment_3d_end", sn.Ellipsoid([4, 0, 0], np.diag([1.0, 4.0, 0.0])),
+     Segment([-1, 0, 0], [1, 0, 0]), 2.0),
     ("plane_3d", sn.Ellipsoid([0, 0, -5], np.diag([4.0, 1.0, 9.0])), Line([0, 0, 1], 0), 2.0),
 ]
 IDS = [c[0] for c in CASES]
