@@ -269,11 +269,13 @@ def _as_finished(executor: Executor, tasks: Iterable[CampaignTask]) -> Iterator[
     """Rows in the order their simulations finish; on failure, cancel what is left."""
     pending: dict[Future, CampaignTask] = {executor.submit(run_task, t): t for t in tasks}
     tasks_of = dict(pending)
+    order = {future: i for i, future in enumerate(pending)}  # report the first-submitted failure
     try:
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             # Keep every run that finished before reporting a failure among them.
-            failed = [f for f in finished if f.exception() is not None]
+            failed = sorted((f for f in finished if f.exception() is not None),
+                            key=order.__getitem__)
             for future in finished:
                 task = pending.pop(future)
                 if future not in failed:
