@@ -16,6 +16,7 @@ members.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from functools import cached_property
 from itertools import combinations
 
@@ -55,7 +56,7 @@ def _unit_normal(normal: object, offset: object) -> tuple[np.ndarray, float]:
     return n / norm, b / norm
 
 
-class Wall:
+class Wall(ABC):
     """Base class of convex walls; see the module docstring for the contract.
 
     Subclasses set :attr:`dim`, :attr:`inequalities`, :attr:`equalities` and
@@ -79,13 +80,13 @@ class Wall:
         """``(A_eq, b_eq)`` with ``W ⊆ {y : A_eq y = b_eq}``."""
         return np.zeros((0, self.dim)), np.zeros(0)
 
+    @abstractmethod
     def project(self, points: object) -> np.ndarray:
         """Nearest point of ``W`` to each point (``(k,)`` or ``(N, k)``)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def min_dot(self, directions: object) -> np.ndarray | float:
         """``min_{y∈W} aᵀy`` for each direction ``a`` (``−∞`` if unbounded below)."""
-        raise NotImplementedError
 
     def distance_to(self, points: object) -> np.ndarray | float:
         """Euclidean distance ``min_{y∈W} ‖p − y‖`` of each point."""

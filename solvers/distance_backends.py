@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -48,7 +49,7 @@ class RawResult:
     raw_status: np.ndarray
 
 
-class DistanceBackend:
+class DistanceBackend(ABC):
     """Base class: one way of computing ``d(E, W)`` for a batch of ellipsoids."""
 
     #: Registry key and the ``method=`` string.
@@ -85,9 +86,9 @@ class DistanceBackend:
         """Map raw statuses to ours; unknown statuses count as ``failed``."""
         return np.array([cls.status_map.get(str(s), FAILED) for s in raw], dtype=object)
 
+    @abstractmethod
     def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
         """Distances for every ellipsoid of ``batch`` to ``wall``."""
-        raise NotImplementedError
 
     @staticmethod
     def _ok(d: np.ndarray, x: np.ndarray, y: np.ndarray) -> RawResult:
