@@ -44,6 +44,9 @@ class ClosedLoopSettings:
     """Most steps between two jumps of the true steering bias."""
     margin_kappa: float = 3.0
     """``κ`` of the ``ekf-margin`` controller."""
+    set_kappa: float = 0.0
+    """Stochastic margin of the sets-of-densities controller: its mean sets are
+    enlarged by the κ-σ ellipse of the covariance (0 = the paper's reward)."""
     distance: str = "auto"
     """Distance method inside the planner (any exact or approximate method)."""
     measurement_aware: bool = False
@@ -65,8 +68,10 @@ class ClosedLoopSettings:
                 and 1 <= self.bias_jump_min <= self.bias_jump_max):
             raise ValueError("bias_jump_min and bias_jump_max must be integers with "
                              f"1 <= min <= max, got {self.bias_jump_min!r}, {self.bias_jump_max!r}")
-        if not np.isfinite(self.margin_kappa) or self.margin_kappa < 0:
-            raise ValueError(f"margin_kappa must be >= 0, got {self.margin_kappa!r}")
+        for name in ("margin_kappa", "set_kappa"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
         if self.filter_gain not in ("kalman", "combined"):
             raise ValueError(f"filter_gain must be 'kalman' or 'combined', "
                              f"got {self.filter_gain!r}")
@@ -120,7 +125,7 @@ class _Controller:
                 sc.model, sc.initial_set, sc.noise_cov, sc.bias_set, sc.measurement_noise_cov,
                 gain=settings.filter_gain, lam=settings.filter_gain_weight,  # type: ignore[arg-type]
                 inflate=settings.filter_inflate)
-            self.problem = sc.problem(use="set")
+            self.problem = sc.problem(use="set", kappa=settings.set_kappa)
         else:
             # The EKF's prior is the true start distribution's moments: a uniform mean
             # in the 2-D initial set has covariance X₀/4; a uniform bias d_max²/3.

@@ -56,3 +56,16 @@ def test_bad_settings_and_controller():
         ClosedLoopSettings(bias_jump_min=50, bias_jump_max=10)
     with pytest.raises(ValueError, match="controller"):
         simulate(paper_scenario(), "lqr", seed=0, settings=ClosedLoopSettings(steps=2))
+
+
+def test_controllers_use_the_reward_they_are_named_for():
+    from solvers.closed_loop import _Controller
+
+    sc = paper_scenario()
+    cfg = ClosedLoopSettings(steps=1, set_kappa=2.0, margin_kappa=3.0)
+    rewards = {c: _Controller(c, sc, cfg).problem.stage_reward for c in CONTROLLERS}
+    assert (rewards["sets-of-densities"].use, rewards["sets-of-densities"].kappa) == ("set", 2.0)
+    assert (rewards["ekf"].use, rewards["ekf"].kappa) == ("mean", 0.0)
+    assert (rewards["ekf-margin"].use, rewards["ekf-margin"].kappa) == ("mean", 3.0)
+    with pytest.raises(ValueError, match="set_kappa"):
+        ClosedLoopSettings(set_kappa=-1.0)
