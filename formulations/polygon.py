@@ -1,0 +1,186 @@
+"""Convex polygons and bounded polytopes ``{A y ≤ b}`` as walls."""
+
+from __future__ import annotations
+
+from functools import cached_property
+from itertools import combinations
+
+import numpy as np
+
+from setnmpc._validation import as_matrix, as_vector
+
+from .wall_base import GEOMETRY_RTOL, Wall, _as_points
+
+
+class Polygon(Wall):
+    """A convex polygon (2-D, from vertices) or a bounded polytope ``{A y ≤ b}`` (any dim).
+
+    Parameters
+    ----------
+    vertices : array_like, shape (m, 2)
+        Vertices of a convex polygon in order (either orientation), ``m ≥ 3``.
+
+    Raises
+    ------
+    ValueError
+        If the vertices are not 2-D, fewer than three, repeated, collinear, or do
+        not form a convex simple polygon; or hold NaN/inf.
+
+    Notes
+    -----
+    Vertices are stored counter-clockwise. Edge ``j`` runs from ``v_j`` to
+    ``v_{j+1}``; its outward unit normal is ``n_j = R(−90°)(v_{j+1} − v_j)/‖·‖`` and
+    the polygon is ``{y : n_jᵀ y ≤ n_jᵀ v_j ∀ j}``.
+    """
+
+    def __init__(self, vertices: object) -> None:
+        v = as_matrix(vertices, "vertices")
+        if v.shape[1] != 2:
+            raise ValueError(f"vertices must have shape (m, 2); use Polygon.from_inequalities "
+                             f"for other dimensions, got shape {v.shape}")
+        if v.shape[0] < 3:
+            raise ValueError(f"vertices must hold at least 3 points, got {v.shape[0]}")
+        edges = np.roll(v, -1, axis=0) - v
+        lengths = np.linalg.norm(edges, axis=1)
+        scale = float(np.max(np.abs(v - v.mean(axis=0)))) or 1.0
+        if np.any(lengths <= GEOMETRY_RTOL * scale):
+            raise ValueError("vertices must be distinct (found a zero-length edge)")
+        cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(
+            edges, -1, axis=0)[:, 0]
+        area2 = float(np.sum(v[:, 0] * np.roll(v, -1, axis=0)[:, 1]
+                             - v[:, 1] * np.roll(v, -1, axis=0)[:, 0]))
+        if abs(area2) <= GEOMETRY_RTOL * scale**2:
+            raise ValueError("vertices are collinear: the polygon has zero area")
+        sign = np.sign(area2)
+        tol = GEOMETRY_RTOL * scale**2
+        turns = np.arctan2(sign * cross, np.einsum("ij,ij->i", edges, np.roll(edges, -1, axis=0)))
+        if np.any(sign * cross < -tol) or abs(float(np.sum(turns)) - 2 * np.pi) > 1e-6:
+            raise ValueError("vertices must form a convex polygon (listed in order, "
+                             "no reflex angle, no self-intersection)")
+        if sign < 0:
+            v = v[::-1].copy()
+        self._init(v, *self._edge_inequalities(v))
+
+    @staticmethod
+    def _edge_inequalities(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        edges = np.roll(v, -1, axis=0) - v
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        return normals, np.einsum("ij,ij->i", normals, v)
+
+    def _init(self, vertices: np.ndarray, a: np.ndarray, b: np.ndarray) -> None:
+        self.vertices = vertices
+        self.normals = a
+        self.offsets = b
+        self.dim = vertices.shape[1]
+
+    @classmethod
+    def from_inequalities(cls, A: object, b: object) -> Polygon:
+        """The bounded, full-dimensional polytope ``{y : A y ≤ b}`` in any dimension.
+
+        Parameters
+        ----------
+        A : array_like, shape (m, k)
+        b : array_like, shape (m,)
+
+        Raises
+        ------
+        ValueError
+            If a row of ``A`` is zero, the sizes disagree, the set is empty,
+            unbounded or has no interior, or the data hold NaN/inf.
+        """
+        from scipy.optimize import linprog
+        from scipy.spatial import HalfspaceIntersection
+
+        a = as_matrix(A, "A")
+        bb = as_vector(b, "b", dim=a.shape[0])
+        norms = np.linalg.norm(a, axis=1)
+        if np.any(norms == 0.0):
+            raise ValueError("A must have no zero rows")
+        a, bb = a / norms[:, None], bb / norms
+        k = a.shape[1]
+        # Chebyshev centre: max r s.t. a_iᵀx + r ≤ b_i; gives an interior point.
+        res = linprog(np.r_[np.zeros(k), -1.0], A_ub=np.column_stack([a, np.ones(len(a))]),
+                      b_ub=bb, bounds=[(None, None)] * k + [(None, None)], method="highs")
+        for direction in np.vstack([np.eye(k), -np.eye(k)]):
+            extent = linprog(-direction, A_ub=a, b_ub=bb, bounds=[(None, None)] * k,
+                             method="highs")
+            if extent.status == 3:
+                raise ValueError("A y <= b is unbounded; a Polygon must be bounded")
+        if res.status != 0:
+            raise ValueError(f"could not analyse A y <= b (linprog status {res.status})")
+        scale = max(1.0, float(np.max(np.abs(bb))))
+        if res.x[-1] < -GEOMETRY_RTOL * scale:
+            raise ValueError("A y <= b is empty (infeasible)")
+        if res.x[-1] <= GEOMETRY_RTOL * scale:
+            raise ValueError("A y <= b has no interior (degenerate polytope)")
+        hs = HalfspaceIntersection(np.column_stack([a, -bb]), res.x[:k])
+        verts = hs.intersections
+        keep = np.ones(len(verts), dtype=bool)
+        for i in range(len(verts)):
+            if keep[i]:
+                dup = np.linalg.norm(verts[i + 1:] - verts[i], axis=1) <= 1e-9 * scale
+                keep[i + 1:] &= ~dup
+        verts = verts[keep]
+        poly = cls.__new__(cls)
+        if k == 2:
+            mid = verts.mean(axis=0)
+            order = np.argsort(np.arctan2(verts[:, 1] - mid[1], verts[:, 0] - mid[0]))
+            verts = verts[order]
+            poly._init(verts, *cls._edge_inequalities(verts))
+        else:
+            poly._init(verts, a, bb)
+        return poly
+
+    def __repr__(self) -> str:
+        if self.dim == 2:
+            return f"Polygon(vertices={self.vertices.tolist()})"
+        return (f"Polygon.from_inequalities(A={self.normals.tolist()}, "
+                f"b={self.offsets.tolist()})")
+
+    @property
+    def edges(self) -> np.ndarray:
+        """2-D only: ``(m, 2, 2)`` array of edges ``(v_j, v_{j+1})``."""
+        if self.dim != 2:
+            raise ValueError("edges are defined for 2-D polygons only")
+        return np.stack([self.vertices, np.roll(self.vertices, -1, axis=0)], axis=1)
+
+    @property
+    def inequalities(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.normals, self.offsets
+
+    @cached_property
+    def _faces(self) -> list[tuple[list[int], np.ndarray]]:
+        """Facet index sets of size ``1..k`` with the pseudo-inverses ``A_S⁺``."""
+        rows = range(len(self.normals))
+        return [(list(s), np.linalg.pinv(self.normals[list(s)]))
+                for size in range(1, self.dim + 1) for s in combinations(rows, size)]
+
+    def project(self, points: object) -> np.ndarray:
+        """Nearest point by enumerating faces.
+
+        The projection lies in the relative interior of one face; that face's affine
+        hull ``{A_S y = b_S}`` (``S`` a set of at most ``k`` facets) gives
+        ``y = p − A_Sᵀ (A_S A_Sᵀ)⁺ (A_S p − b_S)``. The nearest *feasible* candidate
+        over all ``S`` (and ``p`` itself when inside) is the projection.
+        """
+        pts, single = _as_points(points, self.dim)
+        a, b = self.normals, self.offsets
+        scale = max(1.0, float(np.max(np.abs(self.vertices))))
+        tol = 1e-9 * scale
+        best = pts.copy()
+        best_d = np.where(np.all(pts @ a.T <= b + tol, axis=1), 0.0, np.inf)
+        for idx, pinv in self._faces:
+            corr = pinv @ (a[idx] @ pts.T - b[idx][:, None])
+            cand = pts - corr.T
+            ok = np.all(cand @ a.T <= b + tol, axis=1)
+            d = np.where(ok, np.linalg.norm(cand - pts, axis=1), np.inf)
+            better = d < best_d
+            best[better], best_d[better] = cand[better], d[better]
+        return best[0] if single else best
+
+    def min_dot(self, directions: object) -> np.ndarray | float:
+        """``min_j aᵀv_j`` over the vertices."""
+        a, single = _as_points(directions, self.dim, "directions")
+        val = np.min(a @ self.vertices.T, axis=1)
+        return float(val[0]) if single else val

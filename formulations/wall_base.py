@@ -1,0 +1,82 @@
+"""The wall contract shared by every wall type: the :class:`Wall` base class and helpers."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from setnmpc._validation import as_float_array, as_vector
+
+GEOMETRY_RTOL = 1e-9
+
+def _as_points(points: object, dim: int, name: str = "points") -> tuple[np.ndarray, bool]:
+    """Return ``(N, dim)`` finite points and whether a single ``(dim,)`` point was given."""
+    pts = as_float_array(points, name)
+    single = pts.ndim == 1
+    pts = np.atleast_2d(pts)
+    if pts.ndim != 2 or pts.shape[1] != dim:
+        raise ValueError(f"{name} must have shape ({dim},) or (N, {dim}), got {np.shape(points)}")
+    if not np.all(np.isfinite(pts)):
+        raise ValueError(f"{name} contains NaN or inf")
+    return pts, single
+
+
+def _unit_normal(normal: object, offset: object) -> tuple[np.ndarray, float]:
+    n = as_vector(normal, "normal")
+    try:
+        b = float(offset)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as err:
+        raise TypeError(f"offset must be a number, got {type(offset).__name__}") from err
+    if not np.isfinite(b):
+        raise ValueError("offset contains NaN or inf")
+    norm = float(np.linalg.norm(n))
+    if norm == 0.0:
+        raise ValueError("normal must be non-zero")
+    return n / norm, b / norm
+
+
+class Wall(ABC):
+    """Base class of convex walls; see the module docstring for the contract.
+
+    Subclasses set :attr:`dim`, :attr:`inequalities`, :attr:`equalities` and
+    implement :meth:`project` and :meth:`min_dot`.
+    """
+
+    dim: int
+
+    @property
+    def members(self) -> tuple[Wall, ...]:
+        """The convex pieces: ``(self,)`` for a convex wall."""
+        return (self,)
+
+    @property
+    def inequalities(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(A, b)`` with ``W ⊆ {y : A y ≤ b}`` (rows of ``A`` have unit norm)."""
+        return np.zeros((0, self.dim)), np.zeros(0)
+
+    @property
+    def equalities(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(A_eq, b_eq)`` with ``W ⊆ {y : A_eq y = b_eq}``."""
+        return np.zeros((0, self.dim)), np.zeros(0)
+
+    @abstractmethod
+    def project(self, points: object) -> np.ndarray:
+        """Nearest point of ``W`` to each point (``(k,)`` or ``(N, k)``)."""
+
+    @abstractmethod
+    def min_dot(self, directions: object) -> np.ndarray | float:
+        """``min_{y∈W} aᵀy`` for each direction ``a`` (``−∞`` if unbounded below)."""
+
+    def distance_to(self, points: object) -> np.ndarray | float:
+        """Euclidean distance ``min_{y∈W} ‖p − y‖`` of each point."""
+        pts, single = _as_points(points, self.dim)
+        d = np.linalg.norm(pts - self.project(pts), axis=1)
+        return float(d[0]) if single else d
+
+    def contains(self, points: object, tol: float = GEOMETRY_RTOL) -> np.ndarray | bool:
+        """Whether each point lies in ``W`` up to ``tol`` (absolute distance)."""
+        pts, single = _as_points(points, self.dim)
+        inside = np.linalg.norm(pts - self.project(pts), axis=1) <= tol
+        return bool(inside[0]) if single else inside
+
