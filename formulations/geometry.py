@@ -25,7 +25,26 @@ from .wall_base import GEOMETRY_RTOL, Wall, _as_points, _unit_normal
 __all__ = ["GEOMETRY_RTOL", "HalfPlane", "Line", "Polygon", "Segment", "Wall", "Walls"]
 
 
-class HalfPlane(Wall):
+class _Hyperplane(Wall):
+    """What a half-plane and a line share: the unit normal ``n`` and offset ``b``."""
+
+    def __init__(self, normal: object, offset: object) -> None:
+        self.normal, self.offset = _unit_normal(normal, offset)
+        self.dim = self.normal.size
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(normal={self.normal.tolist()}, offset={self.offset!r})"
+
+    def _along_normal(self, directions: object) -> tuple[np.ndarray, np.ndarray, bool]:
+        """``μ = aᵀn`` per direction, whether ``a = μ n`` (up to tolerance), single flag."""
+        a, single = _as_points(directions, self.dim, "directions")
+        mu = a @ self.normal
+        parallel = np.linalg.norm(a - mu[:, None] * self.normal, axis=1) <= GEOMETRY_RTOL * (
+            1.0 + np.linalg.norm(a, axis=1))
+        return mu, parallel, single
+
+
+class HalfPlane(_Hyperplane):
     r"""The solid side ``{y : nᵀy ≤ b}`` of a hyperplane (a half-space in ``k``-D).
 
     Parameters
@@ -41,13 +60,6 @@ class HalfPlane(Wall):
         If ``normal`` is zero or either argument holds NaN/inf.
     """
 
-    def __init__(self, normal: object, offset: object) -> None:
-        self.normal, self.offset = _unit_normal(normal, offset)
-        self.dim = self.normal.size
-
-    def __repr__(self) -> str:
-        return f"HalfPlane(normal={self.normal.tolist()}, offset={self.offset!r})"
-
     @property
     def inequalities(self) -> tuple[np.ndarray, np.ndarray]:
         return self.normal[None, :], np.array([self.offset])
@@ -59,16 +71,13 @@ class HalfPlane(Wall):
         return out[0] if single else out
 
     def min_dot(self, directions: object) -> np.ndarray | float:
-        """``−μ b`` when ``a = −μ n`` with ``μ ≥ 0``, else ``−∞``."""
-        a, single = _as_points(directions, self.dim, "directions")
-        mu = -(a @ self.normal)
-        parallel = np.linalg.norm(a + mu[:, None] * self.normal, axis=1) <= GEOMETRY_RTOL * (
-            1.0 + np.linalg.norm(a, axis=1))
-        val = np.where(parallel & (mu >= 0), -mu * self.offset, -np.inf)
+        """``μ b`` when ``a = μ n`` with ``μ ≤ 0`` (a points into the wall), else ``−∞``."""
+        mu, parallel, single = self._along_normal(directions)
+        val = np.where(parallel & (mu <= 0), mu * self.offset, -np.inf)
         return float(val[0]) if single else val
 
 
-class Line(Wall):
+class Line(_Hyperplane):
     """The hyperplane ``{y : nᵀy = b}`` (an infinite line in 2-D).
 
     Parameters
@@ -84,13 +93,6 @@ class Line(Wall):
         If ``normal`` is zero or either argument holds NaN/inf.
     """
 
-    def __init__(self, normal: object, offset: object) -> None:
-        self.normal, self.offset = _unit_normal(normal, offset)
-        self.dim = self.normal.size
-
-    def __repr__(self) -> str:
-        return f"Line(normal={self.normal.tolist()}, offset={self.offset!r})"
-
     @property
     def equalities(self) -> tuple[np.ndarray, np.ndarray]:
         return self.normal[None, :], np.array([self.offset])
@@ -103,10 +105,7 @@ class Line(Wall):
 
     def min_dot(self, directions: object) -> np.ndarray | float:
         """``μ b`` when ``a = μ n``, else ``−∞``."""
-        a, single = _as_points(directions, self.dim, "directions")
-        mu = a @ self.normal
-        parallel = np.linalg.norm(a - mu[:, None] * self.normal, axis=1) <= GEOMETRY_RTOL * (
-            1.0 + np.linalg.norm(a, axis=1))
+        mu, parallel, single = self._along_normal(directions)
         val = np.where(parallel, mu * self.offset, -np.inf)
         return float(val[0]) if single else val
 
