@@ -7,6 +7,8 @@ for stochastic noise and an ellipsoid of means for bounded systematic errors.
 from .densities import GaussianSet as GaussianSet
 from .ellipsoid import Ellipsoid as Ellipsoid
 from .estimation import BiasAugmentedEKF as BiasAugmentedEKF
+from .estimation import EstimateLost as EstimateLost
+from .estimation import EstimateLostWarning as EstimateLostWarning
 from .estimation import SetOfDensitiesFilter as SetOfDensitiesFilter
 from .minkowski import minkowski_sum as minkowski_sum
 from .model import Model as Model
@@ -26,6 +28,8 @@ __all__ = [
     "BatchUpdate",
     "BiasAugmentedEKF",
     "Ellipsoid",
+    "EstimateLost",
+    "EstimateLostWarning",
     "GaussianSet",
     "Model",
     "SetOfDensitiesFilter",

@@ -128,7 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", default="out/demo.png", help="figure path")
     demo.set_defaults(func=_cmd_demo)
 
-    scenario_help = "a preset (paper, harsh) or a TOML scenario file (default: paper)"
+    scenario_help = ("a preset (paper, harsh, long, long-mapped) or a TOML scenario file "
+                     "(default: paper)")
     steps_help = "control steps per run (default: the scenario's, 300 for the presets)"
 
     run = sub.add_parser("run", help="the three controllers on one seed: a table and figures")

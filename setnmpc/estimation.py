@@ -9,7 +9,9 @@ varying random walk ``d⁺ = d + w_b``, ``w_b ~ N(0, diag(σ_b²))``.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import block_diag
@@ -46,6 +48,50 @@ def _stacked_noise(noise: dict[str, np.ndarray], names: list[str]) -> np.ndarray
     return block_diag(*(noise[name] for name in names))
 
 
+class EstimateLostWarning(RuntimeWarning):
+    """Issued once when a :class:`SetOfDensitiesFilter` records :class:`EstimateLost`."""
+
+
+@dataclass(frozen=True)
+class EstimateLost:
+    """The mean set left the region where its linearization means anything.
+
+    Recorded by :class:`SetOfDensitiesFilter` when a semi-width of the mean set
+    along a state coordinate exceeds its limit (``validity_limits``). From then on
+    the fits of prediction and update span so much of the nonlinearity that the
+    set, though still an enclosure, no longer tells the planner anything useful.
+    """
+
+    step: int
+    """Number of predictions the filter had made when the limit was exceeded."""
+    component: int
+    """The state coordinate whose half-width exceeded its limit."""
+    half_width: float
+    """``√X_ii`` at that moment."""
+    limit: float
+    """The limit it exceeded."""
+
+
+def _validity_limits(limits: object, n: int) -> np.ndarray:
+    """Per-coordinate limits of the mean set's half-width (``inf``: none)."""
+    out = np.full(n, np.inf)
+    if limits is None:
+        return out
+    if not isinstance(limits, Mapping):
+        raise TypeError("validity_limits must be a mapping from state index to the largest "
+                        f"half-width, got {type(limits).__name__}")
+    for index, value in limits.items():
+        if (not isinstance(index, (int, np.integer)) or isinstance(index, bool)
+                or not 0 <= index < n):
+            raise ValueError(f"validity_limits keys must be state indices in 0..{n - 1}, "
+                             f"got {index!r}")
+        limit = float(value)
+        if not limit > 0.0:
+            raise ValueError(f"validity_limits[{index}] must be > 0, got {value!r}")
+        out[int(index)] = limit
+    return out
+
+
 class SetOfDensitiesFilter:
     """Recursive estimator whose state is a set of densities ``(E(c, X), C)``.
 
@@ -70,25 +116,28 @@ class SetOfDensitiesFilter:
     points_per_axis, jacobian_weight : int, float
         Options of the fits in prediction and update.
     inflate : bool
-        Inflate the mean set by the fit residuals in prediction and update (default
-        on): the set then stays an enclosure over whole runs.
+        Add the bounded linearization errors of prediction and update to the mean
+        set (default on, :mod:`setnmpc.remainder`): the set then stays an enclosure
+        over whole runs.
+    validity_limits : mapping of int to float, optional
+        Largest meaningful half-width ``√X_ii`` of the mean set per state index
+        (e.g. ``{2: radians(30)}`` for a heading). When one is exceeded the filter
+        records an :class:`EstimateLost` event (:attr:`lost`) and warns once.
 
     Notes
     -----
-    Why inflation is on by default: on the walking robot (300 steps, ranges every
-    7th step, noise-free plant with a constant bias inside its bound) the Kalman-gain
-    filter without inflation lost the true state in 7 of 10 runs — the secant fit
-    over a heading width of several degrees biases the prediction of the members
-    near the centre by ``O(T s_φ²)`` per step, which accumulates across the thin
-    direction of the mean set. With inflation (or with the combined gain, which
-    keeps the set small) no run lost it.
+    The default gain is the combined one: on the walking robot the Kalman gain,
+    which ignores ``X``, left a mean set five times wider while the landmarks were
+    in view, and with the inflation that keeps it an enclosure the set diverged
+    once they were behind (``docs/filter_stability.md``).
     """
 
     def __init__(self, model: Model, initial_set: GaussianSet, noise_cov: object,
                  bias_set: Ellipsoid, measurement_noise: object, *,
-                 measurement_bias: Mapping[str, object] | None = None, gain: Gain = "kalman",
-                 lam: float = 1.0, points_per_axis: int = 1, jacobian_weight: float = 1.0,
-                 inflate: bool = True) -> None:
+                 measurement_bias: Mapping[str, object] | None = None,
+                 gain: Gain = "combined", lam: float = 1.0, points_per_axis: int = 1,
+                 jacobian_weight: float = 1.0, inflate: bool = True,
+                 validity_limits: Mapping[int, float] | None = None) -> None:
         self.model = check_model(model)
         if not isinstance(initial_set, GaussianSet):
             raise TypeError(f"initial_set must be a GaussianSet, got {type(initial_set).__name__}")
@@ -108,17 +157,36 @@ class SetOfDensitiesFilter:
         self.fit_options = {"points_per_axis": points_per_axis,
                             "jacobian_weight": jacobian_weight, "inflate": inflate}
         self.last_residual = 0.0
+        self.validity_limits = _validity_limits(validity_limits, model.nx)
+        self.steps = 0
+        self.lost: EstimateLost | None = None
+        self._check_validity()
 
     @property
     def state(self) -> GaussianSet:
         """The current set of densities."""
         return self._state
 
+    def _check_validity(self) -> None:
+        if self.lost is not None:
+            return
+        half = np.sqrt(np.clip(np.diagonal(self._state.mean_set.shape), 0.0, None))
+        over = np.flatnonzero(half > self.validity_limits)
+        if over.size:
+            i = int(over[0])
+            self.lost = EstimateLost(self.steps, i, float(half[i]),
+                                     float(self.validity_limits[i]))
+            warnings.warn(f"set-of-densities estimate lost at step {self.steps}: half-width "
+                          f"{half[i]:.3g} of state {i} exceeds its validity limit "
+                          f"{self.validity_limits[i]:.3g}", EstimateLostWarning, stacklevel=3)
+
     def predict(self, u: object) -> GaussianSet:
         """Predict through the dynamics with input ``u``; returns the new state."""
         self._state, info = predict(self._state, self.model, u, self.noise_cov, self.bias_set,
                                     return_info=True, **self.fit_options)
         self.last_residual = float(info.residuals[0])
+        self.steps += 1
+        self._check_validity()
         return self._state
 
     def update(self, z: object, measurement: str | Sequence[str] | None = None) -> GaussianSet:
@@ -131,6 +199,7 @@ class SetOfDensitiesFilter:
         self._state = update(self._state, self.model, z, names,
                              _stacked_noise(self._noise, names), measurement_bias=r_bias,
                              gain=self.gain, lam=self.lam, **self.fit_options)
+        self._check_validity()
         return self._state
 
 

@@ -126,9 +126,29 @@ def fit_affine(samples: AxisPoints, values: np.ndarray, jacobians: np.ndarray,
         safe = np.where(active, value_den, 1.0)[:, :, None]
         g = np.where(active[:, :, None], value_num / safe, centre_axes)
     jac = np.einsum("bik,bzi->bkz", g, vec)                          # J = G Vᵀ
-    resid = values - b[:, None, :] - np.einsum("bkz,bjz->bjk", jac, pts - pts[:, :1, :])
+    resid = affine_errors(b, jac, pts, values)
     residual = np.max(np.linalg.norm(resid, axis=2) * mask, axis=1)
     return b, jac, residual
+
+
+def affine_errors(b: np.ndarray, jac: np.ndarray, points: np.ndarray,
+                  values: np.ndarray) -> np.ndarray:
+    """``ε(z_j) = f(z_j) − b − J (z_j − ẑ)`` for every point, with ``ẑ = points[:, 0]``.
+
+    Parameters
+    ----------
+    b : ndarray, shape (B, k)
+    jac : ndarray, shape (B, k, nz)
+    points : ndarray, shape (B, P, nz)
+        Point 0 of each batch is the expansion point ``ẑ``.
+    values : ndarray, shape (B, P, k)
+        ``f`` at the points.
+
+    Returns
+    -------
+    ndarray, shape (B, P, k)
+    """
+    return values - b[:, None, :] - np.einsum("bkz,bjz->bjk", jac, points - points[:, :1, :])
 
 
 def sandwich(a: np.ndarray, x: np.ndarray) -> np.ndarray:

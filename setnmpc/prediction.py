@@ -29,6 +29,7 @@ from .linearization import (
 )
 from .minkowski import Method, minkowski_sum
 from .model import Model
+from .remainder import box_shape, linearization_bounds
 
 
 def _check_set(state_set: object) -> GaussianSet:
@@ -104,6 +105,9 @@ class BatchPrediction(NamedTuple):
     """``(B, n, nd)`` fitted systematic-error matrices."""
     B_w: np.ndarray
     """``(B, n, nw)`` noise matrices ``∂a/∂w`` at the centre."""
+    remainders: np.ndarray | None = None
+    """``(B, n)`` componentwise bounds ``r_k`` of the linearization error over the
+    joint set (only with ``inflate=True``; see :mod:`setnmpc.remainder`)."""
 
 
 def predict_batch(centers: object, shapes: object, covs: object, inputs: object, model: Model,
@@ -133,7 +137,10 @@ def predict_batch(centers: object, shapes: object, covs: object, inputs: object,
     jacobian_weight : float
         ``ω``: weight of the exact Jacobians in the fit (0 = values only).
     inflate : bool
-        Also add a ball of radius the largest fit residual to ``X⁺``.
+        Also add the linearization error to ``X⁺``: the box of its componentwise
+        bounds ``|ε_k| ≤ r_k`` (:func:`setnmpc.remainder.linearization_bounds`),
+        enclosed by ``E(0, diag(r_k Σ_j r_j))``, so that the predicted set holds
+        ``a(x, u, 0, d)`` for every ``x`` in the mean set and ``d`` in the bound.
 
     Returns
     -------
@@ -152,7 +159,8 @@ def predict_batch(centers: object, shapes: object, covs: object, inputs: object,
     ``a ≈ b + A (x − c) + B_d (d − d̂)`` (:func:`setnmpc.linearization.fit_affine`).
     With ``B_w = ∂a/∂w`` at the centre:
 
-        c⁺ = b,   C⁺ = A C Aᵀ + B_w C_w B_wᵀ,   X⁺ = outer(A X Aᵀ ⊕ B_d D B_dᵀ) [⊕ E(0, r² I)],
+        c⁺ = b,   C⁺ = A C Aᵀ + B_w C_w B_wᵀ,
+        X⁺ = outer(A X Aᵀ ⊕ B_d D B_dᵀ) [⊕ E(0, diag(r_k Σ_j r_j))],
 
     each outer sum with the trace-optimal ``p`` (exact when a summand is zero).
     """
@@ -189,18 +197,23 @@ def predict_batch(centers: object, shapes: object, covs: object, inputs: object,
         values = mdl.step_batch(flat[:, :n], u_pts, None, flat[:, n:])
         _, a_x, a_d, b_w = mdl.evaluate_batch(c, u, None, bias_set.center)
         jac = np.concatenate([a_x, a_d], axis=2)[:, None]
-    b, fitted, residual = fit_affine(samples, values.reshape(bsz, n_pts, n), jac, weight)
+    values = values.reshape(bsz, n_pts, n)
+    b, fitted, residual = fit_affine(samples, values, jac, weight)
     a_mat, b_d = fitted[:, :, :n], fitted[:, :, n:]
 
     cov_next = sandwich(a_mat, cov) + sandwich(b_w, c_w)
     shape_next = minkowski_trace_batch(sandwich(a_mat, x_shape), sandwich(b_d, bias_set.shape))
+    bounds = None
     if inflate:
-        ball = residual[:, None, None] ** 2 * np.eye(n)
-        shape_next = minkowski_trace_batch(shape_next, ball)
+        u_probe = np.repeat(np.broadcast_to(u, (bsz, mdl.nu)), 4 * n, axis=0)
+        bounds = linearization_bounds(
+            samples, values, jac, b, fitted,
+            lambda p: mdl.step_batch(p[:, :n], u_probe, None, p[:, n:]))
+        shape_next = minkowski_trace_batch(shape_next, box_shape(bounds))
     check_finite_batch(b, "predicted centre")
     return BatchPrediction(b, check_psd_batch(shape_next, "predicted mean-set shape"),
                            check_psd_batch(cov_next, "predicted covariance"), residual,
-                           a_mat, b_d, b_w)
+                           a_mat, b_d, b_w, bounds)
 
 
 def predict(state_set: GaussianSet, model: Model, u: object, noise_cov: object,

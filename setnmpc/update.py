@@ -35,6 +35,7 @@ from .linearization import (
 )
 from .model import Model
 from .prediction import _check_set
+from .remainder import box_shape, linearization_bounds
 
 Gain = Literal["kalman", "combined"]
 
@@ -61,6 +62,9 @@ class UpdateInfo(NamedTuple):
     """``(B, k)`` the fitted measurement at the centre."""
     residuals: np.ndarray
     """``(B,)`` the largest fit residual of ``h`` over the sample points."""
+    remainders: np.ndarray | None = None
+    """``(B, k)`` componentwise bounds of the linearization error of ``h`` over the
+    mean set (only with ``inflate=True``; see :mod:`setnmpc.remainder`)."""
 
 
 def measurement_names(model: Model, measurement: str | Sequence[str] | None) -> list[str]:
@@ -153,8 +157,13 @@ def update_batch(centers: object, shapes: object, covs: object, model: Model,
     points_per_axis, jacobian_weight : int, float
         The fit of ``h`` over the mean set (as in :func:`setnmpc.predict_batch`).
     inflate : bool
-        Add ``⊕ r² K Kᵀ`` to ``X'``, ``r`` the largest fit residual of ``h``: the
-        members' nonlinear posterior means then stay in the set.
+        Treat the linearization error of ``h`` over the mean set as a bounded
+        measurement error: its componentwise bounds ``|ε_k| ≤ r_k``
+        (:func:`setnmpc.remainder.linearization_bounds`) give
+        ``R_ε = diag(r_k Σ_j r_j)``, which joins ``R_s`` (outer sum) both in
+        ``⊕ K R_s Kᵀ`` and in the combined gain. The members' nonlinear posterior
+        means then stay in the set, and the combined gain trusts a measurement less
+        the less linear ``h`` is over the set.
     return_info : bool
         Also return :class:`UpdateInfo`.
 
@@ -200,33 +209,92 @@ def update_batch(centers: object, shapes: object, covs: object, model: Model,
 
     samples = axis_points_batch(c, x_shape, m)
     n_pts = samples.points.shape[1]
-    flat = samples.points.reshape(-1, n)
-    evaluated = [mdl.measure_batch(flat, name) for name in names]
-    values = np.concatenate([v for v, _ in evaluated], axis=1)
-    jac = np.concatenate([j for _, j in evaluated], axis=1)
-    if rows is not None:
-        values, jac = values[:, rows], jac[:, rows]
+    values, jac = _measure(mdl, names, rows, samples.points.reshape(-1, n))
     values, jac = values.reshape(bsz, n_pts, k), jac.reshape(bsz, n_pts, k, n)
     h0, H, residual = fit_affine(samples, values, jac, weight)
 
-    if gain == "kalman":
-        K = gain_matrix(cov, H, r_cov)
-    else:
-        K = gain_matrix(cov + lam_val * x_shape, H,
-                        r_cov if r_bias is None else r_cov + lam_val * r_bias)
-    ikh = np.eye(n) - K @ H
-    cov_post = joseph(cov, K, H, r_cov)
-    shape_post = sandwich(ikh, x_shape)
-    if r_bias is not None:
-        shape_post = minkowski_trace_batch(shape_post, sandwich(K, r_bias))
+    # Bounded errors in measurement space: the measurement bias and, with ``inflate``,
+    # the linearization error of h over the mean set (a box, see setnmpc.remainder).
+    bounds = None
+    r_err = None if r_bias is None else np.broadcast_to(r_bias, (bsz, k, k))
     if inflate:
-        shape_post = minkowski_trace_batch(
-            shape_post, residual[:, None, None] ** 2 * sandwich(K, np.eye(k)))
+        bounds = linearization_bounds(samples, values, jac, h0, H,
+                                      lambda p: _measure(mdl, names, rows, p)[0])
+        lin = box_shape(bounds)
+        r_err = lin if r_err is None else minkowski_trace_batch(r_err, lin)
+    if gain == "combined" and r_err is not None:
+        K, cov_post, shape_post = _outer_aware_gain(cov, x_shape, H, r_cov, r_err,
+                                                    lam_val)
+    else:
+        K = (gain_matrix(cov, H, r_cov) if gain == "kalman"
+             else gain_matrix(cov + lam_val * x_shape, H, r_cov))
+        cov_post, shape_post = _posterior(cov, x_shape, K, H, r_cov, r_err)
     centers_post = c if z_arr is None else c + np.einsum("bnk,bk->bn", K, z_arr - h0)
     result = BatchUpdate(check_finite_batch(centers_post, "posterior centre"),
                          check_psd_batch(shape_post, "posterior mean-set shape"),
                          check_psd_batch(cov_post, "posterior covariance"))
-    return (result, UpdateInfo(K, H, h0, residual)) if return_info else result
+    return (result, UpdateInfo(K, H, h0, residual, bounds)) if return_info else result
+
+
+def _posterior(cov: np.ndarray, x_shape: np.ndarray, K: np.ndarray, H: np.ndarray,
+               r_cov: np.ndarray, r_err: np.ndarray | None
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """``C' = (I−KH) C (I−KH)ᵀ + K R Kᵀ`` and ``X' = (I−KH) X (I−KH)ᵀ [⊕ K R_e Kᵀ]``."""
+    ikh = np.eye(cov.shape[-1]) - K @ H
+    shape_post = sandwich(ikh, x_shape)
+    if r_err is not None:
+        shape_post = minkowski_trace_batch(shape_post, sandwich(K, r_err))
+    return joseph(cov, K, H, r_cov), shape_post
+
+
+#: Values of ``p`` the combined gain tries for the outer sum ``X' ⊕ K R_e Kᵀ``.
+OUTER_SUM_P = np.logspace(-2.0, 4.0, 25)
+
+
+def _outer_aware_gain(cov: np.ndarray, x_shape: np.ndarray, H: np.ndarray, r_cov: np.ndarray,
+                      r_err: np.ndarray, lam: float
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The combined gain for bounded measurement errors, with the outer sum in the objective.
+
+    For a fixed ``p > 0`` the enclosure of the posterior mean set is
+    ``X'_p = (1 + 1/p) (I−KH) X (I−KH)ᵀ + (1 + p) K R_e Kᵀ``, so
+    ``C' + λ X'_p`` is a quadratic in ``K`` whose Loewner-minimizer is the gain of
+    the prior ``P_p = C + λ (1 + 1/p) X`` with measurement covariance
+    ``R + λ (1 + p) R_e``. Of the gains for :data:`OUTER_SUM_P` and ``K = 0``
+    (ignoring the measurement, always valid) the one with the smallest unit-free size
+    ``tr((C + λX)⁺ (C' + λ X'))`` is kept. Accounting for the factor ``1 + p`` is what
+    stops a strongly nonlinear ``h`` (large ``R_e``) from inflating the set through
+    the update: the gain then shrinks instead (``docs/filter_stability.md``).
+    """
+    weight = np.linalg.pinv(cov + lam * x_shape, hermitian=True)
+    bsz, n = cov.shape[0], cov.shape[-1]
+    best_k = np.zeros((bsz, n, H.shape[1]))
+    best_c, best_x = cov, x_shape
+    best = np.einsum("bij,bji->b", weight, cov + lam * x_shape)
+    for p in OUTER_SUM_P:
+        K = gain_matrix(cov + lam * (1.0 + 1.0 / p) * x_shape, H,
+                        r_cov + lam * (1.0 + p) * r_err)
+        ikh = np.eye(n) - K @ H
+        x_try = (1.0 + 1.0 / p) * sandwich(ikh, x_shape) + (1.0 + p) * sandwich(K, r_err)
+        c_try = joseph(cov, K, H, r_cov)
+        size = np.einsum("bij,bji->b", weight, c_try + lam * x_try)
+        better = (size < best)[:, None, None]
+        best_k = np.where(better, K, best_k)
+        best_c = np.where(better, c_try, best_c)
+        best_x = np.where(better, x_try, best_x)
+        best = np.minimum(size, best)
+    return best_k, best_c, best_x
+
+
+def _measure(model: Model, names: list[str], rows: np.ndarray | None,
+             points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Stacked ``h`` and ``∂h/∂x`` of ``names`` (rows selected) at ``(M, n)`` points."""
+    evaluated = [model.measure_batch(points, name) for name in names]
+    values = np.concatenate([v for v, _ in evaluated], axis=1)
+    jac = np.concatenate([j for _, j in evaluated], axis=1)
+    if rows is not None:
+        values, jac = values[:, rows], jac[:, rows]
+    return values, jac
 
 
 def update(state_set: GaussianSet, model: Model, z: object, measurement: Measurement,

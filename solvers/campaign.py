@@ -368,7 +368,7 @@ def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
     """The campaign summary from ``runs.csv`` rows of seeds ``seed .. seed+runs−1``.
 
     Per controller ``M``: ``runs``; ``crashes``, ``runs_with_violation``,
-    ``deep_violation_runs`` (runs with any); ``violation_steps``,
+    ``deep_violation_runs``, ``estimates_lost`` (runs with any); ``violation_steps``,
     ``deep_violation_steps`` (summed over runs); ``min_distance`` (over all runs);
     ``mean_distance``, ``mean_min_distance``, ``containment_rate``,
     ``input_variation``, ``heading_variation``, ``mean_plan_seconds`` (means of
@@ -402,6 +402,7 @@ def _controller_summary(rows: list[Row]) -> dict[str, object]:
         "crashes": sum(bool(r["crash"]) for r in rows),
         "runs_with_violation": sum(bool(r["violation"]) for r in rows),
         "deep_violation_runs": sum(bool(r["deep_violation"]) for r in rows),
+        "estimates_lost": sum(int(r["estimate_lost_step"]) >= 0 for r in rows),
         "violation_steps": int(values("violation_steps").sum()),
         "deep_violation_steps": int(values("deep_violation_steps").sum()),
         "min_distance": float(values("min_distance").min()) if rows else None,

@@ -18,13 +18,21 @@ Controllers (:data:`CONTROLLERS`):
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from formulations.planning import ScheduledMeasurement
 from formulations.scenarios import Scenario
-from setnmpc import BiasAugmentedEKF, Ellipsoid, GaussianSet, SetOfDensitiesFilter
+from setnmpc import (
+    BiasAugmentedEKF,
+    Ellipsoid,
+    EstimateLost,
+    EstimateLostWarning,
+    GaussianSet,
+    SetOfDensitiesFilter,
+)
 
 from .discrete import DiscreteMaxMinPlanner, Plan
 from .distance import exact_distance_batch
@@ -44,18 +52,20 @@ class ClosedLoopSettings:
     """Most steps between two jumps of the true steering bias."""
     margin_kappa: float = 3.0
     """``κ`` of the ``ekf-margin`` controller."""
-    set_kappa: float = 0.0
+    set_kappa: float = 2.0
     """Stochastic margin of the sets-of-densities controller: its mean sets are
-    enlarged by the κ-σ ellipse of the covariance (0 = the paper's reward)."""
+    enlarged by the κ-σ ellipse of the covariance (0 = the paper's reward). With the
+    combined gain the mean set is tight and the covariance carries more of the
+    uncertainty, so the reward must see it (``docs/filter_stability.md``)."""
     distance: str = "auto"
     """Distance method inside the planner (any exact or approximate method)."""
     measurement_aware: bool = False
     """Apply the scheduled range updates to the predicted sets inside the horizon."""
     stop_on_crash: bool = True
     """End a run when the true position reaches the wall."""
-    filter_gain: str = "kalman"
-    """Gain of the set-of-densities filter: ``"kalman"`` (the paper's) or ``"combined"``
-    (minimises ``tr C' + λ tr X'``, keeps the mean set small)."""
+    filter_gain: str = "combined"
+    """Gain of the set-of-densities filter: ``"combined"`` (minimises ``C' + λ X'``,
+    keeps the mean set small; default) or ``"kalman"`` (the paper's)."""
     filter_gain_weight: float = 1.0
     """``λ`` of the combined gain."""
     filter_inflate: bool = True
@@ -121,10 +131,9 @@ class _Controller:
         self.settings = settings
         sc = scenario
         if name == "sets-of-densities":
-            self.filter = SetOfDensitiesFilter(
-                sc.model, sc.initial_set, sc.noise_cov, sc.bias_set, sc.measurement_noise_cov,
-                gain=settings.filter_gain, lam=settings.filter_gain_weight,  # type: ignore[arg-type]
-                inflate=settings.filter_inflate)
+            self.filter = sc.set_filter(gain=settings.filter_gain,
+                                        lam=settings.filter_gain_weight,
+                                        inflate=settings.filter_inflate)
             self.problem = sc.problem(use="set", kappa=settings.set_kappa)
         else:
             # The EKF's prior is the true start distribution's moments: a uniform mean
@@ -191,6 +200,8 @@ class ClosedLoopLog:
     measured_steps: list[int] = field(default_factory=list)
     predicted_before_update: list[GaussianSet] = field(default_factory=list)
     crashed: bool = False
+    estimate_lost: EstimateLost | None = None
+    """The set-of-densities filter's :class:`setnmpc.EstimateLost` event, if any."""
 
     def metrics(self) -> dict[str, float | int | bool]:
         """Per-run metrics (see :func:`run_metrics`)."""
@@ -225,8 +236,17 @@ def simulate(scenario: Scenario, controller: str, seed: int,
     ctrl = _Controller(controller, scenario, cfg)
     log = ClosedLoopLog(controller, seed, scenario.safety_distance)
     x = dist.initial_state.copy()
-    model = scenario.model
     _log_state(log, scenario, ctrl, x)
+    with warnings.catch_warnings():
+        # the log records the event (log.estimate_lost); campaigns count it
+        warnings.simplefilter("ignore", EstimateLostWarning)
+        _run(log, scenario, ctrl, cfg, dist, x)
+    return log
+
+
+def _run(log: ClosedLoopLog, scenario: Scenario, ctrl: _Controller, cfg: ClosedLoopSettings,
+         dist: Disturbances, x: np.ndarray) -> None:
+    model = scenario.model
     for k in range(cfg.steps):
         t0 = time.perf_counter()
         plan = ctrl.plan(k)
@@ -241,6 +261,8 @@ def simulate(scenario: Scenario, controller: str, seed: int,
             log.predicted_before_update.append(ctrl.estimate())
             z = model.measure(x, "ranges") + dist.measurement_noise[k]
             ctrl.filter.update(z, "ranges")
+        if isinstance(ctrl.filter, SetOfDensitiesFilter) and log.estimate_lost is None:
+            log.estimate_lost = ctrl.filter.lost
         log.inputs.append(u)
         log.true_bias.append(float(dist.bias[k]))
         _log_state(log, scenario, ctrl, x)
@@ -248,7 +270,6 @@ def simulate(scenario: Scenario, controller: str, seed: int,
             log.crashed = True
             if cfg.stop_on_crash:
                 break
-    return log
 
 
 def _log_state(log: ClosedLoopLog, scenario: Scenario, ctrl: _Controller,

@@ -13,7 +13,7 @@ if TYPE_CHECKING:
 METRIC_NAMES = ("steps", "crash", "crash_step", "violation", "violation_steps",
                 "deep_violation", "deep_violation_steps", "min_distance", "mean_distance",
                 "input_variation", "heading_variation", "containment_rate",
-                "mean_plan_seconds")
+                "estimate_lost_step", "mean_plan_seconds")
 
 
 def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float | int | bool]:
@@ -31,6 +31,8 @@ def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float 
       Σ|φ_{k+1} − φ_k|`` of the true heading (path smoothness).
     * ``containment_rate`` — fraction of steps whose true position lies in the
       estimated mean set ⊕ its 3σ ellipse.
+    * ``estimate_lost_step`` — the filter step at which the set-of-densities
+      estimate left its validity limits (:class:`setnmpc.EstimateLost`), −1 if never.
     * ``mean_plan_seconds`` — wall-clock time per plan.
     """
     d = np.asarray(log.true_distances[1:]) if len(log.true_distances) > 1 else \
@@ -56,5 +58,6 @@ def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float 
         "input_variation": float(np.abs(np.diff(u)).sum()) if u.size > 1 else 0.0,
         "heading_variation": float(np.abs(np.diff(heading)).sum()),
         "containment_rate": float(np.mean(log.contained)),
+        "estimate_lost_step": -1 if log.estimate_lost is None else log.estimate_lost.step,
         "mean_plan_seconds": float(np.mean(log.plan_seconds)) if log.plan_seconds else 0.0,
     }

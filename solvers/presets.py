@@ -7,7 +7,11 @@ A campaign scenario is data: a name, overrides of
 * ``paper`` — the defaults of the walking-robot scenario: ``d_max`` 0.2°/step,
   σ_v 1 cm, landmarks (0, 1), (1.5, 1), (3, 1) m, ``N = 3``, ``α = 2·10⁻³``, the
   graded penalty, a 20° heading cap, 300 steps;
-* ``harsh`` — as ``paper`` with ``d_max`` 0.3°/step and σ_v 2 cm.
+* ``harsh`` — as ``paper`` with ``d_max`` 0.3°/step and σ_v 2 cm;
+* ``long`` — as ``paper`` for 1,500 steps: the robot walks 12 m past the last
+  landmark, so the ranges (still measured, from behind) carry less and less;
+* ``long-mapped`` — as ``paper`` with landmarks every 3 m along 30 m of wall
+  (x = 0, 3, …, 30 at y = 1) for 3,000 steps: the information never fades.
 
 A TOML file names a base preset and overrides fields::
 
@@ -104,6 +108,13 @@ PRESETS: dict[str, CampaignScenario] = {
 PRESETS["harsh"] = CampaignScenario(
     "harsh", {**PRESETS["paper"].parameters, "bias_bound": 0.3 * _DEG, "range_sigma": 0.02},
     PRESETS["paper"].settings)
+PRESETS["long"] = CampaignScenario(
+    "long", PRESETS["paper"].parameters, replace(PRESETS["paper"].settings, steps=1500))
+PRESETS["long-mapped"] = CampaignScenario(
+    "long-mapped",
+    {**PRESETS["paper"].parameters,
+     "landmarks": tuple((3.0 * i, 1.0) for i in range(11))},
+    replace(PRESETS["paper"].settings, steps=3000))
 
 
 def load_scenario(name_or_path: str | Path) -> CampaignScenario:

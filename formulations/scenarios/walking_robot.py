@@ -79,6 +79,11 @@ class WalkingRobotParameters:
     heading_cap_deg: float | None = 20.0
     """Predicted headings beyond ±this many degrees score like a violation (``None``:
     no cap, the paper's reward)."""
+    heading_validity_deg: float | None = 30.0
+    """The set-of-densities filter reports :class:`setnmpc.EstimateLost` once the
+    heading half-width of its mean set exceeds this many degrees: the fits then
+    span a range of ``cos``/``sin`` over which no affine model is useful
+    (``None``: no guard)."""
 
     def __post_init__(self) -> None:
         for name in ("step_size", "sigma_position", "sigma_heading", "initial_sigma_position",
@@ -110,9 +115,10 @@ class WalkingRobotParameters:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
         if not np.isfinite(self.penalty_value) or self.penalty_value <= self.safety_distance:
             raise ValueError("penalty_value must be finite and larger than safety_distance")
-        if self.heading_cap_deg is not None and not 0 < self.heading_cap_deg < 180:
-            raise ValueError(f"heading_cap_deg must lie in (0, 180) or be None, "
-                             f"got {self.heading_cap_deg!r}")
+        for name in ("heading_cap_deg", "heading_validity_deg"):
+            value = getattr(self, name)
+            if value is not None and not 0 < value < 180:
+                raise ValueError(f"{name} must lie in (0, 180) or be None, got {value!r}")
 
 
 def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX") -> Model:
@@ -218,10 +224,14 @@ class Scenario:
         """The set-of-densities filter started at :attr:`initial_set`.
 
         ``options`` go to :class:`setnmpc.SetOfDensitiesFilter` (``gain``, ``lam``,
-        ``inflate``, ...).
+        ``inflate``, ...); ``validity_limits`` defaults to the heading limit
+        ``heading_validity_deg``.
         """
+        limit = self.parameters.heading_validity_deg
+        options.setdefault("validity_limits", None if limit is None else {2: limit * _DEG})
         return SetOfDensitiesFilter(self.model, self.initial_set, self.noise_cov, self.bias_set,
-                                    {"ranges": self.measurement_noise_cov}, **options)
+                                    {"ranges": self.measurement_noise_cov},
+                                    **options)  # type: ignore[arg-type]
 
     def bias_ekf(self) -> BiasAugmentedEKF:
         """The paper's baseline: an EKF on ``(x, y, φ, d)`` with a random-walk bias.
