@@ -23,8 +23,11 @@ part matches ``g_k`` by symmetry, so ``ε_k(v) ≈ ½ vᵀ Q_k v − β_k`` with
 ``β_k = b_k − f_k(ẑ)``; over the unit ball ``½ vᵀ Q_k v`` ranges over
 ``[½ min(λ_min, 0), ½ max(λ_max, 0)]``. The bound is the largest of that range's
 distance to ``β_k`` and the errors actually evaluated at the axis points and at
-the extreme directions ``±v`` of each ``Q_k`` (the probes), which also catches
-higher-order terms there.
+the extreme directions ``±v`` of each ``Q_k`` (the probes), plus the largest
+deviation of ``f`` from its quadratic model at those points (the terms beyond
+second order). The bound is exact for quadratic ``f``; ``tests/test_remainder.py``
+checks it against 40,000 sampled points per case for the walking robot's dynamics
+and ranges.
 
 The componentwise bounds ``|ε_k| ≤ r_k`` describe a box; the ellipsoid
 ``E(0, diag(r_k Σ_j r_j))`` is the trace-minimal one holding it (for the box
@@ -64,7 +67,9 @@ def linearization_bounds(samples: AxisPoints, values: np.ndarray, jacobians: np.
     Returns
     -------
     ndarray, shape (B, k)
-        ``r_k ≥ max_{z ∈ E} |ε_k(z)|`` up to third-order terms (module docstring).
+        ``r_k ≥ max_{z ∈ E} |ε_k(z)|``: the second-order bound of the module
+        docstring plus the largest deviation of ``f`` from its quadratic model
+        at the axis points and the probes (the terms beyond second order).
     """
     pts = samples.points
     kept = np.concatenate([np.ones((pts.shape[0], 1), dtype=bool),
@@ -75,13 +80,39 @@ def linearization_bounds(samples: AxisPoints, values: np.ndarray, jacobians: np.
     q = curvature(samples, jacobians)
     if q is None:
         return sampled
-    probes = probe_points(samples, q)
+    probes, probe_v = probe_points(samples, q)
     bsz, n_probe, nz = probes.shape
     probe_values = evaluate(probes.reshape(-1, nz)).reshape(bsz, n_probe, -1)
     with_centre = np.concatenate([pts[:, :1], probes], axis=1)
     probe_vals = np.concatenate([values[:, :1], probe_values], axis=1)
     sampled = np.maximum(sampled, np.abs(affine_errors(b, jac, with_centre, probe_vals)).max(1))
-    return remainder_bounds(q, b - values[:, 0], sampled)
+    # Terms beyond second order, measured where the quadratic part is extreme.
+    axis_v = _axis_coordinates(samples)
+    higher = np.maximum(
+        (np.abs(values - _quadratic_model(values[:, 0], jacobians[:, 0], samples, q, axis_v))
+         * kept[:, :, None]).max(axis=1),
+        np.abs(probe_values - _quadratic_model(values[:, 0], jacobians[:, 0], samples, q,
+                                               probe_v)).max(axis=1))
+    return remainder_bounds(q, b - values[:, 0], sampled) + higher
+
+
+def _axis_coordinates(samples: AxisPoints) -> np.ndarray:
+    """Unit-ball coordinates ``v`` of the axis points (``z = ẑ + L v``), shape (B, N, nz)."""
+    bsz, _, nz = samples.points.shape
+    two_m = samples.steps.size
+    v = np.zeros((nz, two_m, nz))
+    v[np.arange(nz), :, np.arange(nz)] = samples.steps
+    return np.broadcast_to(np.concatenate([np.zeros((1, nz)), v.reshape(-1, nz)]),
+                           (bsz, 1 + nz * two_m, nz))
+
+
+def _quadratic_model(center_values: np.ndarray, center_jacobians: np.ndarray,
+                     samples: AxisPoints, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``f(ẑ) + ∇f(ẑ) L v + ½ vᵀ Q v`` at unit-ball coordinates ``v`` (B, P, nz)."""
+    root = samples.axes * samples.semi_axes[:, None, :]
+    slope = np.einsum("bkz,bzj->bkj", center_jacobians, root)
+    return (center_values[:, None, :] + np.einsum("bkj,bpj->bpk", slope, v)
+            + 0.5 * np.einsum("bpi,bkij,bpj->bpk", v, q, v))
 
 
 def curvature(samples: AxisPoints, jacobians: np.ndarray) -> np.ndarray | None:
@@ -120,21 +151,23 @@ def curvature(samples: AxisPoints, jacobians: np.ndarray) -> np.ndarray | None:
     return 0.5 * (q + np.swapaxes(q, -1, -2))
 
 
-def probe_points(samples: AxisPoints, q: np.ndarray) -> np.ndarray:
+def probe_points(samples: AxisPoints, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``ẑ ± L v`` for the top and bottom eigenvectors ``v`` of every ``Q_k``.
 
     Returns
     -------
-    ndarray, shape (B, 4 k, nz)
+    points : ndarray, shape (B, 4 k, nz)
+    v : ndarray, shape (B, 4 k, nz)
+        Their unit-ball coordinates.
     """
     pts, vec, semi, _ = samples
     _, eigvec = np.linalg.eigh(q)                                      # (B, k, nz, nz)
     extreme = np.stack([eigvec[..., 0], eigvec[..., -1]], axis=2)      # (B, k, 2, nz)
+    extreme = np.concatenate([extreme, -extreme], axis=2)
     root = vec * semi[:, None, :]
     offsets = np.einsum("bzj,bkej->bkez", root, extreme)
-    offsets = np.concatenate([offsets, -offsets], axis=2)
     bsz, nz = pts.shape[0], pts.shape[2]
-    return pts[:, :1, :] + offsets.reshape(bsz, -1, nz)
+    return pts[:, :1, :] + offsets.reshape(bsz, -1, nz), extreme.reshape(bsz, -1, nz)
 
 
 def remainder_bounds(q: np.ndarray | None, beta: np.ndarray,

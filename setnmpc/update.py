@@ -248,7 +248,7 @@ def _posterior(cov: np.ndarray, x_shape: np.ndarray, K: np.ndarray, H: np.ndarra
 
 
 #: Values of ``p`` the combined gain tries for the outer sum ``X' ⊕ K R_e Kᵀ``.
-OUTER_SUM_P = np.logspace(-2.0, 4.0, 25)
+OUTER_SUM_P = np.logspace(-2.0, 4.0, 13)
 
 
 def _outer_aware_gain(cov: np.ndarray, x_shape: np.ndarray, H: np.ndarray, r_cov: np.ndarray,

@@ -63,6 +63,10 @@ class ClosedLoopSettings:
     """Apply the scheduled range updates to the predicted sets inside the horizon."""
     stop_on_crash: bool = True
     """End a run when the true position reaches the wall."""
+    stop_on_estimate_lost: bool = True
+    """Halt the robot (end the run) when the set-of-densities filter reports
+    :class:`setnmpc.EstimateLost`: its sets no longer mean anything, and a robot that
+    no longer knows where it is stops. The EKF controllers cannot tell."""
     filter_gain: str = "combined"
     """Gain of the set-of-densities filter: ``"combined"`` (minimises ``C' + λ X'``,
     keeps the mean set small; default) or ``"kalman"`` (the paper's)."""
@@ -270,6 +274,8 @@ def _run(log: ClosedLoopLog, scenario: Scenario, ctrl: _Controller, cfg: ClosedL
             log.crashed = True
             if cfg.stop_on_crash:
                 break
+        if log.estimate_lost is not None and cfg.stop_on_estimate_lost:
+            break
 
 
 def _log_state(log: ClosedLoopLog, scenario: Scenario, ctrl: _Controller,
