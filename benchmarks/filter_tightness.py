@@ -5,8 +5,9 @@ controller; the half-width ``√(nᵀ X_k n)`` of the mean set along the wall no
 ``n`` is taken over steps 100–300 and its median reported per seed, then over seeds.
 Also reported: the fraction of steps whose true position lies in the mean set ⊕ 3σ.
 
-Run ``python benchmarks/filter_tightness.py --label after --out docs/results/filter-tightness.json``;
-``--filter-gain`` and ``--set-kappa`` select the configuration. The script uses only the
+Run ``python benchmarks/filter_tightness.py --label after --out
+docs/results/filter-tightness.json``; ``--filter-gain`` and ``--set-kappa`` select the
+configuration. The script uses only the
 public API, so the same command on an older checkout measures "before".
 """
 

@@ -54,7 +54,7 @@ def test_noise_free_truth_stays_in_the_mean_set():
     """A member mean of the initial set, no noise, a bias inside its bound: 100 %."""
     sc = mapped(30)
     path = reference_path(sc, 3000, seed=5, noisy=False)
-    flt, widths, inside = run_filter(sc, path, noisy=False)
+    flt, _, inside = run_filter(sc, path, noisy=False)
     assert flt.lost is None
     assert inside.all()
 
