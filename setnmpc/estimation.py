@@ -56,10 +56,13 @@ class EstimateLostWarning(RuntimeWarning):
 class EstimateLost:
     """The mean set left the region where its linearization means anything.
 
-    Recorded by :class:`SetOfDensitiesFilter` when a semi-width of the mean set
-    along a state coordinate exceeds its limit (``validity_limits``). From then on
-    the fits of prediction and update span so much of the nonlinearity that the
-    set, though still an enclosure, no longer tells the planner anything useful.
+    Recorded by :class:`SetOfDensitiesFilter` when the half-width of the region the
+    true state can be in — the mean set ⊕ the κσ ellipsoid of the covariance —
+    along a state coordinate exceeds its limit (``validity_limits``). The fits of
+    prediction and update serve that whole region (the covariance is propagated
+    through the same fitted matrices); beyond the limit they span so much of the
+    nonlinearity that the set, though still an enclosure, no longer tells the
+    planner anything useful.
     """
 
     step: int
@@ -67,7 +70,7 @@ class EstimateLost:
     component: int
     """The state coordinate whose half-width exceeded its limit."""
     half_width: float
-    """``√X_ii`` at that moment."""
+    """``√X_ii + κ √C_ii`` at that moment."""
     limit: float
     """The limit it exceeded."""
 
@@ -120,9 +123,12 @@ class SetOfDensitiesFilter:
         set (default on, :mod:`setnmpc.remainder`): the set then stays an enclosure
         over whole runs.
     validity_limits : mapping of int to float, optional
-        Largest meaningful half-width ``√X_ii`` of the mean set per state index
-        (e.g. ``{2: radians(30)}`` for a heading). When one is exceeded the filter
-        records an :class:`EstimateLost` event (:attr:`lost`) and warns once.
+        Largest meaningful half-width ``√X_ii + κ √C_ii`` of the mean set ⊕ κσ per
+        state index (e.g. ``{2: radians(30)}`` for a heading). When one is exceeded
+        the filter records an :class:`EstimateLost` event (:attr:`lost`) and warns
+        once.
+    validity_kappa : float
+        ``κ`` of the validity check (default 3).
 
     Notes
     -----
@@ -137,7 +143,8 @@ class SetOfDensitiesFilter:
                  measurement_bias: Mapping[str, object] | None = None,
                  gain: Gain = "combined", lam: float = 1.0, points_per_axis: int = 1,
                  jacobian_weight: float = 1.0, inflate: bool = True,
-                 validity_limits: Mapping[int, float] | None = None) -> None:
+                 validity_limits: Mapping[int, float] | None = None,
+                 validity_kappa: float = 3.0) -> None:
         self.model = check_model(model)
         if not isinstance(initial_set, GaussianSet):
             raise TypeError(f"initial_set must be a GaussianSet, got {type(initial_set).__name__}")
@@ -158,6 +165,10 @@ class SetOfDensitiesFilter:
                             "jacobian_weight": jacobian_weight, "inflate": inflate}
         self.last_residual = 0.0
         self.validity_limits = _validity_limits(validity_limits, model.nx)
+        kappa = float(validity_kappa)
+        if not np.isfinite(kappa) or kappa < 0.0:
+            raise ValueError(f"validity_kappa must be finite and >= 0, got {validity_kappa!r}")
+        self.validity_kappa = kappa
         self.steps = 0
         self.lost: EstimateLost | None = None
         self._check_validity()
@@ -170,7 +181,8 @@ class SetOfDensitiesFilter:
     def _check_validity(self) -> None:
         if self.lost is not None:
             return
-        half = np.sqrt(np.clip(np.diagonal(self._state.mean_set.shape), 0.0, None))
+        half = (np.sqrt(np.clip(np.diagonal(self._state.mean_set.shape), 0.0, None))
+                + self.validity_kappa * np.sqrt(np.clip(np.diagonal(self._state.cov), 0.0, None)))
         over = np.flatnonzero(half > self.validity_limits)
         if over.size:
             i = int(over[0])

@@ -99,7 +99,7 @@ def test_long_closed_loop_past_the_last_landmark():
 
 
 def test_closed_loop_halts_when_the_estimate_is_lost():
-    sc = paper_scenario(heading_validity_deg=3.0)   # lost within the first 100 steps
+    sc = paper_scenario(heading_validity_deg=8.0)   # lost within the first steps
     log = simulate(sc, "sets-of-densities", 0, ClosedLoopSettings(steps=300))
     assert log.estimate_lost is not None
     assert log.metrics()["estimate_lost_step"] == log.estimate_lost.step

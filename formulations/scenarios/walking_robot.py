@@ -81,7 +81,7 @@ class WalkingRobotParameters:
     no cap, the paper's reward)."""
     heading_validity_deg: float | None = 30.0
     """The set-of-densities filter reports :class:`setnmpc.EstimateLost` once the
-    heading half-width of its mean set exceeds this many degrees: the fits then
+    heading half-width of its mean set ⊕ 3σ exceeds this many degrees: the fits then
     span a range of ``cos``/``sin`` over which no affine model is useful
     (``None``: no guard)."""
 
