@@ -70,14 +70,16 @@ def _check_expression(expr: object, name: str, kind: type, rows: int | None) -> 
     return expr
 
 
-def _function(fname: str, inputs: list, outputs: list, arg: str) -> ca.Function:
-    try:
-        return ca.Function(fname, inputs, outputs)
-    except RuntimeError as err:
-        if "free" in str(err):
-            raise ValueError(f"{arg} depends on symbols that are not declared model symbols "
-                             f"({', '.join(_SYMBOL_NAMES)})") from err
-        raise
+def _function(fname: str, inputs: list, outputs: list, arg: str,
+              allowed: Sequence[str] = _SYMBOL_NAMES) -> ca.Function:
+    """A CasADi function; ``ValueError`` naming the symbols it may not depend on."""
+    probe = ca.Function(fname, inputs, outputs, {"allow_free": True})
+    if probe.has_free():
+        free = probe.free_sx() if probe.is_a("SXFunction") else probe.free_mx()
+        names = ", ".join(sorted({str(sym) for sym in free}))
+        raise ValueError(f"{arg} may depend on the model symbols {', '.join(allowed)} only; "
+                         f"it depends on {names}")
+    return ca.Function(fname, inputs, outputs)
 
 
 def padded_size(size: int) -> int:
@@ -204,8 +206,8 @@ class Model:
             label = f"measurements[{key!r}]"
             h = _check_expression(expr, label, kind, None)
             outs = [ca.densify(h), ca.densify(ca.jacobian(h, syms[0]))]
-            meas[key] = (_function(f"h{i}", [syms[0]], outs[:1], label),
-                         _function(f"h{i}_jacobian", [syms[0]], outs, label))
+            meas[key] = (_function(f"h{i}", [syms[0]], outs[:1], label, ("x",)),
+                         _function(f"h{i}_jacobian", [syms[0]], outs, label, ("x",)))
         self._setup(name, dyn, dyn_jac, meas)
 
     @staticmethod

@@ -166,10 +166,14 @@ def test_bad_model_definitions_name_the_argument():
         sn.Model(ca.SX.sym("x", 3, 2), u, w, d, good)
     with pytest.raises(ValueError, match="dynamics must have 3 rows"):
         sn.Model(x, u, w, d, x[:2])
-    with pytest.raises(ValueError, match="dynamics depends on symbols"):
+    with pytest.raises(ValueError, match=r"dynamics may depend on .* only; it depends on p"):
         sn.Model(x, u, w, d, x + ca.SX.sym("p"))
-    with pytest.raises(ValueError, match="measurements\\['r'\\] depends"):
+    with pytest.raises(ValueError, match=r"measurements\['r'\] may depend on the model "
+                                         r"symbols x only; it depends on u"):
         sn.Model(x, u, w, d, good, {"r": x[0] + u})
+    xm, um = ca.MX.sym("x", 3), ca.MX.sym("u")
+    with pytest.raises(ValueError, match="it depends on p"):
+        sn.Model(xm, um, None, None, xm + ca.MX.sym("p"))
     with pytest.raises(ValueError, match="measurements\\['r'\\] must be a column"):
         sn.Model(x, u, w, d, good, {"r": ca.horzcat(x[0], x[1])})
     with pytest.raises(TypeError, match="u must be a SX"):
