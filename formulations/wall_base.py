@@ -30,10 +30,16 @@ def _unit_normal(normal: object, offset: object) -> tuple[np.ndarray, float]:
         raise TypeError(f"offset must be a number, got {type(offset).__name__}") from err
     if not np.isfinite(b):
         raise ValueError("offset contains NaN or inf")
-    norm = float(np.linalg.norm(n))
-    if norm == 0.0:
+    if not np.all(np.isfinite(n)):
+        raise ValueError("normal contains NaN or inf")
+    # scale by the largest entry first: ‖n‖ itself over- or underflows for entries
+    # near 1e±200, which would turn a valid normal into a zero or infinite one
+    scale = float(np.max(np.abs(n))) if n.size else 0.0
+    if scale == 0.0:
         raise ValueError("normal must be non-zero")
-    return n / norm, b / norm
+    scaled = n / scale
+    norm = float(np.linalg.norm(scaled))
+    return scaled / norm, (b / scale) / norm
 
 
 class Wall(ABC):

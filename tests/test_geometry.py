@@ -136,3 +136,18 @@ def test_regular_polygon_projection_is_feasible_and_optimal(point, radius, m):
     assert poly.contains(q, tol=1e-9)
     # Optimality: (p − q)ᵀ(v − q) ≤ 0 for every vertex v (variational inequality).
     assert np.all((poly.vertices - q) @ (p - q) <= 1e-9)
+
+
+def test_normals_at_extreme_scales_are_normalised_exactly():
+    """A normal of 1e±200 is valid: its norm must not over- or underflow."""
+    from setnmpc import Ellipsoid
+    from solvers import exact_distance
+
+    ellipsoid = Ellipsoid([5.0, 5.0], np.eye(2))
+    expected = 10.0 / np.sqrt(2.0) - 1.0
+    for scale in (1e200, 1e-200, 1.0):
+        wall = HalfPlane([scale, scale], 0.0)
+        np.testing.assert_allclose(wall.normal, [2 ** -0.5, 2 ** -0.5], rtol=1e-15)
+        assert exact_distance(ellipsoid, wall) == pytest.approx(expected, rel=1e-12)
+    assert HalfPlane([1e200, 0.0], 3e200).offset == pytest.approx(3.0)
+    assert Line([0.0, 1e-300], 2e-300).offset == pytest.approx(2.0)
