@@ -8,10 +8,11 @@ convex wall ``W = {y : A y ≤ b, A_eq y = b_eq}``
     d(E, W) = \min_{v, y, t} \; t \quad \text{s.t.} \quad
     \|c + L v - y\| \le t, \;\; \|v\| \le 1, \;\; y \in W .
 
-The problem is built **once per wall and batch size** with cvxpy Parameters
-(``c`` and ``L`` are parameters, the wall is constant), so it is DPP: a new batch
-of ellipsoids only updates parameter values, and cvxpy re-uses its compiled cone
-program. The batched form stacks ``B`` independent copies,
+The problem is built **once per wall, batch size and thread** with cvxpy
+Parameters (``c``, ``L`` and the wall's right-hand sides are parameters, its normals
+constant), so it is DPP: a new batch of ellipsoids only updates parameter values,
+and cvxpy re-uses its compiled cone program. A thread gets its own cached problems
+(cvxpy Parameters are shared state). The batched form stacks ``B`` independent copies,
 ``min Σᵢ tᵢ``, which is block separable, so its optimum is every copy's optimum;
 batches are padded to one of :data:`BATCH_SIZES` so only a few sizes compile.
 The solver is Clarabel.
@@ -19,6 +20,7 @@ The solver is Clarabel.
 
 from __future__ import annotations
 
+import threading
 import warnings
 import weakref
 from dataclasses import dataclass
@@ -139,12 +141,13 @@ class DistanceSOCP:
         lv = cp.multiply(self.sqrt_flat, self.v @ rep) @ summ
         cons = [cp.SOC(self.t, self.center + lv - self.y, axis=1),
                 cp.SOC(np.ones(n), self.v, axis=1)]
-        a_in, b_in = wall.inequalities
-        if len(a_in):
-            cons.append(self.y @ a_in.T <= np.tile(b_in, (n, 1)))
-        a_eq, b_eq = wall.equalities
-        if len(a_eq):
-            cons.append(self.y @ a_eq.T == np.tile(b_eq, (n, 1)))
+        self._rhs: list[tuple[cp.Parameter, np.ndarray, np.ndarray, bool]] = []
+        for (a_mat, b_vec), equal in ((wall.inequalities, False), (wall.equalities, True)):
+            if len(a_mat):
+                rhs = cp.Parameter((n, len(b_vec)), name="rhs_eq" if equal else "rhs")
+                self._rhs.append((rhs, np.asarray(a_mat), np.asarray(b_vec), equal))
+                lhs = self.y @ np.asarray(a_mat).T
+                cons.append(lhs == rhs if equal else lhs <= rhs)
         self.problem = cp.Problem(cp.Minimize(cp.sum(self.t)), cons)
 
     def solve(self, centers: np.ndarray, sqrts: np.ndarray, **settings: object) -> SOCPResult:
@@ -163,6 +166,8 @@ class DistanceSOCP:
         n, k = self.batch_size, self.dim
         self.center.value = centers
         self.sqrt_flat.value = sqrts.reshape(n, k * k)
+        for rhs, _, b_vec, _ in self._rhs:
+            rhs.value = np.broadcast_to(b_vec, (n, b_vec.size))
         opts = {**CLARABEL_SETTINGS, **settings}
         start = time.perf_counter()
         try:
@@ -182,16 +187,26 @@ class DistanceSOCP:
         v = self.v.value
         v = v / np.maximum(1.0, np.linalg.norm(v, axis=1))[:, None]
         x = centers + np.einsum("bij,bj->bi", sqrts, v)
-        y = self.wall.project(self.y.value)
+        # the wall point nearest to the solver's ellipsoid point: a feasible pair at
+        # least as close as the solver's own (exactly 0 when x lies in W)
+        y = self.wall.project(x)
         return SOCPResult(np.linalg.norm(x - y, axis=1), x, y, status, seconds)
 
 
-_CACHE: weakref.WeakKeyDictionary[Wall, dict[int, DistanceSOCP]] = weakref.WeakKeyDictionary()
+_LOCAL = threading.local()
 
 
 def distance_socp(wall: Wall, batch_size: int = 1) -> DistanceSOCP:
-    """The cached :class:`DistanceSOCP` for ``wall`` and ``batch_size`` (built on first use)."""
-    per_wall = _CACHE.setdefault(wall, {})
+    """This thread's cached :class:`DistanceSOCP` for ``wall`` and ``batch_size``.
+
+    Built on first use; every thread has its own, because a solve writes the
+    problem's Parameters.
+    """
+    cache: weakref.WeakKeyDictionary[Wall, dict[int, DistanceSOCP]] | None = getattr(
+        _LOCAL, "cache", None)
+    if cache is None:
+        cache = _LOCAL.cache = weakref.WeakKeyDictionary()
+    per_wall = cache.setdefault(wall, {})
     if batch_size not in per_wall:
         per_wall[batch_size] = DistanceSOCP(wall, batch_size)
     return per_wall[batch_size]

@@ -176,3 +176,25 @@ def test_inaccurate_without_fallback_is_reported(monkeypatch):
         res = exact_distance(sn.Ellipsoid.ball([3, 0, 0], 1.0), CUBE, full_output=True)
     assert res.status[0] == "inaccurate"
     assert any(issubclass(w.category, DistanceAccuracyWarning) for w in caught)
+
+
+def test_socp_batches_from_many_threads_equal_serial_results():
+    """Each thread solves its own cached problem: no shared cvxpy Parameters."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from solvers import exact_distance_batch
+
+    rng = np.random.default_rng(8)
+    wall = Segment([-1.0, 0.5], [2.0, -0.5])
+    batches = []
+    for _ in range(8):
+        centers = rng.uniform(-3, 3, (40, 2))
+        roots = rng.normal(size=(40, 2, 2)) * 0.4
+        batches.append((centers, roots @ np.swapaxes(roots, 1, 2)))
+    serial = [exact_distance_batch(c, x, wall, method="socp").distances for c, x in batches]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        threaded = list(pool.map(
+            lambda b: exact_distance_batch(b[0], b[1], wall, method="socp").distances,
+            batches * 3))
+    for i, result in enumerate(threaded):
+        np.testing.assert_allclose(result, serial[i % len(batches)], rtol=0, atol=1e-9)
