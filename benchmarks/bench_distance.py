@@ -25,7 +25,7 @@ import setnmpc as sn
 from formulations import HalfPlane, Segment
 from formulations.distance import batch_sqrt, distance_socp
 from solvers import exact_distance, exact_distance_batch
-from solvers.distance_compare import random_ellipsoids
+from solvers.distance import random_ellipsoids
 
 
 def per_call(fn, items, repeats: int = 1) -> float:

@@ -19,7 +19,7 @@ import numpy as np
 import setnmpc as sn
 from formulations import HalfPlane, Polygon, Segment
 from solvers import approximate_distance, exact_distance
-from solvers.distance_compare import compare_distances, random_ellipsoids
+from solvers.distance import compare_distances, random_ellipsoids
 
 METHODS = ("center", "ball", "sampled", "socp")
 COLORS = {"auto": "k", "center": "tab:red", "ball": "tab:blue", "sampled": "tab:green"}

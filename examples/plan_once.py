@@ -25,7 +25,7 @@ import numpy as np
 import setnmpc as sn
 from formulations.scenarios import paper_scenario
 from solvers import ContinuousPlanner, DiscreteMaxMinPlanner
-from solvers.planner_distance import distance_function
+from solvers.distance import distance_function
 
 
 def main(argv: list[str] | None = None) -> list[dict[str, object]]:

@@ -6,7 +6,7 @@ The three controllers — sets of densities (the paper's method), the
 bias-augmented EKF (the paper's baseline) and the EKF with a 3σ margin — see the
 same start, bias profile and noise draws. The script prints each run's metrics
 and writes the trajectory and distance/bias figures with
-:func:`solvers.closed_loop_plots.plot_closed_loop`.
+:func:`solvers.experiments.plot_closed_loop`.
 
 Run ``python examples/wall_following.py [--out DIR] [--quick] [--seed S] [--steps K]``.
 """
@@ -18,8 +18,13 @@ import math
 from pathlib import Path
 
 from formulations.scenarios import paper_scenario
-from solvers.closed_loop import CONTROLLERS, ClosedLoopLog, ClosedLoopSettings, simulate
-from solvers.closed_loop_plots import plot_closed_loop
+from solvers.experiments import (
+    CONTROLLERS,
+    ClosedLoopLog,
+    ClosedLoopSettings,
+    plot_closed_loop,
+    simulate,
+)
 
 _SHOWN = (("crash", "crash", "{}"), ("min_distance", "min dist [cm]", "{:.2f}"),
           ("mean_distance", "mean dist [cm]", "{:.2f}"),

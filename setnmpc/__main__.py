@@ -1,7 +1,7 @@
-"""``python -m setnmpc``."""
+"""``python -m setnmpc``: hands over to the command in :mod:`solvers.experiments.cli`."""
 
 import sys
 
-from .cli import main
+from solvers.experiments.cli import main
 
 sys.exit(main())

@@ -8,18 +8,18 @@ from concurrent.futures import Executor, ThreadPoolExecutor
 
 import pytest
 
-import solvers.campaign as campaign
-from solvers.campaign import (
-    RUN_COLUMNS,
-    TIMING_KEYS,
+import solvers.experiments._campaign as campaign
+from solvers.experiments import (
+    CONTROLLERS,
     read_runs,
     run_campaign,
     summarize,
+    summary_table,
 )
-from solvers.closed_loop import CONTROLLERS
-from solvers.presets import PRESETS
-from solvers.progress import Progress
-from solvers.tables import summary_table
+from solvers.experiments._campaign import TIMING_KEYS
+from solvers.experiments._presets import PRESETS
+from solvers.experiments._progress import Progress
+from solvers.experiments._runs_csv import RUN_HEADER
 
 SCENARIO = PRESETS["paper"].with_steps(15)
 RUNS, SEED = 3, 5
@@ -76,10 +76,12 @@ def test_files_have_the_documented_shape(pool_campaign):
         assert m["runs"] == RUNS
     with (out / "runs.csv").open(newline="") as handle:
         rows = list(csv.DictReader(handle))
-    assert tuple(rows[0]) == RUN_COLUMNS
+    assert tuple(rows[0]) == RUN_HEADER
+    assert "min_distance [m]" in RUN_HEADER and "mean_plan_seconds [s]" in RUN_HEADER
     assert sorted((int(r["seed"]), r["controller"]) for r in rows) == sorted(
         (s, c) for s in range(SEED, SEED + RUNS) for c in CONTROLLERS)
     assert all(r["steps"] == "15" for r in rows)
+    rows = [{k.split(" [")[0]: v for k, v in r.items()} for r in rows]
     assert (result.simulated, result.resumed) == (RUNS * 3, 0)
     table = result.table()
     assert all(name in table for name in CONTROLLERS)
@@ -90,7 +92,7 @@ def test_summary_equals_a_recount_of_runs_csv(pool_campaign):
     _, out = pool_campaign
     summary = json.loads((out / "summary.json").read_text())
     with (out / "runs.csv").open(newline="") as handle:
-        rows = list(csv.DictReader(handle))
+        rows = [{k.split(" [")[0]: v for k, v in r.items()} for r in csv.DictReader(handle)]
     for name, m in summary["controllers"].items():
         mine = [r for r in rows if r["controller"] == name]
         flags = {key: [r[key] == "True" for r in mine]
@@ -173,7 +175,7 @@ def test_directory_of_another_scenario_is_refused(tmp_path, monkeypatch):
     ({"runs": 0}, "runs"),
     ({"runs": 2.0}, "runs"),
     ({"seed": -1}, "seed"),
-    ({"controllers": ["lqr"]}, "controllers"),
+    ({"controllers": ["lqr"]}, r"unknown controller 'lqr'.*ekf-margin"),
     ({"controllers": ["ekf", "ekf"]}, "controllers"),
     ({"workers": 2, "scheduler": "tcp://localhost:8786"}, "not both"),
     ({"workers": 0}, "workers"),

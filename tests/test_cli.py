@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from setnmpc.cli import main
+from solvers.experiments.cli import main
 
 
 def test_demo_writes_a_figure(tmp_path, capsys):

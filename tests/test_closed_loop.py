@@ -4,24 +4,32 @@ import numpy as np
 import pytest
 
 from formulations.scenarios import paper_scenario
-from solvers.closed_loop import CONTROLLERS, ClosedLoopSettings, Disturbances, simulate
+from solvers.experiments import CONTROLLERS, ClosedLoopSettings, make_controller, simulate
+
+
+def _bias_profile(plant, seed, steps):
+    plant.reset(seed, steps)
+    return np.array([plant.bias(k)[0] for k in range(steps)])
 
 
 def test_bias_profile_is_piecewise_constant_within_the_bound():
     sc = paper_scenario()
     cfg = ClosedLoopSettings(steps=1000)
-    dist = Disturbances.draw(sc, cfg, seed=3)
+    plant = sc.plant(cfg)
+    bias = _bias_profile(plant, 3, 1000)
     bound = np.sqrt(sc.bias_set.shape[0, 0])
-    assert np.all(np.abs(dist.bias) <= bound)
-    jumps = np.flatnonzero(np.diff(dist.bias) != 0) + 1
+    assert np.all(np.abs(bias) <= bound)
+    jumps = np.flatnonzero(np.diff(bias) != 0) + 1
     lengths = np.diff(np.concatenate([[0], jumps]))
     assert len(jumps) >= 1000 // 120 - 1
     assert np.all((lengths >= 40) & (lengths <= 120))
     # Same seed, same disturbances: the comparison between controllers is paired.
-    again = Disturbances.draw(sc, cfg, seed=3)
-    assert np.array_equal(dist.bias, again.bias)
-    assert np.array_equal(dist.process_noise, again.process_noise)
-    assert not np.array_equal(dist.bias, Disturbances.draw(sc, cfg, seed=4).bias)
+    x0 = plant.reset(3, 1000)
+    again = sc.plant(cfg)
+    assert np.array_equal(again.reset(3, 1000), x0)
+    assert np.array_equal(_bias_profile(again, 3, 1000), bias)
+    assert np.array_equal(plant.step(0, [0.0]), again.step(0, [0.0]))
+    assert not np.array_equal(bias, _bias_profile(again, 4, 1000))
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
@@ -46,7 +54,7 @@ def test_all_controllers_see_the_same_plant_noise():
     logs = [simulate(sc, c, seed=11, settings=cfg) for c in CONTROLLERS]
     starts = [log.true_states[0] for log in logs]
     assert all(np.array_equal(starts[0], s) for s in starts)
-    assert all(log.true_bias == logs[0].true_bias for log in logs)
+    assert all(np.array_equal(log.true_bias, logs[0].true_bias) for log in logs)
 
 
 def test_bad_settings_and_controller():
@@ -54,16 +62,14 @@ def test_bad_settings_and_controller():
         ClosedLoopSettings(steps=0)
     with pytest.raises(ValueError, match="bias_jump"):
         ClosedLoopSettings(bias_jump_min=50, bias_jump_max=10)
-    with pytest.raises(ValueError, match="controller"):
+    with pytest.raises(ValueError, match=r"unknown controller 'lqr'.*sets-of-densities, ekf"):
         simulate(paper_scenario(), "lqr", seed=0, settings=ClosedLoopSettings(steps=2))
 
 
 def test_controllers_use_the_reward_they_are_named_for():
-    from solvers.closed_loop import _Controller
-
     sc = paper_scenario()
     cfg = ClosedLoopSettings(steps=1, set_kappa=2.0, margin_kappa=3.0)
-    rewards = {c: _Controller(c, sc, cfg).problem.stage_reward for c in CONTROLLERS}
+    rewards = {c: make_controller(c, sc, cfg).problem.stage_reward for c in CONTROLLERS}
     assert (rewards["sets-of-densities"].use, rewards["sets-of-densities"].kappa) == ("set", 2.0)
     assert (rewards["ekf"].use, rewards["ekf"].kappa) == ("mean", 0.0)
     assert (rewards["ekf-margin"].use, rewards["ekf-margin"].kappa) == ("mean", 3.0)

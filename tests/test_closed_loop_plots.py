@@ -5,8 +5,8 @@ import pytest
 from matplotlib.figure import Figure
 
 from formulations.scenarios import paper_scenario
-from solvers.closed_loop import ClosedLoopSettings, simulate
-from solvers.closed_loop_plots import is_set_valued, plot_closed_loop
+from solvers.experiments import ClosedLoopSettings, plot_closed_loop, simulate
+from solvers.experiments._plots import is_set_valued
 
 STEPS = 15
 
@@ -99,7 +99,7 @@ def test_distance_and_bias_panels(logs, plotted):
     safety = [ln for ln in dist_ax.get_lines() if ln.get_label().startswith("safety")]
     assert np.allclose(safety[0].get_ydata(), 5.0)
     labels = [ln.get_label() for ln in bias_ax.get_lines()]
-    assert "true steering bias" in labels
+    assert "true systematic error" in labels
     assert "sets-of-densities: bias bound" in labels
     assert "ekf: EKF d̂ ± 3σ" in labels
     (bound,) = [ln for ln in bias_ax.get_lines() if ln.get_label().endswith("bias bound")]

@@ -10,7 +10,7 @@ import pytest
 
 import setnmpc as sn
 from formulations import HalfPlane, Segment
-from solvers.distance_compare import compare_distances, random_ellipsoids
+from solvers.distance import compare_distances, random_ellipsoids
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "compare_distances.py"
 

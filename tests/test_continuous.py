@@ -9,7 +9,7 @@ from formulations.planning import PlanningProblem
 from formulations.rewards import WallFollowingReward, WorstMemberReward
 from formulations.scenarios import paper_scenario
 from solvers import ContinuousPlanner, DiscreteMaxMinPlanner
-from solvers.planner_distance import distance_function
+from solvers.distance import distance_function
 
 WALL = HalfPlane([0.0, 1.0], 0.0)  # the robot walks at y > 0, the wall is y <= 0
 LIMIT = np.deg2rad(4.0)

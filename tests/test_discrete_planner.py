@@ -8,7 +8,7 @@ import pytest
 import setnmpc as sn
 from formulations.planning import ScheduledMeasurement
 from solvers import DiscreteMaxMinPlanner
-from solvers.discrete import PlanningError
+from solvers.planning import PlanningError
 from tests.planning_cases import halfplane_distance, random_start, robot_problem
 
 
@@ -46,7 +46,7 @@ def test_planner_equals_enumeration(horizon, penalty, use, kappa, prune):
 
 @pytest.mark.parametrize("method", ["auto", "center", "ball", "sampled"])
 def test_planner_with_library_distances_equals_enumeration(method):
-    from solvers.planner_distance import distance_function
+    from solvers.distance import distance_function
 
     _, problem = robot_problem(3)
     rng = np.random.default_rng(7)

@@ -27,7 +27,7 @@ from scipy.optimize import minimize, minimize_scalar
 import setnmpc as sn
 from formulations import HalfPlane, Line, Polygon, Segment, Walls
 from solvers import approximate_distance_batch, exact_distance, exact_distance_batch
-from solvers.distance_backends import backend
+from solvers.distance import backend
 
 N_CASES = 1000
 #: Agreement with the oracle: 1e-9 absolute + 1e-7 relative (SOCP: interior point).

@@ -18,8 +18,12 @@ import setnmpc as sn
 from formulations import HalfPlane, Line, Polygon, Segment, Walls
 from formulations.distance import DistanceSOCP, SOCPResult
 from solvers import approximate_distance, exact_distance, exact_distance_batch
-from solvers.distance import DistanceAccuracyWarning, DistanceSolverError
-from solvers.distance_backends import backend, exact_backends_for
+from solvers.distance import (
+    DistanceAccuracyWarning,
+    DistanceSolverError,
+    backend,
+    exact_backends_for,
+)
 
 #: Absolute tolerance per backend (the SOCP is an interior-point solve).
 TOLERANCE = {"closed_form": 1e-12, "edges": 1e-12, "dual": 1e-12, "socp": 1e-8}

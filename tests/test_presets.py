@@ -6,8 +6,8 @@ from dataclasses import fields
 import pytest
 
 from formulations.scenarios import WalkingRobotParameters
-from solvers.closed_loop import ClosedLoopSettings
-from solvers.presets import PRESETS, CampaignScenario, load_scenario
+from solvers.experiments import CampaignScenario, ClosedLoopSettings, load_scenario
+from solvers.experiments._presets import PRESETS
 
 DEG = math.pi / 180
 
@@ -104,9 +104,9 @@ def test_invalid_file_names_the_key(tmp_path, body, names):
 
 
 def test_unknown_preset_or_missing_file(tmp_path):
-    with pytest.raises(ValueError, match="neither a preset"):
+    with pytest.raises(ValueError, match=r"neither registered.*known: paper, harsh, corridor"):
         load_scenario("hardest")
-    with pytest.raises(ValueError, match="neither a preset"):
+    with pytest.raises(ValueError, match="neither registered"):
         load_scenario(tmp_path / "missing.toml")
 
 

@@ -15,15 +15,17 @@ experiment run over hundreds of seeds.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
+from typing import ClassVar
 
 import casadi as ca
 import numpy as np
 
-from setnmpc import BiasAugmentedEKF, Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
+from setnmpc import Ellipsoid, GaussianSet, Model
 
 from ..geometry import HalfPlane
 from ..planning import PlanningProblem
 from ..rewards import WallFollowingReward
+from .plant import FigureStyle, RangeSensingExperiment
 
 _DEG = np.pi / 180.0
 
@@ -31,6 +33,10 @@ _DEG = np.pi / 180.0
 @dataclass(frozen=True)
 class WalkingRobotParameters:
     """Parameters of the walking-robot experiment (metres, radians)."""
+
+    angle_fields: ClassVar[tuple[str, ...]] = ("bias_bound", "sigma_heading",
+                                               "initial_sigma_heading")
+    """Fields in radians; scenario files may give them in degrees as ``<name>_deg``."""
 
     step_size: float = 0.01
     """``T``, the distance walked per step (10 mm in the paper)."""
@@ -129,8 +135,12 @@ def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX
 
 
 @dataclass(frozen=True)
-class Scenario:
-    """A ready-made walking-robot problem built from :class:`WalkingRobotParameters`."""
+class Scenario(RangeSensingExperiment):
+    """A ready-made walking-robot problem built from :class:`WalkingRobotParameters`.
+
+    The experiment pieces (``sensors``, ``plant``, ``set_filter``, ``bias_ekf``)
+    come from :class:`~formulations.scenarios.plant.RangeSensingExperiment`.
+    """
 
     parameters: WalkingRobotParameters
     """The parameters everything below was built from."""
@@ -151,6 +161,19 @@ class Scenario:
 
     wall: HalfPlane = field(default_factory=lambda: HalfPlane([0.0, 1.0], 0.0), repr=False)
     """The wall: the half-plane ``y ≤ 0``; the robot walks along it at ``y > 0``."""
+
+    name: str = "walking robot"
+    """What figures and logs call the scenario."""
+    position_indices: tuple[int, int] = (0, 1)
+    """State coordinates of the position ``(x, y)``."""
+    heading_index: int = 2
+    """State coordinate of the heading ``φ``."""
+    controllers: tuple[str, ...] = ("sets-of-densities", "ekf", "ekf-margin")
+    """The registered controllers a run or campaign compares by default."""
+    figure: FigureStyle = field(default_factory=lambda: FigureStyle(
+        position_scale=(1.0, 100.0), position_labels=("x along the wall [m]", "y [cm]"),
+        bias_scale=180.0 / np.pi, bias_label="steering bias [°/step]"), repr=False)
+    """Metres along the wall, centimetres off it: the figures are not to scale."""
 
     @property
     def safety_distance(self) -> float:
@@ -214,29 +237,6 @@ class Scenario:
         """σ_b of the EKF baseline's bias random walk per step."""
         return self.parameters.ekf_bias_walk_factor * self.parameters.bias_bound
 
-    def set_filter(self, **options: object) -> SetOfDensitiesFilter:
-        """The set-of-densities filter started at :attr:`initial_set`.
-
-        ``options`` go to :class:`setnmpc.SetOfDensitiesFilter` (``gain``, ``lam``,
-        ``inflate``, ...).
-        """
-        return SetOfDensitiesFilter(self.model, self.initial_set, self.noise_cov, self.bias_set,
-                                    {"ranges": self.measurement_noise_cov}, **options)
-
-    def bias_ekf(self) -> BiasAugmentedEKF:
-        """The paper's baseline: an EKF on ``(x, y, φ, d)`` with a random-walk bias.
-
-        Prior: mean the centre of :attr:`initial_set`; state covariance ``C₀ + X₀/4``
-        (``X₀/4`` is the covariance of a uniform distribution on the initial disc of
-        means); bias ``N(0, d_max²/3)``, the variance of a uniform bias in its bound;
-        random walk σ_b = :attr:`ekf_bias_sigma` per step.
-        """
-        return BiasAugmentedEKF(
-            self.model, self.initial_set.center,
-            self.initial_set.cov + 0.25 * self.initial_set.mean_set.shape, self.noise_cov,
-            self.bias_set.center, self.bias_set.shape / 3.0, self.ekf_bias_sigma,
-            {"ranges": self.measurement_noise_cov})
-
 
 def paper_scenario(**overrides: object) -> Scenario:
     """The source paper's walking robot, with any :class:`WalkingRobotParameters` overridden.
@@ -266,3 +266,6 @@ def paper_scenario(**overrides: object) -> Scenario:
         landmarks=marks,
         measurement_noise_cov=par.range_sigma**2 * np.eye(len(marks)),
     )
+
+
+paper_scenario.parameter_type = WalkingRobotParameters  # type: ignore[attr-defined]

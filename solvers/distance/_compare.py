@@ -18,8 +18,9 @@ import numpy as np
 from formulations.geometry import Wall
 from setnmpc.ellipsoid import Ellipsoid
 
-from .distance import approximate_distance_batch, exact_distance_batch
-from .distance_backends import backend_names
+from .._markdown import markdown_table
+from ._api import approximate_distance_batch, exact_distance_batch
+from ._backends import backend_names
 
 __all__ = ["ComparisonRow", "ComparisonTable", "compare_distances", "random_ellipsoids"]
 
@@ -50,15 +51,13 @@ class ComparisonTable:
     exact_method: str
 
     def to_markdown(self) -> str:
-        """The table as GitHub markdown."""
-        head = ("| method | mean abs err | max abs err | mean rel err | max rel err "
-                "| optimistic | µs / distance |\n|---|---:|---:|---:|---:|---:|---:|")
-        lines = [head]
-        for r in self.rows:
-            lines.append(f"| {r.method} | {r.mean_abs:.3g} | {r.max_abs:.3g} | {r.mean_rel:.3g} "
-                         f"| {r.max_rel:.3g} | {100 * r.optimistic:.1f} % "
-                         f"| {r.us_per_eval:.3g} |")
-        return "\n".join(lines)
+        """The table as GitHub markdown (compact cells)."""
+        header = ("method", "mean abs err", "max abs err", "mean rel err", "max rel err",
+                  "optimistic", "µs / distance")
+        rows = [(r.method, f"{r.mean_abs:.3g}", f"{r.max_abs:.3g}", f"{r.mean_rel:.3g}",
+                 f"{r.max_rel:.3g}", f"{100 * r.optimistic:.1f} %", f"{r.us_per_eval:.3g}")
+                for r in self.rows]
+        return markdown_table(header, rows, padded=False)
 
 
 def random_ellipsoids(n: int, rng: object = None, dim: int = 2, box: float = 4.0,

@@ -28,7 +28,8 @@ from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction, WallFollowingReward
 from setnmpc import GaussianSet
 
-from .continuous_nlp import (
+from ..distance import CountingDistance, distance_function
+from ._continuous_nlp import (
     BuiltNLP,
     NLPCache,
     auxiliary_guess,
@@ -36,8 +37,7 @@ from .continuous_nlp import (
     stage_parameters,
     wall_members,
 )
-from .discrete import DiscreteMaxMinPlanner, Plan
-from .planner_distance import CountingDistance, distance_function
+from ._discrete import DiscreteMaxMinPlanner, Plan
 
 _IPOPT_QUIET = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
 

@@ -7,13 +7,19 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 if TYPE_CHECKING:
-    from .closed_loop import ClosedLoopLog
+    from ._log import ClosedLoopLog
 
 #: Metric names in the order campaigns write them.
 METRIC_NAMES = ("steps", "crash", "crash_step", "violation", "violation_steps",
                 "deep_violation", "deep_violation_steps", "min_distance", "mean_distance",
                 "input_variation", "heading_variation", "containment_rate",
                 "mean_plan_seconds")
+
+#: Units of the metrics in the scenario's units (metres, radians, seconds for the
+#: shipped scenarios); ``runs.csv`` headers carry them as ``name [unit]``.
+METRIC_UNITS = {"min_distance": "m", "mean_distance": "m",
+                "input_variation": "input units", "heading_variation": "rad",
+                "containment_rate": "fraction", "mean_plan_seconds": "s"}
 
 
 def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float | int | bool]:
@@ -27,8 +33,9 @@ def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float 
       controller's own standard deviation along the wall normal: a violation its
       own uncertainty model cannot explain. ``deep_violation`` if any.
     * ``min_distance``, ``mean_distance`` of the true position over the run.
-    * ``input_variation = Σ|u_{k+1} − u_k|`` and ``heading_variation =
-      Σ|φ_{k+1} − φ_k|`` of the true heading (path smoothness).
+    * ``input_variation = Σ|u_{k+1} − u_k|`` (summed over the input's components) and
+      ``heading_variation = Σ|φ_{k+1} − φ_k|`` of the true heading (path smoothness;
+      0 for a scenario without ``heading_index``).
     * ``containment_rate`` — fraction of steps whose true position lies in the
       estimated mean set ⊕ its 3σ ellipse.
     * ``mean_plan_seconds`` — wall-clock time per plan.
@@ -40,8 +47,9 @@ def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float 
     s = log.safety_distance
     below = d < s
     deep = d < s - deep_kappa * sigma
-    u = np.asarray(log.inputs)
-    heading = np.asarray(log.true_states)[:, 2]
+    u = np.asarray(log.inputs, dtype=float).reshape(len(log.inputs), -1)
+    heading = (np.zeros(1) if log.heading_index is None
+               else np.asarray(log.true_states)[:, log.heading_index])
     crash_at = np.flatnonzero(d <= 0.0)
     return {
         "steps": len(u),
@@ -53,7 +61,7 @@ def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float 
         "deep_violation_steps": int(deep.sum()),
         "min_distance": float(d.min()),
         "mean_distance": float(d.mean()),
-        "input_variation": float(np.abs(np.diff(u)).sum()) if u.size > 1 else 0.0,
+        "input_variation": float(np.abs(np.diff(u, axis=0)).sum()) if len(u) > 1 else 0.0,
         "heading_variation": float(np.abs(np.diff(heading)).sum()),
         "containment_rate": float(np.mean(log.contained)),
         "mean_plan_seconds": float(np.mean(log.plan_seconds)) if log.plan_seconds else 0.0,

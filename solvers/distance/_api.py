@@ -25,7 +25,7 @@ from formulations.distance import batch_sqrt
 from formulations.geometry import Wall
 from setnmpc.ellipsoid import Ellipsoid
 
-from .distance_backends import (
+from ._backends import (
     FAILED,
     INACCURATE,
     OPTIMAL,

@@ -1,12 +1,15 @@
 """The ``setnmpc`` command line.
 
-* ``setnmpc run`` — the three controllers on one seed of a scenario: a comparison
-  table and the closed-loop figures;
+* ``setnmpc run`` — a scenario's controllers on one seed: a comparison table and
+  the closed-loop figures;
 * ``setnmpc compare`` — a Monte Carlo campaign over seeds (``runs.csv``,
   ``summary.json``, a table), on a local process pool or a Dask cluster;
 * ``setnmpc demo`` — predict a set of densities and save a figure.
 
-The application shell: the one module that imports the layers above ``setnmpc``.
+``--scenario`` takes a registered name, a TOML file or ``module:function``;
+``--controller`` (repeatable) a registered name or ``module:function``;
+``--import MODULE`` (repeatable) imports user code first, so the names it
+registers (:func:`register_scenario`, :func:`register_controller`) are known.
 Bad arguments and invalid scenario files end with a message on stderr and exit
 code 2.
 """
@@ -21,7 +24,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from solvers.presets import CampaignScenario
+    from ._presets import CampaignScenario
 
 EXIT_USAGE = 2
 """Exit code for bad arguments or an invalid scenario file."""
@@ -49,35 +52,49 @@ def _count(least: int) -> Callable[[str], int]:
 
 
 def _scenario(args: argparse.Namespace) -> CampaignScenario:
-    """The ``--scenario`` (preset or file) with ``--steps`` applied."""
-    from solvers.presets import load_scenario
+    """The ``--scenario`` (name, file or factory) with ``--steps`` applied."""
+    import importlib
 
+    from ._presets import load_scenario
+
+    for module in args.imports:
+        try:
+            importlib.import_module(module)
+        except ImportError as exc:
+            raise UsageError(f"--import {module}: {exc}") from None
     try:
         scenario = load_scenario(args.scenario)
-    except ValueError as exc:
+    except (ValueError, TypeError) as exc:
         raise UsageError(str(exc)) from None
     return scenario if args.steps is None else scenario.with_steps(args.steps)
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from .demo import run_demo
+    from setnmpc.demo import run_demo
 
     run_demo(args.out)
     return 0
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from solvers.closed_loop import CONTROLLERS, simulate
-    from solvers.closed_loop_plots import plot_closed_loop
-    from solvers.tables import runs_table
+    from ._closed_loop import simulate
+    from ._plots import plot_closed_loop
+    from ._tables import runs_table
 
     campaign_scenario = _scenario(args)
-    scenario = campaign_scenario.build()
+    try:
+        scenario = campaign_scenario.check()
+    except (ValueError, TypeError) as exc:
+        raise UsageError(str(exc)) from None
     logs = {}
-    for name in CONTROLLERS:
-        print(f"simulating {name} on {campaign_scenario.name}, seed {args.seed}, "
+    for spec in args.controllers or scenario.controllers:
+        print(f"simulating {spec} on {campaign_scenario.name}, seed {args.seed}, "
               f"{campaign_scenario.settings.steps} steps ...", file=sys.stderr, flush=True)
-        logs[name] = simulate(scenario, name, args.seed, campaign_scenario.settings)
+        try:
+            log = simulate(scenario, spec, args.seed, campaign_scenario.settings)
+        except (ValueError, TypeError) as exc:
+            raise UsageError(str(exc)) from None
+        logs[log.controller] = log
     print(f"scenario {campaign_scenario.name}, seed {args.seed}\n")
     print(runs_table({name: log.metrics() for name, log in logs.items()}))
     for path in plot_closed_loop(logs, scenario, args.out):
@@ -86,15 +103,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from solvers.campaign import run_campaign
+    from ._campaign import run_campaign
 
     scenario = _scenario(args)
     out = Path(args.out or f"out/compare-{scenario.name}")
     t0 = time.perf_counter()
     try:
         result = run_campaign(scenario, args.runs, args.seed, out, workers=args.workers,
-                              scheduler=args.scheduler)
-    except (ValueError, ImportError, OSError) as exc:
+                              scheduler=args.scheduler, controllers=args.controllers or None)
+    except (ValueError, TypeError, ImportError, OSError) as exc:
         raise UsageError(str(exc)) from None
     except KeyboardInterrupt:
         print(f"\ninterrupted: finished runs are kept in {out / 'runs.csv'}; run the same "
@@ -128,13 +145,25 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", default="out/demo.png", help="figure path")
     demo.set_defaults(func=_cmd_demo)
 
-    scenario_help = "a preset (paper, harsh) or a TOML scenario file (default: paper)"
-    steps_help = "control steps per run (default: the scenario's, 300 for the presets)"
+    from ._presets import scenario_names
 
-    run = sub.add_parser("run", help="the three controllers on one seed: a table and figures")
-    run.add_argument("--scenario", default="paper", help=scenario_help)
+    scenario_help = (f"a registered scenario ({', '.join(scenario_names())}), a TOML file or "
+                     "module:function (default: paper)")
+    steps_help = "control steps per run (default: the scenario's)"
+
+    def common(cmd: argparse.ArgumentParser) -> None:
+        cmd.add_argument("--scenario", default="paper", help=scenario_help)
+        cmd.add_argument("--steps", type=_count(1), help=steps_help)
+        cmd.add_argument("--controller", dest="controllers", action="append", metavar="NAME",
+                         help="a registered controller or module:function; repeat for several "
+                              "(default: the scenario's controllers)")
+        cmd.add_argument("--import", dest="imports", action="append", default=[],
+                         metavar="MODULE", help="import MODULE first (user code that "
+                                                "registers scenarios or controllers)")
+
+    run = sub.add_parser("run", help="a scenario's controllers on one seed: a table and figures")
+    common(run)
     run.add_argument("--seed", type=_count(0), default=0, help="the run's seed (default 0)")
-    run.add_argument("--steps", type=_count(1), help=steps_help)
     run.add_argument("--out", default="out", help="folder for the figures (default out/)")
     run.set_defaults(func=_cmd_run)
 
@@ -145,8 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--runs", type=_count(1), required=True, help="number of runs N")
     compare.add_argument("--seed", type=_count(0), default=0, help="first seed S (default 0)")
     compare.add_argument("--out", help="campaign folder DIR (default out/compare-SCENARIO)")
-    compare.add_argument("--scenario", default="paper", help=scenario_help)
-    compare.add_argument("--steps", type=_count(1), help=steps_help)
+    common(compare)
     where = compare.add_mutually_exclusive_group()
     where.add_argument("--workers", type=_count(1),
                        help="processes of the local pool (default: the number of CPUs)")

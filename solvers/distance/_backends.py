@@ -20,7 +20,7 @@ import numpy as np
 from formulations.distance import BATCH_SIZES, distance_socp
 from formulations.geometry import HalfPlane, Line, Polygon, Segment, Wall
 
-from . import distance_exact as fx
+from . import _exact as fx
 
 OPTIMAL, INACCURATE, FAILED = "optimal", "inaccurate", "failed"
 

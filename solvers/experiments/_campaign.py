@@ -1,7 +1,7 @@
 """Monte Carlo campaigns: many closed-loop runs over seeds, on any executor, resumable.
 
 Run ``i`` of a campaign with seed ``S`` uses seed ``S + i``; every controller of a
-run sees the same disturbances (see :func:`solvers.closed_loop.simulate`). One
+run sees the same disturbances (see :func:`solvers.experiments.simulate`). One
 task is one (seed, controller) simulation, submitted to a
 :class:`concurrent.futures.Executor`: a local process pool by default, or a Dask
 ``distributed`` cluster given its scheduler address. Results stream to
@@ -15,41 +15,38 @@ Files in ``DIR``:
 
 * ``campaign.json`` — the full scenario (parameters and settings); a later campaign
   in the same directory must use the same scenario;
-* ``runs.csv`` — :data:`RUN_COLUMNS`, one row per run and controller;
+* ``runs.csv`` — :data:`RUN_COLUMNS` (headers with units), one row per run and
+  controller;
 * ``summary.json`` — ``{"scenario", "runs", "seed", "controllers": {name: M}}``,
   ``M`` from :func:`summarize`.
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import multiprocessing
 import os
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from contextlib import ExitStack, closing, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 import numpy as np
 
-from .closed_loop import CONTROLLERS, simulate
-from .closed_loop_metrics import METRIC_NAMES
-from .presets import CampaignScenario, load_scenario
-from .progress import Progress
-from .tables import summary_table
+from ._closed_loop import simulate
+from ._controllers import CONTROLLERS, controller_factory, make_controller
+from ._metrics import METRIC_NAMES
+from ._presets import CampaignScenario, load_scenario
+from ._progress import Progress
+from ._runs_csv import Row, _appender, read_runs
+from ._settings import ClosedLoopSettings
+from ._tables import summary_table
 
-#: Columns of ``runs.csv``.
-RUN_COLUMNS = ("scenario", "seed", "controller", *METRIC_NAMES)
 #: Summary entries that are wall-clock timings (differ between machines and executors).
 TIMING_KEYS = ("mean_plan_seconds",)
-
-Row = dict[str, object]
-
 
 @dataclass(frozen=True)
 class CampaignTask:
@@ -58,11 +55,15 @@ class CampaignTask:
     scenario: CampaignScenario
     seed: int
     controller: str
+    """The controller's name (its ``runs.csv`` rows)."""
+    factory: object = None
+    """Its factory, when the name is not a built-in one (workers need not know the name)."""
 
 
 def run_task(task: CampaignTask) -> Row:
     """Simulate ``task`` and return its ``runs.csv`` row (runs in a worker)."""
-    log = simulate(task.scenario.build(), task.controller, task.seed, task.scenario.settings)
+    spec = task.controller if task.factory is None else task.factory
+    log = simulate(task.scenario.build(), spec, task.seed, task.scenario.settings)
     metrics = log.metrics()
     return {"scenario": task.scenario.name, "seed": task.seed, "controller": task.controller,
             **{name: metrics[name] for name in METRIC_NAMES}}
@@ -134,25 +135,28 @@ def campaign_executor(workers: int | None = None, scheduler: str | None = None
         yield pool
 
 
-def run_campaign(scenario: CampaignScenario | str | Path, runs: int, seed: int = 0,
-                 out_dir: str | Path = "out/campaign", *,
-                 controllers: Sequence[str] = CONTROLLERS, workers: int | None = None,
+def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], runs: int,
+                 seed: int = 0, out_dir: str | Path = "out/campaign", *,
+                 controllers: Sequence[object] | None = None, workers: int | None = None,
                  scheduler: str | None = None, executor: Executor | None = None,
                  progress: bool = True, stream: TextIO | None = None) -> CampaignResult:
     """Run (or resume) a Monte Carlo campaign and write its files to ``out_dir``.
 
     Parameters
     ----------
-    scenario : CampaignScenario, str or Path
-        The scenario, or a preset name / TOML file for :func:`load_scenario`.
+    scenario : CampaignScenario, str, Path or callable
+        The scenario; a registered name, ``"module:function"`` or TOML file for
+        :func:`load_scenario`; or a factory ``(**parameters) -> Scenario`` (run with
+        default settings; its module must be importable by the workers).
     runs : int
         Number of runs; run ``i`` uses seed ``seed + i``.
     seed : int
         First seed (``>= 0``).
     out_dir : str or Path
         Campaign directory (created); finished rows found there are reused.
-    controllers : sequence of str
-        Controllers per run (default all of :data:`~solvers.closed_loop.CONTROLLERS`).
+    controllers : sequence of str or callable, optional
+        Controllers per run: registered names or factories ``(scenario, settings) ->
+        Controller`` (importable by the workers); default the scenario's ``controllers``.
     workers : int, optional
         Local process pool size (default: the number of CPUs, at most one per task).
     scheduler : str, optional
@@ -171,20 +175,31 @@ def run_campaign(scenario: CampaignScenario | str | Path, runs: int, seed: int =
     Raises
     ------
     ValueError
-        For bad arguments, or when ``out_dir`` holds a campaign of another scenario
-        (nothing is written then).
+        For bad arguments, an unknown controller or scenario name (the message lists
+        the known ones), a scenario whose dimensions disagree
+        (:class:`DimensionMismatch`), or when ``out_dir`` holds a campaign of another
+        scenario (nothing is written then).
     RuntimeError
         When a simulation fails; the rows finished until then are kept.
     """
-    sc = scenario if isinstance(scenario, CampaignScenario) else load_scenario(scenario)
+    if isinstance(scenario, CampaignScenario):
+        sc = scenario
+    elif callable(scenario):
+        sc = CampaignScenario(getattr(scenario, "__name__", "custom"), {},
+                              ClosedLoopSettings(), scenario)
+    else:
+        sc = load_scenario(scenario)
     _check_count(runs, "runs", 1)
     _check_count(seed, "seed", 0)
     runs, seed = int(runs), int(seed)  # type: ignore[call-overload]
-    controllers = tuple(controllers)
-    bad = [c for c in controllers if c not in CONTROLLERS]
-    if not controllers or bad or len(set(controllers)) != len(controllers):
-        raise ValueError(f"controllers must be distinct names out of {CONTROLLERS}, "
-                         f"got {list(controllers)}")
+    built = sc.check()
+    specs = tuple(built.controllers if controllers is None else controllers)
+    names = tuple(_controller_name(c, built, sc.settings) for c in specs)
+    if not names or len(set(names)) != len(names):
+        raise ValueError(f"controllers must be distinct, got {list(names)}")
+    factories = {n: (None if isinstance(c, str) and c in CONTROLLERS else controller_factory(c))
+                 for n, c in zip(names, specs, strict=True)}
+    controllers = names
     if executor is not None and (workers is not None or scheduler is not None):
         raise ValueError("give executor, workers or scheduler, not several")
     if workers is not None and scheduler is not None:
@@ -198,7 +213,8 @@ def run_campaign(scenario: CampaignScenario | str | Path, runs: int, seed: int =
     rows = read_runs(csv_path) if csv_path.exists() else []
     seeds = range(seed, seed + runs)
     done = {(r["seed"], r["controller"]) for r in rows}
-    todo = [CampaignTask(sc, s, c) for s in seeds for c in controllers if (s, c) not in done]
+    todo = [CampaignTask(sc, s, c, factories[c]) for s in seeds for c in controllers
+            if (s, c) not in done]
     with ExitStack() as stack:
         # Connect before writing anything: an unreachable scheduler leaves no files.
         ex = stack.enter_context(_executor(executor, workers, scheduler, len(todo))) \
@@ -221,6 +237,14 @@ def run_campaign(scenario: CampaignScenario | str | Path, runs: int, seed: int =
     _write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return CampaignResult(out, summary, len(todo),
                           runs * len(controllers) - len(todo), seconds)
+
+
+def _controller_name(spec: object, scenario: Any, settings: ClosedLoopSettings) -> str:
+    """The name of a registered controller, or of the one a factory builds."""
+    if isinstance(spec, str):
+        controller_factory(spec)  # an unknown name lists the known ones
+        return spec
+    return str(make_controller(spec, scenario, settings).name)
 
 
 def _check_count(value: object, name: str, least: int) -> None:
@@ -247,8 +271,9 @@ def _check_directory(out: Path, record: dict[str, object]) -> None:
                 for section in ("parameters", "settings")
                 for key, value in record[section].items()  # type: ignore[attr-defined]
                 if old.get(section, {}).get(key) != value]
-        if old.get("name") != record["name"]:
-            diff.insert(0, f"name: {old.get('name')!r} -> {record['name']!r}")
+        for key in ("factory", "name"):
+            if old.get(key) != record[key]:
+                diff.insert(0, f"{key}: {old.get(key)!r} -> {record[key]!r}")
         raise ValueError(f"{out} holds a campaign of another scenario ({'; '.join(diff)}); "
                          "use another directory or the same scenario to resume it")
 
@@ -288,79 +313,6 @@ def _as_finished(executor: Executor, tasks: Iterable[CampaignTask]) -> Iterator[
     finally:
         for future in pending:
             future.cancel()
-
-
-def _format(value: object) -> str:
-    if isinstance(value, (bool, np.bool_)):
-        return str(bool(value))
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        return repr(float(value))
-    return str(value)
-
-
-def _parse(value: str) -> object:
-    if value in ("True", "False"):
-        return value == "True"
-    try:
-        return int(value)
-    except ValueError:
-        return float(value)
-
-
-@contextmanager
-def _appender(path: Path) -> Iterator:
-    """``append(row)`` writes one ``runs.csv`` row and flushes it to the OS."""
-    new = not path.exists() or path.stat().st_size == 0
-    with path.open("a", newline="", encoding="utf-8") as handle:
-        writer = csv.writer(handle)
-        if new:
-            writer.writerow(RUN_COLUMNS)
-            handle.flush()
-
-        def append(row: Row) -> None:
-            writer.writerow([_format(row[c]) for c in RUN_COLUMNS])
-            handle.flush()
-
-        yield append
-
-
-def read_runs(path: str | Path) -> list[Row]:
-    """The rows of a ``runs.csv``, typed (bools, ints, floats; seed an int).
-
-    A last line cut short by an interruption is removed from the file, so that
-    simulation runs again when the campaign resumes.
-
-    Raises
-    ------
-    ValueError
-        When the header is not :data:`RUN_COLUMNS` or a complete row does not parse.
-    """
-    path = Path(path)
-    text = path.read_text(encoding="utf-8")
-    if text and not text.endswith("\n"):
-        text = text[:text.rfind("\n") + 1]
-        path.write_text(text, encoding="utf-8")
-    reader = csv.reader(io.StringIO(text))
-    header = next(reader, None)
-    if header is None:
-        return []
-    if tuple(header) != RUN_COLUMNS:
-        raise ValueError(f"{path}: columns {header} are not {list(RUN_COLUMNS)}; "
-                         "use another directory")
-    rows = []
-    for number, values in enumerate(reader, start=2):
-        if len(values) != len(RUN_COLUMNS):
-            raise ValueError(f"{path}, line {number}: {len(values)} fields, "
-                             f"expected {len(RUN_COLUMNS)}")
-        try:
-            row: Row = {c: (v if c in ("scenario", "controller") else _parse(v))
-                        for c, v in zip(RUN_COLUMNS, values, strict=True)}
-        except ValueError as exc:
-            raise ValueError(f"{path}, line {number}: {exc}") from None
-        rows.append(row)
-    return rows
 
 
 def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,

@@ -29,7 +29,7 @@ from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
 from setnmpc import Ellipsoid, GaussianSet
 
-from .planner_distance import CountingDistance, distance_function, is_exact
+from ..distance import CountingDistance, distance_function, is_exact
 
 
 class PlanningError(RuntimeError):

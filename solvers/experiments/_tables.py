@@ -2,22 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 
-
-def markdown_table(header: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
-    """A GitHub-flavoured markdown table; the first column left-, the rest right-aligned."""
-    cells = [[str(c) for c in header]] + [[str(c) for c in row] for row in rows]
-    widths = [max(len(row[i]) for row in cells) for i in range(len(header))]
-
-    def line(row: list[str]) -> str:
-        parts = [row[0].ljust(widths[0])] + [c.rjust(w) for c, w in zip(row[1:], widths[1:],
-                                                                         strict=True)]
-        return "| " + " | ".join(parts) + " |"
-
-    rule = "| " + " | ".join([":" + "-" * (widths[0] - 1)]
-                             + ["-" * (w - 1) + ":" for w in widths[1:]]) + " |"
-    return "\n".join([line(cells[0]), rule, *[line(r) for r in cells[1:]]])
+from .._markdown import markdown_table
 
 
 def _cm(metres: object) -> str:

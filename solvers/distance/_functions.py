@@ -11,8 +11,8 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .distance import approximate_distance_batch, exact_distance_batch
-from .distance_backends import backend_names
+from ._api import approximate_distance_batch, exact_distance_batch
+from ._backends import backend_names
 
 DistanceFunction = Callable[[np.ndarray, np.ndarray, object], np.ndarray]
 

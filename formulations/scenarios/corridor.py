@@ -1,0 +1,257 @@
+"""A unicycle driving along a corridor past a polygon obstacle, with a turn-rate bias.
+
+State ``(x, y, θ)``, inputs ``u = (v, ω)`` (distance per step, turn per step), a
+systematic turn-rate error ``d`` and Gaussian noise on all three states:
+
+    θ⁺ = θ + ω + d + w_θ,   x⁺ = x + v cos θ⁺ + w_x,   y⁺ = y + v sin θ⁺ + w_y.
+
+The corridor is the strip ``0 < y < width`` (two half-plane walls) with a convex
+trapezoid standing on its lower wall; ranges to beacons on the upper wall are
+measured every ``measurement_period``-th step. The reward is the wall-following
+reward (keep the safety distance to the nearest wall or obstacle, heading along
+the corridor) plus ``β v``, so the planner has a reason to drive on. The inputs
+are a grid of 2 speeds × 5 turn rates.
+
+The parameters put the obstacle where it matters: driving along the lower wall,
+the robot has to climb over the trapezoid, and a controller that measures the
+centre's distance instead of the mean set's lets the true position below the
+safety distance there (``docs/campaign-corridor*``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields
+from itertools import product
+from typing import ClassVar
+
+import casadi as ca
+import numpy as np
+
+from setnmpc import Ellipsoid, GaussianSet, Model
+
+from ..geometry import HalfPlane, Polygon, Walls
+from ..planning import PlanningProblem
+from ..rewards import DistanceFunction, SetReward, WallFollowingReward
+from .plant import FigureStyle, RangeSensingExperiment
+
+_DEG = np.pi / 180.0
+
+
+@dataclass(frozen=True)
+class CorridorParameters:
+    """Parameters of the corridor scenario (metres, radians, steps)."""
+
+    angle_fields: ClassVar[tuple[str, ...]] = ("bias_bound", "sigma_heading",
+                                               "initial_sigma_heading", "bearing_sigma")
+    """Fields in radians; scenario files may give them in degrees as ``<name>_deg``."""
+
+    width: float = 1.0
+    """Corridor width: walls at ``y = 0`` and ``y = width``."""
+    obstacle: tuple[tuple[float, float], ...] = ((1.2, 0.0), (2.8, 0.0), (2.3, 0.3),
+                                                 (1.7, 0.3))
+    """Vertices of the convex obstacle (counter-clockwise), standing on the lower wall."""
+    beacons: tuple[tuple[float, float], ...] = ((0.0, 1.0), (2.0, 1.0), (4.0, 1.0))
+    """Beacon positions for the range and bearing measurements."""
+    range_sigma: float = 0.02
+    """σ of the ranges."""
+    bearing_sigma: float = 1.0 * _DEG
+    """σ of the bearings."""
+    measurement_period: int = 5
+    """Ranges every this many steps."""
+    speeds: tuple[float, ...] = (0.02, 0.04)
+    """The discrete speeds (metres per step)."""
+    turn_rates_deg: tuple[float, ...] = (-8.0, -4.0, 0.0, 4.0, 8.0)
+    """The discrete turn rates (degrees per step)."""
+    bias_bound: float = 1.0 * _DEG
+    """``d_max`` of the turn-rate bias (radians per step)."""
+    sigma_position: float = 0.001
+    """σ of the per-step position noise."""
+    sigma_heading: float = 0.2 * _DEG
+    """σ of the per-step heading noise."""
+    initial_sigma_position: float = 0.01
+    """Initial standard deviation of x and y."""
+    initial_sigma_heading: float = 0.01
+    """Initial standard deviation of θ."""
+    initial_bound_position: float = 0.02
+    """Half-width of the initial set of means in x and y."""
+    start: tuple[float, float, float] = (0.0, 0.15, 0.0)
+    """The start state ``(x, y, θ)``."""
+    safety_distance: float = 0.1
+    """``s``: the distance to keep from walls and obstacle."""
+    horizon: int = 3
+    """``N`` of the planner."""
+    alpha: float = 0.01
+    """Heading weight of the wall-following reward."""
+    progress_weight: float = 0.5
+    """``β`` of the progress reward ``β v``."""
+    heading_cap_deg: float = 45.0
+    """Predicted headings beyond ±this many degrees score like a violation."""
+    ekf_bias_walk_factor: float = 0.1
+    """σ_b of the EKF baseline's bias random walk as a fraction of ``bias_bound``."""
+
+    def __post_init__(self) -> None:
+        for name in ("width", "range_sigma", "bearing_sigma", "sigma_position", "sigma_heading",
+                     "initial_sigma_position", "initial_sigma_heading", "safety_distance"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+        if not isinstance(self.horizon, int) or self.horizon < 1:
+            raise ValueError(f"horizon must be an integer >= 1, got {self.horizon!r}")
+        if not isinstance(self.measurement_period, int) or self.measurement_period < 1:
+            raise ValueError("measurement_period must be an integer >= 1")
+        if len(self.start) != 3:
+            raise ValueError(f"start must be (x, y, θ), got {self.start!r}")
+        if not self.speeds or not self.turn_rates_deg:
+            raise ValueError("speeds and turn_rates_deg must be non-empty")
+
+
+def unicycle_model(beacons: object) -> Model:
+    """The unicycle's :class:`setnmpc.Model` with measurement ``"beacons"``.
+
+    ``"beacons"`` stacks the ranges ``‖p − b_i‖`` and the bearings
+    ``atan2(b_y − y, b_x − x) − θ`` to every beacon (beacons above the robot, so
+    the bearings stay away from the ±π cut).
+    """
+    x, u, w, d = ca.SX.sym("x", 3), ca.SX.sym("u", 2), ca.SX.sym("w", 3), ca.SX.sym("d")
+    heading = x[2] + u[1] + d
+    dynamics = ca.vertcat(x[0] + u[0] * ca.cos(heading) + w[0],
+                          x[1] + u[0] * ca.sin(heading) + w[1], heading + w[2])
+    marks = np.asarray(beacons, dtype=float)
+    ranges = [ca.sqrt((x[0] - bx) ** 2 + (x[1] - by) ** 2) for bx, by in marks]
+    bearings = [ca.atan2(by - x[1], bx - x[0]) - x[2] for bx, by in marks]
+    return Model(x, u, w, d, dynamics, {"beacons": ca.vertcat(*ranges, *bearings)},
+                 name="unicycle")
+
+
+@dataclass(frozen=True)
+class ProgressReward(SetReward):
+    """A state reward plus ``β`` times the speed ``u[0]``: keep safe and drive on.
+
+    Parameters
+    ----------
+    state_reward : SetReward
+        The state part ``r(S)`` (here the wall-following reward).
+    weight : float
+        ``β``.
+    max_speed : float
+        The largest speed (the bound of the input part for pruning).
+    """
+
+    state_reward: SetReward
+    weight: float
+    max_speed: float
+
+    @property
+    def state_sup(self) -> float:  # type: ignore[override]
+        """The state part's bound."""
+        return self.state_reward.state_sup
+
+    @property
+    def input_sup(self) -> float:  # type: ignore[override]
+        """``β · max speed``."""
+        return self.weight * self.max_speed
+
+    def required_dim(self) -> int:
+        """The state part's."""
+        return self.state_reward.required_dim()  # type: ignore[attr-defined]
+
+    def state_values(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+                     distance: DistanceFunction) -> np.ndarray:
+        """``r(S)`` of the state part."""
+        return self.state_reward.state_values(centers, shapes, covs, distance)
+
+    def state_bounds(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+                     lower: DistanceFunction, upper: DistanceFunction
+                     ) -> tuple[np.ndarray, np.ndarray] | None:
+        """The state part's bounds."""
+        return self.state_reward.state_bounds(centers, shapes, covs, lower, upper)
+
+    def input_values(self, inputs: np.ndarray) -> np.ndarray:
+        """``β v``."""
+        return self.weight * np.asarray(inputs)[:, 0]
+
+
+@dataclass(frozen=True)
+class CorridorScenario(RangeSensingExperiment):
+    """The corridor experiment built from :class:`CorridorParameters`."""
+
+    parameters: CorridorParameters
+    model: Model = field(repr=False)
+    noise_cov: np.ndarray = field(repr=False)
+    bias_set: Ellipsoid = field(repr=False)
+    initial_set: GaussianSet = field(repr=False)
+    inputs: np.ndarray = field(repr=False)
+    """The input grid, rows ``(v, ω)``, shape ``(len(speeds)·len(turn_rates), 2)``."""
+    measurement_noise_cov: np.ndarray = field(repr=False)
+    wall: Walls = field(repr=False)
+    """Lower wall, upper wall and the obstacle."""
+    name: str = "corridor"
+    sensor_name: str = "beacons"
+    position_indices: tuple[int, int] = (0, 1)
+    heading_index: int = 2
+    controllers: tuple[str, ...] = ("sets-of-densities", "ekf", "ekf-margin")
+    figure: FigureStyle = field(default_factory=lambda: FigureStyle(
+        bias_scale=180.0 / np.pi, bias_label="turn-rate bias [°/step]",
+        view=((-0.1, 4.1), (-0.08, 1.08))), repr=False)
+
+    @property
+    def safety_distance(self) -> float:
+        """``s``."""
+        return self.parameters.safety_distance
+
+    @property
+    def measurement_period(self) -> int:
+        """Beacons measured every this many steps."""
+        return self.parameters.measurement_period
+
+    @property
+    def ekf_bias_sigma(self) -> float:
+        """σ_b of the EKF baseline's bias random walk per step."""
+        return self.parameters.ekf_bias_walk_factor * self.parameters.bias_bound
+
+    def problem(self, horizon: int | None = None, use: str = "set", kappa: float = 0.0,
+                **options: object) -> PlanningProblem:
+        """Keep the safety distance, head along the corridor, drive on."""
+        par = self.parameters
+        wall_reward = WallFollowingReward(
+            wall=self.wall, safety_distance=par.safety_distance, alpha=par.alpha,
+            heading_cap=par.heading_cap_deg * _DEG, use=use, kappa=kappa)  # type: ignore[arg-type]
+        reward = ProgressReward(wall_reward, par.progress_weight, float(max(par.speeds)))
+        return PlanningProblem(model=self.model, noise_cov=self.noise_cov,
+                               bias_set=self.bias_set,
+                               horizon=par.horizon if horizon is None else horizon,
+                               stage_reward=reward, terminal_reward=wall_reward,
+                               inputs=self.inputs, **options)  # type: ignore[arg-type]
+
+
+def corridor_scenario(**overrides: object) -> CorridorScenario:
+    """The corridor scenario with any :class:`CorridorParameters` overridden.
+
+    Raises
+    ------
+    TypeError
+        For a keyword that is not a parameter name.
+    """
+    known = {f.name for f in fields(CorridorParameters)}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise TypeError(f"unknown corridor parameter(s) {unknown}; known: {sorted(known)}")
+    par = CorridorParameters(**overrides)  # type: ignore[arg-type]
+    b = par.initial_bound_position
+    marks = np.asarray(par.beacons, dtype=float)
+    grid = np.array(list(product(par.speeds, np.asarray(par.turn_rates_deg) * _DEG)))
+    walls = Walls([HalfPlane([0.0, 1.0], 0.0), HalfPlane([0.0, -1.0], -par.width),
+                   Polygon(par.obstacle)])
+    return CorridorScenario(
+        parameters=par, model=unicycle_model(marks),
+        noise_cov=np.diag([par.sigma_position**2] * 2 + [par.sigma_heading**2]),
+        bias_set=Ellipsoid([0.0], [[par.bias_bound**2]]),
+        initial_set=GaussianSet(Ellipsoid(par.start, np.diag([b**2, b**2, 0.0])),
+                                np.diag([par.initial_sigma_position**2] * 2
+                                        + [par.initial_sigma_heading**2])),
+        inputs=grid, wall=walls,
+        measurement_noise_cov=np.diag([par.range_sigma**2] * len(marks)
+                                      + [par.bearing_sigma**2] * len(marks)))
+
+
+corridor_scenario.parameter_type = CorridorParameters  # type: ignore[attr-defined]

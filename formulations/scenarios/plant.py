@@ -1,0 +1,254 @@
+"""The true system of a closed-loop experiment: a simulated plant and its sensors.
+
+:class:`SimulatedPlant` implements the ``Plant`` protocol of
+:mod:`solvers.experiments` (structurally; this module imports nothing from
+``solvers``). Everything random in a run — the true start state, the systematic
+error profile, the process and measurement noise — is drawn once from the run's
+seed in :meth:`SimulatedPlant.reset`, so every controller of one seed sees the
+same disturbances and the comparison is paired.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import block_diag
+
+from setnmpc import BiasAugmentedEKF, Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
+from setnmpc._validation import as_psd
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """A measurement of the model taken on a schedule: every ``period``-th step.
+
+    Attributes
+    ----------
+    name : str
+        The model's measurement function ``h`` (``Model(..., measurements={name: h})``).
+    period : int
+        Measured at times ``k = period, 2·period, …`` (after the step into ``k``).
+    noise_cov : ndarray
+        ``R`` of the additive Gaussian noise ``v``.
+    """
+
+    name: str
+    period: int
+    noise_cov: np.ndarray = field(repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"a sensor name must be a non-empty string, got {self.name!r}")
+        if not isinstance(self.period, (int, np.integer)) or self.period < 1:
+            raise ValueError(f"sensor {self.name!r}: period must be an integer >= 1, "
+                             f"got {self.period!r}")
+        cov = np.atleast_2d(np.asarray(self.noise_cov, dtype=float))
+        object.__setattr__(self, "noise_cov", as_psd(cov, f"sensor {self.name!r} noise_cov"))
+
+    @property
+    def dim(self) -> int:
+        """Number of measured values."""
+        return len(self.noise_cov)
+
+    def measured_at(self, time: int) -> bool:
+        """Whether the sensor measures at time ``time`` (``>= 1``)."""
+        return time >= 1 and time % self.period == 0
+
+
+@dataclass(frozen=True)
+class FigureStyle:
+    """How the experiment figures draw a scenario (units and view of the position plane).
+
+    Attributes
+    ----------
+    position_scale : (float, float)
+        Factors applied to the two drawn position coordinates (e.g. metres to cm).
+    position_labels : (str, str)
+        Axis labels, units included.
+    bias_scale : float
+        Factor applied to the systematic error in the bias panel.
+    bias_label : str
+        Label of the bias panel's axis, units included.
+    view : ((float, float), (float, float)) or None
+        Fixed limits ``((x_lo, x_hi), (y_lo, y_hi))`` in model units; ``None`` fits
+        the trajectories.
+    """
+
+    position_scale: tuple[float, float] = (1.0, 1.0)
+    position_labels: tuple[str, str] = ("x [m]", "y [m]")
+    bias_scale: float = 1.0
+    bias_label: str = "systematic error d"
+    view: tuple[tuple[float, float], tuple[float, float]] | None = None
+
+
+class SimulatedPlant:
+    """True dynamics ``x⁺ = a(x, u, w, d)`` with Gaussian noise and a jumping systematic error.
+
+    ``w_k ~ N(0, C_w)``; the systematic error ``d_k`` is piecewise constant, each
+    piece lasting a uniform number of steps in ``bias_jump`` and taking a value
+    uniformly distributed in ``bias_set``; the sensors add ``v ~ N(0, R)``.
+
+    Parameters
+    ----------
+    model : Model
+        The true dynamics and measurement functions.
+    initial_set : GaussianSet
+        The true start state is a draw from it.
+    noise_cov : array_like, shape (nw, nw)
+        ``C_w``.
+    bias_set : Ellipsoid
+        Where the systematic error lies.
+    sensors : sequence of Sensor
+        What is measured and when.
+    bias_jump : (int, int)
+        Fewest and most steps between two jumps of the systematic error.
+
+    Notes
+    -----
+    The draws, in this order from ``numpy.random.default_rng(seed)``: the start
+    state (``initial_set.sample``); per piece of the bias profile its length
+    ``integers(lo, hi + 1)`` and its value (``d̂ + uniform(−√D, √D)`` for a scalar
+    error, ``bias_set.sample`` otherwise); the process noise ``(steps, nw)``; the
+    stacked noise of all sensors ``(steps, Σ nz)`` (drawn only when there is a sensor).
+    """
+
+    def __init__(self, model: Model, initial_set: GaussianSet, noise_cov: object,
+                 bias_set: Ellipsoid, sensors: Sequence[Sensor] = (),
+                 bias_jump: tuple[int, int] = (40, 120)) -> None:
+        if not isinstance(model, Model):
+            raise TypeError(f"model must be a setnmpc.Model, got {type(model).__name__}")
+        if not isinstance(initial_set, GaussianSet):
+            raise TypeError(f"initial_set must be a GaussianSet, got {type(initial_set).__name__}")
+        if not isinstance(bias_set, Ellipsoid):
+            raise TypeError(f"bias_set must be an Ellipsoid, got {type(bias_set).__name__}")
+        lo, hi = bias_jump
+        if not (isinstance(lo, (int, np.integer)) and isinstance(hi, (int, np.integer))
+                and 1 <= lo <= hi):
+            raise ValueError(f"bias_jump must be integers 1 <= lo <= hi, got {bias_jump!r}")
+        self.model = model
+        self.initial_set = initial_set
+        self.noise_cov = as_psd(noise_cov, "noise_cov", model.nw)
+        self.bias_set = bias_set
+        self.sensors = tuple(sensors)
+        self.bias_jump = (int(lo), int(hi))
+        self._x = np.asarray(initial_set.center, dtype=float).copy()
+        self._bias = np.zeros((0, model.nd))
+        self._w = np.zeros((0, model.nw))
+        self._v = np.zeros((0, 0))
+
+    @property
+    def dims(self) -> dict[str, int]:
+        """``nx``, ``nu``, ``nw``, ``nd`` of the true dynamics and the initial set's ``dim``."""
+        m = self.model
+        return {"nx": m.nx, "nu": m.nu, "nw": m.nw, "nd": m.nd,
+                "initial_set": self.initial_set.dim, "bias_set": self.bias_set.dim}
+
+    def reset(self, seed: int, steps: int) -> np.ndarray:
+        """Draw every disturbance of a run of ``steps`` steps from ``seed``; the true ``x_0``."""
+        rng = np.random.default_rng(seed)
+        self._x = self.initial_set.sample(1, rng)[0]
+        nd = self.model.nd
+        bias = np.empty((steps, nd))
+        lo, hi = self.bias_jump
+        center = self.bias_set.center
+        k = 0
+        while k < steps:
+            length = int(rng.integers(lo, hi + 1))
+            if nd == 1:
+                bound = float(np.sqrt(self.bias_set.shape[0, 0]))
+                bias[k:k + length] = center[0] + rng.uniform(-bound, bound)
+            else:
+                bias[k:k + length] = self.bias_set.sample(1, rng)[0]
+            k += length
+        self._bias = bias
+        self._w = rng.multivariate_normal(np.zeros(self.model.nw), self.noise_cov, size=steps)
+        if self.sensors:
+            r = block_diag(*(s.noise_cov for s in self.sensors))
+            self._v = rng.multivariate_normal(np.zeros(len(r)), r, size=steps)
+        return self._x.copy()
+
+    @property
+    def state(self) -> np.ndarray:
+        """The current true state."""
+        return self._x.copy()
+
+    def bias(self, step: int) -> np.ndarray:
+        """The true systematic error ``d_step`` acting during step ``step``."""
+        return self._bias[step].copy()
+
+    def step(self, step: int, u: object) -> np.ndarray:
+        """Apply ``u`` during step ``step``: ``x ← a(x, u, w_step, d_step)``; the new state."""
+        self._x = self.model.step(self._x, u, self._w[step], self._bias[step])
+        return self._x.copy()
+
+    def measurements(self, step: int) -> dict[str, np.ndarray]:
+        """The values measured after step ``step`` (at time ``step + 1``), by sensor name."""
+        out = {}
+        start = 0
+        for sensor in self.sensors:
+            if sensor.measured_at(step + 1):
+                noise = self._v[step, start:start + sensor.dim]
+                out[sensor.name] = self.model.measure(self._x, sensor.name) + noise
+            start += sensor.dim
+        return out
+
+
+class RangeSensingExperiment:
+    """Experiment pieces shared by scenarios with one scheduled sensor (``sensor_name``).
+
+    A mixin for a scenario that has ``model``, ``initial_set``, ``noise_cov``,
+    ``bias_set``, ``measurement_noise_cov``, ``measurement_period`` and
+    ``ekf_bias_sigma``; it adds the sensor schedule, the plant and the two filters
+    the built-in controllers use.
+    """
+
+    sensor_name: str = "ranges"
+    """The model's measurement function the sensor reads."""
+
+    model: Model
+    initial_set: GaussianSet
+    noise_cov: np.ndarray
+    bias_set: Ellipsoid
+    measurement_noise_cov: np.ndarray
+    measurement_period: int
+    ekf_bias_sigma: float
+
+    @property
+    def sensors(self) -> tuple[Sensor, ...]:
+        """The sensor, every ``measurement_period``-th step."""
+        return (Sensor(self.sensor_name, self.measurement_period, self.measurement_noise_cov),)
+
+    def plant(self, settings: object = None) -> SimulatedPlant:
+        """The true system: the model with its noise and a bias that jumps in its bound.
+
+        ``settings`` may carry ``bias_jump_min`` and ``bias_jump_max`` (default 40, 120
+        steps between jumps), as :class:`solvers.experiments.ClosedLoopSettings` does.
+        """
+        jump = (getattr(settings, "bias_jump_min", 40), getattr(settings, "bias_jump_max", 120))
+        return SimulatedPlant(self.model, self.initial_set, self.noise_cov, self.bias_set,
+                              self.sensors, bias_jump=jump)
+
+    def set_filter(self, **options: object) -> SetOfDensitiesFilter:
+        """The set-of-densities filter started at ``initial_set``.
+
+        ``options`` go to :class:`setnmpc.SetOfDensitiesFilter` (``gain``, ``lam``,
+        ``inflate``, ...).
+        """
+        return SetOfDensitiesFilter(self.model, self.initial_set, self.noise_cov, self.bias_set,
+                                    {self.sensor_name: self.measurement_noise_cov}, **options)
+
+    def bias_ekf(self) -> BiasAugmentedEKF:
+        """The paper's baseline: an EKF on ``(x, d)`` with a random-walk bias.
+
+        Prior: mean the centre of ``initial_set``; state covariance ``C₀ + X₀/4``
+        (``X₀/4`` is the covariance of a uniform distribution on a disc of means);
+        bias ``N(d̂, D/3)``, the variance of a uniform scalar bias in its bound;
+        random walk σ_b = ``ekf_bias_sigma`` per step.
+        """
+        return BiasAugmentedEKF(
+            self.model, self.initial_set.center,
+            self.initial_set.cov + 0.25 * self.initial_set.mean_set.shape, self.noise_cov,
+            self.bias_set.center, self.bias_set.shape / 3.0, self.ekf_bias_sigma,
+            {self.sensor_name: self.measurement_noise_cov})

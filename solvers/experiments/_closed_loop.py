@@ -1,0 +1,154 @@
+"""Receding-horizon closed loop: a plant, a controller and a log, stepped together.
+
+:func:`simulate` works for any :class:`Scenario`: the scenario supplies the model,
+the plant (with its noise, systematic error and sensor schedule), the walls and
+the safety distance; the controller is a registered name, a factory or an
+object. Every controller of one seed sees the same disturbances (the plant draws
+them from the seed), so a comparison is paired.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from setnmpc import GaussianSet
+
+from ..distance import exact_distance_batch
+from ._check import check_scenario
+from ._controllers import make_controller
+from ._log import ClosedLoopLog
+from ._protocols import Controller
+from ._settings import ClosedLoopSettings
+
+
+def resolve_scenario(scenario: object) -> Any:
+    """A Scenario object from an object, a factory ``() -> Scenario``, a preset/file name
+    or a :class:`CampaignScenario`.
+
+    Raises
+    ------
+    UnknownNameError
+        For a name that is neither registered nor an existing file.
+    """
+    from ._presets import CampaignScenario, load_scenario
+
+    if isinstance(scenario, str):
+        scenario = load_scenario(scenario)
+    if isinstance(scenario, CampaignScenario):
+        return scenario.build()
+    if not hasattr(scenario, "plant") and callable(scenario):
+        return scenario()
+    return scenario
+
+
+def simulate(scenario: object, controller: object, seed: int,
+             settings: ClosedLoopSettings | None = None) -> ClosedLoopLog:
+    """Run one closed loop of ``controller`` on ``scenario`` with the disturbances of ``seed``.
+
+    Each step ``k``: ``u_k = controller.act(k, z_k)``, ``x_{k+1} = plant.step(k, u_k)``,
+    ``z_{k+1} = plant.measurements(k)``, then ``controller.observe(k + 1, z_{k+1})``
+    (when the controller has it) so the logged estimate is the one at ``k + 1``.
+
+    Parameters
+    ----------
+    scenario : Scenario, callable, str or CampaignScenario
+        See :func:`resolve_scenario`; checked with :func:`check_scenario`.
+    controller : str, callable or Controller
+        A registered name, a factory ``(scenario, settings) -> Controller`` or a controller.
+    seed : int
+        Seed of the plant's disturbances (and the controller's ``reset``).
+    settings : ClosedLoopSettings, optional
+        Steps and controller options.
+
+    Returns
+    -------
+    ClosedLoopLog
+
+    Raises
+    ------
+    DimensionMismatch
+        When the scenario's pieces disagree in dimension.
+    UnknownNameError
+        For an unregistered controller or scenario name.
+    """
+    cfg = ClosedLoopSettings() if settings is None else settings
+    sc = resolve_scenario(scenario)
+    plant = check_scenario(sc, cfg)
+    ctrl = make_controller(controller, sc, cfg)
+    x = plant.reset(seed, cfg.steps)
+    ctrl.reset(seed)
+    log = ClosedLoopLog(ctrl.name, seed, float(sc.safety_distance), str(sc.name),
+                        tuple(int(i) for i in sc.position_indices), sc.heading_index)
+    _log_state(log, sc, ctrl, x)
+    measurements: dict[str, np.ndarray] = {}
+    for k in range(cfg.steps):
+        u = np.asarray(ctrl.act(k, measurements), dtype=float).reshape(-1)
+        if u.shape != (sc.model.nu,):
+            raise ValueError(f"controller {ctrl.name!r} returned an input of shape {u.shape}, "
+                             f"the model takes ({sc.model.nu},)")
+        plan = getattr(ctrl, "last_plan", None)
+        log.plan_seconds.append(float(getattr(ctrl, "plan_seconds", 0.0)))
+        log.plan_stats.append(plan.stats if plan is not None else {})
+        log.planned_sets.append(plan.predicted if plan is not None else [])
+        log.inputs.append(u)
+        log.true_bias.append(plant.bias(k))
+        x = plant.step(k, u)
+        measurements = dict(plant.measurements(k))
+        observe = getattr(ctrl, "observe", None)
+        if observe is not None:
+            observe(k + 1, measurements)
+        if measurements:
+            log.measured_steps.append(k + 1)
+            prior = getattr(ctrl, "prior", None)
+            if prior is not None:
+                log.predicted_before_update.append(prior)
+        _log_state(log, sc, ctrl, x)
+        if log.true_distances[-1] <= 0.0:
+            log.crashed = True
+            if cfg.stop_on_crash:
+                break
+    return log
+
+
+def true_distance(wall: object, position: np.ndarray) -> tuple[float, np.ndarray]:
+    """Distance of a point to ``wall`` and the unit normal from the wall towards it."""
+    k = position.size
+    res = exact_distance_batch(position[None], np.zeros((1, k, k)), wall)
+    d = float(res.distances[0])
+    gap = position - res.wall_points[0]
+    norm = float(np.linalg.norm(gap))
+    if norm > 0:
+        return d, gap / norm
+    unit = np.zeros(k)
+    unit[-1] = 1.0
+    return d, unit
+
+
+def _log_state(log: ClosedLoopLog, scenario: Any, ctrl: Controller, x: np.ndarray) -> None:
+    idx = list(log.position_indices)
+    pos = x[idx]
+    d, normal = true_distance(scenario.wall, pos)
+    log.true_states.append(x.copy())
+    log.true_distances.append(d)
+    est: GaussianSet | None = getattr(ctrl, "estimate", None)
+    if est is None:
+        nan = np.full(x.size, np.nan)
+        log.centers.append(nan)
+        log.shapes.append(np.zeros((x.size, x.size)))
+        log.covs.append(np.zeros((x.size, x.size)))
+        log.normal_sigmas.append(0.0)
+        log.contained.append(False)
+    else:
+        cov_pos = est.cov[np.ix_(idx, idx)]
+        log.centers.append(est.center.copy())
+        log.shapes.append(np.array(est.mean_set.shape))
+        log.covs.append(np.array(est.cov))
+        log.normal_sigmas.append(float(np.sqrt(normal @ cov_pos @ normal)))
+        log.contained.append(bool(est.confidence_set(3.0).project(idx).contains(pos, tol=1e-9)))
+    bias = getattr(ctrl, "bias_estimate", None)
+    if bias is not None:
+        center, half = bias()
+        log.bias_estimates.append((np.atleast_1d(np.asarray(center, dtype=float)),
+                                   np.atleast_1d(np.asarray(half, dtype=float))))

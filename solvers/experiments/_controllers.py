@@ -1,0 +1,245 @@
+"""Controllers: the receding-horizon max–min controller, the built-in ones, the registry.
+
+A controller factory is ``factory(scenario, settings) -> Controller``.
+:func:`register_controller` makes one available by name to :func:`simulate`,
+:func:`run_campaign` and the ``setnmpc`` command. Three ship, each an estimator
+and the :class:`~solvers.planning.DiscreteMaxMinPlanner` with the scenario's
+reward, built from what the scenario offers (``set_filter``, ``bias_ekf``,
+``problem``, ``sensors``):
+
+* ``"sets-of-densities"`` — the set-of-densities filter and the distance of the
+  predicted mean sets (the paper's method);
+* ``"ekf"`` — the bias-augmented EKF and the distance of the predicted means, the
+  systematic error fixed at its estimate over the horizon (the paper's baseline);
+* ``"ekf-margin"`` — the same EKF, the mean's distance shrunk by ``κ σ``
+  (``κ = margin_kappa``), an honest stronger baseline.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from formulations.planning import PlanningProblem, ScheduledMeasurement
+from setnmpc import GaussianSet
+
+from ..planning import DiscreteMaxMinPlanner, Plan
+from ._estimators import as_estimator
+from ._protocols import Controller, Measurements
+from ._settings import ClosedLoopSettings
+
+ControllerFactory = Callable[[Any, ClosedLoopSettings], Controller]
+"""``factory(scenario, settings) -> Controller``."""
+
+
+class UnknownNameError(ValueError):
+    """A controller or scenario name that is not registered.
+
+    Attributes
+    ----------
+    kind : str
+        ``"controller"`` or ``"scenario"``.
+    name : str
+        The name asked for.
+    known : tuple of str
+        The registered names.
+    """
+
+    def __init__(self, kind: str, name: object, known: Sequence[str], detail: str = "") -> None:
+        self.kind, self.name, self.known = kind, name, tuple(known)
+        why = f" ({detail})" if detail else ""
+        super().__init__(f"unknown {kind} {name!r}{why}; known: {', '.join(self.known)}")
+
+
+class MaxMinController:
+    """An estimator and a max–min planner stepped in receding horizon.
+
+    Each :meth:`act` brings the estimate to the current time (predict with the last
+    input, update with the new measurements), plans from it and returns the
+    plan's first input.
+
+    Parameters
+    ----------
+    name : str
+        What logs and tables call the controller.
+    estimator : callable
+        ``estimator() -> Estimator`` (or a setnmpc filter); called at every :meth:`reset`.
+    problem : PlanningProblem
+        What the planner solves from each estimate.
+    planner : callable, optional
+        ``planner() -> object with solve(problem, state_set) -> Plan`` (default a
+        :class:`~solvers.planning.DiscreteMaxMinPlanner`); called at every :meth:`reset`.
+    sensors : sequence, optional
+        The scenario's scheduled sensors (``name``, ``noise_cov``, ``measured_at(t)``).
+    measurement_aware : bool
+        Apply the sensors' updates to the predicted sets inside the horizon.
+    """
+
+    def __init__(self, name: str, estimator: Callable[[], object], problem: PlanningProblem,
+                 planner: Callable[[], Any] | None = None, sensors: Sequence[Any] = (),
+                 measurement_aware: bool = False) -> None:
+        if not isinstance(problem, PlanningProblem):
+            raise TypeError(f"problem must be a PlanningProblem, got {type(problem).__name__}")
+        self.name = name
+        self.problem = problem
+        self._make_estimator = estimator
+        self._make_planner = planner or DiscreteMaxMinPlanner
+        self.sensors = tuple(sensors)
+        self.measurement_aware = measurement_aware
+        self.reset(0)
+
+    def reset(self, seed: int) -> None:
+        """A fresh estimator and planner (the seed is unused: nothing here is random)."""
+        self.estimator = as_estimator(self._make_estimator())
+        self.planner = self._make_planner()
+        self._time = 0
+        self._pending: np.ndarray | None = None
+        self.prior: GaussianSet | None = None
+        self.last_plan: Plan | None = None
+        self.plan_seconds = 0.0
+
+    @property
+    def estimate(self) -> GaussianSet:
+        """The estimate at the current time."""
+        return self.estimator.estimate
+
+    def bias_estimate(self) -> tuple[np.ndarray, np.ndarray]:
+        """The estimator's ``(d̂, half-width)``."""
+        return self.estimator.bias_estimate()
+
+    def observe(self, step: int, measurements: Measurements) -> None:
+        """Bring the estimate to time ``step``: predict with the last input, then update."""
+        if step <= self._time and self._pending is None:
+            return
+        if self._pending is not None:
+            self.estimator.predict(self._pending)
+            self._pending = None
+        self.prior = self.estimator.estimate
+        for name, z in measurements.items():
+            self.estimator.update(z, name)
+        self._time = step
+
+    def act(self, step: int, measurements: Measurements) -> np.ndarray:
+        """Observe, plan from the estimate, return the first input (shape ``(nu,)``)."""
+        self.observe(step, measurements)
+        problem = self.problem
+        bias = getattr(self.estimator, "planning_bias_set", lambda: None)()
+        if bias is not None:
+            problem = replace(problem, bias_set=bias)
+        if self.measurement_aware:
+            sched = tuple(ScheduledMeasurement(j, s.name, s.noise_cov)
+                          for j in range(1, problem.horizon + 1) for s in self.sensors
+                          if s.measured_at(step + j))
+            problem = replace(problem, measurements=sched)
+        t0 = time.perf_counter()
+        plan = self.planner.solve(problem, self.estimator.estimate)
+        self.plan_seconds = time.perf_counter() - t0
+        self.last_plan = plan
+        u = np.asarray(plan.inputs, dtype=float).reshape(problem.horizon, -1)[0]
+        self._pending = u
+        return u.copy()
+
+
+def _planner(settings: ClosedLoopSettings) -> Callable[[], DiscreteMaxMinPlanner]:
+    return lambda: DiscreteMaxMinPlanner(distance=settings.distance)
+
+
+def sets_of_densities(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:
+    """The set-of-densities filter and the worst member of the predicted mean sets."""
+    return MaxMinController(
+        "sets-of-densities",
+        lambda: scenario.set_filter(gain=settings.filter_gain, lam=settings.filter_gain_weight,
+                                    inflate=settings.filter_inflate),
+        scenario.problem(use="set", kappa=settings.set_kappa), _planner(settings),
+        getattr(scenario, "sensors", ()), settings.measurement_aware)
+
+
+def ekf(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:
+    """The bias-augmented EKF and the predicted means."""
+    return MaxMinController("ekf", scenario.bias_ekf, scenario.problem(use="mean", kappa=0.0),
+                            _planner(settings), getattr(scenario, "sensors", ()),
+                            settings.measurement_aware)
+
+
+def ekf_margin(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:
+    """The bias-augmented EKF and the predicted means, distances shrunk by ``κσ``."""
+    return MaxMinController("ekf-margin", scenario.bias_ekf,
+                            scenario.problem(use="mean", kappa=settings.margin_kappa),
+                            _planner(settings), getattr(scenario, "sensors", ()),
+                            settings.measurement_aware)
+
+
+_REGISTRY: dict[str, ControllerFactory] = {
+    "sets-of-densities": sets_of_densities, "ekf": ekf, "ekf-margin": ekf_margin}
+
+CONTROLLERS = tuple(_REGISTRY)
+"""The built-in controllers' names."""
+
+
+def register_controller(name: str, factory: ControllerFactory, *,
+                        replace: bool = False) -> ControllerFactory:
+    """Make ``factory`` available as controller ``name``; returns ``factory``.
+
+    Register at import time of the module that defines the factory, so that worker
+    processes, which import it to unpickle a campaign task, know the name too.
+
+    Raises
+    ------
+    ValueError
+        For an empty name, or a taken one without ``replace=True``.
+    TypeError
+        When ``factory`` is not callable.
+    """
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"a controller name must be a non-empty string, got {name!r}")
+    if not callable(factory):
+        raise TypeError(f"factory must be callable, got {type(factory).__name__}")
+    if name in _REGISTRY and not replace and _REGISTRY[name] is not factory:
+        raise ValueError(f"controller {name!r} is already registered; pass replace=True")
+    _REGISTRY[name] = factory
+    return factory
+
+
+def controller_names() -> tuple[str, ...]:
+    """The registered controller names, built-in ones first."""
+    return tuple(_REGISTRY)
+
+
+def controller_factory(spec: object) -> ControllerFactory | Controller:
+    """A registered name (or ``"module:function"``) resolved to its factory; a factory or
+    a controller kept.
+
+    Raises
+    ------
+    UnknownNameError
+        For a name that is not registered (the message lists the known ones).
+    TypeError
+        For anything else.
+    """
+    if isinstance(spec, str):
+        if spec in _REGISTRY:
+            return _REGISTRY[spec]
+        if spec.count(":") == 1:
+            from ._presets import resolve_factory
+
+            return resolve_factory(spec)
+        raise UnknownNameError("controller", spec, controller_names())
+    if isinstance(spec, Controller) or callable(spec):
+        return spec  # type: ignore[return-value]
+    raise TypeError(f"a controller must be a registered name, a factory or a Controller, "
+                    f"got {type(spec).__name__}")
+
+
+def make_controller(spec: object, scenario: Any, settings: ClosedLoopSettings) -> Controller:
+    """The controller ``spec`` names, builds (a factory) or is (a Controller object)."""
+    made = controller_factory(spec)
+    if not isinstance(made, Controller):
+        made = made(scenario, settings)  # type: ignore[operator]
+        if not isinstance(made, Controller):
+            raise TypeError(f"controller factory {spec!r} returned {type(made).__name__}, "
+                            "not a Controller (name, reset, act)")
+    return made

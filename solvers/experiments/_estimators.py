@@ -1,0 +1,100 @@
+"""The two estimators of :mod:`setnmpc` behind the one :class:`Estimator` interface."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from setnmpc import BiasAugmentedEKF, Ellipsoid, GaussianSet, SetOfDensitiesFilter
+
+from ._protocols import Estimator
+
+
+class SetFilterEstimator:
+    """:class:`setnmpc.SetOfDensitiesFilter` as an :class:`Estimator`.
+
+    The filter never estimates the systematic error: it carries its bound, so
+    :meth:`bias_estimate` is the bound's centre and semi-axes along the coordinates,
+    and the planner predicts with the whole ``bias_set``.
+    """
+
+    def __init__(self, filter: SetOfDensitiesFilter) -> None:
+        if not isinstance(filter, SetOfDensitiesFilter):
+            raise TypeError(f"filter must be a SetOfDensitiesFilter, got {type(filter).__name__}")
+        self.filter = filter
+
+    def predict(self, u: np.ndarray) -> GaussianSet:
+        """Predict the set of densities with input ``u``."""
+        return self.filter.predict(u)
+
+    def update(self, z: np.ndarray, measurement: str) -> GaussianSet:
+        """Update the set of densities with ``z`` of ``measurement``."""
+        return self.filter.update(z, measurement)
+
+    @property
+    def estimate(self) -> GaussianSet:
+        """The current set of densities."""
+        return self.filter.state
+
+    def bias_estimate(self) -> tuple[np.ndarray, np.ndarray]:
+        """The bound's centre and ``√diag D``."""
+        b = self.filter.bias_set
+        return b.center.copy(), np.sqrt(np.diag(b.shape))
+
+    def planning_bias_set(self) -> Ellipsoid | None:
+        """``None``: plan with the problem's own bias set."""
+        return None
+
+
+class EKFEstimator:
+    """:class:`setnmpc.BiasAugmentedEKF` as an :class:`Estimator`.
+
+    Its estimate is a one-point mean set ``E(x̂, 0)`` with the state covariance; the
+    planner fixes the systematic error at its estimate ``d̂`` over the horizon.
+    """
+
+    def __init__(self, filter: BiasAugmentedEKF) -> None:
+        if not isinstance(filter, BiasAugmentedEKF):
+            raise TypeError(f"filter must be a BiasAugmentedEKF, got {type(filter).__name__}")
+        self.filter = filter
+
+    def predict(self, u: np.ndarray) -> GaussianSet:
+        """Predict the augmented mean and covariance with input ``u``."""
+        self.filter.predict(u)
+        return self.estimate
+
+    def update(self, z: np.ndarray, measurement: str) -> GaussianSet:
+        """Update with ``z`` of ``measurement``."""
+        self.filter.update(z, measurement)
+        return self.estimate
+
+    @property
+    def estimate(self) -> GaussianSet:
+        """``(E(x̂, 0), P_xx)``."""
+        return self.filter.as_gaussian_set()
+
+    def bias_estimate(self) -> tuple[np.ndarray, np.ndarray]:
+        """``d̂`` and ``3σ`` per component."""
+        n = self.filter.model.nx
+        return self.filter.bias_mean, 3.0 * np.sqrt(np.diag(self.filter.cov[n:, n:]))
+
+    def planning_bias_set(self) -> Ellipsoid:
+        """The point ``E(d̂, 0)``."""
+        return Ellipsoid.point(self.filter.bias_mean)
+
+
+def as_estimator(obj: object) -> Estimator:
+    """``obj`` as an :class:`Estimator`: the two setnmpc filters are wrapped, others kept.
+
+    Raises
+    ------
+    TypeError
+        When ``obj`` is neither a setnmpc filter nor has the Estimator methods.
+    """
+    if isinstance(obj, SetOfDensitiesFilter):
+        return SetFilterEstimator(obj)
+    if isinstance(obj, BiasAugmentedEKF):
+        return EKFEstimator(obj)
+    if isinstance(obj, Estimator):
+        return obj
+    raise TypeError(f"{type(obj).__name__} is not an Estimator (predict, update, estimate, "
+                    "bias_estimate)")

@@ -1,0 +1,191 @@
+"""What one closed-loop run produced: :class:`ClosedLoopLog`, saved and loaded without pickle."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from setnmpc import Ellipsoid, GaussianSet
+
+_ARRAYS = ("true_states", "centers", "shapes", "covs", "inputs", "true_distances",
+           "normal_sigmas", "contained", "true_bias", "plan_seconds", "measured_steps")
+
+
+@dataclass(repr=False)
+class ClosedLoopLog:
+    """Everything one closed-loop run produced, step by step.
+
+    Lists are indexed by time ``k = 0..K`` (states, estimates, distances) or
+    ``k = 0..K−1`` (inputs, biases, plans); ``K`` is the number of steps run
+    (fewer than asked after a crash). Units are the scenario's (metres, radians
+    and seconds for the shipped ones).
+
+    Attributes
+    ----------
+    controller, scenario : str
+        Names of the controller and the scenario.
+    seed : int
+        The run's seed.
+    safety_distance : float
+        ``s`` of the scenario.
+    position_indices : tuple of int
+        State coordinates of the position.
+    heading_index : int or None
+        State coordinate of the heading.
+    true_states, centers, shapes, covs : list of ndarray
+        True state; the estimate's centre, mean-set shape and covariance.
+    inputs, true_bias : list of ndarray
+        ``u_k`` (shape ``(nu,)``) and the true systematic error ``d_k`` (``(nd,)``).
+    true_distances, normal_sigmas : list of float
+        True position's distance to the walls; the estimate's σ along the normal.
+    contained : list of bool
+        Whether the true position lies in the mean set ⊕ its 3σ ellipse.
+    bias_estimates : list of (ndarray, ndarray)
+        ``(d̂, half-width)`` of the controller's systematic-error estimate.
+    plan_seconds, plan_stats, planned_sets
+        Per plan: wall-clock seconds, the planner's stats, the predicted sets.
+    measured_steps : list of int
+        Times at which measurements arrived.
+    predicted_before_update : list of GaussianSet
+        The estimate at each of those times before its update.
+    crashed : bool
+        The true position reached a wall.
+    """
+
+    controller: str
+    seed: int
+    safety_distance: float
+    scenario: str = ""
+    position_indices: tuple[int, ...] = (0, 1)
+    heading_index: int | None = None
+    true_states: list[np.ndarray] = field(default_factory=list)
+    centers: list[np.ndarray] = field(default_factory=list)
+    shapes: list[np.ndarray] = field(default_factory=list)
+    covs: list[np.ndarray] = field(default_factory=list)
+    inputs: list[np.ndarray] = field(default_factory=list)
+    true_distances: list[float] = field(default_factory=list)
+    normal_sigmas: list[float] = field(default_factory=list)
+    contained: list[bool] = field(default_factory=list)
+    true_bias: list[np.ndarray] = field(default_factory=list)
+    bias_estimates: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)
+    plan_seconds: list[float] = field(default_factory=list)
+    plan_stats: list[dict] = field(default_factory=list)
+    planned_sets: list[list[GaussianSet]] = field(default_factory=list)
+    measured_steps: list[int] = field(default_factory=list)
+    predicted_before_update: list[GaussianSet] = field(default_factory=list)
+    crashed: bool = False
+
+    def __repr__(self) -> str:
+        steps = len(self.inputs)
+        low = f", min_distance={min(self.true_distances):.4g}" if self.true_distances else ""
+        return (f"ClosedLoopLog(controller={self.controller!r}, scenario={self.scenario!r}, "
+                f"seed={self.seed}, steps={steps}, crashed={self.crashed}{low})")
+
+    def metrics(self) -> dict[str, float | int | bool]:
+        """Per-run metrics (see :func:`solvers.experiments.run_metrics`)."""
+        from ._metrics import run_metrics
+
+        return run_metrics(self)
+
+    def plot(self, ax: Any = None) -> Any:
+        """Draw the true path, the estimated centres and the mean sets at measurement times.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Where to draw (default: the axes of a new figure).
+
+        Returns
+        -------
+        matplotlib Axes
+        """
+        from ._plots import plot_log
+
+        return plot_log(self, ax)
+
+    # -- files -------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write the log to ``path`` (``.npz``: arrays, plus a JSON record in ``meta``).
+
+        Everything but the planner's predicted sets of plans of unequal length is kept.
+        """
+        path = Path(path)
+        arrays: dict[str, np.ndarray] = {name: np.asarray(getattr(self, name))
+                                         for name in _ARRAYS}
+        if self.bias_estimates:
+            arrays["bias_centers"] = np.array([c for c, _ in self.bias_estimates])
+            arrays["bias_half_widths"] = np.array([h for _, h in self.bias_estimates])
+        for prefix, sets in (("prior", self.predicted_before_update),):
+            _pack_sets(arrays, prefix, sets)
+        lengths = {len(p) for p in self.planned_sets}
+        if len(lengths) == 1 and lengths != {0}:
+            flat = [s for plan in self.planned_sets for s in plan]
+            _pack_sets(arrays, "planned", flat)
+            arrays["planned_length"] = np.array(lengths.pop())
+        meta = {"controller": self.controller, "seed": int(self.seed),
+                "safety_distance": float(self.safety_distance), "scenario": self.scenario,
+                "position_indices": [int(i) for i in self.position_indices],
+                "heading_index": self.heading_index, "crashed": bool(self.crashed),
+                "plan_stats": _jsonable(self.plan_stats)}
+        arrays["meta"] = np.array(json.dumps(meta))
+        with path.open("wb") as handle:
+            np.savez_compressed(handle, **arrays)  # type: ignore[arg-type]
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> ClosedLoopLog:
+        """Read a log written by :meth:`save` (no pickle involved)."""
+        with np.load(Path(path), allow_pickle=False) as data:
+            arrays = {name: data[name] for name in data.files}
+        meta = json.loads(str(arrays.pop("meta")))
+        log = cls(meta["controller"], meta["seed"], meta["safety_distance"], meta["scenario"],
+                  tuple(meta["position_indices"]), meta["heading_index"],
+                  crashed=meta["crashed"], plan_stats=meta["plan_stats"])
+        for name in _ARRAYS:
+            values = arrays[name]
+            kind = {"true_distances": float, "normal_sigmas": float, "plan_seconds": float,
+                    "contained": bool, "measured_steps": int}.get(name)
+            setattr(log, name, [kind(v) for v in values] if kind else list(values))
+        if "bias_centers" in arrays:
+            log.bias_estimates = list(zip(arrays["bias_centers"], arrays["bias_half_widths"],
+                                          strict=True))
+        log.predicted_before_update = _unpack_sets(arrays, "prior")
+        if "planned_length" in arrays:
+            flat, n = _unpack_sets(arrays, "planned"), int(arrays["planned_length"])
+            log.planned_sets = [flat[i:i + n] for i in range(0, len(flat), n)]
+        return log
+
+
+def _pack_sets(arrays: dict[str, np.ndarray], prefix: str, sets: list[GaussianSet]) -> None:
+    if sets:
+        arrays[f"{prefix}_centers"] = np.array([s.center for s in sets])
+        arrays[f"{prefix}_shapes"] = np.array([s.mean_set.shape for s in sets])
+        arrays[f"{prefix}_covs"] = np.array([s.cov for s in sets])
+
+
+def _unpack_sets(arrays: dict[str, np.ndarray], prefix: str) -> list[GaussianSet]:
+    if f"{prefix}_centers" not in arrays:
+        return []
+    return [GaussianSet(Ellipsoid(c, x), p) for c, x, p in
+            zip(arrays[f"{prefix}_centers"], arrays[f"{prefix}_shapes"],
+                arrays[f"{prefix}_covs"], strict=True)]
+
+
+def _jsonable(value: object) -> object:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (np.bool_, bool)):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, (np.floating, float)):
+        return float(value)
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    return value

@@ -1,0 +1,392 @@
+"""Campaign scenarios: presets, the scenario registry and scenario files in TOML.
+
+A campaign scenario (:class:`CampaignScenario`) is data: a name, a *factory*
+that builds the experiment :class:`~solvers.experiments.Scenario`, keyword
+overrides for it, and the :class:`~solvers.experiments.ClosedLoopSettings` of the
+runs. The factory is a function or a ``"module:function"`` reference; a worker
+process of a campaign imports its module to build the scenario (on a Dask
+cluster the module must be importable on every worker: install it there, or
+``client.upload_file("my_scenarios.py")``).
+
+Registered scenarios (:func:`register_scenario`; :func:`scenario_names`): the
+walking robot's ``paper`` (the defaults of
+:class:`~formulations.scenarios.WalkingRobotParameters`, 300 steps) and ``harsh``
+(``d_max`` 0.3°/step, σ_v 2 cm), and the unicycle ``corridor``
+(:func:`~formulations.scenarios.corridor_scenario`). A new preset of an existing
+factory is one entry: ``register_scenario(CampaignScenario("long", {...}, settings))``.
+
+A TOML file names a base scenario and overrides fields, or names a factory::
+
+    name = "windy"            # optional; default: the file name without suffix
+    base = "harsh"            # optional; a registered scenario (default "paper")
+    factory = "mypkg.scenarios:make"   # optional: a user factory (imports user code!)
+
+    [scenario]                # keyword arguments of the factory
+    bias_bound_deg = 0.25     # angle fields in radians, or in degrees with a _deg suffix
+    landmarks = [[0.0, 1.0], [2.0, 1.0]]
+
+    [simulation]              # ClosedLoopSettings fields
+    steps = 200
+
+A factory that has a ``parameter_type`` attribute (a dataclass, like
+``paper_scenario``'s :class:`~formulations.scenarios.WalkingRobotParameters`)
+gets its ``[scenario]`` keys and types checked against it, and its
+``angle_fields`` accept the ``_deg`` suffix.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import math
+import sys
+import types
+import typing
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from formulations.scenarios import corridor_scenario, paper_scenario
+
+from ..distance import distance_function
+from ._check import check_scenario
+from ._controllers import UnknownNameError
+from ._settings import ClosedLoopSettings
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+_DEG = math.pi / 180.0
+
+ScenarioFactory = Callable[..., Any]
+"""``factory(**parameters) -> Scenario``."""
+
+
+def resolve_factory(factory: str | ScenarioFactory) -> ScenarioFactory:
+    """The function a ``"module:function"`` reference names (the module is imported).
+
+    Raises
+    ------
+    ValueError
+        For a malformed reference, a module that does not import or a missing function.
+    """
+    if callable(factory):
+        return factory
+    if not isinstance(factory, str) or factory.count(":") != 1:
+        raise ValueError(f"factory must be a function or 'module:function', got {factory!r}")
+    module_name, attr = factory.split(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ValueError(f"factory {factory!r}: cannot import {module_name!r} ({exc})") from None
+    target: Any = module
+    for part in attr.split("."):
+        target = getattr(target, part, None)
+    if not callable(target):
+        raise ValueError(f"factory {factory!r}: {module_name} has no function {attr!r}")
+    return target
+
+
+def factory_reference(factory: str | ScenarioFactory) -> str:
+    """``"module:function"`` of a factory (what ``campaign.json`` records)."""
+    if isinstance(factory, str):
+        return factory
+    return f"{factory.__module__}:{factory.__qualname__}"
+
+
+def _parameter_type(factory: str | ScenarioFactory) -> type | None:
+    ptype = getattr(resolve_factory(factory), "parameter_type", None)
+    return ptype if dataclasses.is_dataclass(ptype) else None
+
+
+@dataclass(frozen=True)
+class CampaignScenario:
+    """A closed-loop scenario as data: factory, parameter overrides, simulation settings."""
+
+    name: str
+    """What tables, file names and ``summary.json`` call the scenario."""
+    parameters: dict[str, object] = field(default_factory=dict)
+    """Keyword overrides of the factory (radians for angles)."""
+    settings: ClosedLoopSettings = field(default_factory=ClosedLoopSettings)
+    """How each run is simulated (steps, bias jumps, κ, ...)."""
+    factory: str | ScenarioFactory = paper_scenario
+    """``factory(**parameters) -> Scenario``, or its ``"module:function"``."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"name must be a non-empty string, got {self.name!r}")
+        if not isinstance(self.settings, ClosedLoopSettings):
+            raise TypeError("settings must be a ClosedLoopSettings, "
+                            f"got {type(self.settings).__name__}")
+        ptype = _parameter_type(self.factory)
+        if ptype is not None:
+            known = {f.name for f in fields(ptype)}
+            unknown = sorted(set(self.parameters) - known)
+            if unknown:
+                raise ValueError(f"unknown scenario parameter(s) {unknown}; "
+                                 f"known: {sorted(known)}")
+
+    def build(self) -> Any:
+        """The experiment scenario: ``factory(**parameters)``."""
+        return resolve_factory(self.factory)(**self.parameters)
+
+    def check(self) -> Any:
+        """Build the scenario and check its dimensions (:func:`check_scenario`); returns it."""
+        scenario = self.build()
+        check_scenario(scenario, self.settings)
+        return scenario
+
+    def with_steps(self, steps: int) -> CampaignScenario:
+        """The same scenario with ``steps`` control steps per run."""
+        return replace(self, settings=replace(self.settings, steps=steps))
+
+    def to_dict(self) -> dict[str, object]:
+        """A JSON-ready record: ``name``, ``factory``, full ``parameters``, ``settings``."""
+        built = getattr(self.build(), "parameters", None)
+        params = asdict(built) if dataclasses.is_dataclass(built) else dict(self.parameters)
+        return {"name": self.name, "factory": factory_reference(self.factory),
+                "parameters": _jsonable(params), "settings": _jsonable(asdict(self.settings))}
+
+
+def _jsonable(value: object) -> object:
+    if isinstance(value, dict):
+        return {k: _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (tuple, list)):
+        return [_jsonable(v) for v in value]
+    return value
+
+
+_PAPER = CampaignScenario(
+    "paper",
+    {"bias_bound": 0.2 * _DEG, "range_sigma": 0.01,
+     "landmarks": ((0.0, 1.0), (1.5, 1.0), (3.0, 1.0)), "horizon": 3, "alpha": 2e-3,
+     "penalty": "graded", "heading_cap_deg": 20.0},
+    ClosedLoopSettings(steps=300))
+
+#: The registered scenarios by name (presets first).
+PRESETS: dict[str, CampaignScenario] = {
+    "paper": _PAPER,
+    "harsh": CampaignScenario(
+        "harsh", {**_PAPER.parameters, "bias_bound": 0.3 * _DEG, "range_sigma": 0.02},
+        _PAPER.settings),
+    "corridor": CampaignScenario("corridor", {}, ClosedLoopSettings(steps=120),
+                                 corridor_scenario),
+}
+
+
+def register_scenario(scenario: CampaignScenario | ScenarioFactory | str, name: str | None = None,
+                      *, replace: bool = False) -> CampaignScenario:
+    """Make a scenario available by name to :func:`load_scenario`, campaigns and the CLI.
+
+    Parameters
+    ----------
+    scenario : CampaignScenario, callable or str
+        A campaign scenario, or a factory ``(**parameters) -> Scenario`` (or its
+        ``"module:function"``) run with default settings.
+    name : str, optional
+        The name (default: the campaign scenario's, or the factory's ``__name__``).
+    replace : bool
+        Allow replacing a registered name.
+
+    Returns
+    -------
+    CampaignScenario
+        What was registered.
+
+    Raises
+    ------
+    ValueError
+        For a taken name without ``replace``.
+    """
+    if not isinstance(scenario, CampaignScenario):
+        label = name or (scenario.rsplit(":", 1)[-1] if isinstance(scenario, str)
+                         else scenario.__name__)
+        scenario = CampaignScenario(label, {}, ClosedLoopSettings(), scenario)
+    key = name or scenario.name
+    if key in PRESETS and not replace and PRESETS[key] != scenario:
+        raise ValueError(f"scenario {key!r} is already registered; pass replace=True")
+    PRESETS[key] = scenario
+    return scenario
+
+
+def scenario_names() -> tuple[str, ...]:
+    """The registered scenario names."""
+    return tuple(PRESETS)
+
+
+def load_scenario(name_or_path: str | Path) -> CampaignScenario:
+    """A registered scenario, a ``"module:function"`` factory, or a scenario from a TOML file.
+
+    Returns
+    -------
+    CampaignScenario
+        Validated: the scenario builds and its settings are consistent.
+
+    Raises
+    ------
+    UnknownNameError
+        For a name that is neither registered nor an existing file (a ValueError
+        listing the registered names).
+    ValueError
+        For unparsable TOML, or a key that is unknown, has the wrong type or an
+        invalid value — the message names the key.
+    """
+    if isinstance(name_or_path, str) and name_or_path in PRESETS:
+        return PRESETS[name_or_path]
+    path = Path(name_or_path)
+    if not path.is_file():
+        if isinstance(name_or_path, str) and name_or_path.count(":") == 1 \
+                and not path.suffix:
+            return _validated(CampaignScenario(name_or_path.rsplit(":", 1)[-1], {},
+                                               ClosedLoopSettings(), name_or_path))
+        raise UnknownNameError("scenario", str(name_or_path), scenario_names(),
+                               "neither registered nor an existing file")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ValueError(f"{path}: cannot read the scenario file: {exc}") from None
+    try:
+        return scenario_from_dict(data, default_name=path.stem)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+
+
+def scenario_from_dict(data: dict[str, object], default_name: str = "custom"
+                       ) -> CampaignScenario:
+    """A :class:`CampaignScenario` from the parsed tables of a scenario file.
+
+    Raises
+    ------
+    ValueError
+        Naming the offending key (``[scenario] horizon: ...``).
+    """
+    unknown = sorted(set(data) - {"name", "base", "factory", "scenario", "simulation"})
+    if unknown:
+        raise ValueError(f"unknown top-level key(s) {unknown}; allowed: name, base, factory, "
+                         "[scenario], [simulation]")
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"name: expected a non-empty string, got {name!r}")
+    factory_ref = data.get("factory")
+    base_name = data.get("base", "paper" if factory_ref is None else None)
+    if base_name is not None and base_name not in PRESETS:
+        raise ValueError(f"base: expected one of {list(PRESETS)}, got {base_name!r}")
+    base = PRESETS[base_name] if base_name is not None else None  # type: ignore[index]
+    if factory_ref is not None:
+        try:
+            factory: Any = resolve_factory(factory_ref)  # type: ignore[arg-type]
+        except ValueError as exc:
+            raise ValueError(f"factory: {exc}") from None
+        factory = factory_ref
+    else:
+        factory = base.factory  # type: ignore[union-attr]
+    base_params = base.parameters if base is not None and base.factory == factory else {}
+    ptype = _parameter_type(factory)
+    parameters = {**base_params, **_parameter_overrides(_table(data, "scenario"), ptype)}
+    simulation = _overrides(_table(data, "simulation"), ClosedLoopSettings, "[simulation]")
+    try:
+        settings = replace(base.settings if base is not None else ClosedLoopSettings(),
+                           **simulation)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"[simulation] {exc}") from None
+    try:
+        distance_function(settings.distance)
+    except ValueError as exc:
+        raise ValueError(f"[simulation] {exc}") from None
+    return _validated(CampaignScenario(name, parameters, settings, factory))
+
+
+def _validated(scenario: CampaignScenario) -> CampaignScenario:
+    try:
+        scenario.check()
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"[scenario] {exc}") from None
+    return scenario
+
+
+def _table(data: dict[str, object], key: str) -> dict[str, object]:
+    table = data.get(key, {})
+    if not isinstance(table, dict):
+        raise ValueError(f"{key}: expected a table [{key}], got {table!r}")
+    return table
+
+
+def _parameter_overrides(table: dict[str, object], ptype: type | None) -> dict[str, object]:
+    """``[scenario]`` entries as keywords of the factory (degrees converted, types checked)."""
+    if ptype is None:
+        return dict(table)
+    table = dict(table)
+    for angle in getattr(ptype, "angle_fields", ()):
+        deg_key = f"{angle}_deg"
+        if deg_key in table:
+            if angle in table:
+                raise ValueError(f"[scenario] {deg_key}: give {angle} (radians) or "
+                                 f"{deg_key} (degrees), not both")
+            value = _coerce(table.pop(deg_key), float, f"[scenario] {deg_key}")
+            table[angle] = value * _DEG  # type: ignore[operator]
+    return _overrides(table, ptype, "[scenario]")
+
+
+def _overrides(table: dict[str, object], cls: type, where: str) -> dict[str, object]:
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in fields(cls)]
+    out = {}
+    for key, value in table.items():
+        if key not in names:
+            extra = [f"{a}_deg" for a in getattr(cls, "angle_fields", ())]
+            raise ValueError(f"{where} {key}: unknown key; known: {sorted(names + extra)}")
+        out[key] = _coerce(value, hints[key], f"{where} {key}")
+    return out
+
+
+def _describe(hint: object) -> str:
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin is tuple:
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"a list, each item {_describe(args[0])}"
+        return f"a list of {len(args)} numbers"
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join([_describe(a) for a in args if a is not type(None)] + ["false"])
+    if origin is typing.Literal:
+        return "one of " + ", ".join(repr(a) for a in args)
+    return {bool: "true or false", int: "an integer", float: "a number",
+            str: "a string"}.get(hint, str(hint))  # type: ignore[call-overload]
+
+
+def _coerce(value: object, hint: object, key: str) -> object:
+    """``value`` as the field type ``hint`` (TOML lists become tuples), or ValueError."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    ok = True
+    if origin in (typing.Union, types.UnionType) and type(None) in args:
+        if value is False:
+            return None
+        (inner,) = [a for a in args if a is not type(None)]
+        try:
+            return _coerce(value, inner, key)
+        except ValueError:
+            ok = False
+    elif origin is tuple:
+        variadic = len(args) == 2 and args[1] is Ellipsis
+        ok = isinstance(value, list) and (variadic or len(value) == len(args))
+        if ok:
+            items = [args[0]] * len(value) if variadic else list(args)  # type: ignore[arg-type]
+            return tuple(_coerce(v, h, f"{key}[{i}]")
+                         for i, (v, h) in enumerate(zip(value, items, strict=True)))
+    elif hint is float:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if ok:
+            return float(value)  # type: ignore[arg-type]
+    elif hint is int:
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif hint in (bool, str):
+        ok = isinstance(value, hint)  # type: ignore[arg-type]
+    elif origin is typing.Literal:
+        ok = value in args
+    else:  # a field type without a check here: the dataclass validates the value
+        return value
+    if not ok:
+        raise ValueError(f"{key}: expected {_describe(hint)}, got {value!r}")
+    return value

@@ -1,0 +1,99 @@
+"""``runs.csv``: one row per (seed, controller), streamed as runs finish, read back typed.
+
+The header names each metric with its unit, ``min_distance [m]``; the rows hold
+the numbers in the scenario's units (metres, radians, seconds for the shipped
+scenarios). A header without units (older campaigns) reads the same.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from ._metrics import METRIC_NAMES, METRIC_UNITS
+
+#: Columns of ``runs.csv`` (the keys of a row).
+RUN_COLUMNS = ("scenario", "seed", "controller", *METRIC_NAMES)
+#: The header line of ``runs.csv``: the columns with their units.
+RUN_HEADER = tuple(f"{c} [{METRIC_UNITS[c]}]" if c in METRIC_UNITS else c for c in RUN_COLUMNS)
+
+Row = dict[str, object]
+
+
+def _format(value: object) -> str:
+    if isinstance(value, (bool, np.bool_)):
+        return str(bool(value))
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))
+    return str(value)
+
+
+def _parse(value: str) -> object:
+    if value in ("True", "False"):
+        return value == "True"
+    try:
+        return int(value)
+    except ValueError:
+        return float(value)
+
+
+@contextmanager
+def _appender(path: Path) -> Iterator:
+    """``append(row)`` writes one ``runs.csv`` row and flushes it to the OS."""
+    new = not path.exists() or path.stat().st_size == 0
+    with path.open("a", newline="", encoding="utf-8") as handle:
+        writer = csv.writer(handle)
+        if new:
+            writer.writerow(RUN_HEADER)
+            handle.flush()
+
+        def append(row: Row) -> None:
+            writer.writerow([_format(row[c]) for c in RUN_COLUMNS])
+            handle.flush()
+
+        yield append
+
+
+def read_runs(path: str | Path) -> list[Row]:
+    """The rows of a ``runs.csv``, typed (bools, ints, floats; seed an int).
+
+    A last line cut short by an interruption is removed from the file, so that
+    simulation runs again when the campaign resumes.
+
+    Raises
+    ------
+    ValueError
+        When the header is not :data:`RUN_HEADER` (units optional) or a complete row
+        does not parse.
+    """
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    if text and not text.endswith("\n"):
+        text = text[:text.rfind("\n") + 1]
+        path.write_text(text, encoding="utf-8")
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, None)
+    if header is None:
+        return []
+    if tuple(h.split(" [", 1)[0] for h in header) != RUN_COLUMNS:
+        raise ValueError(f"{path}: columns {header} are not {list(RUN_HEADER)}; "
+                         "use another directory")
+    rows = []
+    for number, values in enumerate(reader, start=2):
+        if len(values) != len(RUN_COLUMNS):
+            raise ValueError(f"{path}, line {number}: {len(values)} fields, "
+                             f"expected {len(RUN_COLUMNS)}")
+        try:
+            row: Row = {c: (v if c in ("scenario", "controller") else _parse(v))
+                        for c, v in zip(RUN_COLUMNS, values, strict=True)}
+        except ValueError as exc:
+            raise ValueError(f"{path}, line {number}: {exc}") from None
+        rows.append(row)
+    return rows

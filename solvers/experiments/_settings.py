@@ -1,0 +1,52 @@
+"""Settings of a closed-loop run: its length and the options of the built-in controllers."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ClosedLoopSettings:
+    """How a closed-loop run is simulated."""
+
+    steps: int = 300
+    """Number of control steps."""
+    bias_jump_min: int = 40
+    """Fewest steps between two jumps of the true systematic error (plants that jump)."""
+    bias_jump_max: int = 120
+    """Most steps between two jumps of the true systematic error."""
+    margin_kappa: float = 3.0
+    """``κ`` of the built-in ``ekf-margin`` controller."""
+    set_kappa: float = 0.0
+    """Stochastic margin of the sets-of-densities controller: its mean sets are
+    enlarged by the κ-σ ellipse of the covariance (0 = the paper's reward)."""
+    distance: str = "auto"
+    """Distance method inside the planner (any exact or approximate method)."""
+    measurement_aware: bool = False
+    """Apply the scenario's scheduled measurement updates to the predicted sets."""
+    stop_on_crash: bool = True
+    """End a run when the true position reaches a wall."""
+    filter_gain: str = "kalman"
+    """Gain of the set-of-densities filter: ``"kalman"`` (the paper's) or ``"combined"``
+    (minimises ``tr C' + λ tr X'``, keeps the mean set small)."""
+    filter_gain_weight: float = 1.0
+    """``λ`` of the combined gain."""
+    filter_inflate: bool = True
+    """Inflate the filter's mean set by the fit residuals (keeps it an enclosure)."""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.steps, int) or self.steps < 1:
+            raise ValueError(f"steps must be an integer >= 1, got {self.steps!r}")
+        if not (isinstance(self.bias_jump_min, int) and isinstance(self.bias_jump_max, int)
+                and 1 <= self.bias_jump_min <= self.bias_jump_max):
+            raise ValueError("bias_jump_min and bias_jump_max must be integers with "
+                             f"1 <= min <= max, got {self.bias_jump_min!r}, {self.bias_jump_max!r}")
+        for name in ("margin_kappa", "set_kappa"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+        if self.filter_gain not in ("kalman", "combined"):
+            raise ValueError(f"filter_gain must be 'kalman' or 'combined', "
+                             f"got {self.filter_gain!r}")
