@@ -192,7 +192,7 @@ class CorridorScenario(RangeSensingExperiment):
     controllers: tuple[str, ...] = ("sets-of-densities", "ekf", "ekf-margin")
     figure: FigureStyle = field(default_factory=lambda: FigureStyle(
         bias_scale=180.0 / np.pi, bias_label="turn-rate bias [°/step]",
-        view=((-0.1, 4.1), (-0.08, 1.08))), repr=False)
+        view=((-0.1, 4.8), (-0.08, 1.08))), repr=False)
 
     @property
     def safety_distance(self) -> float:
