@@ -77,3 +77,59 @@ def test_invalid_scenario_file_names_the_key_and_writes_nothing(tmp_path, capsys
     err = capsys.readouterr().err
     assert "safety_distanse" in err and "unknown key" in err and "Traceback" not in err
     assert not out.exists()
+
+
+def test_corridor_runs_and_compares_from_the_command_line(tmp_path, capsys):
+    out = tmp_path / "figures"
+    assert main(["run", "--scenario", "corridor", "--steps", "6", "--out", str(out)]) == 0
+    stdout = capsys.readouterr().out
+    table = [line for line in stdout.splitlines() if line.startswith("| ")]
+    assert [line.split("|")[1].strip() for line in table[2:]] == [
+        "sets-of-densities", "ekf", "ekf-margin"]
+    assert sorted(p.name for p in out.glob("*.png")) == ["distance_bias.png", "trajectories.png"]
+    campaign = tmp_path / "campaign"
+    assert main(["compare", "--scenario", "corridor", "--runs", "1", "--steps", "3",
+                 "--controller", "ekf", "--workers", "1", "--out", str(campaign)]) == 0
+    summary = json.loads((campaign / "summary.json").read_text())
+    assert summary["scenario"] == "corridor" and list(summary["controllers"]) == ["ekf"]
+
+
+USER_MODULE = '''
+import numpy as np
+from formulations.scenarios import corridor_scenario
+from solvers.experiments import register_controller, register_scenario, CampaignScenario
+from solvers.experiments import ClosedLoopSettings
+
+
+class Straight:
+    name = "straight"
+
+    def reset(self, seed):
+        pass
+
+    def act(self, step, measurements):
+        return np.array([0.02, 0.0])
+
+
+def straight(scenario, settings):
+    return Straight()
+
+
+register_controller("straight", straight)
+register_scenario(CampaignScenario("narrow", {"width": 0.8}, ClosedLoopSettings(steps=4),
+                                   corridor_scenario))
+'''
+
+
+def test_user_names_reach_the_command_line(tmp_path, monkeypatch, capsys):
+    (tmp_path / "user_experiments.py").write_text(USER_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))  # for the campaign's worker processes
+    out = tmp_path / "campaign"
+    assert main(["compare", "--import", "user_experiments", "--scenario", "narrow",
+                 "--controller", "straight", "--controller", "ekf", "--runs", "2",
+                 "--workers", "2", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["scenario"], list(summary["controllers"])) == ("narrow", ["straight", "ekf"])
+    assert main(["run", "--scenario", "narrow", "--controller", "nope"]) == 2
+    assert "unknown controller 'nope'" in capsys.readouterr().err

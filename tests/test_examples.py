@@ -42,6 +42,10 @@ def test_example_runs_quick(script, tmp_path):
     assert all(p.stat().st_size > 0 for p in written)
     if script.stem == "wall_following":
         assert {p.name for p in written} == {"trajectories.png", "distance_bias.png"}
+    if script.stem == "custom_scenario":  # a user's model: closed loop and a 4-run campaign
+        assert {p.name for p in written} == {"campaign.json", "runs.csv", "summary.json"}
+        assert "| cautious " in result.stdout and "| optimistic " in result.stdout
+        assert "ClosedLoopLog(controller='cautious'" in result.stdout
 
 
 def test_define_model_encloses_the_monte_carlo_means(capsys):

@@ -8,7 +8,6 @@ many (resumable, on a process pool or a Dask cluster). Names come from
 :func:`register_controller` and :func:`register_scenario`.
 """
 
-from ._campaign import CampaignResult as CampaignResult
 from ._campaign import run_campaign as run_campaign
 from ._campaign import summarize as summarize
 from ._check import DimensionMismatch as DimensionMismatch
@@ -36,6 +35,7 @@ from ._protocols import Controller as Controller
 from ._protocols import Estimator as Estimator
 from ._protocols import Plant as Plant
 from ._protocols import Scenario as Scenario
+from ._result import CampaignResult as CampaignResult
 from ._runs_csv import RUN_COLUMNS as RUN_COLUMNS
 from ._runs_csv import read_runs as read_runs
 from ._settings import ClosedLoopSettings as ClosedLoopSettings

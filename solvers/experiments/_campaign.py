@@ -41,9 +41,9 @@ from ._controllers import CONTROLLERS, controller_factory, make_controller
 from ._metrics import METRIC_NAMES
 from ._presets import CampaignScenario, load_scenario
 from ._progress import Progress
+from ._result import CampaignResult
 from ._runs_csv import Row, _appender, read_runs
 from ._settings import ClosedLoopSettings
-from ._tables import summary_table
 
 #: Summary entries that are wall-clock timings (differ between machines and executors).
 TIMING_KEYS = ("mean_plan_seconds",)
@@ -67,26 +67,6 @@ def run_task(task: CampaignTask) -> Row:
     metrics = log.metrics()
     return {"scenario": task.scenario.name, "seed": task.seed, "controller": task.controller,
             **{name: metrics[name] for name in METRIC_NAMES}}
-
-
-@dataclass(frozen=True)
-class CampaignResult:
-    """What :func:`run_campaign` did and found."""
-
-    out_dir: Path
-    """The campaign directory."""
-    summary: dict[str, object]
-    """The content of ``summary.json``."""
-    simulated: int
-    """Simulations run by this call."""
-    resumed: int
-    """(seed, controller) rows taken from an earlier, interrupted campaign."""
-    seconds: float
-    """Wall-clock time of this call's simulations."""
-
-    def table(self) -> str:
-        """The summary as a markdown table."""
-        return summary_table(self.summary)
 
 
 @contextmanager

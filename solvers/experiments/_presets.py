@@ -239,7 +239,7 @@ def load_scenario(name_or_path: str | Path) -> CampaignScenario:
     path = Path(name_or_path)
     if not path.is_file():
         if isinstance(name_or_path, str) and name_or_path.count(":") == 1 \
-                and not path.suffix:
+                and not name_or_path.endswith(".toml"):
             return _validated(CampaignScenario(name_or_path.rsplit(":", 1)[-1], {},
                                                ClosedLoopSettings(), name_or_path))
         raise UnknownNameError("scenario", str(name_or_path), scenario_names(),

@@ -1,0 +1,92 @@
+"""What a campaign found: :class:`CampaignResult`, read back from its folder, drawn."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._runs_csv import Row, read_runs
+from ._tables import summary_table
+
+#: The files of a campaign folder.
+CAMPAIGN_FILES = ("campaign.json", "runs.csv", "summary.json")
+
+
+@dataclass(frozen=True, repr=False)
+class CampaignResult:
+    """What :func:`run_campaign` did and found; :meth:`load` reads a finished campaign."""
+
+    out_dir: Path
+    """The campaign directory."""
+    summary: dict[str, object]
+    """The content of ``summary.json``."""
+    simulated: int = 0
+    """Simulations run by this call."""
+    resumed: int = 0
+    """(seed, controller) rows taken from an earlier, interrupted campaign."""
+    seconds: float = 0.0
+    """Wall-clock time of this call's simulations."""
+
+    def __repr__(self) -> str:
+        controllers = list(self.summary.get("controllers", {}))  # type: ignore[call-overload]
+        return (f"CampaignResult(scenario={self.summary.get('scenario')!r}, "
+                f"runs={self.summary.get('runs')}, seed={self.summary.get('seed')}, "
+                f"controllers={controllers}, out_dir={str(self.out_dir)!r})")
+
+    def table(self) -> str:
+        """The summary as a markdown table."""
+        return summary_table(self.summary)
+
+    @property
+    def rows(self) -> list[Row]:
+        """The ``runs.csv`` rows of the campaign's seeds, typed."""
+        seed, runs = int(self.summary["seed"]), int(self.summary["runs"])  # type: ignore[call-overload]
+        return [r for r in read_runs(self.out_dir / "runs.csv")
+                if seed <= int(r["seed"]) < seed + runs]  # type: ignore[call-overload]
+
+    def save(self, path: str | Path) -> Path:
+        """Copy the campaign folder's files (:data:`CAMPAIGN_FILES`) to folder ``path``."""
+        dest = Path(path)
+        dest.mkdir(parents=True, exist_ok=True)
+        for name in CAMPAIGN_FILES:
+            src = self.out_dir / name
+            if src.exists() and src.resolve() != (dest / name).resolve():
+                shutil.copyfile(src, dest / name)
+        return dest
+
+    @classmethod
+    def load(cls, path: str | Path) -> CampaignResult:
+        """The result of the campaign in folder ``path`` (its ``summary.json``).
+
+        Raises
+        ------
+        ValueError
+            When ``path`` holds no ``summary.json``.
+        """
+        folder = Path(path)
+        file = folder / "summary.json"
+        if not file.is_file():
+            raise ValueError(f"{folder} holds no summary.json (not a finished campaign)")
+        return cls(folder, json.loads(file.read_text(encoding="utf-8")))
+
+    def plot(self, ax: Any = None, metric: str = "min_distance") -> Any:
+        """Each run's ``metric`` per controller (one dot per seed); returns the Axes."""
+        if ax is None:
+            from matplotlib.figure import Figure
+
+            ax = Figure(figsize=(7.0, 3.5), layout="constrained").subplots()
+        rows = self.rows
+        names = list(self.summary["controllers"])  # type: ignore[call-overload]
+        for i, name in enumerate(names):
+            values = np.array([float(r[metric]) for r in rows if r["controller"] == name])  # type: ignore[arg-type]
+            ax.plot(np.full(values.size, i, dtype=float), values, "o", alpha=0.6, label=name)
+        ax.set_xticks(range(len(names)), names)
+        ax.set_ylabel(metric)
+        ax.set_title(f"{self.summary['scenario']}: {metric} per run", loc="left",
+                     fontsize="medium")
+        return ax
