@@ -1,5 +1,7 @@
 """Ready-made problems and experiments: the walking robot and the corridor."""
 
+from . import corridor as _corridor
+from . import walking_robot as _walking_robot
 from .corridor import CorridorParameters as CorridorParameters
 from .corridor import CorridorScenario as CorridorScenario
 from .corridor import ProgressReward as ProgressReward
@@ -9,12 +11,32 @@ from .plant import FigureStyle as FigureStyle
 from .plant import RangeSensingExperiment as RangeSensingExperiment
 from .plant import Sensor as Sensor
 from .plant import SimulatedPlant as SimulatedPlant
+from .preset import ScenarioPreset as ScenarioPreset
 from .walking_robot import Scenario as Scenario
 from .walking_robot import WalkingRobotParameters as WalkingRobotParameters
 from .walking_robot import paper_scenario as paper_scenario
 from .walking_robot import walking_robot_model as walking_robot_model
 
-__all__ = ["CorridorParameters", "CorridorScenario", "FigureStyle", "ProgressReward",
-           "RangeSensingExperiment", "Scenario", "Sensor", "SimulatedPlant",
-           "WalkingRobotParameters", "corridor_scenario", "paper_scenario", "unicycle_model",
-           "walking_robot_model"]
+#: Every shipped preset by name; ``solvers.experiments`` registers them.
+PRESETS: dict[str, ScenarioPreset] = {**_walking_robot.PRESETS, **_corridor.PRESETS}
+#: The preset used when none is named.
+DEFAULT_PRESET = "paper"
+
+__all__ = [
+           "DEFAULT_PRESET",
+           "PRESETS",
+           "CorridorParameters",
+           "CorridorScenario",
+           "FigureStyle",
+           "ProgressReward",
+           "RangeSensingExperiment",
+           "Scenario",
+           "ScenarioPreset",
+           "Sensor",
+           "SimulatedPlant",
+           "WalkingRobotParameters",
+           "corridor_scenario",
+           "paper_scenario",
+           "unicycle_model",
+           "walking_robot_model",
+]

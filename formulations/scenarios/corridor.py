@@ -33,6 +33,7 @@ from ..geometry import HalfPlane, Polygon, Walls
 from ..planning import PlanningProblem
 from ..rewards import DistanceFunction, SetReward, WallFollowingReward
 from .plant import FigureStyle, RangeSensingExperiment
+from .preset import ScenarioPreset
 
 _DEG = np.pi / 180.0
 
@@ -255,3 +256,6 @@ def corridor_scenario(**overrides: object) -> CorridorScenario:
 
 
 corridor_scenario.parameter_type = CorridorParameters  # type: ignore[attr-defined]
+
+#: The corridor's preset: the defaults of :class:`CorridorParameters`, 120 steps.
+PRESETS = {"corridor": ScenarioPreset(corridor_scenario, {}, {"steps": 120})}

@@ -26,6 +26,7 @@ from ..geometry import HalfPlane
 from ..planning import PlanningProblem
 from ..rewards import WallFollowingReward
 from .plant import FigureStyle, RangeSensingExperiment
+from .preset import ScenarioPreset
 
 _DEG = np.pi / 180.0
 
@@ -269,3 +270,17 @@ def paper_scenario(**overrides: object) -> Scenario:
 
 
 paper_scenario.parameter_type = WalkingRobotParameters  # type: ignore[attr-defined]
+
+_PAPER = {"bias_bound": 0.2 * _DEG, "range_sigma": 0.01,
+          "landmarks": ((0.0, 1.0), (1.5, 1.0), (3.0, 1.0)), "horizon": 3, "alpha": 2e-3,
+          "penalty": "graded", "heading_cap_deg": 20.0}
+
+#: The walking robot's presets: ``paper`` (the defaults: d_max 0.2°/step, σ_v 1 cm,
+#: three landmarks, N = 3, α = 2·10⁻³, graded penalty, 20° heading cap, 300 steps) and
+#: ``harsh`` (d_max 0.3°/step, σ_v 2 cm).
+PRESETS = {
+    "paper": ScenarioPreset(paper_scenario, _PAPER, {"steps": 300}),
+    "harsh": ScenarioPreset(paper_scenario,
+                            {**_PAPER, "bias_bound": 0.3 * _DEG, "range_sigma": 0.02},
+                            {"steps": 300}),
+}

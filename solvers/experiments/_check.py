@@ -15,7 +15,7 @@ class DimensionMismatch(ValueError):
     Attributes
     ----------
     what : str
-        The piece that disagrees (``"plant.model.nu"``, ``"sensor 'ranges' noise_cov"``, …).
+        The piece that disagrees (``"plant.model.nu"``, ``"sensor 'name' noise_cov shape"``, …).
     expected : int
         The dimension the scenario's model implies.
     got : int

@@ -17,8 +17,8 @@ scenario's optional ``figure`` (:class:`formulations.scenarios.FigureStyle`).
   and the true systematic error with each controller's estimate: the EKF's mean
   ``± 3σ`` band, the set method's bound (one curve per component).
 
-The walking robot walks metres along the wall and keeps centimetres from it, so
-its style draws ``y`` in centimetres and ``x`` in metres, not to scale.
+A style may scale the two position axes differently (a robot that walks metres
+along a wall and keeps centimetres from it draws them not to scale).
 """
 
 from __future__ import annotations

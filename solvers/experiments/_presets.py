@@ -8,17 +8,15 @@ process of a campaign imports its module to build the scenario (on a Dask
 cluster the module must be importable on every worker: install it there, or
 ``client.upload_file("my_scenarios.py")``).
 
-Registered scenarios (:func:`register_scenario`; :func:`scenario_names`): the
-walking robot's ``paper`` (the defaults of
-:class:`~formulations.scenarios.WalkingRobotParameters`, 300 steps) and ``harsh``
-(``d_max`` 0.3°/step, σ_v 2 cm), and the unicycle ``corridor``
-(:func:`~formulations.scenarios.corridor_scenario`). A new preset of an existing
-factory is one entry: ``register_scenario(CampaignScenario("long", {...}, settings))``.
+Registered scenarios (:func:`register_scenario`; :func:`scenario_names`): every
+:data:`formulations.scenarios.PRESETS` entry (the walking robot's ``paper`` and
+``harsh``, the unicycle's ``corridor``); a shipped preset is one entry there, a
+user's one ``register_scenario(CampaignScenario("long", {...}, settings, factory))``.
 
 A TOML file names a base scenario and overrides fields, or names a factory::
 
     name = "windy"            # optional; default: the file name without suffix
-    base = "harsh"            # optional; a registered scenario (default "paper")
+    base = "harsh"            # optional; a registered scenario (default: DEFAULT_PRESET)
     factory = "mypkg.scenarios:make"   # optional: a user factory (imports user code!)
 
     [scenario]                # keyword arguments of the factory
@@ -28,9 +26,8 @@ A TOML file names a base scenario and overrides fields, or names a factory::
     [simulation]              # ClosedLoopSettings fields
     steps = 200
 
-A factory that has a ``parameter_type`` attribute (a dataclass, like
-``paper_scenario``'s :class:`~formulations.scenarios.WalkingRobotParameters`)
-gets its ``[scenario]`` keys and types checked against it, and its
+A factory that has a ``parameter_type`` attribute (a dataclass of its keyword
+parameters) gets its ``[scenario]`` keys and types checked against it, and its
 ``angle_fields`` accept the ``_deg`` suffix.
 """
 
@@ -47,7 +44,8 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
-from formulations.scenarios import corridor_scenario, paper_scenario
+from formulations.scenarios import DEFAULT_PRESET, ScenarioPreset
+from formulations.scenarios import PRESETS as SHIPPED
 
 from ..distance import distance_function
 from ._check import check_scenario
@@ -112,8 +110,9 @@ class CampaignScenario:
     """Keyword overrides of the factory (radians for angles)."""
     settings: ClosedLoopSettings = field(default_factory=ClosedLoopSettings)
     """How each run is simulated (steps, bias jumps, κ, ...)."""
-    factory: str | ScenarioFactory = paper_scenario
-    """``factory(**parameters) -> Scenario``, or its ``"module:function"``."""
+    factory: str | ScenarioFactory = SHIPPED[DEFAULT_PRESET].factory
+    """``factory(**parameters) -> Scenario``, or its ``"module:function"`` (default: the
+    factory of :data:`formulations.scenarios.DEFAULT_PRESET`)."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -159,22 +158,16 @@ def _jsonable(value: object) -> object:
     return value
 
 
-_PAPER = CampaignScenario(
-    "paper",
-    {"bias_bound": 0.2 * _DEG, "range_sigma": 0.01,
-     "landmarks": ((0.0, 1.0), (1.5, 1.0), (3.0, 1.0)), "horizon": 3, "alpha": 2e-3,
-     "penalty": "graded", "heading_cap_deg": 20.0},
-    ClosedLoopSettings(steps=300))
+def from_preset(name: str, preset: ScenarioPreset) -> CampaignScenario:
+    """The campaign scenario of a :class:`~formulations.scenarios.ScenarioPreset`."""
+    return CampaignScenario(name, dict(preset.parameters),
+                            ClosedLoopSettings(**preset.simulation),  # type: ignore[arg-type]
+                            preset.factory)
 
-#: The registered scenarios by name (presets first).
-PRESETS: dict[str, CampaignScenario] = {
-    "paper": _PAPER,
-    "harsh": CampaignScenario(
-        "harsh", {**_PAPER.parameters, "bias_bound": 0.3 * _DEG, "range_sigma": 0.02},
-        _PAPER.settings),
-    "corridor": CampaignScenario("corridor", {}, ClosedLoopSettings(steps=120),
-                                 corridor_scenario),
-}
+
+#: The registered scenarios by name: the shipped presets first.
+PRESETS: dict[str, CampaignScenario] = {name: from_preset(name, preset)
+                                        for name, preset in SHIPPED.items()}
 
 
 def register_scenario(scenario: CampaignScenario | ScenarioFactory | str, name: str | None = None,
@@ -271,7 +264,7 @@ def scenario_from_dict(data: dict[str, object], default_name: str = "custom"
     if not isinstance(name, str) or not name:
         raise ValueError(f"name: expected a non-empty string, got {name!r}")
     factory_ref = data.get("factory")
-    base_name = data.get("base", "paper" if factory_ref is None else None)
+    base_name = data.get("base", DEFAULT_PRESET if factory_ref is None else None)
     if base_name is not None and base_name not in PRESETS:
         raise ValueError(f"base: expected one of {list(PRESETS)}, got {base_name!r}")
     base = PRESETS[base_name] if base_name is not None else None  # type: ignore[index]

@@ -145,14 +145,16 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", default="out/demo.png", help="figure path")
     demo.set_defaults(func=_cmd_demo)
 
+    from formulations.scenarios import DEFAULT_PRESET
+
     from ._presets import scenario_names
 
     scenario_help = (f"a registered scenario ({', '.join(scenario_names())}), a TOML file or "
-                     "module:function (default: paper)")
+                     f"module:function (default: {DEFAULT_PRESET})")
     steps_help = "control steps per run (default: the scenario's)"
 
     def common(cmd: argparse.ArgumentParser) -> None:
-        cmd.add_argument("--scenario", default="paper", help=scenario_help)
+        cmd.add_argument("--scenario", default=DEFAULT_PRESET, help=scenario_help)
         cmd.add_argument("--steps", type=_count(1), help=steps_help)
         cmd.add_argument("--controller", dest="controllers", action="append", metavar="NAME",
                          help="a registered controller or module:function; repeat for several "
