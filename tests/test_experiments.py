@@ -193,3 +193,34 @@ def test_campaign_result_keeps_reprs_short_and_reloads(tmp_path):
     assert len(ax.get_lines()) == 2
     with pytest.raises(ValueError, match=r"summary\.json"):
         CampaignResult.load(tmp_path / "nothing")
+
+
+def test_vector_biases_through_plant_loop_and_figures(tmp_path):
+    import runpy
+    from pathlib import Path
+
+    from formulations.scenarios import Sensor, SimulatedPlant
+    from setnmpc import Ellipsoid
+    from solvers.experiments import plot_closed_loop
+
+    example = runpy.run_path(str(Path(__file__).parents[1] / "examples" / "custom_scenario.py"),
+                             run_name="custom_scenario_example")
+    sc = example["WallScenario"]()
+    bias_set = Ellipsoid([0.1, -0.1], np.diag([0.04, 0.01]))
+    start = GaussianSet(Ellipsoid.point([0, 0.5, 0.5, 0]), 1e-4 * np.eye(4))
+    plant = SimulatedPlant(sc.model, start, example["Q"], bias_set,
+                           [Sensor("position", 2, example["R"])], bias_jump=(3, 5))
+    plant.reset(0, 20)
+    bias = np.array([plant.bias(k) for k in range(20)])
+    assert bias.shape == (20, 2) and np.all(bias_set.contains(bias, tol=1e-12))
+    jumps = np.flatnonzero(np.any(np.diff(bias, axis=0) != 0, axis=1))
+    assert 3 <= len(jumps) <= 7
+    assert [k for k in range(6) if plant.measurements(k)] == [1, 3, 5]
+    logs = {c: simulate(sc, c, 0, ClosedLoopSettings(steps=6)) for c in sc.controllers}
+    assert np.array(logs["cautious"].true_bias).shape == (6, 2)
+    assert logs["cautious"].bias_estimates[0][1].shape == (2,)
+    paths = plot_closed_loop(logs, sc, tmp_path)
+    assert all(p.stat().st_size > 10_000 for p in paths)
+    # Running the user's module again (a notebook cell rerun) registers the same names again.
+    runpy.run_path(str(Path(__file__).parents[1] / "examples" / "custom_scenario.py"),
+                   run_name="custom_scenario_example")

@@ -20,6 +20,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import replace
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -198,10 +199,23 @@ def register_controller(name: str, factory: ControllerFactory, *,
         raise ValueError(f"a controller name must be a non-empty string, got {name!r}")
     if not callable(factory):
         raise TypeError(f"factory must be callable, got {type(factory).__name__}")
-    if name in _REGISTRY and not replace and _REGISTRY[name] is not factory:
+    if (name in _REGISTRY and not replace
+            and _factory_key(_REGISTRY[name]) != _factory_key(factory)):
         raise ValueError(f"controller {name!r} is already registered; pass replace=True")
     _REGISTRY[name] = factory
     return factory
+
+
+def _factory_key(factory: object) -> object:
+    """What makes two factories the same: module and name (of a partial: also its arguments).
+
+    A module run twice (a notebook cell, a worker importing the main script) defines
+    new but equal function objects, and registering them again is no conflict.
+    """
+    if isinstance(factory, partial):
+        return (_factory_key(factory.func), repr(factory.args), repr(factory.keywords))
+    name = getattr(factory, "__qualname__", None)
+    return factory if name is None or "<lambda>" in name else (factory.__module__, name)
 
 
 def controller_names() -> tuple[str, ...]:
