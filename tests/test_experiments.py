@@ -216,7 +216,8 @@ def test_vector_biases_through_plant_loop_and_figures(tmp_path):
     jumps = np.flatnonzero(np.any(np.diff(bias, axis=0) != 0, axis=1))
     assert 3 <= len(jumps) <= 7
     assert [k for k in range(6) if plant.measurements(k)] == [1, 3, 5]
-    logs = {c: simulate(sc, c, 0, ClosedLoopSettings(steps=6)) for c in sc.controllers}
+    logs = {c: simulate(example["WallScenario"], c, 0, ClosedLoopSettings(steps=6))
+            for c in sc.controllers}  # the scenario class is a factory too
     assert np.array(logs["cautious"].true_bias).shape == (6, 2)
     assert logs["cautious"].bias_estimates[0][1].shape == (2,)
     paths = plot_closed_loop(logs, sc, tmp_path)

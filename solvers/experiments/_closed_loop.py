@@ -19,7 +19,7 @@ from ..distance import exact_distance_batch
 from ._check import check_scenario
 from ._controllers import make_controller
 from ._log import ClosedLoopLog
-from ._protocols import Controller
+from ._protocols import Controller, Scenario
 from ._settings import ClosedLoopSettings
 
 
@@ -38,7 +38,7 @@ def resolve_scenario(scenario: object) -> Any:
         scenario = load_scenario(scenario)
     if isinstance(scenario, CampaignScenario):
         return scenario.build()
-    if not hasattr(scenario, "plant") and callable(scenario):
+    if isinstance(scenario, type) or (callable(scenario) and not isinstance(scenario, Scenario)):
         return scenario()
     return scenario
 

@@ -77,7 +77,9 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from ._check import DimensionMismatch
     from ._closed_loop import simulate
+    from ._controllers import UnknownNameError
     from ._plots import plot_closed_loop
     from ._tables import runs_table
 
@@ -92,7 +94,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
               f"{campaign_scenario.settings.steps} steps ...", file=sys.stderr, flush=True)
         try:
             log = simulate(scenario, spec, args.seed, campaign_scenario.settings)
-        except (ValueError, TypeError) as exc:
+        except (UnknownNameError, DimensionMismatch) as exc:
             raise UsageError(str(exc)) from None
         logs[log.controller] = log
     print(f"scenario {campaign_scenario.name}, seed {args.seed}\n")
