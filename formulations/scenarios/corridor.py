@@ -20,7 +20,7 @@ safety distance there (``docs/campaign-corridor*``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from itertools import product
 from typing import ClassVar
 
@@ -32,8 +32,8 @@ from setnmpc import Ellipsoid, GaussianSet, Model
 from ..geometry import HalfPlane, Polygon, Walls
 from ..planning import PlanningProblem
 from ..rewards import DistanceFunction, SetReward, WallFollowingReward
-from .plant import FigureStyle, RangeSensingExperiment
-from .preset import ScenarioPreset
+from .plant import FigureStyle, RangeSensingExperiment, planar_pose_set
+from .preset import ScenarioPreset, parameters_from
 
 _DEG = np.pi / 180.0
 
@@ -233,12 +233,7 @@ def corridor_scenario(**overrides: object) -> CorridorScenario:
     TypeError
         For a keyword that is not a parameter name.
     """
-    known = {f.name for f in fields(CorridorParameters)}
-    unknown = sorted(set(overrides) - known)
-    if unknown:
-        raise TypeError(f"unknown corridor parameter(s) {unknown}; known: {sorted(known)}")
-    par = CorridorParameters(**overrides)  # type: ignore[arg-type]
-    b = par.initial_bound_position
+    par = parameters_from(CorridorParameters, overrides, "corridor")
     marks = np.asarray(par.beacons, dtype=float)
     grid = np.array(list(product(par.speeds, np.asarray(par.turn_rates_deg) * _DEG)))
     walls = Walls([HalfPlane([0.0, 1.0], 0.0), HalfPlane([0.0, -1.0], -par.width),
@@ -247,9 +242,8 @@ def corridor_scenario(**overrides: object) -> CorridorScenario:
         parameters=par, model=unicycle_model(marks),
         noise_cov=np.diag([par.sigma_position**2] * 2 + [par.sigma_heading**2]),
         bias_set=Ellipsoid([0.0], [[par.bias_bound**2]]),
-        initial_set=GaussianSet(Ellipsoid(par.start, np.diag([b**2, b**2, 0.0])),
-                                np.diag([par.initial_sigma_position**2] * 2
-                                        + [par.initial_sigma_heading**2])),
+        initial_set=planar_pose_set(par.start, par.initial_bound_position,
+                                    par.initial_sigma_position, par.initial_sigma_heading),
         inputs=grid, wall=walls,
         measurement_noise_cov=np.diag([par.range_sigma**2] * len(marks)
                                       + [par.bearing_sigma**2] * len(marks)))

@@ -83,6 +83,17 @@ class FigureStyle:
     view: tuple[tuple[float, float], tuple[float, float]] | None = None
 
 
+def planar_pose_set(start: object, bound: float, sigma_position: float,
+                    sigma_heading: float) -> GaussianSet:
+    """``(E(start, diag(b², b², 0)), diag(σ_p², σ_p², σ_θ²))`` for a pose ``(x, y, θ)``.
+
+    The mean set is a disc of radius ``bound`` in the position; the heading has no
+    set-valued uncertainty at the start.
+    """
+    return GaussianSet(Ellipsoid(start, np.diag([bound**2, bound**2, 0.0])),
+                       np.diag([sigma_position**2] * 2 + [sigma_heading**2]))
+
+
 class SimulatedPlant:
     """True dynamics ``x⁺ = a(x, u, w, d)`` with Gaussian noise and a jumping systematic error.
 

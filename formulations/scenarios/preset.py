@@ -3,8 +3,25 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass, field, fields
+from typing import Any, TypeVar
+
+P = TypeVar("P")
+
+
+def parameters_from(cls: type[P], overrides: Mapping[str, object], what: str) -> P:
+    """``cls(**overrides)`` for a parameter dataclass, naming unknown keywords.
+
+    Raises
+    ------
+    TypeError
+        For a keyword that is not a field of ``cls`` (the message lists the known ones).
+    """
+    known = {f.name for f in fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise TypeError(f"unknown {what} parameter(s) {unknown}; known: {sorted(known)}")
+    return cls(**overrides)
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ experiment run over hundreds of seeds.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import casadi as ca
@@ -25,8 +25,8 @@ from setnmpc import Ellipsoid, GaussianSet, Model
 from ..geometry import HalfPlane
 from ..planning import PlanningProblem
 from ..rewards import WallFollowingReward
-from .plant import FigureStyle, RangeSensingExperiment
-from .preset import ScenarioPreset
+from .plant import FigureStyle, RangeSensingExperiment, planar_pose_set
+from .preset import ScenarioPreset, parameters_from
 
 _DEG = np.pi / 180.0
 
@@ -247,16 +247,10 @@ def paper_scenario(**overrides: object) -> Scenario:
     TypeError
         For a keyword that is not a parameter name.
     """
-    known = {f.name for f in fields(WalkingRobotParameters)}
-    unknown = sorted(set(overrides) - known)
-    if unknown:
-        raise TypeError(f"unknown scenario parameter(s) {unknown}; known: {sorted(known)}")
-    par = WalkingRobotParameters(**overrides)  # type: ignore[arg-type]
+    par = parameters_from(WalkingRobotParameters, overrides, "scenario")
     marks = np.asarray(par.landmarks, dtype=float)
-    b = par.initial_bound_position
-    initial_set = GaussianSet(
-        Ellipsoid(par.start, np.diag([b**2, b**2, 0.0])),
-        np.diag([par.initial_sigma_position**2] * 2 + [par.initial_sigma_heading**2]))
+    initial_set = planar_pose_set(par.start, par.initial_bound_position,
+                                  par.initial_sigma_position, par.initial_sigma_heading)
     return Scenario(
         parameters=par,
         model=walking_robot_model(par.step_size, marks, par.symbolic),
