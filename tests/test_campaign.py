@@ -221,3 +221,15 @@ def test_repeated_rows_count_once(pool_campaign):
     once = summarize(rows, "paper", RUNS, SEED)
     assert summarize(rows + rows[:4], "paper", RUNS, SEED) == once
     assert once == pool_campaign[0].summary
+
+
+def test_campaign_of_the_code_before_factories_resumes(tmp_path, monkeypatch):
+    counter = CountingSimulate()
+    monkeypatch.setattr(campaign, "simulate", counter)
+    in_threads(tmp_path, runs=1)
+    path = tmp_path / "campaign.json"
+    record = json.loads(path.read_text())
+    del record["factory"]  # how main's campaign.json looked: the walking robot implied
+    path.write_text(json.dumps(record))
+    counter.calls.clear()
+    assert in_threads(tmp_path, runs=1).resumed == 3 and counter.calls == []

@@ -39,7 +39,7 @@ import numpy as np
 from ._closed_loop import simulate
 from ._controllers import CONTROLLERS, controller_factory, make_controller
 from ._metrics import METRIC_NAMES
-from ._presets import CampaignScenario, load_scenario
+from ._presets import CampaignScenario, factory_reference, load_scenario
 from ._progress import Progress
 from ._result import CampaignResult
 from ._runs_csv import Row, _appender, read_runs
@@ -246,6 +246,9 @@ def _check_directory(out: Path, record: dict[str, object]) -> None:
         old = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise ValueError(f"{path}: unreadable ({exc}); use another directory") from None
+    if isinstance(old, dict) and "factory" not in old:
+        # Campaigns written before scenarios had factories were all of the default one.
+        old = {**old, "factory": factory_reference(CampaignScenario("old").factory)}
     if old != record:
         diff = [f"{section}.{key}: {old.get(section, {}).get(key)!r} -> {value!r}"
                 for section in ("parameters", "settings")
