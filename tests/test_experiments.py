@@ -225,3 +225,25 @@ def test_vector_biases_through_plant_loop_and_figures(tmp_path):
     # Running the user's module again (a notebook cell rerun) registers the same names again.
     runpy.run_path(str(Path(__file__).parents[1] / "examples" / "custom_scenario.py"),
                    run_name="custom_scenario_example")
+
+
+def test_the_issue_reproducer_a_unicycle_in_the_walking_robot_scenario_runs():
+    """Issue 10's first report: a two-input model in the walking robot's Scenario."""
+    import casadi as ca
+
+    from formulations.scenarios import Scenario as RobotScenario
+    from formulations.scenarios import WalkingRobotParameters
+
+    robot = paper_scenario()
+    x, u, w, d = ca.SX.sym("x", 3), ca.SX.sym("u", 2), ca.SX.sym("w", 3), ca.SX.sym("d")
+    heading = x[2] + u[1] + d
+    dynamics = ca.vertcat(x[0] + u[0] * ca.cos(heading) + w[0],
+                          x[1] + u[0] * ca.sin(heading) + w[1], heading + w[2])
+    ranges = ca.vertcat(*[ca.sqrt((x[0] - a) ** 2 + (x[1] - b) ** 2) for a, b in robot.landmarks])
+    unicycle = robot.model.__class__(x, u, w, d, dynamics, {"ranges": ranges})
+    inputs = np.array([[0.01, t] for t in np.deg2rad([-4.0, 0.0, 4.0])])
+    sc = RobotScenario(WalkingRobotParameters(), unicycle, robot.noise_cov, robot.bias_set,
+                       robot.initial_set, inputs, robot.landmarks, robot.measurement_noise_cov)
+    assert sc.problem().input_bounds[1].shape == (2,)
+    log = simulate(sc, "sets-of-densities", 0, ClosedLoopSettings(steps=8))
+    assert np.array(log.inputs).shape == (8, 2) and log.measured_steps == [7]

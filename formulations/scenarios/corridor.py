@@ -222,7 +222,9 @@ class CorridorScenario(RangeSensingExperiment):
                                bias_set=self.bias_set,
                                horizon=par.horizon if horizon is None else horizon,
                                stage_reward=reward, terminal_reward=wall_reward,
-                               inputs=self.inputs, **options)  # type: ignore[arg-type]
+                               inputs=self.inputs,
+                               input_bounds=(self.inputs.min(axis=0), self.inputs.max(axis=0)),
+                               **options)  # type: ignore[arg-type]
 
 
 def corridor_scenario(**overrides: object) -> CorridorScenario:

@@ -210,12 +210,13 @@ class Scenario(RangeSensingExperiment):
         **options
             Further :class:`PlanningProblem` fields (``measurements``, ``inflate``, ...).
         """
-        max_u = float(np.max(np.abs(self.inputs)))
+        rows = np.asarray(self.inputs, dtype=float).reshape(len(self.inputs), -1)
+        max_u = np.max(np.abs(rows), axis=0)  # one bound per input: vector inputs work too
         return PlanningProblem(
             model=self.model, noise_cov=self.noise_cov, bias_set=self.bias_set,
             horizon=self.parameters.horizon if horizon is None else horizon,
             stage_reward=self.reward(use=use, kappa=kappa), inputs=self.inputs,
-            input_bounds=(np.array([-max_u]), np.array([max_u])),
+            input_bounds=(-max_u, max_u),
             **options)  # type: ignore[arg-type]
 
     @property
