@@ -247,3 +247,15 @@ def test_the_issue_reproducer_a_unicycle_in_the_walking_robot_scenario_runs():
     assert sc.problem().input_bounds[1].shape == (2,)
     log = simulate(sc, "sets-of-densities", 0, ClosedLoopSettings(steps=8))
     assert np.array(log.inputs).shape == (8, 2) and log.measured_steps == [7]
+
+
+def test_campaign_of_a_scenario_object(tmp_path):
+    import json
+
+    with ThreadPoolExecutor(1) as ex:
+        result = run_campaign(corridor_scenario(horizon=1), 1, 0, tmp_path, executor=ex,
+                              controllers=["ekf"], progress=False)
+    record = json.loads((tmp_path / "campaign.json").read_text())
+    assert record["factory"] == "formulations.scenarios.corridor:CorridorScenario()"
+    assert record["parameters"]["horizon"] == 1
+    assert result.summary["scenario"] == "corridor" and result.rows[0]["steps"] == 300

@@ -39,8 +39,9 @@ import numpy as np
 from ._closed_loop import simulate
 from ._controllers import CONTROLLERS, controller_factory, make_controller
 from ._metrics import METRIC_NAMES
-from ._presets import CampaignScenario, factory_reference, load_scenario
+from ._presets import CampaignScenario, factory_reference, given_scenario, load_scenario
 from ._progress import Progress
+from ._protocols import Scenario
 from ._result import CampaignResult
 from ._runs_csv import Row, _appender, read_runs
 from ._settings import ClosedLoopSettings
@@ -124,10 +125,11 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
 
     Parameters
     ----------
-    scenario : CampaignScenario, str, Path or callable
-        The scenario; a registered name, ``"module:function"`` or TOML file for
-        :func:`load_scenario`; or a factory ``(**parameters) -> Scenario`` (run with
-        default settings; its module must be importable by the workers).
+    scenario : CampaignScenario, Scenario, str, Path or callable
+        The scenario; a Scenario object (pickled to the workers) or a factory
+        ``(**parameters) -> Scenario`` (its module importable by the workers), both
+        run with default settings; or a registered name, ``"module:function"`` or
+        TOML file for :func:`load_scenario`.
     runs : int
         Number of runs; run ``i`` uses seed ``seed + i``.
     seed : int
@@ -164,6 +166,9 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
     """
     if isinstance(scenario, CampaignScenario):
         sc = scenario
+    elif isinstance(scenario, Scenario) and not isinstance(scenario, type):
+        sc = CampaignScenario(str(scenario.name), {}, ClosedLoopSettings(),
+                              given_scenario(scenario))
     elif callable(scenario):
         sc = CampaignScenario(getattr(scenario, "__name__", "custom"), {},
                               ClosedLoopSettings(), scenario)

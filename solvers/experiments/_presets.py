@@ -41,6 +41,7 @@ import types
 import typing
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -89,10 +90,26 @@ def resolve_factory(factory: str | ScenarioFactory) -> ScenarioFactory:
 
 
 def factory_reference(factory: str | ScenarioFactory) -> str:
-    """``"module:function"`` of a factory (what ``campaign.json`` records)."""
+    """``"module:function"`` of a factory (what ``campaign.json`` records).
+
+    A scenario object given as such (:func:`given_scenario`) is recorded by its
+    class: ``"module:Class()"``.
+    """
     if isinstance(factory, str):
         return factory
+    if isinstance(factory, partial) and factory.func is _given:
+        cls = type(factory.args[0])
+        return f"{cls.__module__}:{cls.__qualname__}()"
     return f"{factory.__module__}:{factory.__qualname__}"
+
+
+def _given(scenario: Any) -> Any:
+    return scenario
+
+
+def given_scenario(scenario: Any) -> ScenarioFactory:
+    """A factory that returns ``scenario`` itself (picklable when ``scenario`` is)."""
+    return partial(_given, scenario)
 
 
 def _parameter_type(factory: str | ScenarioFactory) -> type | None:
