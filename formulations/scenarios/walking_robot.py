@@ -20,7 +20,7 @@ from typing import ClassVar
 import casadi as ca
 import numpy as np
 
-from setnmpc import Ellipsoid, GaussianSet, Model
+from setnmpc import Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
 
 from ..geometry import HalfPlane
 from ..planning import PlanningProblem
@@ -86,6 +86,11 @@ class WalkingRobotParameters:
     heading_cap_deg: float | None = 20.0
     """Predicted headings beyond ±this many degrees score like a violation (``None``:
     no cap, the paper's reward)."""
+    heading_validity_deg: float | None = 30.0
+    """The set-of-densities filter reports :class:`setnmpc.EstimateLost` once the
+    heading half-width of its mean set exceeds this many degrees: the fits then
+    span a range of ``cos``/``sin`` over which no affine model is useful
+    (``None``: no guard)."""
 
     def __post_init__(self) -> None:
         for name in ("step_size", "sigma_position", "sigma_heading", "initial_sigma_position",
@@ -117,9 +122,10 @@ class WalkingRobotParameters:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
         if not np.isfinite(self.penalty_value) or self.penalty_value <= self.safety_distance:
             raise ValueError("penalty_value must be finite and larger than safety_distance")
-        if self.heading_cap_deg is not None and not 0 < self.heading_cap_deg < 180:
-            raise ValueError(f"heading_cap_deg must lie in (0, 180) or be None, "
-                             f"got {self.heading_cap_deg!r}")
+        for name in ("heading_cap_deg", "heading_validity_deg"):
+            value = getattr(self, name)
+            if value is not None and not 0 < value < 180:
+                raise ValueError(f"{name} must lie in (0, 180) or be None, got {value!r}")
 
 
 def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX") -> Model:
@@ -239,6 +245,18 @@ class Scenario(RangeSensingExperiment):
         """σ_b of the EKF baseline's bias random walk per step."""
         return self.parameters.ekf_bias_walk_factor * self.parameters.bias_bound
 
+    def set_filter(self, **options: object) -> SetOfDensitiesFilter:
+        """The set-of-densities filter started at :attr:`initial_set`.
+
+        ``options`` go to :class:`setnmpc.SetOfDensitiesFilter` (``gain``, ``lam``,
+        ``inflate``, ...); ``validity_limits`` defaults to the heading limit
+        ``heading_validity_deg``.
+        """
+        limit = self.parameters.heading_validity_deg
+        options.setdefault("validity_limits",
+                           None if limit is None else {self.heading_index: limit * _DEG})
+        return super().set_filter(**options)
+
 
 def paper_scenario(**overrides: object) -> Scenario:
     """The source paper's walking robot, with any :class:`WalkingRobotParameters` overridden.
@@ -270,12 +288,22 @@ _PAPER = {"bias_bound": 0.2 * _DEG, "range_sigma": 0.01,
           "landmarks": ((0.0, 1.0), (1.5, 1.0), (3.0, 1.0)), "horizon": 3, "alpha": 2e-3,
           "penalty": "graded", "heading_cap_deg": 20.0}
 
-#: The walking robot's presets: ``paper`` (the defaults: d_max 0.2°/step, σ_v 1 cm,
-#: three landmarks, N = 3, α = 2·10⁻³, graded penalty, 20° heading cap, 300 steps) and
-#: ``harsh`` (d_max 0.3°/step, σ_v 2 cm).
+#: The walking robot's presets, one entry each:
+#:
+#: * ``paper`` — the defaults: d_max 0.2°/step, σ_v 1 cm, landmarks (0, 1), (1.5, 1),
+#:   (3, 1) m, N = 3, α = 2·10⁻³, graded penalty, 20° heading cap, 300 steps;
+#: * ``harsh`` — as ``paper`` with d_max 0.3°/step and σ_v 2 cm;
+#: * ``long`` — as ``paper`` for 1,500 steps: the robot walks 12 m past the last
+#:   landmark, so the ranges (still measured, from behind) carry less and less;
+#: * ``long-mapped`` — as ``paper`` with landmarks every 3 m along 30 m of wall
+#:   (x = 0, 3, …, 30 at y = 1) for 3,000 steps: the information never fades.
 PRESETS = {
     "paper": ScenarioPreset(paper_scenario, _PAPER, {"steps": 300}),
     "harsh": ScenarioPreset(paper_scenario,
                             {**_PAPER, "bias_bound": 0.3 * _DEG, "range_sigma": 0.02},
                             {"steps": 300}),
+    "long": ScenarioPreset(paper_scenario, _PAPER, {"steps": 1500}),
+    "long-mapped": ScenarioPreset(
+        paper_scenario, {**_PAPER, "landmarks": tuple((3.0 * i, 1.0) for i in range(11))},
+        {"steps": 3000}),
 }

@@ -9,11 +9,12 @@ them from the seed), so a comparison is paired.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
 
-from setnmpc import GaussianSet
+from setnmpc import EstimateLostWarning, GaussianSet
 
 from ..distance import exact_distance_batch
 from ._check import check_scenario
@@ -82,6 +83,15 @@ def simulate(scenario: object, controller: object, seed: int,
     log = ClosedLoopLog(ctrl.name, seed, float(sc.safety_distance), str(sc.name),
                         tuple(int(i) for i in sc.position_indices), sc.heading_index)
     _log_state(log, sc, ctrl, x)
+    with warnings.catch_warnings():
+        # the log records the event (log.estimate_lost); campaigns count it
+        warnings.simplefilter("ignore", EstimateLostWarning)
+        _run(log, sc, ctrl, plant, cfg)
+    return log
+
+
+def _run(log: ClosedLoopLog, sc: Any, ctrl: Controller, plant: Any,
+         cfg: ClosedLoopSettings) -> None:
     measurements: dict[str, np.ndarray] = {}
     for k in range(cfg.steps):
         u = np.asarray(ctrl.act(k, measurements), dtype=float).reshape(-1)
@@ -99,6 +109,8 @@ def simulate(scenario: object, controller: object, seed: int,
         observe = getattr(ctrl, "observe", None)
         if observe is not None:
             observe(k + 1, measurements)
+        if log.estimate_lost is None:
+            log.estimate_lost = getattr(ctrl, "estimate_lost", None)
         if measurements:
             log.measured_steps.append(k + 1)
             prior = getattr(ctrl, "prior", None)
@@ -109,7 +121,6 @@ def simulate(scenario: object, controller: object, seed: int,
             log.crashed = True
             if cfg.stop_on_crash:
                 break
-    return log
 
 
 def true_distance(wall: object, position: np.ndarray) -> tuple[float, np.ndarray]:

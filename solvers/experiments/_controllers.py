@@ -112,6 +112,11 @@ class MaxMinController:
         """The estimator's ``(d̂, half-width)``."""
         return self.estimator.bias_estimate()
 
+    @property
+    def estimate_lost(self) -> object:
+        """The estimator's :class:`setnmpc.EstimateLost` event (``None``: none, or no limits)."""
+        return getattr(self.estimator, "lost", None)
+
     def observe(self, step: int, measurements: Measurements) -> None:
         """Bring the estimate to time ``step``: predict with the last input, then update."""
         if step <= self._time and self._pending is None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from setnmpc import BiasAugmentedEKF, Ellipsoid, GaussianSet, SetOfDensitiesFilter
+from setnmpc import BiasAugmentedEKF, Ellipsoid, EstimateLost, GaussianSet, SetOfDensitiesFilter
 
 from ._protocols import Estimator
 
@@ -44,6 +44,11 @@ class SetFilterEstimator:
         """``None``: plan with the problem's own bias set."""
         return None
 
+    @property
+    def lost(self) -> EstimateLost | None:
+        """The filter's :class:`setnmpc.EstimateLost` event, if its mean set left its limits."""
+        return self.filter.lost
+
 
 class EKFEstimator:
     """:class:`setnmpc.BiasAugmentedEKF` as an :class:`Estimator`.
@@ -80,6 +85,11 @@ class EKFEstimator:
     def planning_bias_set(self) -> Ellipsoid:
         """The point ``E(d̂, 0)``."""
         return Ellipsoid.point(self.filter.bias_mean)
+
+    @property
+    def lost(self) -> None:
+        """The EKF has no validity limits."""
+        return None
 
 
 def as_estimator(obj: object) -> Estimator:

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from setnmpc import Ellipsoid, GaussianSet
+from setnmpc import Ellipsoid, EstimateLost, GaussianSet
 
 _ARRAYS = ("true_states", "centers", "shapes", "covs", "inputs", "true_distances",
            "normal_sigmas", "contained", "true_bias", "plan_seconds", "measured_steps")
@@ -54,6 +54,8 @@ class ClosedLoopLog:
         The estimate at each of those times before its update.
     crashed : bool
         The true position reached a wall.
+    estimate_lost : EstimateLost or None
+        The estimator's :class:`setnmpc.EstimateLost` event, if any.
     """
 
     controller: str
@@ -78,6 +80,7 @@ class ClosedLoopLog:
     measured_steps: list[int] = field(default_factory=list)
     predicted_before_update: list[GaussianSet] = field(default_factory=list)
     crashed: bool = False
+    estimate_lost: EstimateLost | None = None
 
     def __repr__(self) -> str:
         steps = len(self.inputs)
@@ -130,7 +133,9 @@ class ClosedLoopLog:
                 "safety_distance": float(self.safety_distance), "scenario": self.scenario,
                 "position_indices": [int(i) for i in self.position_indices],
                 "heading_index": self.heading_index, "crashed": bool(self.crashed),
-                "plan_stats": _jsonable(self.plan_stats)}
+                "plan_stats": _jsonable(self.plan_stats),
+                "estimate_lost": (None if self.estimate_lost is None
+                                  else _jsonable(asdict(self.estimate_lost)))}
         arrays["meta"] = np.array(json.dumps(meta))
         with path.open("wb") as handle:
             np.savez_compressed(handle, **arrays)  # type: ignore[arg-type]
@@ -144,7 +149,9 @@ class ClosedLoopLog:
         meta = json.loads(str(arrays.pop("meta")))
         log = cls(meta["controller"], meta["seed"], meta["safety_distance"], meta["scenario"],
                   tuple(meta["position_indices"]), meta["heading_index"],
-                  crashed=meta["crashed"], plan_stats=meta["plan_stats"])
+                  crashed=meta["crashed"], plan_stats=meta["plan_stats"],
+                  estimate_lost=(None if meta.get("estimate_lost") is None
+                                 else EstimateLost(**meta["estimate_lost"])))
         for name in _ARRAYS:
             values = arrays[name]
             kind = {"true_distances": float, "normal_sigmas": float, "plan_seconds": float,

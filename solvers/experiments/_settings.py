@@ -19,18 +19,20 @@ class ClosedLoopSettings:
     """Most steps between two jumps of the true systematic error."""
     margin_kappa: float = 3.0
     """``κ`` of the built-in ``ekf-margin`` controller."""
-    set_kappa: float = 0.0
+    set_kappa: float = 2.0
     """Stochastic margin of the sets-of-densities controller: its mean sets are
-    enlarged by the κ-σ ellipse of the covariance (0 = the paper's reward)."""
+    enlarged by the κ-σ ellipse of the covariance (0 = the paper's reward). With the
+    combined gain the mean set is tight and the covariance carries more of the
+    uncertainty, so the reward must see it (``docs/filter_stability.md``)."""
     distance: str = "auto"
     """Distance method inside the planner (any exact or approximate method)."""
     measurement_aware: bool = False
     """Apply the scenario's scheduled measurement updates to the predicted sets."""
     stop_on_crash: bool = True
     """End a run when the true position reaches a wall."""
-    filter_gain: str = "kalman"
-    """Gain of the set-of-densities filter: ``"kalman"`` (the paper's) or ``"combined"``
-    (minimises ``tr C' + λ tr X'``, keeps the mean set small)."""
+    filter_gain: str = "combined"
+    """Gain of the set-of-densities filter: ``"combined"`` (minimises ``C' + λ X'``,
+    keeps the mean set small; default) or ``"kalman"`` (the paper's)."""
     filter_gain_weight: float = 1.0
     """``λ`` of the combined gain."""
     filter_inflate: bool = True
