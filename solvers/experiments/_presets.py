@@ -35,10 +35,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import math
 import sys
-import types
-import typing
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields, replace
 from functools import partial
@@ -50,6 +47,7 @@ from formulations.scenarios import PRESETS as SHIPPED
 
 from ..distance import distance_function
 from ._check import check_scenario
+from ._coerce import overrides, parameter_overrides, table_of
 from ._controllers import UnknownNameError
 from ._settings import ClosedLoopSettings
 
@@ -57,8 +55,6 @@ if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
-
-_DEG = math.pi / 180.0
 
 ScenarioFactory = Callable[..., Any]
 """``factory(**parameters) -> Scenario``."""
@@ -295,8 +291,8 @@ def scenario_from_dict(data: dict[str, object], default_name: str = "custom"
         factory = base.factory  # type: ignore[union-attr]
     base_params = base.parameters if base is not None and base.factory == factory else {}
     ptype = _parameter_type(factory)
-    parameters = {**base_params, **_parameter_overrides(_table(data, "scenario"), ptype)}
-    simulation = _overrides(_table(data, "simulation"), ClosedLoopSettings, "[simulation]")
+    parameters = {**base_params, **parameter_overrides(table_of(data, "scenario"), ptype)}
+    simulation = overrides(table_of(data, "simulation"), ClosedLoopSettings, "[simulation]")
     try:
         settings = replace(base.settings if base is not None else ClosedLoopSettings(),
                            **simulation)
@@ -315,88 +311,3 @@ def _validated(scenario: CampaignScenario) -> CampaignScenario:
     except (ValueError, TypeError) as exc:
         raise ValueError(f"[scenario] {exc}") from None
     return scenario
-
-
-def _table(data: dict[str, object], key: str) -> dict[str, object]:
-    table = data.get(key, {})
-    if not isinstance(table, dict):
-        raise ValueError(f"{key}: expected a table [{key}], got {table!r}")
-    return table
-
-
-def _parameter_overrides(table: dict[str, object], ptype: type | None) -> dict[str, object]:
-    """``[scenario]`` entries as keywords of the factory (degrees converted, types checked)."""
-    if ptype is None:
-        return dict(table)
-    table = dict(table)
-    for angle in getattr(ptype, "angle_fields", ()):
-        deg_key = f"{angle}_deg"
-        if deg_key in table:
-            if angle in table:
-                raise ValueError(f"[scenario] {deg_key}: give {angle} (radians) or "
-                                 f"{deg_key} (degrees), not both")
-            value = _coerce(table.pop(deg_key), float, f"[scenario] {deg_key}")
-            table[angle] = value * _DEG  # type: ignore[operator]
-    return _overrides(table, ptype, "[scenario]")
-
-
-def _overrides(table: dict[str, object], cls: type, where: str) -> dict[str, object]:
-    hints = typing.get_type_hints(cls)
-    names = [f.name for f in fields(cls)]
-    out = {}
-    for key, value in table.items():
-        if key not in names:
-            extra = [f"{a}_deg" for a in getattr(cls, "angle_fields", ())]
-            raise ValueError(f"{where} {key}: unknown key; known: {sorted(names + extra)}")
-        out[key] = _coerce(value, hints[key], f"{where} {key}")
-    return out
-
-
-def _describe(hint: object) -> str:
-    origin, args = typing.get_origin(hint), typing.get_args(hint)
-    if origin is tuple:
-        if len(args) == 2 and args[1] is Ellipsis:
-            return f"a list, each item {_describe(args[0])}"
-        return f"a list of {len(args)} numbers"
-    if origin in (typing.Union, types.UnionType):
-        return " or ".join([_describe(a) for a in args if a is not type(None)] + ["false"])
-    if origin is typing.Literal:
-        return "one of " + ", ".join(repr(a) for a in args)
-    return {bool: "true or false", int: "an integer", float: "a number",
-            str: "a string"}.get(hint, str(hint))  # type: ignore[call-overload]
-
-
-def _coerce(value: object, hint: object, key: str) -> object:
-    """``value`` as the field type ``hint`` (TOML lists become tuples), or ValueError."""
-    origin, args = typing.get_origin(hint), typing.get_args(hint)
-    ok = True
-    if origin in (typing.Union, types.UnionType) and type(None) in args:
-        if value is False:
-            return None
-        (inner,) = [a for a in args if a is not type(None)]
-        try:
-            return _coerce(value, inner, key)
-        except ValueError:
-            ok = False
-    elif origin is tuple:
-        variadic = len(args) == 2 and args[1] is Ellipsis
-        ok = isinstance(value, list) and (variadic or len(value) == len(args))
-        if ok:
-            items = [args[0]] * len(value) if variadic else list(args)  # type: ignore[arg-type]
-            return tuple(_coerce(v, h, f"{key}[{i}]")
-                         for i, (v, h) in enumerate(zip(value, items, strict=True)))
-    elif hint is float:
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if ok:
-            return float(value)  # type: ignore[arg-type]
-    elif hint is int:
-        ok = isinstance(value, int) and not isinstance(value, bool)
-    elif hint in (bool, str):
-        ok = isinstance(value, hint)  # type: ignore[arg-type]
-    elif origin is typing.Literal:
-        ok = value in args
-    else:  # a field type without a check here: the dataclass validates the value
-        return value
-    if not ok:
-        raise ValueError(f"{key}: expected {_describe(hint)}, got {value!r}")
-    return value
