@@ -260,3 +260,40 @@ def test_campaign_of_a_scenario_object(tmp_path):
     assert record["factory"] == "formulations.scenarios.corridor:CorridorScenario()"
     assert record["parameters"]["horizon"] == 1
     assert result.summary["scenario"] == "corridor" and result.rows[0]["steps"] == 300
+
+
+class DeadReckoning:
+    """A user estimator: predicts the centre with the model, ignores measurements."""
+
+    def __init__(self, scenario):
+        self.model, self.state = scenario.model, scenario.initial_set
+
+    def predict(self, u):
+        center = self.model.step(self.state.center, u, None, np.zeros(self.model.nd))
+        self.state = GaussianSet(self.state.mean_set.affine(np.eye(3), center
+                                                            - self.state.center),
+                                 self.state.cov)
+        return self.state
+
+    def update(self, z, measurement):
+        return self.state
+
+    @property
+    def estimate(self):
+        return self.state
+
+    def bias_estimate(self):
+        return np.zeros(1), np.zeros(1)
+
+
+def test_a_user_estimator_plugs_into_the_max_min_controller():
+    from solvers.experiments import as_estimator
+
+    sc = paper_scenario()
+    with pytest.raises(TypeError, match="not an Estimator"):
+        as_estimator(object())
+    ctrl = MaxMinController("dead-reckoning", lambda: DeadReckoning(sc), sc.problem())
+    log = simulate(sc, ctrl, 0, ClosedLoopSettings(steps=8))
+    assert log.controller == "dead-reckoning" and len(log.predicted_before_update) == 1
+    assert np.allclose(log.centers[1], sc.model.step(sc.initial_set.center, log.inputs[0],
+                                                     None, [0.0]))
