@@ -54,9 +54,14 @@ def _count(least: int) -> Callable[[str], int]:
 def _scenario(args: argparse.Namespace) -> CampaignScenario:
     """The ``--scenario`` (name, file or factory) with ``--steps`` applied."""
     import importlib
+    import os
 
     from ._presets import load_scenario
 
+    # User modules next to the command are importable, as with ``python -m``; a
+    # local pool's worker processes inherit this path (a Dask worker does not).
+    if os.getcwd() not in sys.path and "" not in sys.path:
+        sys.path.insert(0, os.getcwd())
     for module in args.imports:
         try:
             importlib.import_module(module)
