@@ -112,9 +112,22 @@ class ClosedLoopLog:
 
     # -- files -------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
-        """Write the log to ``path`` (``.npz``: arrays, plus a JSON record in ``meta``).
+        """Write the log to ``path``: one ``.npz`` of arrays plus a JSON record ``meta``.
 
-        Everything but the planner's predicted sets of plans of unequal length is kept.
+        Parameters
+        ----------
+        path : str or Path
+            The file to write (overwritten).
+
+        Returns
+        -------
+        Path
+            ``path``.
+
+        Notes
+        -----
+        Everything is kept but the planner's predicted sets when the plans differ in
+        length; no array needs pickle to be read back.
         """
         path = Path(path)
         arrays: dict[str, np.ndarray] = {name: np.asarray(getattr(self, name))
@@ -143,7 +156,17 @@ class ClosedLoopLog:
 
     @classmethod
     def load(cls, path: str | Path) -> ClosedLoopLog:
-        """Read a log written by :meth:`save` (no pickle involved)."""
+        """Read a log written by :meth:`save` (``allow_pickle=False``).
+
+        Parameters
+        ----------
+        path : str or Path
+            A file written by :meth:`save`.
+
+        Returns
+        -------
+        ClosedLoopLog
+        """
         with np.load(Path(path), allow_pickle=False) as data:
             arrays = {name: data[name] for name in data.files}
         meta = json.loads(str(arrays.pop("meta")))
