@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from formulations.scenarios import paper_scenario
-from solvers.closed_loop import ClosedLoopSettings, simulate
+from solvers.experiments import ClosedLoopSettings, simulate
 
 
 def measure(seeds: range, settings: ClosedLoopSettings) -> dict[str, object]:

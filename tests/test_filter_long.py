@@ -9,8 +9,7 @@ import pytest
 from formulations.scenarios import paper_scenario
 from formulations.scenarios.reference_path import reference_path
 from setnmpc import EstimateLost, EstimateLostWarning
-from solvers.closed_loop import ClosedLoopSettings, simulate
-from solvers.presets import PRESETS
+from solvers.experiments import ClosedLoopSettings, load_scenario, simulate
 
 NORMAL = np.array([0.0, 1.0, 0.0])
 
@@ -87,7 +86,7 @@ def test_validity_limits_are_checked():
 
 def test_long_closed_loop_past_the_last_landmark():
     """Three metres past the last landmark (the ``long`` preset, shortened for CI)."""
-    scenario = PRESETS["long"].with_steps(600)
+    scenario = load_scenario("long").with_steps(600)
     with warnings.catch_warnings():
         warnings.simplefilter("error", EstimateLostWarning)
         log = simulate(scenario.build(), "sets-of-densities", 3, scenario.settings)

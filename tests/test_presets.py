@@ -6,8 +6,8 @@ from dataclasses import fields
 import pytest
 
 from formulations.scenarios import WalkingRobotParameters
-from solvers.closed_loop import ClosedLoopSettings
-from solvers.presets import PRESETS, CampaignScenario, load_scenario
+from solvers.experiments import CampaignScenario, ClosedLoopSettings, load_scenario
+from solvers.experiments._presets import PRESETS
 
 DEG = math.pi / 180
 
@@ -104,9 +104,10 @@ def test_invalid_file_names_the_key(tmp_path, body, names):
 
 
 def test_unknown_preset_or_missing_file(tmp_path):
-    with pytest.raises(ValueError, match="neither a preset"):
+    known = "paper, harsh, long, long-mapped, corridor"
+    with pytest.raises(ValueError, match=rf"neither registered.*known: {known}"):
         load_scenario("hardest")
-    with pytest.raises(ValueError, match="neither a preset"):
+    with pytest.raises(ValueError, match="neither registered"):
         load_scenario(tmp_path / "missing.toml")
 
 

@@ -14,16 +14,19 @@ experiment run over hundreds of seeds.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
+from typing import ClassVar
 
 import casadi as ca
 import numpy as np
 
-from setnmpc import BiasAugmentedEKF, Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
+from setnmpc import Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
 
 from ..geometry import HalfPlane
 from ..planning import PlanningProblem
 from ..rewards import WallFollowingReward
+from .plant import FigureStyle, RangeSensingExperiment, planar_pose_set
+from .preset import ScenarioPreset, parameters_from
 
 _DEG = np.pi / 180.0
 
@@ -31,6 +34,10 @@ _DEG = np.pi / 180.0
 @dataclass(frozen=True)
 class WalkingRobotParameters:
     """Parameters of the walking-robot experiment (metres, radians)."""
+
+    angle_fields: ClassVar[tuple[str, ...]] = ("bias_bound", "sigma_heading",
+                                               "initial_sigma_heading")
+    """Fields in radians; scenario files may give them in degrees as ``<name>_deg``."""
 
     step_size: float = 0.01
     """``T``, the distance walked per step (10 mm in the paper)."""
@@ -135,8 +142,12 @@ def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX
 
 
 @dataclass(frozen=True)
-class Scenario:
-    """A ready-made walking-robot problem built from :class:`WalkingRobotParameters`."""
+class Scenario(RangeSensingExperiment):
+    """A ready-made walking-robot problem built from :class:`WalkingRobotParameters`.
+
+    The experiment pieces (``sensors``, ``plant``, ``set_filter``, ``bias_ekf``)
+    come from :class:`~formulations.scenarios.plant.RangeSensingExperiment`.
+    """
 
     parameters: WalkingRobotParameters
     """The parameters everything below was built from."""
@@ -157,6 +168,19 @@ class Scenario:
 
     wall: HalfPlane = field(default_factory=lambda: HalfPlane([0.0, 1.0], 0.0), repr=False)
     """The wall: the half-plane ``y ≤ 0``; the robot walks along it at ``y > 0``."""
+
+    name: str = "walking robot"
+    """What figures and logs call the scenario."""
+    position_indices: tuple[int, int] = (0, 1)
+    """State coordinates of the position ``(x, y)``."""
+    heading_index: int = 2
+    """State coordinate of the heading ``φ``."""
+    controllers: tuple[str, ...] = ("sets-of-densities", "ekf", "ekf-margin")
+    """The registered controllers a run or campaign compares by default."""
+    figure: FigureStyle = field(default_factory=lambda: FigureStyle(
+        position_scale=(1.0, 100.0), position_labels=("x along the wall [m]", "y [cm]"),
+        bias_scale=180.0 / np.pi, bias_label="steering bias [°/step]"), repr=False)
+    """Metres along the wall, centimetres off it: the figures are not to scale."""
 
     @property
     def safety_distance(self) -> float:
@@ -192,12 +216,13 @@ class Scenario:
         **options
             Further :class:`PlanningProblem` fields (``measurements``, ``inflate``, ...).
         """
-        max_u = float(np.max(np.abs(self.inputs)))
+        rows = np.asarray(self.inputs, dtype=float).reshape(len(self.inputs), -1)
+        max_u = np.max(np.abs(rows), axis=0)  # one bound per input: vector inputs work too
         return PlanningProblem(
             model=self.model, noise_cov=self.noise_cov, bias_set=self.bias_set,
             horizon=self.parameters.horizon if horizon is None else horizon,
             stage_reward=self.reward(use=use, kappa=kappa), inputs=self.inputs,
-            input_bounds=(np.array([-max_u]), np.array([max_u])),
+            input_bounds=(-max_u, max_u),
             **options)  # type: ignore[arg-type]
 
     @property
@@ -228,24 +253,9 @@ class Scenario:
         ``heading_validity_deg``.
         """
         limit = self.parameters.heading_validity_deg
-        options.setdefault("validity_limits", None if limit is None else {2: limit * _DEG})
-        return SetOfDensitiesFilter(self.model, self.initial_set, self.noise_cov, self.bias_set,
-                                    {"ranges": self.measurement_noise_cov},
-                                    **options)  # type: ignore[arg-type]
-
-    def bias_ekf(self) -> BiasAugmentedEKF:
-        """The paper's baseline: an EKF on ``(x, y, φ, d)`` with a random-walk bias.
-
-        Prior: mean the centre of :attr:`initial_set`; state covariance ``C₀ + X₀/4``
-        (``X₀/4`` is the covariance of a uniform distribution on the initial disc of
-        means); bias ``N(0, d_max²/3)``, the variance of a uniform bias in its bound;
-        random walk σ_b = :attr:`ekf_bias_sigma` per step.
-        """
-        return BiasAugmentedEKF(
-            self.model, self.initial_set.center,
-            self.initial_set.cov + 0.25 * self.initial_set.mean_set.shape, self.noise_cov,
-            self.bias_set.center, self.bias_set.shape / 3.0, self.ekf_bias_sigma,
-            {"ranges": self.measurement_noise_cov})
+        options.setdefault("validity_limits",
+                           None if limit is None else {self.heading_index: limit * _DEG})
+        return super().set_filter(**options)
 
 
 def paper_scenario(**overrides: object) -> Scenario:
@@ -256,16 +266,10 @@ def paper_scenario(**overrides: object) -> Scenario:
     TypeError
         For a keyword that is not a parameter name.
     """
-    known = {f.name for f in fields(WalkingRobotParameters)}
-    unknown = sorted(set(overrides) - known)
-    if unknown:
-        raise TypeError(f"unknown scenario parameter(s) {unknown}; known: {sorted(known)}")
-    par = WalkingRobotParameters(**overrides)  # type: ignore[arg-type]
+    par = parameters_from(WalkingRobotParameters, overrides, "scenario")
     marks = np.asarray(par.landmarks, dtype=float)
-    b = par.initial_bound_position
-    initial_set = GaussianSet(
-        Ellipsoid(par.start, np.diag([b**2, b**2, 0.0])),
-        np.diag([par.initial_sigma_position**2] * 2 + [par.initial_sigma_heading**2]))
+    initial_set = planar_pose_set(par.start, par.initial_bound_position,
+                                  par.initial_sigma_position, par.initial_sigma_heading)
     return Scenario(
         parameters=par,
         model=walking_robot_model(par.step_size, marks, par.symbolic),
@@ -276,3 +280,30 @@ def paper_scenario(**overrides: object) -> Scenario:
         landmarks=marks,
         measurement_noise_cov=par.range_sigma**2 * np.eye(len(marks)),
     )
+
+
+paper_scenario.parameter_type = WalkingRobotParameters  # type: ignore[attr-defined]
+
+_PAPER = {"bias_bound": 0.2 * _DEG, "range_sigma": 0.01,
+          "landmarks": ((0.0, 1.0), (1.5, 1.0), (3.0, 1.0)), "horizon": 3, "alpha": 2e-3,
+          "penalty": "graded", "heading_cap_deg": 20.0}
+
+#: The walking robot's presets, one entry each:
+#:
+#: * ``paper`` — the defaults: d_max 0.2°/step, σ_v 1 cm, landmarks (0, 1), (1.5, 1),
+#:   (3, 1) m, N = 3, α = 2·10⁻³, graded penalty, 20° heading cap, 300 steps;
+#: * ``harsh`` — as ``paper`` with d_max 0.3°/step and σ_v 2 cm;
+#: * ``long`` — as ``paper`` for 1,500 steps: the robot walks 12 m past the last
+#:   landmark, so the ranges (still measured, from behind) carry less and less;
+#: * ``long-mapped`` — as ``paper`` with landmarks every 3 m along 30 m of wall
+#:   (x = 0, 3, …, 30 at y = 1) for 3,000 steps: the information never fades.
+PRESETS = {
+    "paper": ScenarioPreset(paper_scenario, _PAPER, {"steps": 300}),
+    "harsh": ScenarioPreset(paper_scenario,
+                            {**_PAPER, "bias_bound": 0.3 * _DEG, "range_sigma": 0.02},
+                            {"steps": 300}),
+    "long": ScenarioPreset(paper_scenario, _PAPER, {"steps": 1500}),
+    "long-mapped": ScenarioPreset(
+        paper_scenario, {**_PAPER, "landmarks": tuple((3.0 * i, 1.0) for i in range(11))},
+        {"steps": 3000}),
+}
