@@ -22,6 +22,9 @@ import numpy as np
 
 from setnmpc.linearization import axis_points_batch, minkowski_trace_batch
 
+from . import symbolic_rewards as sym
+from .symbolic_rewards import NotSymbolic
+
 #: ``distance(centers (B, k), shapes (B, k, k), wall) -> distances (B,)``.
 DistanceFunction = Callable[[np.ndarray, np.ndarray, object], np.ndarray]
 
@@ -54,6 +57,17 @@ class SetReward(ABC):
                      ) -> tuple[np.ndarray, np.ndarray] | None:
         """Cheap bounds ``r_lo ≤ r ≤ r_hi`` from distance bounds, or ``None`` if unknown."""
         return None
+
+    def symbolic(self, center: object, shape: object, cov: object) -> object:
+        """``r(S)`` as a CasADi expression of ``c (n, 1)``, ``X (n, n)``, ``C (n, n)``.
+
+        Compiled planners use it (:mod:`formulations.symbolic_rewards`). Raises
+        :class:`~formulations.symbolic_rewards.NotSymbolic` with the reason when the
+        reward has no exact symbolic form; planners then fall back to
+        :meth:`state_values`.
+        """
+        raise NotSymbolic(f"{type(self).__name__} does not state itself symbolically "
+                          "(no symbolic() method)")
 
 
 @dataclass(frozen=True)
@@ -202,6 +216,32 @@ class WallFollowingReward(SetReward):
             d_pen = big + np.maximum(s - d, 0.0) + excess
         d_eff = np.where(violation, d_pen, d)
         return -(d_eff**2 + self.alpha * dev)
+
+    def symbolic(self, center: object, shape: object, cov: object) -> object:
+        """:meth:`from_distances` of the exact wall distance, as one CasADi expression.
+
+        Exact for half-plane and line walls and unions of them; other walls raise
+        :class:`~formulations.symbolic_rewards.NotSymbolic`.
+        """
+        import casadi as ca
+
+        idx = self.position_indices
+        pos_c = sym.select(center, idx)
+        pos_x = ca.SX.zeros(len(idx), len(idx)) if self.use == "mean" else sym.select(shape, idx)
+        if self.kappa > 0:
+            pos_x = sym.minkowski_trace(pos_x, self.kappa**2 * sym.select(cov, idx))
+        d = sym.wall_distance(pos_c, pos_x, self.wall)
+        if self.heading_index is None:
+            dev = excess = ca.SX(0.0)
+        else:
+            dev = ca.fabs(center[self.heading_index] - float(self.wall_heading))
+            excess = (ca.SX(0.0) if self.heading_cap is None
+                      else ca.fmax(dev - float(self.heading_cap), 0.0))
+        s, big = float(self.safety_distance), float(self.penalty_value)
+        violation = ca.logic_or(d < s, excess > 0)
+        d_pen = big if self.penalty == "flat" else big + ca.fmax(s - d, 0.0) + excess
+        d_eff = ca.if_else(violation, d_pen, d)
+        return -(d_eff**2 + float(self.alpha) * dev)
 
     def state_values(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
                      distance: DistanceFunction) -> np.ndarray:

@@ -37,6 +37,17 @@ class GaussianSet:
         self._cov.setflags(write=False)
 
     @classmethod
+    def _trusted(cls, center: np.ndarray, shape: np.ndarray, cov: np.ndarray) -> GaussianSet:
+        """A set from arrays computed by the library itself (symmetric PSD up to
+        round-off, finite, matching sizes): no checks. For hot internal paths only;
+        user input goes through the constructor."""
+        out = cls.__new__(cls)
+        out._mean_set = Ellipsoid._trusted(center, shape)
+        out._cov = np.array(0.5 * (cov + cov.T), dtype=float)
+        out._cov.setflags(write=False)
+        return out
+
+    @classmethod
     def from_arrays(cls, center: object, shape: object, cov: object) -> GaussianSet:
         """``GaussianSet(Ellipsoid(center, shape), cov)``."""
         return cls(Ellipsoid(center, shape), cov)

@@ -46,6 +46,20 @@ class Ellipsoid:
 
     # --- constructors -------------------------------------------------------
     @classmethod
+    def _trusted(cls, center: np.ndarray, shape: np.ndarray) -> Ellipsoid:
+        """An ellipsoid from arrays the library computed itself: symmetrized, not checked.
+
+        For hot internal paths (the planner's predicted sets); user input goes
+        through the constructor, which validates.
+        """
+        out = cls.__new__(cls)
+        out._center = np.array(center, dtype=float)
+        out._shape = np.array(0.5 * (shape + shape.T), dtype=float)
+        out._center.setflags(write=False)
+        out._shape.setflags(write=False)
+        return out
+
+    @classmethod
     def ball(cls, center: object, radius: float) -> Ellipsoid:
         """The Euclidean ball of the given radius, ``E(c, r² I)``."""
         c = as_vector(center, "center")

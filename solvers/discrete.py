@@ -13,9 +13,15 @@ upper bound of everything it could still collect,
     acc + (N − d)·sup q + (N − d − 1)·sup r + sup r_T,
 
 does not beat the best complete sequence found so far (the incumbent: the shifted
-previous plan or a greedy dive). Cheap distance bounds (bounding ball below,
-sampled boundary above) bound each new node's reward before any exact distance is
-solved, so exact solves are spent only on nodes that survive them.
+previous plan or, for large trees, a greedy dive). Cheap distance bounds (bounding
+ball below, sampled boundary above) bound each new node's reward before any exact
+distance is solved, so exact solves are spent only on nodes that survive them.
+
+By default a level is predicted (and, for rewards that state themselves
+symbolically, scored) by one compiled CasADi kernel per node step mapped over the
+level (:mod:`solvers.level_kernel`); each parent set is factored once and its
+factors serve all its children. A model or reward the kernel cannot express runs
+on the batched numpy path instead, with the reason in ``Plan.stats``.
 """
 
 from __future__ import annotations
@@ -27,9 +33,16 @@ import numpy as np
 
 from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
-from setnmpc import Ellipsoid, GaussianSet
+from setnmpc import GaussianSet
 
+from .level_kernel import KernelUnavailable, LevelKernel, level_kernel, trusted_set
 from .planner_distance import CountingDistance, distance_function, is_exact
+
+#: Kernel modes of :class:`DiscreteMaxMinPlanner`.
+KERNEL_MODES = ("auto", "compiled", "interpreted", "batched")
+#: Without a warm start, trees with at least this many nodes get a greedy first incumbent
+#: (below it the dive costs more than the pruning saves; ``benchmarks/bench_planner.py``).
+GREEDY_MIN_TREE = 3000
 
 
 class PlanningError(RuntimeError):
@@ -76,12 +89,13 @@ class Plan:
 
 
 class _Level:
-    """Frontier of the tree: index paths and their sets, batched."""
+    """Frontier of the tree: index paths and their sets, batched (factors on demand)."""
 
     def __init__(self, paths: np.ndarray, centers: np.ndarray, shapes: np.ndarray,
                  covs: np.ndarray, acc: np.ndarray) -> None:
         self.paths, self.centers, self.shapes, self.covs, self.acc = (
             paths, centers, shapes, covs, acc)
+        self.factors: tuple[np.ndarray, ...] | None = None
 
     def take(self, keep: np.ndarray) -> _Level:
         return _Level(self.paths[keep], self.centers[keep], self.shapes[keep], self.covs[keep],
@@ -94,11 +108,11 @@ class DiscreteMaxMinPlanner:
     Parameters
     ----------
     distance : str or callable
-        Distance method inside the rewards: ``"socp"`` (default, the batched
-        cvxpy/Clarabel SOCP, one solve per tree level), ``"auto"`` (the fastest exact
-        method for the wall), another exact method of :mod:`solvers.distance`, an
-        approximation (``"center"``, ``"ball"``, ``"sampled"``) to compare, or a
-        callable ``(centers, shapes, wall) -> distances``.
+        Distance method inside the rewards: ``"auto"`` (default: the fastest exact
+        method for the wall; closed forms inside the kernel), ``"socp"`` (the batched
+        cvxpy/Clarabel SOCP, one solve per tree level), another exact method of
+        :mod:`solvers.distance`, an approximation (``"center"``, ``"ball"``,
+        ``"sampled"``) to compare, or a callable ``(centers, shapes, wall) -> distances``.
     prune : bool
         Branch and bound (the result equals exhaustive enumeration either way).
     distance_bounds : bool or "auto"
@@ -107,10 +121,24 @@ class DiscreteMaxMinPlanner:
         them with the SOCP, where an exact solve costs far more than the bounds.
     warm_start : bool
         Start the incumbent from the previous plan shifted by one step.
+    kernel : {"auto", "compiled", "interpreted", "batched"}
+        How a level is predicted and scored: ``"auto"`` the compiled kernel
+        (interpreted when no C compiler is found or ``SETNMPC_COMPILE=0``),
+        ``"compiled"`` always try to compile, ``"interpreted"`` the same CasADi
+        kernel uninterpreted by C, ``"batched"`` the numpy path
+        (:meth:`PlanningProblem.predict_step` and :meth:`SetReward.state_values`).
+        The kernel scores the sets itself only with ``distance="auto"`` and a reward
+        that states itself symbolically; otherwise it predicts and the batched
+        rewards score. ``Plan.stats["path"]`` says what ran and
+        ``stats["fallback_reason"]`` why not the compiled kernel.
     """
 
-    def __init__(self, distance: str | DistanceFunction = "socp", prune: bool = True,
-                 distance_bounds: bool | str = "auto", warm_start: bool = True) -> None:
+    def __init__(self, distance: str | DistanceFunction = "auto", prune: bool = True,
+                 distance_bounds: bool | str = "auto", warm_start: bool = True,
+                 kernel: str = "auto") -> None:
+        if kernel not in KERNEL_MODES:
+            raise ValueError(f"kernel must be one of {list(KERNEL_MODES)}, got {kernel!r}")
+        self.kernel = kernel
         self.distance = distance
         self._distance = distance_function(distance)
         if distance_bounds == "auto":
@@ -121,6 +149,9 @@ class DiscreteMaxMinPlanner:
         self.prune = prune
         self.warm_start = warm_start
         self._previous: np.ndarray | None = None
+        self._distance_exact = is_exact(distance)
+        self._active: LevelKernel | None = None
+        self._kernel_rewards = False
 
     def reset(self) -> None:
         """Forget the previous plan (no warm start for the next solve)."""
@@ -150,21 +181,41 @@ class DiscreteMaxMinPlanner:
         paths = np.concatenate([np.repeat(level.paths, k, axis=0),
                                 np.tile(choices, m)[:, None]], axis=1)
         u = inputs[paths[:, -1]]
-        try:
-            c, x, cov = problem.predict_step(np.repeat(level.centers, k, axis=0),
-                                             np.repeat(level.shapes, k, axis=0),
-                                             np.repeat(level.covs, k, axis=0), u, depth + 1)
-        except ValueError as err:
-            bad = _batch_index(str(err))
-            prefix = tuple(inputs[paths[bad]].ravel().tolist()) if bad is not None else ()
-            raise PlanningError(f"prediction failed: {err}", prefix) from err
+        terminal = depth + 1 == problem.horizon
+        values = np.full(len(u), np.nan)
+        kernel = self._active
+        if kernel is not None:
+            if level.factors is None:
+                level.factors = kernel.factor(level.shapes)
+            rep = (np.repeat(a, k, axis=0) for a in (level.centers, level.shapes, level.covs))
+            out = kernel.step(*rep, tuple(np.repeat(f, k, axis=0) for f in level.factors),
+                              u, depth + 1)
+            c, x, cov = out[:3]
+            bad = ~(np.all(np.isfinite(c), axis=1) & np.all(np.isfinite(x), axis=(1, 2))
+                    & np.all(np.isfinite(cov), axis=(1, 2)))
+            if np.any(bad):
+                i = int(np.flatnonzero(bad)[0])
+                raise PlanningError("prediction failed: the predicted set is not finite",
+                                    tuple(inputs[paths[i]].ravel().tolist()))
+            if self._kernel_rewards:
+                values = out[4] if terminal else out[3]
+                stats["exact_solves"] += len(u)
+        else:
+            try:
+                c, x, cov = problem.predict_step(np.repeat(level.centers, k, axis=0),
+                                                 np.repeat(level.shapes, k, axis=0),
+                                                 np.repeat(level.covs, k, axis=0), u, depth + 1)
+            except ValueError as err:
+                bad = _batch_index(str(err))
+                prefix = tuple(inputs[paths[bad]].ravel().tolist()) if bad is not None else ()
+                raise PlanningError(f"prediction failed: {err}", prefix) from err
         stats["nodes_evaluated"] += len(u)
         acc = np.repeat(level.acc, k) + problem.stage_reward.input_values(u)
-        reward = problem.terminal if depth + 1 == problem.horizon else problem.stage_reward
+        reward = problem.terminal if terminal else problem.stage_reward
         remaining = self._remaining_sup(problem, depth + 1)
-        values = np.full(len(u), np.nan)
         keep = np.ones(len(u), dtype=bool)
-        if self._bounds and np.isfinite(incumbent):
+        if self._bounds and np.isfinite(incumbent) and np.all(np.isnan(values)):
+            stats["approximate_evaluations"] += 2 * len(u)
             bounds = reward.state_bounds(c, x, cov, self._lower, self._upper)
             if bounds is not None:
                 lo, hi = bounds
@@ -191,7 +242,10 @@ class DiscreteMaxMinPlanner:
         c = state_set.center[None]
         x = state_set.mean_set.shape[None]
         cov = state_set.cov[None]
-        r0 = problem.stage_reward.state_values(c, x, cov, dist)
+        if self._active is not None and self._kernel_rewards:
+            r0 = self._active.reward(c, x, cov)
+        else:
+            r0 = problem.stage_reward.state_values(c, x, cov, dist)
         if not np.all(np.isfinite(r0)):
             raise PlanningError("the reward of the current set is not finite", ())
         return _Level(np.zeros((1, 0), dtype=int), c, x, cov, r0)
@@ -240,8 +294,10 @@ class DiscreteMaxMinPlanner:
         if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
             raise TypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}")
         n, k = problem.horizon, len(problem.inputs)
+        tree = int(sum(k**d for d in range(1, n + 1)))
         stats = {"nodes_evaluated": 0, "nodes_pruned": 0, "bound_decided": 0,
-                 "exact_solves": 0, "tree_size": int(sum(k**d for d in range(1, n + 1)))}
+                 "exact_solves": 0, "approximate_evaluations": 0, "tree_size": tree}
+        stats.update(self._select_path(problem))
         dist = CountingDistance(self._distance)
         root = self._root(problem, state_set, dist)
 
@@ -250,7 +306,7 @@ class DiscreteMaxMinPlanner:
             start = self._warm_sequence(warm_start, n, k)
             if start is not None:
                 best_seq, best = start, self._follow(problem, root, start, dist, stats)
-            else:
+            elif tree >= GREEDY_MIN_TREE or self._active is None:
                 best_seq, best = self._greedy(problem, root, dist, stats)
         levels = [root]
         for depth in range(n):
@@ -262,7 +318,10 @@ class DiscreteMaxMinPlanner:
             i = int(np.argmax(leaves.acc))
             if leaves.acc[i] > best:
                 best_seq, best = leaves.paths[i], float(leaves.acc[i])
-        stats["exact_solves"] = dist.count
+        stats["exact_solves"] += dist.count
+        if not self._distance_exact:
+            stats["approximate_evaluations"] += stats["exact_solves"]
+            stats["exact_solves"] = 0
         indices = np.asarray(best_seq, dtype=int)
         self._previous = indices
         u = problem.inputs[indices]
@@ -270,6 +329,29 @@ class DiscreteMaxMinPlanner:
         stats["seconds"] = time.perf_counter() - t0
         return Plan(inputs=u[:, 0] if problem.model.nu == 1 else u, value=best, stats=stats,
                     indices=indices, predicted=predicted)
+
+    def _select_path(self, problem: PlanningProblem) -> dict:
+        """Pick the kernel for ``problem`` (or none) and say which path runs and why."""
+        self._active, self._kernel_rewards = None, False
+        if self.kernel == "batched":
+            return {"path": "batched", "fallback_reason": "kernel='batched' requested"}
+        try:
+            kernel = level_kernel(problem, compile={"auto": True, "compiled": "force",
+                                                    "interpreted": False}[self.kernel])
+        except KernelUnavailable as err:
+            return {"path": "batched", "fallback_reason": err.reason}
+        self._active = kernel
+        reasons = [] if kernel.compile_reason is None else [kernel.compile_reason]
+        if self.distance != "auto":
+            reasons.append(f"distance={self.distance!r}: the batched rewards score the "
+                           "kernel's sets")
+        elif not kernel.has_rewards:
+            reasons.append(f"reward not symbolic ({kernel.reward_reason}): the batched "
+                           "rewards score the kernel's sets")
+        else:
+            self._kernel_rewards = True
+        return {"path": kernel.path if self._kernel_rewards else f"{kernel.path}+batched",
+                "fallback_reason": "; ".join(reasons) or None}
 
     def _warm_sequence(self, warm_start: object | None, n: int, k: int) -> np.ndarray | None:
         if warm_start is not None:
@@ -294,7 +376,7 @@ def _path_sets(levels: list[_Level], indices: np.ndarray) -> list[GaussianSet] |
         if rows.size == 0:
             return None
         i = int(rows[0])
-        sets.append(GaussianSet(Ellipsoid(level.centers[i], level.shapes[i]), level.covs[i]))
+        sets.append(trusted_set(level.centers[i], level.shapes[i], level.covs[i]))
     return sets
 
 

@@ -80,7 +80,7 @@ def test_at_least_the_discrete_value(planner, name, horizon):
     discrete = DiscreteMaxMinPlanner(distance="auto").solve(problem, state)
     for warm in (None, discrete.inputs):
         plan = planner.solve(problem, state, warm_start=warm)
-        assert plan.value >= discrete.value
+        assert plan.value >= discrete.value - 1e-12 * abs(discrete.value)  # kernel round-off
         assert plan.status == "locally_optimal", plan.stats
         assert plan.value == pytest.approx(problem.evaluate(state, plan.inputs, DISTANCE),
                                            rel=1e-12, abs=1e-15)
@@ -132,7 +132,7 @@ def test_union_and_line_walls_are_safe_and_beat_the_discrete_plan():
         state = STARTS["paper"]
         discrete = DiscreteMaxMinPlanner(distance="auto").solve(problem, state)
         plan = ContinuousPlanner().solve(problem, state)
-        assert plan.value >= discrete.value
+        assert plan.value >= discrete.value - 1e-12 * abs(discrete.value)  # kernel round-off
         reward = problem.stage_reward
         for s in plan.predicted[1:]:
             pos_c, pos_x = reward.measured_ellipsoids(s.center[None], s.mean_set.shape[None],
@@ -159,7 +159,7 @@ def test_unavoidable_violation_is_reported_not_hidden(planner):
     state = start(0.09, -15.0)
     plan = planner.solve(problem, state)
     discrete = DiscreteMaxMinPlanner(distance="auto").solve(problem, state)
-    assert plan.value >= discrete.value
+    assert plan.value >= discrete.value - 1e-12 * abs(discrete.value)
     assert plan.stats["safety_violation"] > 0.01
 
 

@@ -72,14 +72,22 @@ def test_pruning_saves_work_and_bounds_skip_exact_solves():
     # penalty lets branch and bound drop them before their subtrees are predicted.
     state = sn.GaussianSet(sn.Ellipsoid([0.0, 0.07, np.deg2rad(-10)], np.diag([1e-4, 1e-4, 0])),
                            np.diag([1e-4, 1e-4, 1e-4]))
-    full = DiscreteMaxMinPlanner(distance="auto", prune=False).solve(problem, state)
-    pruned = DiscreteMaxMinPlanner(distance="auto").solve(problem, state)
-    bounded = DiscreteMaxMinPlanner(distance="auto", distance_bounds=True).solve(problem, state)
+    # The batched path: a greedy dive gives the first incumbent.
+    full = DiscreteMaxMinPlanner(prune=False, kernel="batched").solve(problem, state)
+    pruned = DiscreteMaxMinPlanner(kernel="batched").solve(problem, state)
+    bounded = DiscreteMaxMinPlanner(distance_bounds=True, kernel="batched").solve(problem, state)
     assert pruned.value == pytest.approx(full.value, rel=1e-12)
     assert bounded.value == pytest.approx(full.value, rel=1e-12)
     assert full.stats["nodes_evaluated"] == full.stats["tree_size"]
     assert pruned.stats["nodes_evaluated"] < full.stats["nodes_evaluated"]
     assert bounded.stats["exact_solves"] < pruned.stats["exact_solves"]
+    assert bounded.stats["approximate_evaluations"] > 0
+    # The kernel path skips the dive on small trees; a warm start still prunes.
+    kernel = DiscreteMaxMinPlanner().solve(problem, state)
+    warm = DiscreteMaxMinPlanner().solve(problem, state, warm_start=full.indices)
+    assert kernel.value == pytest.approx(full.value, rel=1e-12)
+    assert warm.value == pytest.approx(full.value, rel=1e-12)
+    assert warm.stats["nodes_evaluated"] < kernel.stats["nodes_evaluated"]
 
 
 def test_warm_start_from_the_shifted_plan():

@@ -1,0 +1,392 @@
+r"""One CasADi function per node step of the planner's tree, mapped over a level.
+
+Generated from the problem's :class:`setnmpc.Model` and rewards — nothing in it
+knows a scenario. For one node ``(S, u)`` with ``S = (E(c, X), C)`` the *predict*
+function re-states :func:`setnmpc.predict_batch` symbolically:
+
+1. the axis points ``ẑ + t sᵢ vᵢ`` of the joint ellipsoid ``E((c, d̂), blkdiag(X, D))``
+   (``t = ±k/m``); the principal axes ``vᵢ`` and lengths ``sᵢ`` are inputs, computed
+   once per parent set in numpy (:meth:`LevelKernel.factor`) and shared by its
+   children — CasADi has no symbolic eigendecomposition;
+2. the dynamics and their exact Jacobians at every point (``w = 0``);
+3. the value-and-Jacobian least-squares fit of
+   :func:`setnmpc.linearization.fit_affine` (closed form in the axis coordinates,
+   points on zero-length axes masked out);
+4. ``C⁺ = A C Aᵀ + B_w C_w B_wᵀ`` and the trace-optimal outer sum
+   ``X⁺ = A X Aᵀ ⊕ B_d D B_dᵀ`` (``⊕ r² I`` with ``inflate``);
+5. the state rewards of the child, when they state themselves symbolically
+   (:meth:`formulations.rewards.SetReward.symbolic`).
+
+A scheduled measurement adds an *update* function (the fit of ``h`` over the
+predicted set, the Kalman or combined gain, the Joseph form, ``⊕ K R_s Kᵀ``) after a
+numpy factorization of the predicted shapes, as :func:`setnmpc.update_batch`.
+
+Each function is compiled to C (:mod:`solvers.kernel_cache`) and evaluated with
+``Function.map`` over all nodes of a level. Problem constants (the bias set, the
+noise covariance, the reward's wall) are part of the graph and so of the cache key.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from formulations.planning import PlanningProblem
+from formulations.symbolic_rewards import NotSymbolic, minkowski_trace, sandwich
+from setnmpc import GaussianSet
+from setnmpc.ellipsoid import RANK_RTOL
+from setnmpc.model import _Mapped
+
+from .kernel_cache import compiled
+
+#: How many built kernels are kept per process (least recently used are dropped).
+KERNEL_CACHE_SIZE = 16
+
+
+class KernelUnavailable(ValueError):
+    """The problem cannot be written as a kernel; ``reason`` says why."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+def _dynamics(problem: PlanningProblem) -> ca.Function:
+    """``(x, u, w, d) ↦ (a, ∂a/∂x, ∂a/∂d, ∂a/∂w)`` as an SX function."""
+    model = problem.model
+    fun = model.dynamics_function
+    if not model.is_sx:
+        try:
+            fun = fun.expand()
+        except RuntimeError as err:
+            raise KernelUnavailable("the MX model cannot be expanded to SX: "
+                                    f"{str(err).splitlines()[0]}") from err
+    x, u = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu)
+    w, d = ca.SX.sym("w", model.nw), ca.SX.sym("d", model.nd)
+    a = fun(x, u, w, d)
+    return ca.Function("dyn", [x, u, w, d],
+                       [a, ca.jacobian(a, x), ca.jacobian(a, d), ca.jacobian(a, w)])
+
+
+def _measurement(problem: PlanningProblem, name: str) -> ca.Function:
+    model = problem.model
+    fun = model.measurement_function(name)
+    if not model.is_sx:
+        try:
+            fun = fun.expand()
+        except RuntimeError as err:
+            raise KernelUnavailable(f"measurement {name!r} cannot be expanded to SX") from err
+    x = ca.SX.sym("x", model.nx)
+    h = fun(x)
+    return ca.Function("meas", [x], [h, ca.jacobian(h, x)])
+
+
+def _fit(evaluate: object, center: ca.SX, axes: list[ca.SX], semi: ca.SX, m: int,
+         weight: float, k: int) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """``b, J, residual`` of :func:`setnmpc.linearization.fit_affine`, symbolically.
+
+    ``evaluate(z) -> (f (k,), ∂f/∂z (k, nz))``; ``axes`` the unit directions ``vᵢ``
+    (columns of length ``nz``), ``semi`` their lengths ``sᵢ`` (exact zeros masked).
+    """
+    nz = center.size1()
+    frac = [j / m for j in range(1, m + 1)]
+    steps = frac + [-t for t in frac]
+    sum_t2 = float(sum(t * t for t in steps))
+    f0, j0 = evaluate(center)
+    active = [semi[i] > 0 for i in range(nz)]
+    count = 1 + 2 * m * sum(active) if nz else ca.SX(1)
+    sigma = ca.mmax(semi) if nz else ca.SX(0)
+    sigma = ca.if_else(sigma > 0, sigma, 1.0)
+    total_f, total_j = f0, j0
+    columns, points = [], [(ca.SX.ones(1), center, f0)]
+    for i in range(nz):
+        vals, jacs, moment = [], [], ca.SX.zeros(k)
+        for t in steps:
+            z = center + t * semi[i] * axes[i]
+            f, jac = evaluate(z)
+            vals.append(f)
+            jacs.append(jac)
+            moment += t * f
+            points.append((active[i], z, f))
+        total_f += active[i] * sum(vals[1:], vals[0])
+        total_j += active[i] * sum(jacs[1:], jacs[0])
+        columns.append((moment, i))
+    b = total_f / count
+    g_cols = []
+    for moment, i in columns:
+        value_num = semi[i] / sigma**2 * moment
+        value_den = semi[i] ** 2 * sum_t2 / sigma**2
+        if weight > 0.0:
+            w2 = weight**2
+            g = (value_num + w2 * ca.mtimes(total_j, axes[i])) / (value_den + w2 * count)
+        else:
+            safe = ca.if_else(active[i], value_den, 1.0)
+            g = ca.if_else(active[i], value_num / safe, ca.mtimes(j0, axes[i]))
+        g_cols.append(g)
+    jac = sum((ca.mtimes(g, axes[i].T) for g, (_, i) in zip(g_cols, columns, strict=True)),
+              ca.SX.zeros(k, nz))
+    resid = [mask * ca.norm_2(f - b - ca.mtimes(jac, z - center)) for mask, z, f in points]
+    return b, jac, ca.mmax(ca.vertcat(*resid))
+
+
+@dataclass
+class _Rewards:
+    """Symbolic stage and terminal rewards, or why there are none."""
+
+    stage: object
+    terminal: object
+    reason: str | None
+
+
+def _rewards(problem: PlanningProblem, c: ca.SX, x: ca.SX, cov: ca.SX) -> _Rewards:
+    try:
+        stage = problem.stage_reward.symbolic(c, x, cov)
+        term = stage if problem.terminal is problem.stage_reward else \
+            problem.terminal.symbolic(c, x, cov)
+    except NotSymbolic as err:
+        return _Rewards(None, None, err.reason)
+    return _Rewards(stage, term, None)
+
+
+def _set_symbols(n: int) -> tuple[ca.SX, ...]:
+    """Flat inputs of one node: ``c, vec X, vec C, vec V`` (columns ``vᵢ``), ``s``."""
+    return (ca.SX.sym("c", n), ca.SX.sym("X", n * n), ca.SX.sym("C", n * n),
+            ca.SX.sym("V", n * n), ca.SX.sym("s", n))
+
+
+def _outputs(c: ca.SX, x: ca.SX, cov: ca.SX, rewards: _Rewards) -> list[ca.SX]:
+    outs = [c, ca.vec(x), ca.vec(cov)]
+    if rewards.reason is None:
+        outs += [rewards.stage, rewards.terminal]
+    return outs
+
+
+def predict_function(problem: PlanningProblem) -> tuple[ca.Function, str | None]:
+    """The predict step of one node (module docstring) and why rewards are missing."""
+    model = problem.model
+    n, nd = model.nx, model.nd
+    dyn = _dynamics(problem)
+    c, xf, cf, vf, sx = _set_symbols(n)
+    sd, u = ca.SX.sym("sd", nd), ca.SX.sym("u", model.nu)
+    x_mat, cov, vec = ca.reshape(xf, n, n), ca.reshape(cf, n, n), ca.reshape(vf, n, n)
+    bias = problem.bias_set
+    d_hat, d_shape = ca.DM(bias.center), ca.DM(bias.shape)
+    d_vec = ca.DM(np.linalg.eigh(bias.shape)[1]) if nd else ca.DM.zeros(0, 0)
+    axes = [ca.vertcat(vec[:, i], ca.DM.zeros(nd)) for i in range(n)]
+    axes += [ca.vertcat(ca.DM.zeros(n), d_vec[:, j]) for j in range(nd)]
+    w0 = ca.DM.zeros(model.nw)
+
+    def evaluate(z: ca.SX) -> tuple[ca.SX, ca.SX]:
+        val, a_x, a_d, _ = dyn(z[:n], u, w0, z[n:])
+        return val, ca.horzcat(a_x, a_d)
+
+    center = ca.vertcat(c, d_hat)
+    b, jac, residual = _fit(evaluate, center, axes, ca.vertcat(sx, sd),
+                            problem.points_per_axis, float(problem.jacobian_weight), n)
+    a_mat, b_d = jac[:, :n], jac[:, n:]
+    b_w = dyn(c, u, w0, d_hat)[3]
+    cov_next = sandwich(a_mat, cov) + sandwich(b_w, ca.DM(problem.noise_cov))
+    shape_next = minkowski_trace(sandwich(a_mat, x_mat), sandwich(b_d, d_shape))
+    if problem.inflate:
+        shape_next = minkowski_trace(shape_next, residual**2 * ca.DM.eye(n))
+    rewards = _rewards(problem, b, shape_next, cov_next)
+    fun = ca.Function("setnmpc_predict", [c, xf, cf, vf, sx, sd, u],
+                      _outputs(b, shape_next, cov_next, rewards))
+    return fun, rewards.reason
+
+
+def update_function(problem: PlanningProblem, index: int) -> ca.Function:
+    """The update of one node by ``problem.measurements[index]`` (``z`` not needed)."""
+    meas = problem.measurements[index]
+    model = problem.model
+    n = model.nx
+    h = _measurement(problem, meas.name)
+    k = model.measurement_dim(meas.name)
+    c, xf, cf, vf, sx = _set_symbols(n)
+    x_mat, cov, vec = ca.reshape(xf, n, n), ca.reshape(cf, n, n), ca.reshape(vf, n, n)
+
+    def evaluate(z: ca.SX) -> tuple[ca.SX, ca.SX]:
+        val, jac = h(z)
+        return val, jac
+
+    _, h_mat, _ = _fit(evaluate, c, [vec[:, i] for i in range(n)], sx,
+                              problem.points_per_axis, float(problem.jacobian_weight), k)
+    r_cov = ca.DM(np.asarray(meas.noise_cov, dtype=float).reshape(k, k))
+    r_bias = None if meas.bias_shape is None else \
+        ca.DM(np.asarray(meas.bias_shape, dtype=float).reshape(k, k))
+    lam = float(problem.gain_weight)
+    if problem.gain == "kalman":
+        prior, innov_r = cov, r_cov
+    else:
+        prior, innov_r = cov + lam * x_mat, r_cov if r_bias is None else r_cov + lam * r_bias
+    innovation = sandwich(h_mat, prior) + innov_r
+    gain = ca.solve(innovation, ca.mtimes(h_mat, prior)).T
+    ikh = ca.DM.eye(n) - ca.mtimes(gain, h_mat)
+    cov_post = sandwich(ikh, cov) + sandwich(gain, r_cov)
+    shape_post = sandwich(ikh, x_mat)
+    if r_bias is not None:
+        shape_post = minkowski_trace(shape_post, sandwich(gain, r_bias))
+    rewards = _rewards(problem, c, shape_post, cov_post)
+    return ca.Function(f"setnmpc_update{index}", [c, xf, cf, vf, sx],
+                       _outputs(c, shape_post, cov_post, rewards))
+
+
+def factor(shapes: np.ndarray, extra: np.ndarray | None = None
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Principal axes of ``B`` shapes for the kernels, as :func:`setnmpc.linearization.eig_batch`.
+
+    ``extra`` holds eigenvalues of a second block (the bias shape) of the joint
+    ellipsoid; the rank cut ``RANK_RTOL·λ_max`` is taken over both blocks.
+
+    Returns
+    -------
+    axes : ndarray, shape (B, n·n)
+        ``V`` flattened column by column (CasADi's order).
+    semi : ndarray, shape (B, n)
+    semi_extra : ndarray, shape (B, len(extra))
+    """
+    val, vec = np.linalg.eigh(0.5 * (shapes + np.swapaxes(shapes, -1, -2)))
+    val = np.clip(val, 0.0, None)
+    top = val[:, -1]
+    if extra is not None and extra.size:
+        top = np.maximum(top, extra.max())
+    cut = RANK_RTOL * top[:, None]
+    semi = np.sqrt(np.where(val > cut, val, 0.0))
+    if extra is None:
+        semi_extra = np.zeros((len(shapes), 0))
+    else:
+        semi_extra = np.sqrt(np.where(extra[None, :] > cut, extra[None, :], 0.0))
+    bsz, n = semi.shape
+    return np.swapaxes(vec, 1, 2).reshape(bsz, n * n), semi, semi_extra
+
+
+class LevelKernel:
+    """The compiled (or interpreted) node step of a problem, mapped over batches.
+
+    Attributes
+    ----------
+    path : {"compiled", "interpreted"}
+        Which one runs.
+    compile_reason : str or None
+        Why the interpreted function runs.
+    reward_reason : str or None
+        Why the rewards are not in the kernel (the planner then scores the sets
+        with the batched numpy rewards); ``None`` when they are.
+    """
+
+    def __init__(self, problem: PlanningProblem, compile: bool | str = True) -> None:
+        self.n = problem.model.nx
+        bias_val = np.linalg.eigh(problem.bias_set.shape)[0] if problem.model.nd else \
+            np.zeros(0)
+        self._bias_val = np.clip(bias_val, 0.0, None)
+        pred, self.reward_reason = predict_function(problem)
+        updates = [update_function(problem, i) for i in range(len(problem.measurements))]
+        funs, paths, reasons = [], [], []
+        for fun in [pred, *updates]:
+            if compile:
+                fun, path, reason = compiled(fun, force=compile == "force")
+            else:
+                path, reason = "interpreted", "interpreted path requested"
+            funs.append(_Mapped(fun))
+            paths.append(path)
+            reasons.append(reason)
+        self.path = "compiled" if all(p == "compiled" for p in paths) else "interpreted"
+        self.compile_reason = next((r for r in reasons if r is not None), None)
+        self._predict, self._updates = funs[0], funs[1:]
+        self._steps = [meas.step for meas in problem.measurements]
+        self._reward = None
+        if self.has_rewards:
+            c, xf, cf, _, _ = _set_symbols(self.n)
+            r = problem.stage_reward.symbolic(c, ca.reshape(xf, self.n, self.n),
+                                              ca.reshape(cf, self.n, self.n))
+            self._reward = ca.Function("setnmpc_reward", [c, xf, cf], [r])
+
+    def reward(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray) -> np.ndarray:
+        """The symbolic stage reward of ``B`` sets (interpreted; for the root)."""
+        bsz = len(centers)
+        out = self._reward(centers.T, shapes.reshape(bsz, -1).T, covs.reshape(bsz, -1).T)
+        return np.asarray(out).reshape(-1) if bsz == 1 else np.asarray(out).ravel()
+
+    @property
+    def has_rewards(self) -> bool:
+        """Whether the kernel scores the children itself."""
+        return self.reward_reason is None
+
+    def factor(self, shapes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Axes and semi-axes of the joint ellipsoids of ``B`` parent sets."""
+        return factor(shapes, self._bias_val)
+
+    def step(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+             factors: tuple[np.ndarray, np.ndarray, np.ndarray], inputs: np.ndarray,
+             step: int) -> tuple[np.ndarray, ...]:
+        """Children ``S_step`` of ``B`` nodes: ``(c, X, C[, r_stage, r_terminal])``.
+
+        ``factors`` are the rows of :meth:`factor` for each node (repeated per child).
+        """
+        bsz, n = centers.shape
+        axes, semi, semi_d = factors
+        rows = [centers, shapes.reshape(bsz, n * n), covs.reshape(bsz, n * n), axes, semi,
+                semi_d, inputs]
+        outs = self._predict(rows)
+        for index, at in enumerate(self._steps):
+            if at != step:
+                continue
+            c = outs[0][:, :, 0]
+            x = outs[1][:, :, 0]
+            axes_u, semi_u, _ = factor(x.reshape(bsz, n, n))
+            outs = self._updates[index]([c, x, outs[2][:, :, 0], axes_u, semi_u])
+        c = outs[0][:, :, 0]
+        x = outs[1][:, :, 0].reshape(bsz, n, n)
+        cov = outs[2][:, :, 0].reshape(bsz, n, n)
+        if len(outs) > 3:
+            return c, x, cov, outs[3][:, 0, 0], outs[4][:, 0, 0]
+        return c, x, cov
+
+
+_CACHE: OrderedDict[tuple, tuple[object, LevelKernel]] = OrderedDict()
+_CACHE_LOCK = threading.Lock()
+
+
+def _structure_key(problem: PlanningProblem, compile: bool) -> tuple:
+    meas = tuple((m.step, m.name, np.asarray(m.noise_cov, float).tobytes(),
+                  None if m.bias_shape is None else np.asarray(m.bias_shape, float).tobytes())
+                 for m in problem.measurements)
+    return (id(problem.model), repr(problem.stage_reward), repr(problem.terminal),
+            problem.bias_set.center.tobytes(), problem.bias_set.shape.tobytes(),
+            np.asarray(problem.noise_cov).tobytes(), problem.points_per_axis,
+            float(problem.jacobian_weight), bool(problem.inflate), problem.gain,
+            float(problem.gain_weight), meas, compile)
+
+
+def trusted_set(center: np.ndarray, shape: np.ndarray, cov: np.ndarray) -> GaussianSet:
+    """A :class:`GaussianSet` from the kernel's arrays, without re-validation."""
+    return GaussianSet._trusted(center, shape, cov)
+
+
+def level_kernel(problem: PlanningProblem, compile: bool | str = True) -> LevelKernel:
+    """The kernel of ``problem``'s structure, built once per process (LRU cache).
+
+    ``compile``: ``True`` compiles unless turned off (``SETNMPC_COMPILE=0``),
+    ``"force"`` compiles regardless, ``False`` interprets.
+
+    Raises
+    ------
+    KernelUnavailable
+        When the model cannot be written as an SX graph.
+    """
+    key = _structure_key(problem, compile)
+    with _CACHE_LOCK:
+        item = _CACHE.get(key)
+        if item is not None and item[0] is problem.model:
+            _CACHE.move_to_end(key)
+            return item[1]
+    kernel = LevelKernel(problem, compile=compile)
+    with _CACHE_LOCK:
+        _CACHE[key] = (problem.model, kernel)
+        if len(_CACHE) > KERNEL_CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    return kernel
