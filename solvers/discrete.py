@@ -187,13 +187,15 @@ class DiscreteMaxMinPlanner:
         if kernel is not None:
             if level.factors is None:
                 level.factors = kernel.factor(level.shapes)
-            rep = (np.repeat(a, k, axis=0) for a in (level.centers, level.shapes, level.covs))
-            out = kernel.step(*rep, tuple(np.repeat(f, k, axis=0) for f in level.factors),
-                              u, depth + 1)
+            out = kernel.children(level.centers, level.shapes, level.covs, level.factors,
+                                  depth + 1)
+            if only is not None:
+                pick = (np.arange(m)[:, None] * len(inputs) + choices[None, :]).ravel()
+                out = tuple(o[pick] for o in out)
             c, x, cov = out[:3]
-            bad = ~(np.all(np.isfinite(c), axis=1) & np.all(np.isfinite(x), axis=(1, 2))
-                    & np.all(np.isfinite(cov), axis=(1, 2)))
-            if np.any(bad):
+            if not np.isfinite(c.sum() + x.sum() + cov.sum()):
+                bad = ~(np.all(np.isfinite(c), axis=1) & np.all(np.isfinite(x), axis=(1, 2))
+                        & np.all(np.isfinite(cov), axis=(1, 2)))
                 i = int(np.flatnonzero(bad)[0])
                 raise PlanningError("prediction failed: the predicted set is not finite",
                                     tuple(inputs[paths[i]].ravel().tolist()))

@@ -166,12 +166,18 @@ def _outputs(c: ca.SX, x: ca.SX, cov: ca.SX, rewards: _Rewards) -> list[ca.SX]:
 
 
 def predict_function(problem: PlanningProblem) -> tuple[ca.Function, str | None]:
-    """The predict step of one node (module docstring) and why rewards are missing."""
+    """All ``K`` children of one node (module docstring) and why rewards are missing.
+
+    Inputs ``c, vec X, vec C, vec V, s, s_d`` of the parent; outputs the children's
+    ``c, vec X, vec C`` stacked child by child (``K·n``, ``K·n²``, ``K·n²``) and, with
+    symbolic rewards, their stage and terminal rewards (``K`` each). The inputs of
+    ``problem.inputs`` are constants of the graph.
+    """
     model = problem.model
     n, nd = model.nx, model.nd
     dyn = _dynamics(problem)
     c, xf, cf, vf, sx = _set_symbols(n)
-    sd, u = ca.SX.sym("sd", nd), ca.SX.sym("u", model.nu)
+    sd = ca.SX.sym("sd", nd)
     x_mat, cov, vec = ca.reshape(xf, n, n), ca.reshape(cf, n, n), ca.reshape(vf, n, n)
     bias = problem.bias_set
     d_hat, d_shape = ca.DM(bias.center), ca.DM(bias.shape)
@@ -179,24 +185,29 @@ def predict_function(problem: PlanningProblem) -> tuple[ca.Function, str | None]
     axes = [ca.vertcat(vec[:, i], ca.DM.zeros(nd)) for i in range(n)]
     axes += [ca.vertcat(ca.DM.zeros(n), d_vec[:, j]) for j in range(nd)]
     w0 = ca.DM.zeros(model.nw)
-
-    def evaluate(z: ca.SX) -> tuple[ca.SX, ca.SX]:
-        val, a_x, a_d, _ = dyn(z[:n], u, w0, z[n:])
-        return val, ca.horzcat(a_x, a_d)
-
     center = ca.vertcat(c, d_hat)
-    b, jac, residual = _fit(evaluate, center, axes, ca.vertcat(sx, sd),
-                            problem.points_per_axis, float(problem.jacobian_weight), n)
-    a_mat, b_d = jac[:, :n], jac[:, n:]
-    b_w = dyn(c, u, w0, d_hat)[3]
-    cov_next = sandwich(a_mat, cov) + sandwich(b_w, ca.DM(problem.noise_cov))
-    shape_next = minkowski_trace(sandwich(a_mat, x_mat), sandwich(b_d, d_shape))
-    if problem.inflate:
-        shape_next = minkowski_trace(shape_next, residual**2 * ca.DM.eye(n))
-    rewards = _rewards(problem, b, shape_next, cov_next)
-    fun = ca.Function("setnmpc_predict", [c, xf, cf, vf, sx, sd, u],
-                      _outputs(b, shape_next, cov_next, rewards))
-    return fun, rewards.reason
+    children: list[list[ca.SX]] = []
+    reason = None
+    for row in np.asarray(problem.inputs, dtype=float):
+        u = ca.DM(row)
+
+        def evaluate(z: ca.SX, u: ca.DM = u) -> tuple[ca.SX, ca.SX]:
+            val, a_x, a_d, _ = dyn(z[:n], u, w0, z[n:])
+            return val, ca.horzcat(a_x, a_d)
+
+        b, jac, residual = _fit(evaluate, center, axes, ca.vertcat(sx, sd),
+                                problem.points_per_axis, float(problem.jacobian_weight), n)
+        a_mat, b_d = jac[:, :n], jac[:, n:]
+        b_w = dyn(c, u, w0, d_hat)[3]
+        cov_next = sandwich(a_mat, cov) + sandwich(b_w, ca.DM(problem.noise_cov))
+        shape_next = minkowski_trace(sandwich(a_mat, x_mat), sandwich(b_d, d_shape))
+        if problem.inflate:
+            shape_next = minkowski_trace(shape_next, residual**2 * ca.DM.eye(n))
+        rewards = _rewards(problem, b, shape_next, cov_next)
+        reason = rewards.reason
+        children.append(_outputs(b, shape_next, cov_next, rewards))
+    outs = [ca.vertcat(*parts) for parts in zip(*children, strict=True)]
+    return ca.Function("setnmpc_children", [c, xf, cf, vf, sx, sd], outs), reason
 
 
 def update_function(problem: PlanningProblem, index: int) -> ca.Function:
@@ -280,6 +291,7 @@ class LevelKernel:
 
     def __init__(self, problem: PlanningProblem, compile: bool | str = True) -> None:
         self.n = problem.model.nx
+        self.k = len(problem.inputs)
         bias_val = np.linalg.eigh(problem.bias_set.shape)[0] if problem.model.nd else \
             np.zeros(0)
         self._bias_val = np.clip(bias_val, 0.0, None)
@@ -303,13 +315,12 @@ class LevelKernel:
             c, xf, cf, _, _ = _set_symbols(self.n)
             r = problem.stage_reward.symbolic(c, ca.reshape(xf, self.n, self.n),
                                               ca.reshape(cf, self.n, self.n))
-            self._reward = ca.Function("setnmpc_reward", [c, xf, cf], [r])
+            self._reward = _Mapped(ca.Function("setnmpc_reward", [c, xf, cf], [r]))
 
     def reward(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray) -> np.ndarray:
         """The symbolic stage reward of ``B`` sets (interpreted; for the root)."""
         bsz = len(centers)
-        out = self._reward(centers.T, shapes.reshape(bsz, -1).T, covs.reshape(bsz, -1).T)
-        return np.asarray(out).reshape(-1) if bsz == 1 else np.asarray(out).ravel()
+        return self._reward([centers, shapes.reshape(bsz, -1), covs.reshape(bsz, -1)])[0][:, 0, 0]
 
     @property
     def has_rewards(self) -> bool:
@@ -320,30 +331,29 @@ class LevelKernel:
         """Axes and semi-axes of the joint ellipsoids of ``B`` parent sets."""
         return factor(shapes, self._bias_val)
 
-    def step(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
-             factors: tuple[np.ndarray, np.ndarray, np.ndarray], inputs: np.ndarray,
-             step: int) -> tuple[np.ndarray, ...]:
-        """Children ``S_step`` of ``B`` nodes: ``(c, X, C[, r_stage, r_terminal])``.
+    def children(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+                 factors: tuple[np.ndarray, np.ndarray, np.ndarray], step: int
+                 ) -> tuple[np.ndarray, ...]:
+        """All ``K`` children ``S_step`` of ``B`` parents, ``B·K`` rows parent by parent.
 
-        ``factors`` are the rows of :meth:`factor` for each node (repeated per child).
+        Returns ``(c, X, C)`` and, when the rewards are symbolic, also the stage
+        and terminal rewards of each child. ``factors`` are :meth:`factor`'s rows.
         """
         bsz, n = centers.shape
         axes, semi, semi_d = factors
         rows = [centers, shapes.reshape(bsz, n * n), covs.reshape(bsz, n * n), axes, semi,
-                semi_d, inputs]
-        outs = self._predict(rows)
+                semi_d]
+        outs = [o.reshape(bsz * self.k, -1) for o in self._predict(rows)]
+        size = bsz * self.k
         for index, at in enumerate(self._steps):
             if at != step:
                 continue
-            c = outs[0][:, :, 0]
-            x = outs[1][:, :, 0]
-            axes_u, semi_u, _ = factor(x.reshape(bsz, n, n))
-            outs = self._updates[index]([c, x, outs[2][:, :, 0], axes_u, semi_u])
-        c = outs[0][:, :, 0]
-        x = outs[1][:, :, 0].reshape(bsz, n, n)
-        cov = outs[2][:, :, 0].reshape(bsz, n, n)
+            axes_u, semi_u, _ = factor(outs[1].reshape(size, n, n))
+            outs = [o.reshape(size, -1)
+                    for o in self._updates[index]([outs[0], outs[1], outs[2], axes_u, semi_u])]
+        c, x, cov = outs[0], outs[1].reshape(size, n, n), outs[2].reshape(size, n, n)
         if len(outs) > 3:
-            return c, x, cov, outs[3][:, 0, 0], outs[4][:, 0, 0]
+            return c, x, cov, outs[3][:, 0], outs[4][:, 0]
         return c, x, cov
 
 
