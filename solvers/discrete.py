@@ -40,9 +40,10 @@ from .planner_distance import CountingDistance, distance_function, is_exact
 
 #: Kernel modes of :class:`DiscreteMaxMinPlanner`.
 KERNEL_MODES = ("auto", "compiled", "interpreted", "batched")
-#: Without a warm start, trees with at least this many nodes get a greedy first incumbent
-#: (below it the dive costs more than the pruning saves; ``benchmarks/bench_planner.py``).
-GREEDY_MIN_TREE = 3000
+#: On the kernel path, trees with at least this many nodes get a first incumbent (the
+#: greedy dive and the shifted previous plan); smaller trees are evaluated whole, which
+#: is faster there (``benchmarks/bench_planner.py`` measures both).
+INCUMBENT_MIN_TREE = 1000
 
 
 class PlanningError(RuntimeError):
@@ -253,21 +254,22 @@ class DiscreteMaxMinPlanner:
         return _Level(np.zeros((1, 0), dtype=int), c, x, cov, r0)
 
     def _follow(self, problem: PlanningProblem, root: _Level, seq: np.ndarray,
-                dist: DistanceFunction, stats: dict) -> float:
-        """Value of one complete index sequence."""
-        level = root
+                dist: DistanceFunction, stats: dict) -> tuple[float, list[_Level]]:
+        """Value of one complete index sequence and the levels along it."""
+        levels = [root]
         for depth, idx in enumerate(seq):
-            level = self._expand(problem, level, depth, dist, -np.inf, stats, only=[idx])
-        return float(level.acc[0])
+            levels.append(self._expand(problem, levels[-1], depth, dist, -np.inf, stats,
+                                       only=[idx]))
+        return float(levels[-1].acc[0]), levels
 
     def _greedy(self, problem: PlanningProblem, root: _Level, dist: DistanceFunction,
-                stats: dict) -> tuple[np.ndarray, float]:
-        """Best child at each depth: a cheap first incumbent."""
-        level = root
+                stats: dict) -> tuple[np.ndarray, float, list[_Level]]:
+        """Best child at each depth: a cheap first incumbent (and the levels along it)."""
+        levels = [root]
         for depth in range(problem.horizon):
-            level = self._expand(problem, level, depth, dist, -np.inf, stats)
-            level = level.take(np.array([int(np.argmax(level.acc))]))
-        return level.paths[0], float(level.acc[0])
+            level = self._expand(problem, levels[-1], depth, dist, -np.inf, stats)
+            levels.append(level.take(np.array([int(np.argmax(level.acc))])))
+        return levels[-1].paths[0], float(levels[-1].acc[0]), levels
 
     # -- the search -----------------------------------------------------------------
     def solve(self, problem: PlanningProblem, state_set: GaussianSet,
@@ -303,13 +305,20 @@ class DiscreteMaxMinPlanner:
         dist = CountingDistance(self._distance)
         root = self._root(problem, state_set, dist)
 
-        best_seq, best = None, -np.inf
+        best_seq, best, incumbent_levels = None, -np.inf, None
         if self.prune:
+            # On the kernel path a small tree is evaluated whole faster than an
+            # incumbent is found; from INCUMBENT_MIN_TREE nodes on the greedy dive
+            # and the shifted previous plan each pay for themselves in pruning.
+            large = self._active is None or tree >= INCUMBENT_MIN_TREE
             start = self._warm_sequence(warm_start, n, k)
-            if start is not None:
-                best_seq, best = start, self._follow(problem, root, start, dist, stats)
-            elif tree >= GREEDY_MIN_TREE or self._active is None:
-                best_seq, best = self._greedy(problem, root, dist, stats)
+            if start is not None and (large or warm_start is not None):
+                best, incumbent_levels = self._follow(problem, root, start, dist, stats)
+                best_seq = start
+            if large and (start is None or self._active is not None):
+                seq, value, path = self._greedy(problem, root, dist, stats)
+                if value > best:
+                    best_seq, best, incumbent_levels = seq, value, path
         levels = [root]
         for depth in range(n):
             levels.append(self._expand(problem, levels[-1], depth, dist, best, stats))
@@ -327,7 +336,9 @@ class DiscreteMaxMinPlanner:
         indices = np.asarray(best_seq, dtype=int)
         self._previous = indices
         u = problem.inputs[indices]
-        predicted = _path_sets(levels, indices) or problem.predict_sequence(state_set, u)
+        predicted = (_path_sets(levels, indices)
+                     or (incumbent_levels and _path_sets(incumbent_levels, indices))
+                     or problem.predict_sequence(state_set, u))
         stats["seconds"] = time.perf_counter() - t0
         return Plan(inputs=u[:, 0] if problem.model.nu == 1 else u, value=best, stats=stats,
                     indices=indices, predicted=predicted)

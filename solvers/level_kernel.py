@@ -47,6 +47,19 @@ from .kernel_cache import compiled
 KERNEL_CACHE_SIZE = 16
 
 
+def coarse_size(size: int) -> int:
+    """Batch size a kernel map uses for ``size`` parents: ``2^j`` or ``3·2^(j−1)``.
+
+    Pruned levels have sizes that change from plan to plan; a mapped function per
+    size would be rebuilt constantly. On this grid (at most a third is padding) a
+    few maps serve every level and stay cached.
+    """
+    if size <= 2:
+        return size
+    low = 1 << (size - 1).bit_length() - 1
+    return low * 3 // 2 if size <= low * 3 // 2 else 2 * low
+
+
 class KernelUnavailable(ValueError):
     """The problem cannot be written as a kernel; ``reason`` says why."""
 
@@ -260,7 +273,8 @@ def factor(shapes: np.ndarray, extra: np.ndarray | None = None
     semi : ndarray, shape (B, n)
     semi_extra : ndarray, shape (B, len(extra))
     """
-    val, vec = np.linalg.eigh(0.5 * (shapes + np.swapaxes(shapes, -1, -2)))
+    # the shapes are symmetric (the kernel symmetrizes; Ellipsoid validated the root)
+    val, vec = np.linalg.eigh(shapes)
     val = np.clip(val, 0.0, None)
     top = val[:, -1]
     if extra is not None and extra.size:
@@ -303,7 +317,7 @@ class LevelKernel:
                 fun, path, reason = compiled(fun, force=compile == "force")
             else:
                 path, reason = "interpreted", "interpreted path requested"
-            funs.append(_Mapped(fun))
+            funs.append(_Mapped(fun, pad=coarse_size))
             paths.append(path)
             reasons.append(reason)
         self.path = "compiled" if all(p == "compiled" for p in paths) else "interpreted"
