@@ -139,7 +139,9 @@ def _build(function: ca.Function, library: Path) -> str | None:
         except (OSError, subprocess.TimeoutExpired) as err:
             return f"compiling the planner kernel failed: {err}"
         if done.returncode != 0:
-            first = (done.stderr or done.stdout).strip().splitlines()[:1]
-            return f"compiling the planner kernel failed: {first[0] if first else done.returncode}"
+            lines = (done.stderr or done.stdout).strip().splitlines()
+            errors = [line for line in lines if "error" in line] or lines or [
+                f"exit status {done.returncode}"]
+            return f"compiling the planner kernel failed: {errors[0].strip()}"
         os.replace(partial, library)
     return None
