@@ -199,28 +199,27 @@ def predict_function(problem: PlanningProblem) -> tuple[ca.Function, str | None]
     axes += [ca.vertcat(ca.DM.zeros(n), d_vec[:, j]) for j in range(nd)]
     w0 = ca.DM.zeros(model.nw)
     center = ca.vertcat(c, d_hat)
-    children: list[list[ca.SX]] = []
-    reason = None
-    for row in np.asarray(problem.inputs, dtype=float):
-        u = ca.DM(row)
+    u = ca.SX.sym("u", model.nu)
 
-        def evaluate(z: ca.SX, u: ca.DM = u) -> tuple[ca.SX, ca.SX]:
-            val, a_x, a_d, _ = dyn(z[:n], u, w0, z[n:])
-            return val, ca.horzcat(a_x, a_d)
+    def evaluate(z: ca.SX) -> tuple[ca.SX, ca.SX]:
+        val, a_x, a_d, _ = dyn(z[:n], u, w0, z[n:])
+        return val, ca.horzcat(a_x, a_d)
 
-        b, jac, residual = _fit(evaluate, center, axes, ca.vertcat(sx, sd),
-                                problem.points_per_axis, float(problem.jacobian_weight), n)
-        a_mat, b_d = jac[:, :n], jac[:, n:]
-        b_w = dyn(c, u, w0, d_hat)[3]
-        cov_next = sandwich(a_mat, cov) + sandwich(b_w, ca.DM(problem.noise_cov))
-        shape_next = minkowski_trace(sandwich(a_mat, x_mat), sandwich(b_d, d_shape))
-        if problem.inflate:
-            shape_next = minkowski_trace(shape_next, residual**2 * ca.DM.eye(n))
-        rewards = _rewards(problem, b, shape_next, cov_next)
-        reason = rewards.reason
-        children.append(_outputs(b, shape_next, cov_next, rewards))
+    b, jac, residual = _fit(evaluate, center, axes, ca.vertcat(sx, sd),
+                            problem.points_per_axis, float(problem.jacobian_weight), n)
+    a_mat, b_d = jac[:, :n], jac[:, n:]
+    b_w = dyn(c, u, w0, d_hat)[3]
+    cov_next = sandwich(a_mat, cov) + sandwich(b_w, ca.DM(problem.noise_cov))
+    shape_next = minkowski_trace(sandwich(a_mat, x_mat), sandwich(b_d, d_shape))
+    if problem.inflate:
+        shape_next = minkowski_trace(shape_next, residual**2 * ca.DM.eye(n))
+    rewards = _rewards(problem, b, shape_next, cov_next)
+    args = [c, xf, cf, vf, sx, sd]
+    node = ca.Function("node", [*args, u], _outputs(b, shape_next, cov_next, rewards))
+    # One child per input: the node graph inlined with the input as a constant.
+    children = [node(*args, ca.DM(row)) for row in np.asarray(problem.inputs, dtype=float)]
     outs = [ca.vertcat(*parts) for parts in zip(*children, strict=True)]
-    return ca.Function("setnmpc_children", [c, xf, cf, vf, sx, sd], outs), reason
+    return ca.Function("setnmpc_children", args, outs), rewards.reason
 
 
 def update_function(problem: PlanningProblem, index: int) -> ca.Function:
