@@ -203,6 +203,8 @@ class DiscreteMaxMinPlanner:
             if self._kernel_rewards:
                 values = out[4] if terminal else out[3]
                 stats["exact_solves"] += len(u)
+                return self._scored(problem, paths, out[:3], values, level.acc, k, depth,
+                                    incumbent, stats)
         else:
             try:
                 c, x, cov = problem.predict_step(np.repeat(level.centers, k, axis=0),
@@ -239,6 +241,26 @@ class DiscreteMaxMinPlanner:
             keep &= acc + remaining > incumbent
         stats["nodes_pruned"] += int(np.count_nonzero(~keep))
         return _Level(paths, c, x, cov, acc).take(keep)
+
+    def _scored(self, problem: PlanningProblem, paths: np.ndarray, sets: tuple,
+                values: np.ndarray, parent_acc: np.ndarray, k: int, depth: int,
+                incumbent: float, stats: dict) -> _Level:
+        """The kernel's scored children as a level, pruned against ``incumbent``."""
+        u = problem.inputs[paths[:, -1]]
+        stats["nodes_evaluated"] += len(u)
+        acc = np.repeat(parent_acc, k) + problem.stage_reward.input_values(u) + values
+        if not np.isfinite(acc.sum()):
+            i = int(np.flatnonzero(~np.isfinite(acc))[0])
+            raise PlanningError("the reward returned a non-finite value",
+                                tuple(problem.inputs[paths[i]].ravel().tolist()))
+        level = _Level(paths, *sets, acc)
+        if self.prune and np.isfinite(incumbent):
+            keep = acc + self._remaining_sup(problem, depth + 1) > incumbent
+            pruned = len(keep) - int(np.count_nonzero(keep))
+            if pruned:
+                stats["nodes_pruned"] += pruned
+                return level.take(keep)
+        return level
 
     def _root(self, problem: PlanningProblem, state_set: GaussianSet,
               dist: DistanceFunction) -> _Level:

@@ -39,12 +39,51 @@ from formulations.planning import PlanningProblem
 from formulations.symbolic_rewards import NotSymbolic, minkowski_trace, sandwich
 from setnmpc import GaussianSet
 from setnmpc.ellipsoid import RANK_RTOL
-from setnmpc.model import _Mapped
 
 from .kernel_cache import compiled
 
 #: How many built kernels are kept per process (least recently used are dropped).
 KERNEL_CACHE_SIZE = 16
+
+
+class _Batched:
+    """A kernel function evaluated over ``B`` rows through a cached ``Function.map``.
+
+    Rows in, rows out (CasADi's column-major ``(dim, B)`` is numpy's ``(B, dim)``),
+    written through ``Function.buffer``. Batch sizes are rounded up to
+    :func:`coarse_size`; the padded input rows are preallocated per size and only
+    the live rows are copied in, so a call costs a few microseconds beyond the C work.
+    """
+
+    def __init__(self, function: ca.Function) -> None:
+        self.function = function
+        self.in_dims = [function.numel_in(i) for i in range(function.n_in())]
+        self.out_dims = [function.numel_out(i) for i in range(function.n_out())]
+        self.lock = threading.Lock()
+        self.sizes: dict[int, tuple] = {}
+
+    def __call__(self, rows: list[np.ndarray]) -> list[np.ndarray]:
+        """Output ``i`` for every row, shape ``(B, numel_out(i))``."""
+        size = rows[0].shape[0]
+        padded = coarse_size(size)
+        outs = [np.empty((padded, dim)) for dim in self.out_dims]
+        if size == 0:
+            return outs
+        with self.lock:
+            entry = self.sizes.get(padded)
+            if entry is None:
+                buffer, evaluate = self.function.map(padded, "serial").buffer()
+                args = [np.zeros((padded, dim)) for dim in self.in_dims]
+                for i, arg in enumerate(args):
+                    buffer.set_arg(i, memoryview(arg))
+                entry = self.sizes[padded] = (buffer, evaluate, args)
+            buffer, evaluate, args = entry
+            for arg, row in zip(args, rows, strict=True):
+                arg[:size] = row.reshape(size, -1)
+            for i, out in enumerate(outs):
+                buffer.set_res(i, memoryview(out))
+            evaluate()
+        return [out[:size] for out in outs]
 
 
 def coarse_size(size: int) -> int:
@@ -316,7 +355,7 @@ class LevelKernel:
                 fun, path, reason = compiled(fun, force=compile == "force")
             else:
                 path, reason = "interpreted", "interpreted path requested"
-            funs.append(_Mapped(fun, pad=coarse_size))
+            funs.append(_Batched(fun))
             paths.append(path)
             reasons.append(reason)
         self.path = "compiled" if all(p == "compiled" for p in paths) else "interpreted"
@@ -328,12 +367,12 @@ class LevelKernel:
             c, xf, cf, _, _ = _set_symbols(self.n)
             r = problem.stage_reward.symbolic(c, ca.reshape(xf, self.n, self.n),
                                               ca.reshape(cf, self.n, self.n))
-            self._reward = _Mapped(ca.Function("setnmpc_reward", [c, xf, cf], [r]))
+            self._reward = _Batched(ca.Function("setnmpc_reward", [c, xf, cf], [r]))
 
     def reward(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray) -> np.ndarray:
         """The symbolic stage reward of ``B`` sets (interpreted; for the root)."""
         bsz = len(centers)
-        return self._reward([centers, shapes.reshape(bsz, -1), covs.reshape(bsz, -1)])[0][:, 0, 0]
+        return self._reward([centers, shapes.reshape(bsz, -1), covs.reshape(bsz, -1)])[0][:, 0]
 
     @property
     def has_rewards(self) -> bool:
