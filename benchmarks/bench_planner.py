@@ -14,8 +14,8 @@ interleaved round by round, medians reported:
 * ``do-mpc`` (when installed: ``pip install -e ".[bench]"``) — do-mpc's robust
   multi-stage NMPC of the same task with point states: the same horizon, a bias
   scenario tree over ``{−d_max, 0, +d_max}`` (robust horizon 1), inputs in the box
-  ``±4°``, the stage cost ``y² + α√(φ² + ε²)`` and the soft constraint ``y ≥ s``;
-  one IPOPT solve per step.
+  ``±4°``, the stage cost ``(y² + α√(φ² + ε²))/s²`` and the constraint ``y ≥ s``
+  in every scenario; one IPOPT solve per step (median over the steps).
 
 "Closed loop" is a sequence of plans, each from the previous plan's first predicted
 set (so the planner's warm start applies) — the same states for every setnmpc
@@ -129,14 +129,15 @@ def do_mpc_controller(sc, horizon: int):
     mpc.settings.n_robust = 1
     mpc.settings.store_full_solution = False
     mpc.settings.nlpsol_opts = {"ipopt.print_level": 0, "print_time": 0, "ipopt.sb": "yes"}
-    cost = pos[1] ** 2 + par.alpha * ca.sqrt(pos[2] ** 2 + 1e-8)
+    # Scaled by 1/s² with |φ| smoothed at 1e-3 rad: without the scaling IPOPT needs
+    # hundreds of iterations near the constraint (10-50× slower per step).
+    cost = (pos[1] ** 2 + par.alpha * ca.sqrt(pos[2] ** 2 + 1e-6)) / par.safety_distance**2
     mpc.set_objective(lterm=cost, mterm=cost)
     mpc.set_rterm(u=0.0)
     umax = float(np.max(np.abs(sc.inputs)))
     mpc.bounds["lower", "_u", "u"] = -umax
     mpc.bounds["upper", "_u", "u"] = umax
-    mpc.set_nl_cons("wall", -pos[1], ub=-par.safety_distance, soft_constraint=True,
-                    penalty_term_cons=1e3)
+    mpc.set_nl_cons("wall", -pos[1], ub=-par.safety_distance)
     dmax = float(np.sqrt(sc.bias_set.shape[0, 0]))
     mpc.set_uncertainty_values(d=np.array([0.0, -dmax, dmax]))
     mpc.setup()
@@ -220,7 +221,7 @@ def bench_horizon(sc, horizon: int, steps: int, rounds: int) -> dict:
         numpy_plans = [numpy_plan(sc, horizon, s) for s in states]
         per["numpy"].append((time.perf_counter() - t0) / len(states))
         if mpc is not None:
-            per["do-mpc"].append(float(np.mean(do_mpc_loop(sc, mpc, steps))))
+            per["do-mpc"].append(float(np.median(do_mpc_loop(sc, mpc, steps))))
     same = all(list(p.indices) == q[1] for p, q in zip(ref, numpy_plans, strict=True))
     row = {"horizon": horizon, "steps": steps, "rounds": rounds,
            "tree_size": ref[0].stats["tree_size"],

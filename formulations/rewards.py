@@ -69,6 +69,17 @@ class SetReward(ABC):
         raise NotSymbolic(f"{type(self).__name__} does not state itself symbolically "
                           "(no symbolic() method)")
 
+    def symbolic_input(self, u: object) -> object:
+        """``q(u)`` as a CasADi expression of ``u (nu, 1)``: zero unless overridden.
+
+        A subclass that overrides :meth:`input_values` must override this too, or
+        it raises :class:`~formulations.symbolic_rewards.NotSymbolic`.
+        """
+        if type(self).input_values is SetReward.input_values:
+            return 0.0
+        raise NotSymbolic(f"{type(self).__name__} overrides input_values but not "
+                          "symbolic_input")
+
 
 @dataclass(frozen=True)
 class WallFollowingReward(SetReward):
@@ -290,6 +301,11 @@ class WorstMemberReward(SetReward):
     member_reward: Callable[[np.ndarray, np.ndarray], np.ndarray]
     points_per_axis: int = 3
     state_sup: float = np.inf  # type: ignore[misc]
+
+    def symbolic(self, center: object, shape: object, cov: object) -> object:
+        """Not available: ``member_reward`` is a Python callable."""
+        raise NotSymbolic("WorstMemberReward wraps a Python callable (member_reward), "
+                          "which has no CasADi form")
 
     def state_values(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
                      distance: DistanceFunction) -> np.ndarray:

@@ -36,6 +36,7 @@ from .continuous_nlp import (
     stage_parameters,
     wall_members,
 )
+from .continuous_symbolic import NotSymbolic, check_symbolic, maximise
 from .discrete import DiscreteMaxMinPlanner, Plan
 from .planner_distance import CountingDistance, distance_function
 
@@ -51,7 +52,12 @@ def _positive(value: object, name: str, integer: bool = False, allow_zero: bool 
 
 
 class ContinuousPlanner:
-    r"""Local maximiser of the wall-following set reward over a box of inputs (IPOPT).
+    r"""Local maximiser of the set reward over a box of inputs (IPOPT).
+
+    The wall-following reward has a dedicated NLP (robust distance constraints);
+    any other reward that states itself symbolically
+    (:meth:`formulations.rewards.SetReward.symbolic`) is maximised directly
+    (:mod:`solvers.continuous_symbolic`); ``stats["nlp"]`` says which ran.
 
     Parameters
     ----------
@@ -135,11 +141,15 @@ class ContinuousPlanner:
                              "is None")
         if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
             raise TypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}")
-        for name, reward in (("stage_reward", problem.stage_reward),
-                             ("terminal_reward", problem.terminal)):
-            if not isinstance(reward, WallFollowingReward):
-                raise ValueError(f"ContinuousPlanner supports WallFollowingReward only; "
-                                 f"problem.{name} is {type(reward).__name__}")
+        rewards = (("stage_reward", problem.stage_reward), ("terminal_reward", problem.terminal))
+        if not all(isinstance(reward, WallFollowingReward) for _, reward in rewards):
+            try:
+                check_symbolic(problem)
+            except NotSymbolic as err:
+                raise ValueError("ContinuousPlanner needs the wall-following reward or rewards "
+                                 f"that state themselves symbolically: {err.reason}") from err
+            return problem
+        for name, reward in rewards:
             wall_members(reward, f"problem.{name}")
         return problem
 
@@ -246,6 +256,17 @@ class ContinuousPlanner:
         stats = {"nodes_evaluated": 0, "nodes_pruned": 0, "exact_solves": 0}
         start = self._start(prob, state_set, warm_start, stats)
         evaluate = partial(prob.evaluate, state_set, distance=dist)
+        if not isinstance(prob.stage_reward, WallFollowingReward) or \
+                not isinstance(prob.terminal, WallFollowingReward):
+            out = maximise(prob, state_set, start, evaluate, self._options, self.relinearize,
+                           self.max_relinearizations, self.input_tol)
+            best_u, plan_status = out.pop("inputs"), out.pop("status")
+            stats.update(out, nlp="symbolic reward", exact_solves=stats["exact_solves"]
+                         + dist.count, seconds=time.perf_counter() - t0)
+            return Plan(inputs=best_u[:, 0] if prob.model.nu == 1 else best_u,
+                        value=stats.pop("value"), stats=stats, indices=None,
+                        predicted=prob.predict_sequence(state_set, best_u),
+                        status=plan_status)
         build = partial(build_nlp, smoothing=self.smoothing,
                         violation_weight=self.violation_weight, margin=self.margin,
                         options=self._options)
@@ -293,8 +314,9 @@ class ContinuousPlanner:
         predicted = prob.predict_sequence(state_set, best_u)
         safety, heading = self._violations(prob, predicted, dist)
         stats["exact_solves"] += dist.count
-        stats.update(seconds=time.perf_counter() - t0, ipopt_iterations=iterations,
-                     relinearizations=solves, ipopt_status=status, ipopt_success=success,
+        stats.update(seconds=time.perf_counter() - t0, nlp="wall-following",
+                     ipopt_iterations=iterations, relinearizations=solves,
+                     ipopt_status=status, ipopt_success=success,
                      used_warm_start=used_warm, warm_start_value=warm_value,
                      nlp_value=value, nlp_cached=cached, safety_violation=safety,
                      heading_violation=heading)

@@ -6,7 +6,7 @@ import pytest
 import setnmpc as sn
 from formulations import HalfPlane, Line, Polygon, Segment, Walls
 from formulations.planning import PlanningProblem
-from formulations.rewards import WallFollowingReward, WorstMemberReward
+from formulations.rewards import SetReward, WallFollowingReward, WorstMemberReward
 from formulations.scenarios import paper_scenario
 from solvers import ContinuousPlanner, DiscreteMaxMinPlanner
 from solvers.planner_distance import distance_function
@@ -212,7 +212,7 @@ def test_bad_input(planner):
     other = PlanningProblem(model=sc.model, noise_cov=sc.noise_cov, bias_set=sc.bias_set,
                             horizon=2, stage_reward=WorstMemberReward(lambda m, c: -m[:, 1]),
                             input_bounds=(np.array([-LIMIT]), np.array([LIMIT])))
-    with pytest.raises(ValueError, match="WallFollowingReward"):
+    with pytest.raises(ValueError, match="state themselves symbolically: WorstMemberReward"):
         planner.solve(other, state)
     for kwargs in ({"max_iterations": 0}, {"tol": -1.0}, {"max_relinearizations": 1.5},
                    {"smoothing": 0.0}, {"margin": -1.0}, {"violation_weight": np.inf},
@@ -233,3 +233,41 @@ def test_mx_model():
     plan = ContinuousPlanner().solve(problem, STARTS["near"])
     assert plan.status == "locally_optimal"
     assert plan.value == pytest.approx(sx_plan.value, rel=1e-9)
+
+
+class TrackingReward(SetReward):
+    """Worst member's squared distance to the line y = 0.1, and a tight mean set.
+
+    ``r(S) = −(|c_y − 0.1| + √X_yy)² − tr C``: stated in numpy and symbolically.
+    """
+
+    state_sup = 0.0
+
+    def state_values(self, centers, shapes, covs, distance):
+        worst = np.abs(centers[:, 1] - 0.1) + np.sqrt(np.clip(shapes[:, 1, 1], 0, None))
+        return -(worst**2) - np.trace(covs, axis1=1, axis2=2)
+
+    def symbolic(self, center, shape, cov):
+        import casadi as ca
+
+        worst = ca.fabs(center[1] - 0.1) + ca.sqrt(ca.fmax(shape[1, 1], 0.0))
+        return -(worst**2) - ca.trace(cov)
+
+
+def test_any_symbolic_reward_is_maximised_over_the_box():
+    sc = paper_scenario()
+    problem = PlanningProblem(model=sc.model, noise_cov=sc.noise_cov, bias_set=sc.bias_set,
+                              horizon=2, stage_reward=TrackingReward(), inputs=sc.inputs,
+                              input_bounds=(np.array([-LIMIT]), np.array([LIMIT])))
+    state = start(0.08, 10.0)
+    plan = ContinuousPlanner().solve(problem, state)
+    assert plan.stats["nlp"] == "symbolic reward"
+    assert plan.status == "locally_optimal"
+    assert plan.value == pytest.approx(problem.evaluate(state, plan.inputs), rel=1e-12)
+    discrete = DiscreteMaxMinPlanner().solve(problem, state)
+    assert plan.value >= discrete.value - 1e-12 * abs(discrete.value)
+    # a fine grid over the box: the local optimum is the best grid point, up to its spacing
+    axis = np.linspace(-LIMIT, LIMIT, 41)
+    grid = np.array([[a, b] for a in axis for b in axis])
+    best = max(problem.evaluate(state, g) for g in grid[::7])
+    assert plan.value >= best - 1e-9
