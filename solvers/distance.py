@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
+from math import sqrt
 
 import numpy as np
 
 from formulations.distance import batch_sqrt
-from formulations.geometry import Wall
+from formulations.geometry import HalfPlane, Line, Wall
 from setnmpc.ellipsoid import Ellipsoid
 
 from .distance_backends import (
@@ -266,6 +267,30 @@ def _single(ellipsoid: Ellipsoid, wall: Wall) -> Ellipsoids:
                       ellipsoid.semi_axes[None], ellipsoid.axes[None], root[None])
 
 
+def _closed_form_single(ellipsoid: object, wall: object) -> float | None:
+    """``max(0, nᵀc − b − √(nᵀXn))`` (``|nᵀc − b|`` for a line), minimum over the members.
+
+    The scalar fast path of :func:`exact_distance` for half-planes and lines (exactly
+    those classes); ``None`` for anything else, which takes the batched path and its
+    checks and errors.
+    """
+    if type(ellipsoid) is not Ellipsoid or not isinstance(wall, Wall):
+        return None
+    members = wall.members
+    if not all(type(m) is HalfPlane or type(m) is Line for m in members) or \
+            ellipsoid.dim != wall.dim:
+        return None
+    center, shape = ellipsoid.center, ellipsoid.shape
+    best = np.inf
+    for member in members:
+        normal = member.normal
+        gap = float(normal @ center) - member.offset
+        if type(member) is Line:
+            gap = abs(gap)
+        best = min(best, max(0.0, gap - sqrt(max(float(normal @ shape @ normal), 0.0))))
+    return best
+
+
 def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "auto",
                    full_output: bool = False) -> float | DistanceBatch:
     """Exact ``d(E, W)`` for one ellipsoid: :func:`exact_distance_batch` on a batch of one.
@@ -273,6 +298,10 @@ def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "auto",
     Returns the float distance, or the one-item :class:`DistanceBatch` when
     ``full_output``. An inaccurate result issues a :class:`DistanceAccuracyWarning`.
     """
+    if not full_output and method in ("auto", "closed_form"):
+        fast = _closed_form_single(ellipsoid, wall)
+        if fast is not None:
+            return fast
     res = _exact(_single(ellipsoid, wall), wall, method, fallback=True)
     if res.status[0] != OPTIMAL:
         warnings.warn(f"distance by {res.method!r} has status {res.status[0]!r}",

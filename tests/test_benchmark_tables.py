@@ -1,0 +1,28 @@
+"""The README's planner table is the one rendered from the committed benchmark JSON."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bench_module():
+    spec = importlib.util.spec_from_file_location("bench_planner",
+                                                  ROOT / "benchmarks" / "bench_planner.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_readme_planner_table_matches_the_json():
+    bench = _bench_module()
+    results = json.loads(bench.RESULTS.read_text(encoding="utf-8"))
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    table = readme.split("<!-- planner-table:start -->\n", 1)[1].split(
+        "\n<!-- planner-table:end -->", 1)[0]
+    assert table == bench.readme_table(results)
+    for row in results["rows"]:
+        assert row["numpy_same_sequences"] in (True, False)
+        assert row["compiled_ms"] > 0 and row["tree_size"] == sum(5**d for d in
+                                                                  range(1, row["horizon"] + 1))
