@@ -176,3 +176,15 @@ def test_inaccurate_without_fallback_is_reported(monkeypatch):
         res = exact_distance(sn.Ellipsoid.ball([3, 0, 0], 1.0), CUBE, full_output=True)
     assert res.status[0] == "inaccurate"
     assert any(issubclass(w.category, DistanceAccuracyWarning) for w in caught)
+
+
+def test_single_closed_form_fast_path_equals_the_batched_closed_form():
+    rng = np.random.default_rng(11)
+    walls = [HalfPlane([0.3, 1.0], 0.1), Line([1.0, -0.5], 0.2),
+             Walls([HalfPlane([0.0, 1.0], 0.0), Line([1.0, 0.0], 2.0)])]
+    for _ in range(50):
+        f = rng.standard_normal((2, 2)) * 0.3
+        e = sn.Ellipsoid(rng.uniform(-2, 2, 2), f @ f.T)
+        for wall in walls:
+            want = exact_distance_batch(e.center[None], e.shape[None], wall).distances[0]
+            assert exact_distance(e, wall) == pytest.approx(want, rel=1e-12, abs=1e-12)

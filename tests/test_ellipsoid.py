@@ -170,3 +170,28 @@ def test_type_errors_name_the_argument():
         e.axis_points(0)
     with pytest.raises(ValueError, match="A must have 2 columns"):
         e.affine(np.eye(3))
+
+
+@pytest.mark.parametrize("n", [1, 2, 3])
+def test_small_fast_path_accepts_and_rejects_as_the_general_checks(n):
+    from setnmpc._validation import as_psd
+
+    rng = np.random.default_rng(n)
+    for _ in range(200):
+        f = rng.standard_normal((n, n)) * 10.0 ** rng.uniform(-4, 1)
+        shape = f @ f.T
+        if rng.random() < 0.3:  # a zero row and column: a singular shape
+            k = rng.integers(n)
+            shape[k, :] = shape[:, k] = 0.0
+        if rng.random() < 0.3:  # a clearly negative direction
+            v = rng.standard_normal(n)
+            shape = shape - (1.0 + np.abs(shape).max()) * np.outer(v, v) / (v @ v)
+        try:
+            want = as_psd(shape, "shape")
+        except ValueError:
+            with pytest.raises(ValueError, match="positive semi-definite"):
+                sn.Ellipsoid(np.zeros(n), shape)
+            continue
+        e = sn.Ellipsoid(np.zeros(n), shape)
+        np.testing.assert_allclose(e.shape, want, rtol=0, atol=1e-12 * (1 + np.abs(want).max()))
+        assert np.array_equal(e.shape, e.shape.T)
