@@ -15,6 +15,11 @@ The closed forms used (unit normal ``n``, offset ``b``, ``σ = √(nᵀXn)``):
 
 * half-plane ``{nᵀy ≤ b}``: ``d = max(0, nᵀc − b − σ)``;
 * line ``{nᵀy = b}``: ``d = max(0, |nᵀc − b| − σ)``;
+* 2-D segments and convex polygons: the edge method of
+  :func:`solvers.distance_exact.edges_2d` — each vertex projected onto ``E`` by a
+  fixed number of Newton steps on the secular equation, each edge by the line closed
+  form where its foot lies on the edge, zero inside a polygon — with the 2 × 2
+  eigendecomposition in closed form;
 * a union of such walls: the minimum over its members.
 """
 
@@ -23,7 +28,15 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .geometry import HalfPlane, Line, Wall
+from setnmpc.ellipsoid import RANK_RTOL
+
+from .geometry import HalfPlane, Line, Segment, Wall
+from .polygon import Polygon
+
+#: Newton steps on the secular equation of a point-to-ellipse projection: the cap of
+#: the numpy ``edges`` method, which stops earlier once converged (quadratic; ~6 typical);
+#: steps after convergence are zero, so the fixed count reproduces its result.
+SECULAR_STEPS = 60
 
 
 class NotSymbolic(ValueError):
@@ -77,9 +90,14 @@ def wall_distance(center: ca.SX, shape: ca.SX, wall: Wall) -> ca.SX:
         raise NotSymbolic(f"the wall is a {type(wall).__name__}, not a formulations wall")
     out = None
     for member in wall.members:
+        if isinstance(member, (Segment, Polygon)) and member.dim == 2:
+            dist = edges_distance(center, shape, member)
+            out = dist if out is None else ca.fmin(out, dist)
+            continue
         if not isinstance(member, (HalfPlane, Line)):
-            raise NotSymbolic(f"no fixed-iteration exact distance to a {type(member).__name__} "
-                              "wall (only half-planes and lines have closed forms here)")
+            raise NotSymbolic(f"no fixed-iteration exact distance to a {member.dim}-D "
+                              f"{type(member).__name__} wall (closed forms for half-planes and "
+                              "lines, the edge method for 2-D segments and polygons)")
         normal = ca.DM(np.asarray(member.normal, dtype=float))
         sigma = ca.sqrt(ca.fmax(ca.bilin(shape, normal, normal), 0.0))
         gap = ca.dot(normal, center) - float(member.offset)
@@ -98,3 +116,102 @@ def select(mat: ca.SX, indices: tuple[int, ...]) -> ca.SX:
     if mat.size2() == 1:
         return mat[idx]
     return mat[idx, idx]
+
+
+def _eig2(shape: ca.SX) -> tuple[list[ca.SX], list[ca.SX]]:
+    """Semi-axes and unit axes of a 2 × 2 PSD shape in closed form (rank cut as Ellipsoid)."""
+    a, b, d = shape[0, 0], 0.5 * (shape[0, 1] + shape[1, 0]), shape[1, 1]
+    mid, rad = 0.5 * (a + d), ca.sqrt((0.5 * (a - d)) ** 2 + b**2)
+    top = ca.fmax(mid + rad, 0.0)
+    low = ca.fmax(mid - rad, 0.0)
+    cut = RANK_RTOL * top
+    semi = [ca.sqrt(ca.if_else(top > cut, top, 0.0)), ca.sqrt(ca.if_else(low > cut, low, 0.0))]
+    theta = 0.5 * ca.atan2(2.0 * b, a - d)
+    cos, sin = ca.cos(theta), ca.sin(theta)
+    return semi, [ca.vertcat(cos, sin), ca.vertcat(-sin, cos)]
+
+
+_PROJECTOR: list[ca.Function] = []
+
+
+def _projector() -> ca.Function:
+    """``(r, s) ↦ d``: distance of a point at axis coordinates ``r`` from the ellipse
+    with semi-axes ``s``, as :func:`solvers.distance_exact.project_onto_ellipsoids`
+    computes it (built once per process; inlined where it is called)."""
+    if _PROJECTOR:
+        return _PROJECTOR[0]
+    r_sym, s_sym = ca.SX.sym("r", 2), ca.SX.sym("s", 2)
+    r, semi = [r_sym[0], r_sym[1]], [s_sym[0], s_sym[1]]
+    pos = [s > 0 for s in semi]
+    w0 = [ca.if_else(p, ri / ca.if_else(p, s, 1.0), 0.0) for p, ri, s in zip(pos, r, semi,
+                                                                              strict=True)]
+    outside = w0[0] ** 2 + w0[1] ** 2 > 1.0
+    sr = [s * ri for s, ri in zip(semi, r, strict=True)]
+    s2 = [s * s for s in semi]
+    mu = ca.if_else(outside, ca.fmax(ca.fmax(ca.fabs(sr[0]) - s2[0], ca.fabs(sr[1]) - s2[1]),
+                                     0.0), 0.0)
+    for _ in range(SECULAR_STEPS):
+        denom = [q + mu for q in s2]
+        safe = [ca.if_else(p, den, 1.0) for p, den in zip(pos, denom, strict=True)]
+        w = [ca.if_else(p, x / den, 0.0) for p, x, den in zip(pos, sr, safe, strict=True)]
+        nw2 = w[0] ** 2 + w[1] ** 2
+        nw = ca.sqrt(nw2)
+        d3 = sum(ca.if_else(p, x * x / den**3, 0.0) for p, x, den in zip(pos, sr, safe,
+                                                                         strict=True))
+        ok = ca.logic_and(outside, ca.logic_and(d3 > 0, nw > 0))
+        step = ca.if_else(ok, (1.0 - 1.0 / ca.if_else(ok, nw, 1.0)) * nw2 * nw
+                          / ca.if_else(ok, d3, 1.0), 0.0)
+        mu = mu + ca.fmax(step, 0.0)
+    denom = [q + mu for q in s2]
+    resid = [ca.if_else(ca.logic_and(p, den > 0), mu * ri / ca.if_else(den > 0, den, 1.0),
+                        ca.if_else(p, 0.0, ri))
+             for p, ri, den in zip(pos, r, denom, strict=True)]
+    _PROJECTOR.append(ca.Function("project", [r_sym, s_sym],
+                                  [ca.sqrt(resid[0] ** 2 + resid[1] ** 2)]))
+    return _PROJECTOR[0]
+
+
+def _vertex_distance(center: ca.SX, semi: list[ca.SX], axes: list[ca.SX],
+                     point: np.ndarray) -> ca.SX:
+    """``d(p, E)`` for a vertex ``p`` (axis coordinates ``r = Vᵀ(p − c)``)."""
+    offset = ca.DM(point) - center
+    r = ca.vertcat(*(ca.dot(v, offset) for v in axes))
+    return _projector()(r, ca.vertcat(*semi))
+
+
+def edges_distance(center: ca.SX, shape: ca.SX, wall: Segment | Polygon) -> ca.SX:
+    """Exact ``d(E, W)`` for a 2-D segment or convex polygon (the module's edge method)."""
+    verts = np.asarray(wall.vertices, dtype=float)
+    if isinstance(wall, Segment):
+        pairs = [(0, 1)] if len(verts) == 2 else []
+    else:
+        pairs = [(i, (i + 1) % len(verts)) for i in range(len(verts))]
+    semi, axes = _eig2(shape)
+    best = None
+    for v in verts:
+        dist = _vertex_distance(center, semi, axes, v)
+        best = dist if best is None else ca.fmin(best, dist)
+    root = ca.horzcat(*(s * v for s, v in zip(semi, axes, strict=True)))  # L, L Lᵀ = X
+    for i, j in pairs:
+        start, along = verts[i], verts[j] - verts[i]
+        normal = np.array([along[1], -along[0]]) / np.linalg.norm(along)
+        offset = float(normal @ start)
+        ltn = ca.mtimes(root.T, ca.DM(normal))
+        xn = ca.mtimes(root, ltn)
+        sigma = ca.norm_2(ltn)
+        gap = ca.dot(ca.DM(normal), center) - offset
+        apart = ca.fabs(gap) > sigma
+        safe = ca.if_else(sigma > 0, sigma, 1.0)
+        coef = ca.if_else(sigma > 0, ca.if_else(apart, ca.sign(gap) / safe, gap / safe**2), 0.0)
+        x = center - coef * xn
+        y = ca.if_else(apart, x - (ca.dot(ca.DM(normal), x) - offset) * ca.DM(normal), x)
+        lam = ca.dot(y - ca.DM(start), ca.DM(along)) / float(along @ along)
+        on_edge = ca.logic_and(lam >= 0.0, lam <= 1.0)
+        best = ca.fmin(best, ca.if_else(on_edge, ca.fmax(ca.fabs(gap) - sigma, 0.0), ca.inf))
+    if isinstance(wall, Polygon):
+        inside = None
+        for normal, offset in zip(wall.normals, wall.offsets, strict=True):
+            cond = ca.dot(ca.DM(normal), center) <= float(offset)
+            inside = cond if inside is None else ca.logic_and(inside, cond)
+        best = ca.if_else(inside, 0.0, best)
+    return best

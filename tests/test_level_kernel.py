@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import setnmpc as sn
-from formulations import HalfPlane, Line, Segment, Walls
+from formulations import HalfPlane, Line, Polygon, Segment, Walls
 from formulations.planning import PlanningProblem, ScheduledMeasurement
 from formulations.rewards import WorstMemberReward
 from solvers import DiscreteMaxMinPlanner, kernel_cache
@@ -79,6 +79,8 @@ REWARDS = [
     {"heading_cap": None},
     {"wall": Line([0.0, 1.0], 0.0)},
     {"wall": Walls([HalfPlane([0.0, 1.0], 0.0), HalfPlane([0.0, -1.0], -0.4)])},
+    {"wall": Segment([0.5, 0.0], [1.5, 0.02])},
+    {"wall": Polygon([[0.2, -0.2], [1.8, -0.2], [1.8, 0.05], [0.2, 0.01]])},
 ]
 
 
@@ -138,18 +140,30 @@ def test_auto_is_the_default_and_agrees_with_the_socp_planner():
     assert list(plan.indices) == list(socp.indices)
 
 
-def test_unsupported_walls_and_rewards_fall_back_with_the_reason():
-    _, problem = robot_problem(2, wall=Segment([-1.0, 0.0], [6.0, 0.0]))
+@pytest.mark.parametrize("wall", [Segment([-1.0, 0.0], [6.0, 0.0]),
+                                  Polygon([[0.5, -0.3], [3.0, -0.3], [3.0, 0.02], [0.5, 0.0]]),
+                                  Walls([Segment([0.0, 0.0], [2.0, 0.0]),
+                                         HalfPlane([0.0, -1.0], -0.5)])])
+def test_segment_and_polygon_walls_run_in_the_kernel(wall):
+    _, problem = robot_problem(3, wall=wall)
     state = random_start(np.random.default_rng(9))
     plan = DiscreteMaxMinPlanner().solve(problem, state)
-    assert plan.stats["path"] == "interpreted+batched"
-    assert "Segment" in plan.stats["fallback_reason"]
-    best, _seq = brute_force(problem, state)
-    assert plan.value == pytest.approx(best, rel=1e-9)
+    assert plan.stats["path"] == "interpreted"
+    best, seq = brute_force(problem, state)
+    assert plan.value == pytest.approx(best, rel=1e-9, abs=1e-12)
+    assert tuple(plan.indices) == seq
+
+
+def test_rewards_without_a_symbolic_form_fall_back_with_the_reason():
+    _, problem = robot_problem(2)
+    state = random_start(np.random.default_rng(9))
     member = replace(problem, stage_reward=WorstMemberReward(
         member_reward=lambda means, cov: -means[:, 1] ** 2, state_sup=0.0))
     plan = DiscreteMaxMinPlanner().solve(member, state)
+    assert plan.stats["path"] == "interpreted+batched"
     assert "WorstMemberReward" in plan.stats["fallback_reason"]
+    best, _ = brute_force(member, state)
+    assert plan.value == pytest.approx(best, rel=1e-9)
 
 
 class _Square(ca.Callback):
