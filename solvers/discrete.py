@@ -187,9 +187,9 @@ class DiscreteMaxMinPlanner:
         kernel = self._active
         if kernel is not None:
             if level.factors is None:
-                level.factors = kernel.factor(level.shapes)
+                level.factors = kernel.factor(level.shapes, self._inputs)
             out = kernel.children(level.centers, level.shapes, level.covs, level.factors,
-                                  depth + 1)
+                                  depth + 1, self._inputs)
             if only is not None:
                 pick = (np.arange(m)[:, None] * len(inputs) + choices[None, :]).ravel()
                 out = tuple(o[pick] for o in out)
@@ -376,6 +376,7 @@ class DiscreteMaxMinPlanner:
         except KernelUnavailable as err:
             return {"path": "batched", "fallback_reason": err.reason}
         self._active = kernel
+        self._inputs = kernel.bind(problem)
         reasons = [] if kernel.compile_reason is None else [kernel.compile_reason]
         if self.distance != "auto":
             reasons.append(f"distance={self.distance!r}: the batched rewards score the "

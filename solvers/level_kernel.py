@@ -31,6 +31,7 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -42,6 +43,8 @@ from setnmpc.ellipsoid import RANK_RTOL
 
 from .kernel_cache import compiled
 
+#: Trailing inputs of the predict function that are the same for every node.
+SHARED_INPUTS = 4
 #: How many built kernels are kept per process (least recently used are dropped).
 KERNEL_CACHE_SIZE = 16
 
@@ -55,15 +58,20 @@ class _Batched:
     the live rows are copied in, so a call costs a few microseconds beyond the C work.
     """
 
-    def __init__(self, function: ca.Function) -> None:
+    def __init__(self, function: ca.Function, shared: int = 0) -> None:
         self.function = function
+        self.shared = list(range(function.n_in() - shared, function.n_in()))
         self.in_dims = [function.numel_in(i) for i in range(function.n_in())]
         self.out_dims = [function.numel_out(i) for i in range(function.n_out())]
         self.lock = threading.Lock()
         self.sizes: dict[int, tuple] = {}
 
-    def __call__(self, rows: list[np.ndarray]) -> list[np.ndarray]:
-        """Output ``i`` for every row, shape ``(B, numel_out(i))``."""
+    def __call__(self, rows: list[np.ndarray], shared: tuple[np.ndarray, ...] = ()
+                 ) -> list[np.ndarray]:
+        """Output ``i`` for every row, shape ``(B, numel_out(i))``.
+
+        ``shared`` holds the values of the trailing non-mapped inputs (one copy each).
+        """
         size = rows[0].shape[0]
         padded = coarse_size(size)
         outs = [np.empty((padded, dim)) for dim in self.out_dims]
@@ -72,14 +80,19 @@ class _Batched:
         with self.lock:
             entry = self.sizes.get(padded)
             if entry is None:
-                buffer, evaluate = self.function.map(padded, "serial").buffer()
-                args = [np.zeros((padded, dim)) for dim in self.in_dims]
+                mapped = self.function.map(f"map{padded}", "serial", padded, self.shared, [])
+                buffer, evaluate = mapped.buffer()
+                args = [np.zeros(dim) if i in self.shared else np.zeros((padded, dim))
+                        for i, dim in enumerate(self.in_dims)]
                 for i, arg in enumerate(args):
                     buffer.set_arg(i, memoryview(arg))
                 entry = self.sizes[padded] = (buffer, evaluate, args)
             buffer, evaluate, args = entry
-            for arg, row in zip(args, rows, strict=True):
-                arg[:size] = row.reshape(size, -1)
+            for arg, row in zip(args, [*rows, *shared], strict=True):
+                if arg.ndim == 1:
+                    arg[:] = row
+                else:
+                    arg[:size] = row.reshape(size, -1)
             for i, out in enumerate(outs):
                 buffer.set_res(i, memoryview(out))
             evaluate()
@@ -220,7 +233,8 @@ def _outputs(c: ca.SX, x: ca.SX, cov: ca.SX, rewards: _Rewards) -> list[ca.SX]:
 def predict_function(problem: PlanningProblem) -> tuple[ca.Function, str | None]:
     """All ``K`` children of one node (module docstring) and why rewards are missing.
 
-    Inputs ``c, vec X, vec C, vec V, s, s_d`` of the parent; outputs the children's
+    Inputs ``c, vec X, vec C, vec V, s, s_d`` of the parent, then the shared
+    ``d̂, vec V_D, vec D, vec C_w`` (:data:`SHARED_INPUTS`); outputs the children's
     ``c, vec X, vec C`` stacked child by child (``K·n``, ``K·n²``, ``K·n²``) and, with
     symbolic rewards, their stage and terminal rewards (``K`` each). The inputs of
     ``problem.inputs`` are constants of the graph.
@@ -231,9 +245,12 @@ def predict_function(problem: PlanningProblem) -> tuple[ca.Function, str | None]
     c, xf, cf, vf, sx = _set_symbols(n)
     sd = ca.SX.sym("sd", nd)
     x_mat, cov, vec = ca.reshape(xf, n, n), ca.reshape(cf, n, n), ca.reshape(vf, n, n)
-    bias = problem.bias_set
-    d_hat, d_shape = ca.DM(bias.center), ca.DM(bias.shape)
-    d_vec = ca.DM(np.linalg.eigh(bias.shape)[1]) if nd else ca.DM.zeros(0, 0)
+    nw = model.nw
+    # The bias set and the noise covariance are shared inputs (not graph constants):
+    # an estimator may move the bias bound every step without a new kernel.
+    d_hat, dvf = ca.SX.sym("d_hat", nd), ca.SX.sym("D_axes", nd * nd)
+    dsf, cwf = ca.SX.sym("D", nd * nd), ca.SX.sym("C_w", nw * nw)
+    d_vec, d_shape = ca.reshape(dvf, nd, nd), ca.reshape(dsf, nd, nd)
     axes = [ca.vertcat(vec[:, i], ca.DM.zeros(nd)) for i in range(n)]
     axes += [ca.vertcat(ca.DM.zeros(n), d_vec[:, j]) for j in range(nd)]
     w0 = ca.DM.zeros(model.nw)
@@ -248,12 +265,12 @@ def predict_function(problem: PlanningProblem) -> tuple[ca.Function, str | None]
                             problem.points_per_axis, float(problem.jacobian_weight), n)
     a_mat, b_d = jac[:, :n], jac[:, n:]
     b_w = dyn(c, u, w0, d_hat)[3]
-    cov_next = sandwich(a_mat, cov) + sandwich(b_w, ca.DM(problem.noise_cov))
+    cov_next = sandwich(a_mat, cov) + sandwich(b_w, ca.reshape(cwf, nw, nw))
     shape_next = minkowski_trace(sandwich(a_mat, x_mat), sandwich(b_d, d_shape))
     if problem.inflate:
         shape_next = minkowski_trace(shape_next, residual**2 * ca.DM.eye(n))
     rewards = _rewards(problem, b, shape_next, cov_next)
-    args = [c, xf, cf, vf, sx, sd]
+    args = [c, xf, cf, vf, sx, sd, d_hat, dvf, dsf, cwf]
     node = ca.Function("node", [*args, u], _outputs(b, shape_next, cov_next, rewards))
     # One child per input: the node graph inlined with the input as a constant.
     children = [node(*args, ca.DM(row)) for row in np.asarray(problem.inputs, dtype=float)]
@@ -327,6 +344,13 @@ def factor(shapes: np.ndarray, extra: np.ndarray | None = None
     return np.swapaxes(vec, 1, 2).reshape(bsz, n * n), semi, semi_extra
 
 
+class KernelInputs(NamedTuple):
+    """What a kernel needs of one problem besides its structure (:meth:`LevelKernel.bind`)."""
+
+    bias_eigenvalues: np.ndarray
+    shared: tuple[np.ndarray, ...]
+
+
 class LevelKernel:
     """The compiled (or interpreted) node step of a problem, mapped over batches.
 
@@ -344,18 +368,15 @@ class LevelKernel:
     def __init__(self, problem: PlanningProblem, compile: bool | str = True) -> None:
         self.n = problem.model.nx
         self.k = len(problem.inputs)
-        bias_val = np.linalg.eigh(problem.bias_set.shape)[0] if problem.model.nd else \
-            np.zeros(0)
-        self._bias_val = np.clip(bias_val, 0.0, None)
         pred, self.reward_reason = predict_function(problem)
         updates = [update_function(problem, i) for i in range(len(problem.measurements))]
         funs, paths, reasons = [], [], []
-        for fun in [pred, *updates]:
+        for index, fun in enumerate([pred, *updates]):
             if compile:
                 fun, path, reason = compiled(fun, force=compile == "force")
             else:
                 path, reason = "interpreted", "interpreted path requested"
-            funs.append(_Batched(fun))
+            funs.append(_Batched(fun, shared=SHARED_INPUTS if index == 0 else 0))
             paths.append(path)
             reasons.append(reason)
         self.path = "compiled" if all(p == "compiled" for p in paths) else "interpreted"
@@ -379,23 +400,37 @@ class LevelKernel:
         """Whether the kernel scores the children itself."""
         return self.reward_reason is None
 
-    def factor(self, shapes: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    @staticmethod
+    def bind(problem: PlanningProblem) -> KernelInputs:
+        """The shared inputs of ``problem`` (bias set, noise), once per solve."""
+        bias = problem.bias_set
+        if problem.model.nd:
+            val, vec = np.linalg.eigh(bias.shape)
+        else:
+            val, vec = np.zeros(0), np.zeros((0, 0))
+        shared = (bias.center, vec.T.ravel(), bias.shape.ravel(),
+                  np.asarray(problem.noise_cov, dtype=float).ravel())
+        return KernelInputs(np.clip(val, 0.0, None), shared)
+
+    def factor(self, shapes: np.ndarray, inputs: KernelInputs
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Axes and semi-axes of the joint ellipsoids of ``B`` parent sets."""
-        return factor(shapes, self._bias_val)
+        return factor(shapes, inputs.bias_eigenvalues)
 
     def children(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
-                 factors: tuple[np.ndarray, np.ndarray, np.ndarray], step: int
-                 ) -> tuple[np.ndarray, ...]:
+                 factors: tuple[np.ndarray, np.ndarray, np.ndarray], step: int,
+                 inputs: KernelInputs) -> tuple[np.ndarray, ...]:
         """All ``K`` children ``S_step`` of ``B`` parents, ``B·K`` rows parent by parent.
 
         Returns ``(c, X, C)`` and, when the rewards are symbolic, also the stage
-        and terminal rewards of each child. ``factors`` are :meth:`factor`'s rows.
+        and terminal rewards of each child. ``factors`` are :meth:`factor`'s rows,
+        ``inputs`` :meth:`bind`'s values for the problem being solved.
         """
         bsz, n = centers.shape
         axes, semi, semi_d = factors
         rows = [centers, shapes.reshape(bsz, n * n), covs.reshape(bsz, n * n), axes, semi,
                 semi_d]
-        outs = [o.reshape(bsz * self.k, -1) for o in self._predict(rows)]
+        outs = [o.reshape(bsz * self.k, -1) for o in self._predict(rows, inputs.shared)]
         size = bsz * self.k
         for index, at in enumerate(self._steps):
             if at != step:
@@ -418,8 +453,7 @@ def _structure_key(problem: PlanningProblem, compile: bool) -> tuple:
                   None if m.bias_shape is None else np.asarray(m.bias_shape, float).tobytes())
                  for m in problem.measurements)
     return (id(problem.model), repr(problem.stage_reward), repr(problem.terminal),
-            problem.bias_set.center.tobytes(), problem.bias_set.shape.tobytes(),
-            np.asarray(problem.noise_cov).tobytes(), problem.points_per_axis,
+            problem.inputs.tobytes(), problem.points_per_axis,
             float(problem.jacobian_weight), bool(problem.inflate), problem.gain,
             float(problem.gain_weight), meas, compile)
 

@@ -64,7 +64,8 @@ def test_kernel_prediction_equals_predict_batch(options):
     problem = replace(base, **options)
     c, x, cov = _level(np.random.default_rng(len(options)))
     kernel = level_kernel(problem, compile=False)
-    out = kernel.children(c, x, cov, kernel.factor(x), 1)
+    inputs = kernel.bind(problem)
+    out = kernel.children(c, x, cov, kernel.factor(x, inputs), 1, inputs)
     ref = _numpy_children(problem, c, x, cov, 1)
     for got, want in zip(out[:3], ref, strict=True):
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12 * np.max(np.abs(want)))
@@ -90,7 +91,8 @@ def test_symbolic_rewards_equal_the_batched_rewards(reward):
     c, x, cov = _level(np.random.default_rng(3))
     kernel = level_kernel(problem, compile=False)
     assert kernel.has_rewards
-    out = kernel.children(c, x, cov, kernel.factor(x), 1)
+    inputs = kernel.bind(problem)
+    out = kernel.children(c, x, cov, kernel.factor(x, inputs), 1, inputs)
     want = problem.stage_reward.state_values(*out[:3], distance_function("auto"))
     np.testing.assert_allclose(out[3], want, rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(kernel.reward(c, x, cov),
@@ -232,3 +234,22 @@ def test_a_second_process_loads_the_cached_library(kernel_cache_dir):
     first, second = (r.stdout.split() for r in runs)
     assert first == second and first[0] == "compiled"
     assert all("setnmpc:" not in r.stderr for r in runs)
+
+
+def test_a_moving_bias_bound_reuses_the_kernel():
+    # An estimator (the EKF baseline) replaces the bias set every step.
+    from solvers import level_kernel as lk
+
+    _, problem = robot_problem(2)
+    state = random_start(np.random.default_rng(12))
+    planner = DiscreteMaxMinPlanner()
+    kernels = set()
+    for bias in (sn.Ellipsoid.point([0.001]), sn.Ellipsoid([-0.002], [[1e-6]]),
+                 sn.Ellipsoid([0.0], [[4e-6]])):
+        moved = replace(problem, bias_set=bias, noise_cov=problem.noise_cov * 2.0)
+        plan = planner.solve(moved, state)
+        kernels.add(id(lk.level_kernel(moved, compile=False)))
+        ref = DiscreteMaxMinPlanner(kernel="batched").solve(moved, state)
+        assert plan.value == pytest.approx(ref.value, rel=1e-9)
+        assert list(plan.indices) == list(ref.indices)
+    assert len(kernels) == 1
