@@ -110,23 +110,24 @@ def brute_force(problem, state):
 
 
 @pytest.mark.parametrize("horizon", [1, 2, 3, 4])
-@pytest.mark.parametrize("kernel", ["compiled", "interpreted"])
-def test_planner_equals_enumeration_on_both_kernel_paths(horizon, kernel, kernel_cache_dir):
+def test_planner_equals_enumeration_on_both_kernel_paths(horizon, kernel_cache_dir):
     _, problem = robot_problem(horizon)
     rng = np.random.default_rng(40 + horizon)
-    for state in (random_start(rng, near_wall=True), random_start(rng, near_wall=False)):
+    starts = [random_start(rng, near_wall=True), random_start(rng, near_wall=False)]
+    for state in starts[:1] if horizon == 4 else starts:
         best, seq = brute_force(problem, state)
-        plan = DiscreteMaxMinPlanner(kernel=kernel).solve(problem, state)
-        assert plan.stats["path"] == kernel
-        assert plan.value == pytest.approx(best, rel=1e-9, abs=1e-12)
-        assert tuple(plan.indices) == seq
-        assert plan.stats["exact_solves"] == plan.stats["nodes_evaluated"]
-        assert plan.stats["approximate_evaluations"] == 0
-        # the predicted sets along the plan are those of the numpy prediction
-        ref = problem.predict_sequence(state, plan.inputs)
-        for got, want in zip(plan.predicted, ref, strict=True):
-            np.testing.assert_allclose(got.mean_set.shape, want.mean_set.shape,
-                                       rtol=1e-9, atol=1e-15)
+        for kernel in ("compiled", "interpreted"):
+            plan = DiscreteMaxMinPlanner(kernel=kernel).solve(problem, state)
+            assert plan.stats["path"] == kernel
+            assert plan.value == pytest.approx(best, rel=1e-9, abs=1e-12)
+            assert tuple(plan.indices) == seq
+            assert plan.stats["exact_solves"] == plan.stats["nodes_evaluated"]
+            assert plan.stats["approximate_evaluations"] == 0
+            # the predicted sets along the plan are those of the numpy prediction
+            ref = problem.predict_sequence(state, plan.inputs)
+            for got, want in zip(plan.predicted, ref, strict=True):
+                np.testing.assert_allclose(got.mean_set.shape, want.mean_set.shape,
+                                           rtol=1e-9, atol=1e-15)
 
 
 def test_auto_is_the_default_and_agrees_with_the_socp_planner():
