@@ -72,7 +72,11 @@ class Plan:
         Its cumulative reward ``V``.
     stats : dict
         ``nodes_evaluated`` (predicted sets), ``nodes_pruned``, ``exact_solves``
-        (exact distance evaluations), ``seconds``, plus planner-specific entries.
+        (exact distance evaluations), ``approximate_evaluations`` (approximate
+        distances and distance bounds, counted apart), ``seconds``, plus
+        planner-specific entries (the discrete planner: ``path``, which of the
+        compiled kernel, the interpreted one or the batched numpy path ran, and
+        ``fallback_reason``, why not the compiled kernel, or ``None``).
     indices : ndarray or None
         Indices into the discrete input set (discrete planners).
     predicted : list of GaussianSet
