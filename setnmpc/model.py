@@ -109,21 +109,20 @@ class _Mapped:
     step to step would otherwise pay that almost every call.
     """
 
-    __slots__ = ("function", "lock", "maps", "out_dims", "pad")
+    __slots__ = ("function", "lock", "maps")
 
-    def __init__(self, function: ca.Function, pad: object = None) -> None:
+    def __init__(self, function: ca.Function) -> None:
         self.function = function
-        self.pad = padded_size if pad is None else pad
         self.maps: OrderedDict[int, tuple] = OrderedDict()
         self.lock = threading.Lock()
-        self.out_dims = [(function.size2_out(i), function.size1_out(i))
-                         for i in range(function.n_out())]
 
     def __call__(self, rows: list[np.ndarray]) -> list[np.ndarray]:
         """Evaluate at ``M`` points; output ``i`` has shape ``(M, rows_i, cols_i)``."""
         size = rows[0].shape[0]
-        padded = self.pad(size)
-        outs = [np.empty((padded, *dims)) for dims in self.out_dims]
+        padded = padded_size(size)
+        fun = self.function
+        outs = [np.empty((padded, fun.size2_out(i), fun.size1_out(i)))
+                for i in range(fun.n_out())]
         if size == 0:
             return [out.transpose(0, 2, 1) for out in outs]
         if padded > size:
