@@ -202,3 +202,15 @@ def test_socp_batches_from_many_threads_equal_serial_results():
             batches * 3))
     for i, result in enumerate(threaded):
         np.testing.assert_allclose(result, serial[i % len(batches)], rtol=0, atol=1e-9)
+
+
+def test_single_closed_form_fast_path_equals_the_batched_closed_form():
+    rng = np.random.default_rng(11)
+    walls = [HalfPlane([0.3, 1.0], 0.1), Line([1.0, -0.5], 0.2),
+             Walls([HalfPlane([0.0, 1.0], 0.0), Line([1.0, 0.0], 2.0)])]
+    for _ in range(50):
+        f = rng.standard_normal((2, 2)) * 0.3
+        e = sn.Ellipsoid(rng.uniform(-2, 2, 2), f @ f.T)
+        for wall in walls:
+            want = exact_distance_batch(e.center[None], e.shape[None], wall).distances[0]
+            assert exact_distance(e, wall) == pytest.approx(want, rel=1e-12, abs=1e-12)

@@ -1,4 +1,4 @@
-r"""The NLP of :class:`solvers.continuous.ContinuousPlanner`, built once and cached.
+r"""The NLP of :class:`solvers.planning.ContinuousPlanner`, built once and cached.
 
 Decision variables: the inputs ``u_0, …, u_{N−1}`` in a box, one slack ``ξ_i ≥ 0``
 for the safety constraint and one ``η_i ≥ 0`` for the heading cap of each predicted

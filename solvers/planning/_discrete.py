@@ -13,9 +13,15 @@ upper bound of everything it could still collect,
     acc + (N − d)·sup q + (N − d − 1)·sup r + sup r_T,
 
 does not beat the best complete sequence found so far (the incumbent: the shifted
-previous plan or a greedy dive). Cheap distance bounds (bounding ball below,
-sampled boundary above) bound each new node's reward before any exact distance is
-solved, so exact solves are spent only on nodes that survive them.
+previous plan or, for large trees, a greedy dive). Cheap distance bounds (bounding
+ball below, sampled boundary above) bound each new node's reward before any exact
+distance is solved, so exact solves are spent only on nodes that survive them.
+
+By default a level is predicted (and, for rewards that state themselves
+symbolically, scored) by one compiled CasADi kernel per node step mapped over the
+level (:mod:`solvers.planning._level_kernel`); each parent set is factored once and its
+factors serve all its children. A model or reward the kernel cannot express runs
+on the batched numpy path instead, with the reason in ``Plan.stats``.
 """
 
 from __future__ import annotations
@@ -27,9 +33,17 @@ import numpy as np
 
 from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
-from setnmpc import Ellipsoid, GaussianSet
+from setnmpc import GaussianSet
 
 from ..distance import CountingDistance, distance_function, is_exact
+from ._level_kernel import KernelUnavailable, LevelKernel, level_kernel, trusted_set
+
+#: Kernel modes of :class:`DiscreteMaxMinPlanner`.
+KERNEL_MODES = ("auto", "compiled", "interpreted", "batched")
+#: On the kernel path, trees with at least this many nodes get a first incumbent (the
+#: greedy dive and the shifted previous plan); smaller trees are evaluated whole, which
+#: is faster there (``benchmarks/bench_planner.py`` measures both).
+INCUMBENT_MIN_TREE = 1000
 
 
 class PlanningError(RuntimeError):
@@ -58,7 +72,11 @@ class Plan:
         Its cumulative reward ``V``.
     stats : dict
         ``nodes_evaluated`` (predicted sets), ``nodes_pruned``, ``exact_solves``
-        (exact distance evaluations), ``seconds``, plus planner-specific entries.
+        (exact distance evaluations), ``approximate_evaluations`` (approximate
+        distances and distance bounds, counted apart), ``seconds``, plus
+        planner-specific entries (the discrete planner: ``path``, which of the
+        compiled kernel, the interpreted one or the batched numpy path ran, and
+        ``fallback_reason``, why not the compiled kernel, or ``None``).
     indices : ndarray or None
         Indices into the discrete input set (discrete planners).
     predicted : list of GaussianSet
@@ -76,12 +94,13 @@ class Plan:
 
 
 class _Level:
-    """Frontier of the tree: index paths and their sets, batched."""
+    """Frontier of the tree: index paths and their sets, batched (factors on demand)."""
 
     def __init__(self, paths: np.ndarray, centers: np.ndarray, shapes: np.ndarray,
                  covs: np.ndarray, acc: np.ndarray) -> None:
         self.paths, self.centers, self.shapes, self.covs, self.acc = (
             paths, centers, shapes, covs, acc)
+        self.factors: tuple[np.ndarray, ...] | None = None
 
     def take(self, keep: np.ndarray) -> _Level:
         return _Level(self.paths[keep], self.centers[keep], self.shapes[keep], self.covs[keep],
@@ -94,11 +113,11 @@ class DiscreteMaxMinPlanner:
     Parameters
     ----------
     distance : str or callable
-        Distance method inside the rewards: ``"socp"`` (default, the batched
-        cvxpy/Clarabel SOCP, one solve per tree level), ``"auto"`` (the fastest exact
-        method for the wall), another exact method of :mod:`solvers.distance`, an
-        approximation (``"center"``, ``"ball"``, ``"sampled"``) to compare, or a
-        callable ``(centers, shapes, wall) -> distances``.
+        Distance method inside the rewards: ``"auto"`` (default: the fastest exact
+        method for the wall; closed forms inside the kernel), ``"socp"`` (the batched
+        cvxpy/Clarabel SOCP, one solve per tree level), another exact method of
+        :mod:`solvers.distance`, an approximation (``"center"``, ``"ball"``,
+        ``"sampled"``) to compare, or a callable ``(centers, shapes, wall) -> distances``.
     prune : bool
         Branch and bound (the result equals exhaustive enumeration either way).
     distance_bounds : bool or "auto"
@@ -107,10 +126,24 @@ class DiscreteMaxMinPlanner:
         them with the SOCP, where an exact solve costs far more than the bounds.
     warm_start : bool
         Start the incumbent from the previous plan shifted by one step.
+    kernel : {"auto", "compiled", "interpreted", "batched"}
+        How a level is predicted and scored: ``"auto"`` the compiled kernel
+        (interpreted when no C compiler is found or ``SETNMPC_COMPILE=0``),
+        ``"compiled"`` always try to compile, ``"interpreted"`` the same CasADi
+        kernel uninterpreted by C, ``"batched"`` the numpy path
+        (:meth:`PlanningProblem.predict_step` and :meth:`SetReward.state_values`).
+        The kernel scores the sets itself only with ``distance="auto"`` and a reward
+        that states itself symbolically; otherwise it predicts and the batched
+        rewards score. ``Plan.stats["path"]`` says what ran and
+        ``stats["fallback_reason"]`` why not the compiled kernel.
     """
 
-    def __init__(self, distance: str | DistanceFunction = "socp", prune: bool = True,
-                 distance_bounds: bool | str = "auto", warm_start: bool = True) -> None:
+    def __init__(self, distance: str | DistanceFunction = "auto", prune: bool = True,
+                 distance_bounds: bool | str = "auto", warm_start: bool = True,
+                 kernel: str = "auto") -> None:
+        if kernel not in KERNEL_MODES:
+            raise ValueError(f"kernel must be one of {list(KERNEL_MODES)}, got {kernel!r}")
+        self.kernel = kernel
         self.distance = distance
         self._distance = distance_function(distance)
         if distance_bounds == "auto":
@@ -121,6 +154,9 @@ class DiscreteMaxMinPlanner:
         self.prune = prune
         self.warm_start = warm_start
         self._previous: np.ndarray | None = None
+        self._distance_exact = is_exact(distance)
+        self._active: LevelKernel | None = None
+        self._kernel_rewards = False
 
     def reset(self) -> None:
         """Forget the previous plan (no warm start for the next solve)."""
@@ -150,21 +186,45 @@ class DiscreteMaxMinPlanner:
         paths = np.concatenate([np.repeat(level.paths, k, axis=0),
                                 np.tile(choices, m)[:, None]], axis=1)
         u = inputs[paths[:, -1]]
-        try:
-            c, x, cov = problem.predict_step(np.repeat(level.centers, k, axis=0),
-                                             np.repeat(level.shapes, k, axis=0),
-                                             np.repeat(level.covs, k, axis=0), u, depth + 1)
-        except ValueError as err:
-            bad = _batch_index(str(err))
-            prefix = tuple(inputs[paths[bad]].ravel().tolist()) if bad is not None else ()
-            raise PlanningError(f"prediction failed: {err}", prefix) from err
+        terminal = depth + 1 == problem.horizon
+        values = np.full(len(u), np.nan)
+        kernel = self._active
+        if kernel is not None:
+            if level.factors is None:
+                level.factors = kernel.factor(level.shapes, self._inputs)
+            out = kernel.children(level.centers, level.shapes, level.covs, level.factors,
+                                  depth + 1, self._inputs)
+            if only is not None:
+                pick = (np.arange(m)[:, None] * len(inputs) + choices[None, :]).ravel()
+                out = tuple(o[pick] for o in out)
+            c, x, cov = out[:3]
+            if not np.isfinite(c.sum() + x.sum() + cov.sum()):
+                bad = ~(np.all(np.isfinite(c), axis=1) & np.all(np.isfinite(x), axis=(1, 2))
+                        & np.all(np.isfinite(cov), axis=(1, 2)))
+                i = int(np.flatnonzero(bad)[0])
+                raise PlanningError("prediction failed: the predicted set is not finite",
+                                    tuple(inputs[paths[i]].ravel().tolist()))
+            if self._kernel_rewards:
+                values = out[4] if terminal else out[3]
+                stats["exact_solves"] += len(u)
+                return self._scored(problem, paths, out[:3], values, level.acc, k, depth,
+                                    incumbent, stats)
+        else:
+            try:
+                c, x, cov = problem.predict_step(np.repeat(level.centers, k, axis=0),
+                                                 np.repeat(level.shapes, k, axis=0),
+                                                 np.repeat(level.covs, k, axis=0), u, depth + 1)
+            except ValueError as err:
+                bad = _batch_index(str(err))
+                prefix = tuple(inputs[paths[bad]].ravel().tolist()) if bad is not None else ()
+                raise PlanningError(f"prediction failed: {err}", prefix) from err
         stats["nodes_evaluated"] += len(u)
         acc = np.repeat(level.acc, k) + problem.stage_reward.input_values(u)
-        reward = problem.terminal if depth + 1 == problem.horizon else problem.stage_reward
+        reward = problem.terminal if terminal else problem.stage_reward
         remaining = self._remaining_sup(problem, depth + 1)
-        values = np.full(len(u), np.nan)
         keep = np.ones(len(u), dtype=bool)
-        if self._bounds and np.isfinite(incumbent):
+        if self._bounds and np.isfinite(incumbent) and np.all(np.isnan(values)):
+            stats["approximate_evaluations"] += 2 * len(u)
             bounds = reward.state_bounds(c, x, cov, self._lower, self._upper)
             if bounds is not None:
                 lo, hi = bounds
@@ -186,32 +246,56 @@ class DiscreteMaxMinPlanner:
         stats["nodes_pruned"] += int(np.count_nonzero(~keep))
         return _Level(paths, c, x, cov, acc).take(keep)
 
+    def _scored(self, problem: PlanningProblem, paths: np.ndarray, sets: tuple,
+                values: np.ndarray, parent_acc: np.ndarray, k: int, depth: int,
+                incumbent: float, stats: dict) -> _Level:
+        """The kernel's scored children as a level, pruned against ``incumbent``."""
+        u = problem.inputs[paths[:, -1]]
+        stats["nodes_evaluated"] += len(u)
+        acc = np.repeat(parent_acc, k) + problem.stage_reward.input_values(u) + values
+        if not np.isfinite(acc.sum()):
+            i = int(np.flatnonzero(~np.isfinite(acc))[0])
+            raise PlanningError("the reward returned a non-finite value",
+                                tuple(problem.inputs[paths[i]].ravel().tolist()))
+        level = _Level(paths, *sets, acc)
+        if self.prune and np.isfinite(incumbent):
+            keep = acc + self._remaining_sup(problem, depth + 1) > incumbent
+            pruned = len(keep) - int(np.count_nonzero(keep))
+            if pruned:
+                stats["nodes_pruned"] += pruned
+                return level.take(keep)
+        return level
+
     def _root(self, problem: PlanningProblem, state_set: GaussianSet,
               dist: DistanceFunction) -> _Level:
         c = state_set.center[None]
         x = state_set.mean_set.shape[None]
         cov = state_set.cov[None]
-        r0 = problem.stage_reward.state_values(c, x, cov, dist)
+        if self._active is not None and self._kernel_rewards:
+            r0 = self._active.reward(c, x, cov)
+        else:
+            r0 = problem.stage_reward.state_values(c, x, cov, dist)
         if not np.all(np.isfinite(r0)):
             raise PlanningError("the reward of the current set is not finite", ())
         return _Level(np.zeros((1, 0), dtype=int), c, x, cov, r0)
 
     def _follow(self, problem: PlanningProblem, root: _Level, seq: np.ndarray,
-                dist: DistanceFunction, stats: dict) -> float:
-        """Value of one complete index sequence."""
-        level = root
+                dist: DistanceFunction, stats: dict) -> tuple[float, list[_Level]]:
+        """Value of one complete index sequence and the levels along it."""
+        levels = [root]
         for depth, idx in enumerate(seq):
-            level = self._expand(problem, level, depth, dist, -np.inf, stats, only=[idx])
-        return float(level.acc[0])
+            levels.append(self._expand(problem, levels[-1], depth, dist, -np.inf, stats,
+                                       only=[idx]))
+        return float(levels[-1].acc[0]), levels
 
     def _greedy(self, problem: PlanningProblem, root: _Level, dist: DistanceFunction,
-                stats: dict) -> tuple[np.ndarray, float]:
-        """Best child at each depth: a cheap first incumbent."""
-        level = root
+                stats: dict) -> tuple[np.ndarray, float, list[_Level]]:
+        """Best child at each depth: a cheap first incumbent (and the levels along it)."""
+        levels = [root]
         for depth in range(problem.horizon):
-            level = self._expand(problem, level, depth, dist, -np.inf, stats)
-            level = level.take(np.array([int(np.argmax(level.acc))]))
-        return level.paths[0], float(level.acc[0])
+            level = self._expand(problem, levels[-1], depth, dist, -np.inf, stats)
+            levels.append(level.take(np.array([int(np.argmax(level.acc))])))
+        return levels[-1].paths[0], float(levels[-1].acc[0]), levels
 
     # -- the search -----------------------------------------------------------------
     def solve(self, problem: PlanningProblem, state_set: GaussianSet,
@@ -240,18 +324,27 @@ class DiscreteMaxMinPlanner:
         if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
             raise TypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}")
         n, k = problem.horizon, len(problem.inputs)
+        tree = int(sum(k**d for d in range(1, n + 1)))
         stats = {"nodes_evaluated": 0, "nodes_pruned": 0, "bound_decided": 0,
-                 "exact_solves": 0, "tree_size": int(sum(k**d for d in range(1, n + 1)))}
+                 "exact_solves": 0, "approximate_evaluations": 0, "tree_size": tree}
+        stats.update(self._select_path(problem))
         dist = CountingDistance(self._distance)
         root = self._root(problem, state_set, dist)
 
-        best_seq, best = None, -np.inf
+        best_seq, best, incumbent_levels = None, -np.inf, None
         if self.prune:
+            # On the kernel path a small tree is evaluated whole faster than an
+            # incumbent is found; from INCUMBENT_MIN_TREE nodes on the greedy dive
+            # and the shifted previous plan each pay for themselves in pruning.
+            large = self._active is None or tree >= INCUMBENT_MIN_TREE
             start = self._warm_sequence(warm_start, n, k)
-            if start is not None:
-                best_seq, best = start, self._follow(problem, root, start, dist, stats)
-            else:
-                best_seq, best = self._greedy(problem, root, dist, stats)
+            if start is not None and (large or warm_start is not None):
+                best, incumbent_levels = self._follow(problem, root, start, dist, stats)
+                best_seq = start
+            if large and (start is None or self._active is not None):
+                seq, value, path = self._greedy(problem, root, dist, stats)
+                if value > best:
+                    best_seq, best, incumbent_levels = seq, value, path
         levels = [root]
         for depth in range(n):
             levels.append(self._expand(problem, levels[-1], depth, dist, best, stats))
@@ -262,14 +355,43 @@ class DiscreteMaxMinPlanner:
             i = int(np.argmax(leaves.acc))
             if leaves.acc[i] > best:
                 best_seq, best = leaves.paths[i], float(leaves.acc[i])
-        stats["exact_solves"] = dist.count
+        stats["exact_solves"] += dist.count
+        if not self._distance_exact:
+            stats["approximate_evaluations"] += stats["exact_solves"]
+            stats["exact_solves"] = 0
         indices = np.asarray(best_seq, dtype=int)
         self._previous = indices
         u = problem.inputs[indices]
-        predicted = _path_sets(levels, indices) or problem.predict_sequence(state_set, u)
+        predicted = (_path_sets(levels, indices)
+                     or (incumbent_levels and _path_sets(incumbent_levels, indices))
+                     or problem.predict_sequence(state_set, u))
         stats["seconds"] = time.perf_counter() - t0
         return Plan(inputs=u[:, 0] if problem.model.nu == 1 else u, value=best, stats=stats,
                     indices=indices, predicted=predicted)
+
+    def _select_path(self, problem: PlanningProblem) -> dict:
+        """Pick the kernel for ``problem`` (or none) and say which path runs and why."""
+        self._active, self._kernel_rewards = None, False
+        if self.kernel == "batched":
+            return {"path": "batched", "fallback_reason": "kernel='batched' requested"}
+        try:
+            kernel = level_kernel(problem, compile={"auto": True, "compiled": "force",
+                                                    "interpreted": False}[self.kernel])
+        except KernelUnavailable as err:
+            return {"path": "batched", "fallback_reason": err.reason}
+        self._active = kernel
+        self._inputs = kernel.bind(problem)
+        reasons = [] if kernel.compile_reason is None else [kernel.compile_reason]
+        if self.distance != "auto":
+            reasons.append(f"distance={self.distance!r}: the batched rewards score the "
+                           "kernel's sets")
+        elif not kernel.has_rewards:
+            reasons.append(f"reward not symbolic ({kernel.reward_reason}): the batched "
+                           "rewards score the kernel's sets")
+        else:
+            self._kernel_rewards = True
+        return {"path": kernel.path if self._kernel_rewards else f"{kernel.path}+batched",
+                "fallback_reason": "; ".join(reasons) or None}
 
     def _warm_sequence(self, warm_start: object | None, n: int, k: int) -> np.ndarray | None:
         if warm_start is not None:
@@ -294,7 +416,7 @@ def _path_sets(levels: list[_Level], indices: np.ndarray) -> list[GaussianSet] |
         if rows.size == 0:
             return None
         i = int(rows[0])
-        sets.append(GaussianSet(Ellipsoid(level.centers[i], level.shapes[i]), level.covs[i]))
+        sets.append(trusted_set(level.centers[i], level.shapes[i], level.covs[i]))
     return sets
 
 
