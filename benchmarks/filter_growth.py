@@ -108,7 +108,7 @@ def plot(results: dict[str, dict[str, object]], path: Path) -> None:
     lost = np.flatnonzero(heading > 30.0)
     if lost.size:
         axes[0].axvline(lost[0] + 1, color="C3", lw=0.8, ls=":")
-        axes[0].text(lost[0] + 6, 1e4, "after: heading\nhalf-width 30°\n(EstimateLost)",
+        axes[0].text(lost[0] + 6, 1e4, "after: mean-set\nheading half-width\n30°",
                      color="C3", fontsize=8)
     axes[0].set_xlabel("step")
     axes[0].set_title("mean-set half-width")

@@ -83,6 +83,9 @@ class Wall(ABC):
     def contains(self, points: object, tol: float = GEOMETRY_RTOL) -> np.ndarray | bool:
         """Whether each point lies in ``W`` up to ``tol`` (absolute distance)."""
         pts, single = _as_points(points, self.dim)
+        if not (isinstance(tol, (int, float, np.floating, np.integer)) and np.isfinite(tol)
+                and tol >= 0):
+            raise ValueError(f"tol must be a finite number >= 0, got {tol!r}")
         inside = np.linalg.norm(pts - self.project(pts), axis=1) <= tol
         return bool(inside[0]) if single else inside
 

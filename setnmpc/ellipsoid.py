@@ -291,6 +291,9 @@ class Ellipsoid:
         Returns a bool for one point ``(n,)`` and a bool array for ``(k, n)``.
         """
         pts, single = self._rows(points, "points")
+        if not (isinstance(tol, (int, float, np.floating, np.integer)) and np.isfinite(tol)
+                and tol >= 0):
+            raise ValueError(f"tol must be a finite number >= 0, got {tol!r}")
         val, vec = self._eig
         z = (pts - self._center) @ vec
         slack = tol * max(1.0, float(np.sqrt(val[0])) if val.size else 0.0)

@@ -297,9 +297,16 @@ class BiasAugmentedEKF:
         q[:n, :n] = a_w[0] @ self.noise_cov @ a_w[0].T
         q[n:, n:] = self._bias_q
         cov = f @ self.cov @ f.T + q
-        self.mean = np.concatenate([value[0], d])
-        self.cov = 0.5 * (cov + cov.T)
+        self._commit(np.concatenate([value[0], d]), 0.5 * (cov + cov.T), "prediction")
         return self.mean.copy()
+
+    def _commit(self, mean: np.ndarray, cov: np.ndarray, step: str) -> None:
+        """Take the new estimate, or raise ``ValueError`` if it is not finite."""
+        if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))):
+            raise ValueError(f"the EKF {step} gave a non-finite estimate (the model or "
+                             "its Jacobians returned NaN/inf at the current mean); the "
+                             "previous estimate is kept")
+        self.mean, self.cov = mean, cov
 
     def update(self, z: object, measurement: str | Sequence[str] | None = None) -> np.ndarray:
         """Update with the measured value(s) ``z``; returns the augmented mean."""
@@ -313,6 +320,5 @@ class BiasAugmentedEKF:
         H = np.zeros((h.size, self.mean.size))
         H[:, :n] = np.concatenate([j[0] for _, j in evaluated], axis=0)
         K = gain_matrix(self.cov, H, r_cov)
-        self.mean = self.mean + K @ (z_vec - h)
-        self.cov = joseph(self.cov, K, H, r_cov)
+        self._commit(self.mean + K @ (z_vec - h), joseph(self.cov, K, H, r_cov), "update")
         return self.mean.copy()

@@ -139,3 +139,27 @@ def test_bad_filter_arguments_name_them():
                               [[1.0]], 0.1, SC.measurement_noise_cov)
     with pytest.raises(ValueError, match="z must have length 3"):
         ekf.update([1.0, 2.0], "ranges")
+
+
+def test_ekf_refuses_a_non_finite_estimate():
+    """A model that returns NaN at the mean must not pass NaN states on silently."""
+    import casadi as ca
+
+    x, u, d = ca.SX.sym("x", 1), ca.SX.sym("u"), ca.SX.sym("d")
+    model = sn.Model(x, u, None, d, ca.sqrt(x - 1.0) + u + d, {"z": x})
+    ekf = sn.BiasAugmentedEKF(model, [0.0], [[1.0]], np.zeros((0, 0)), [0.0], [[0.1]],
+                              0.01, [[0.1]])
+    with pytest.raises(ValueError, match="non-finite estimate"):
+        ekf.predict([0.0])
+    assert np.all(np.isfinite(ekf.mean))
+
+
+def test_contains_refuses_a_nan_tolerance():
+    from formulations import HalfPlane
+
+    e = sn.Ellipsoid([0.0, 0.0], np.eye(2))
+    for bad in (float("nan"), -1.0, float("inf")):
+        with pytest.raises(ValueError, match="tol must be a finite number"):
+            e.contains([0.0, 0.0], tol=bad)
+        with pytest.raises(ValueError, match="tol must be a finite number"):
+            HalfPlane([0.0, 1.0], 0.0).contains([0.0, 0.0], tol=bad)
