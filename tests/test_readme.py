@@ -40,8 +40,77 @@ def corridor_rows() -> list[str]:
     return rows
 
 
+#: The walking-robot campaign tables of the README: folder under docs/ and its command.
+WALKING_CAMPAIGNS = ("campaign-paper", "campaign-harsh", "campaign-paper-kalman",
+                     "campaign-paper-flat", "campaign-long", "campaign-long-mapped")
+
+WALKING_HEADER = ("| controller | runs | crashes | estimate lost (halted) | runs below s "
+                  "| deep-violation runs | min distance [cm] | mean distance [cm] "
+                  "| mean of run minima [cm] | true position in mean set ⊕ 3σ |")
+
+
+def campaign_rows(folder: str) -> list[str]:
+    """A walking-robot campaign's README rows, recomputed from its summary.json."""
+    import json
+
+    summary = json.loads((ROOT / "docs" / folder / "summary.json").read_text())
+    rows = []
+    for name, m in summary["controllers"].items():
+        rows.append(f"| {name} | {m['runs']} | {m['crashes']} | {m['estimates_lost']} "
+                    f"| {m['runs_with_violation']} | {m['deep_violation_runs']} "
+                    f"| {100 * m['min_distance']:.2f} | {100 * m['mean_distance']:.2f} "
+                    f"| {100 * m['mean_min_distance']:.2f} "
+                    f"| {100 * m['containment_rate']:.2f} % |")
+    return rows
+
+
+def test_walking_robot_tables_match_the_campaign_files():
+    for folder in WALKING_CAMPAIGNS:
+        if not (ROOT / "docs" / folder / "summary.json").exists():
+            raise AssertionError(f"docs/{folder}/summary.json is missing")
+        for row in campaign_rows(folder):
+            assert row in README, f"README lacks the measured row {row!r} of {folder}"
+        assert f"--out docs/{folder}" in README
+
+
 def test_corridor_table_matches_the_campaign_files():
     for row in corridor_rows():
         assert row in README, f"README lacks the measured row {row!r}"
     for folder in ("campaign-corridor", "campaign-corridor-center"):
         assert f"--out docs/{folder}" in README
+
+
+def test_seed_zero_caption_matches_its_table():
+    table = (ROOT / "docs" / "results" / "run-paper-seed0.md").read_text(encoding="utf-8")
+    cells = {}
+    for line in table.splitlines():
+        parts = [p.strip() for p in line.strip("|").split("|")]
+        if len(parts) == 8 and parts[0] in ("sets-of-densities", "ekf", "ekf-margin"):
+            cells[parts[0]] = (parts[2], parts[4])
+    steps, minimum = cells["ekf"]
+    assert f"{steps} of 300 steps (minimum {minimum} cm)" in README
+    for name in ("sets-of-densities", "ekf-margin"):
+        steps, minimum = cells[name]
+        assert f"for {steps} steps (minimum {minimum} cm)" in " ".join(README.split())
+
+
+def test_tightness_numbers_match_their_file():
+    import json
+
+    data = json.loads((ROOT / "docs" / "results" / "filter-tightness.json").read_text())
+    before = 100 * data["before"]["median_half_width_m"]
+    after = 100 * data["after"]["median_half_width_m"]
+    assert f"{before:.2f} cm to\n  {after:.2f} cm" in README or \
+        f"{before:.2f} cm to {after:.2f} cm" in " ".join(README.split())
+
+
+def test_long_halt_step_matches_its_campaign():
+    import csv
+    import statistics
+
+    with (ROOT / "docs" / "campaign-long" / "runs.csv").open(encoding="utf-8") as handle:
+        rows = [r for r in csv.DictReader(handle)
+                if r["controller"] == "sets-of-densities" and r["crash"] == "False"]
+    steps = statistics.median(int(r["steps"]) for r in rows)
+    assert f"median step of\n  {steps:g}" in README or \
+        f"median step of {steps:g}" in " ".join(README.split())
