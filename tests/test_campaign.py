@@ -233,3 +233,75 @@ def test_campaign_of_the_code_before_factories_resumes(tmp_path, monkeypatch):
     path.write_text(json.dumps(record))
     counter.calls.clear()
     assert in_threads(tmp_path, runs=1).resumed == 3 and counter.calls == []
+
+
+def test_non_finite_metrics_are_empty_cells_and_counted(pool_campaign, tmp_path):
+    """A NaN metric never reaches summary.json (which must stay valid JSON)."""
+    _, ref = pool_campaign
+    out = tmp_path / "nan"
+    out.mkdir()
+    for name in ("campaign.json", "runs.csv"):
+        (out / name).write_text((ref / name).read_text())
+    lines = (out / "runs.csv").read_text().splitlines()
+    header = lines[0].split(",")
+    cells = lines[1].split(",")
+    cells[[h.split(" [")[0] for h in header].index("min_distance")] = "nan"
+    (out / "runs.csv").write_text("\n".join([lines[0], ",".join(cells), *lines[2:]]) + "\n")
+    result = in_threads(out, RUNS)
+    text = (out / "summary.json").read_text()
+    json.loads(text, parse_constant=lambda c: pytest.fail(f"{c} in summary.json"))
+    counted = sum(m["non_finite_values"] for m in result.summary["controllers"].values())
+    assert counted == 1
+    assert read_runs(out / "runs.csv")[0]["min_distance"] is None
+
+
+def test_a_second_campaign_on_the_same_folder_is_refused(pool_campaign, tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    _, ref = pool_campaign
+    out = tmp_path / "locked"
+    out.mkdir()
+    for name in ("campaign.json", "runs.csv"):
+        (out / name).write_text((ref / name).read_text())
+    (out / ".lock").write_text(str(os.getpid()))          # a live owner
+    with pytest.raises(ValueError, match="in use by another campaign"):
+        in_threads(out, RUNS)
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    (out / ".lock").write_text(dead)                       # a stale lock is taken over
+    in_threads(out, RUNS)
+    assert not (out / ".lock").exists()
+
+
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="prctl")
+def test_pool_workers_die_with_a_killed_parent(tmp_path):
+    """SIGKILL of the campaign process takes its pool workers with it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = ("from solvers.experiments._campaign import campaign_executor\n"
+              "import time\n"
+              "with campaign_executor(workers=2) as pool:\n"
+              "    list(pool.map(abs, range(4)))\n"
+              "    print('ready', flush=True)\n"
+              "    time.sleep(60)\n")
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "ready"
+    children = open(f"/proc/{proc.pid}/task/{proc.pid}/children").read().split()
+    assert len(children) >= 2
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    deadline = time.time() + 10
+    alive = children
+    while alive and time.time() < deadline:
+        time.sleep(0.2)
+        alive = [c for c in children if os.path.exists(f"/proc/{c}")
+                 and "Z" not in open(f"/proc/{c}/stat").read().split()[2]]
+    pool_workers = [c for c in alive if "spawn_main" in open(f"/proc/{c}/cmdline").read()
+                    and "resource_tracker" not in open(f"/proc/{c}/cmdline").read()]
+    assert not pool_workers, f"pool workers still running: {pool_workers}"

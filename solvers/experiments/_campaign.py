@@ -26,6 +26,7 @@ from __future__ import annotations
 import json
 import multiprocessing
 import os
+import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
@@ -111,9 +112,27 @@ def campaign_executor(workers: int | None = None, scheduler: str | None = None
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     # "spawn": forking a parent that may hold threads (Dask, BLAS) can deadlock.
-    with ProcessPoolExecutor(max_workers=workers,
+    with ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent,
                              mp_context=multiprocessing.get_context("spawn")) as pool:
         yield pool
+
+
+def die_with_parent() -> None:
+    """Pool initializer: on Linux, the kernel sends SIGTERM when the parent dies.
+
+    Without it a SIGKILLed campaign leaves its workers running (they wait on the
+    call queue for ever). ``prctl(PR_SET_PDEATHSIG)``; a no-op on other systems.
+    """
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    pr_set_pdeathsig = 1
+    libc.prctl(pr_set_pdeathsig, int(signal.SIGTERM), 0, 0, 0)
+    if os.getppid() == 1:           # the parent died before the call
+        os._exit(1)
 
 
 def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], runs: int,
@@ -205,6 +224,7 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
         ex = stack.enter_context(_executor(executor, workers, scheduler, len(todo))) \
             if todo else None
         out.mkdir(parents=True, exist_ok=True)
+        stack.enter_context(_campaign_lock(out))
         (out / "campaign.json").write_text(json.dumps(record, indent=2) + "\n",
                                            encoding="utf-8")
         bar = Progress(runs * len(controllers), runs * len(controllers) - len(todo),
@@ -219,7 +239,7 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
                 bar.advance()
     seconds = time.perf_counter() - t0
     summary = summarize(read_runs(csv_path), sc.name, runs, seed, controllers)
-    _write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    _write_atomic(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
     return CampaignResult(out, summary, len(todo),
                           runs * len(controllers) - len(todo), seconds)
 
@@ -332,20 +352,28 @@ def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
 
 def _controller_summary(rows: list[Row]) -> dict[str, object]:
     def values(key: str) -> np.ndarray:
-        return np.array([r[key] for r in rows], dtype=float)
+        """The finite values of a metric (empty cells and NaN/inf left out)."""
+        arr = np.array([np.nan if r[key] is None else r[key] for r in rows], dtype=float)
+        return arr[np.isfinite(arr)]
 
     def mean(key: str) -> float | None:
-        return float(values(key).mean()) if rows else None
+        vals = values(key)
+        return float(vals.mean()) if vals.size else None
+
+    non_finite = sum(1 for r in rows for k in METRIC_NAMES
+                     if r[k] is None or (isinstance(r[k], float) and not np.isfinite(r[k])))
 
     return {
         "runs": len(rows),
         "crashes": sum(bool(r["crash"]) for r in rows),
         "runs_with_violation": sum(bool(r["violation"]) for r in rows),
         "deep_violation_runs": sum(bool(r["deep_violation"]) for r in rows),
-        "estimates_lost": sum(int(r["estimate_lost_step"]) >= 0 for r in rows),
+        "estimates_lost": sum(r["estimate_lost_step"] is not None
+                              and int(r["estimate_lost_step"]) >= 0 for r in rows),
         "violation_steps": int(values("violation_steps").sum()),
         "deep_violation_steps": int(values("deep_violation_steps").sum()),
-        "min_distance": float(values("min_distance").min()) if rows else None,
+        "min_distance": (float(values("min_distance").min())
+                         if values("min_distance").size else None),
         "mean_distance": mean("mean_distance"),
         "mean_min_distance": mean("min_distance"),
         "containment_rate": mean("containment_rate"),
@@ -354,7 +382,47 @@ def _controller_summary(rows: list[Row]) -> dict[str, object]:
         "mean_plan_seconds": mean("mean_plan_seconds"),
         "crash_seeds": [r["seed"] for r in rows if r["crash"]],
         "deep_violation_seeds": [r["seed"] for r in rows if r["deep_violation"]],
+        "non_finite_values": non_finite,
     }
+
+
+@contextmanager
+def _campaign_lock(out: Path) -> Iterator[None]:
+    """``out/.lock`` with this process's id: a second campaign on ``out`` is refused.
+
+    A lock left by a process that no longer runs (a SIGKILL) is taken over.
+    """
+    path = out / ".lock"
+    for _ in range(2):
+        try:
+            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                owner = int(path.read_text().strip() or "0")
+            except (OSError, ValueError):
+                owner = 0
+            if owner > 0 and _alive(owner):
+                raise ValueError(f"{out} is in use by another campaign (process {owner}); "
+                                 "wait for it or use another directory") from None
+            path.unlink(missing_ok=True)
+            continue
+        with os.fdopen(fd, "w") as handle:
+            handle.write(str(os.getpid()))
+        break
+    try:
+        yield
+    finally:
+        path.unlink(missing_ok=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def _write_atomic(path: Path, text: str) -> None:

@@ -31,17 +31,21 @@ def _format(value: object) -> str:
     if isinstance(value, (int, np.integer)):
         return str(int(value))
     if isinstance(value, (float, np.floating)):
-        return repr(float(value))
+        # a non-finite metric is an empty cell: read back as None and counted apart
+        return repr(float(value)) if np.isfinite(value) else ""
     return str(value)
 
 
 def _parse(value: str) -> object:
     if value in ("True", "False"):
         return value == "True"
+    if value == "":
+        return None
     try:
         return int(value)
     except ValueError:
-        return float(value)
+        number = float(value)
+    return number if np.isfinite(number) else None
 
 
 @contextmanager
