@@ -235,13 +235,17 @@ def test_campaign_of_the_code_before_factories_resumes(tmp_path, monkeypatch):
     assert in_threads(tmp_path, runs=1).resumed == 3 and counter.calls == []
 
 
-def test_non_finite_metrics_are_empty_cells_and_counted(pool_campaign, tmp_path):
-    """A NaN metric never reaches summary.json (which must stay valid JSON)."""
-    _, ref = pool_campaign
-    out = tmp_path / "nan"
+def copy_campaign(ref, out):
+    """A copy of a finished campaign folder's campaign.json and runs.csv."""
     out.mkdir()
     for name in ("campaign.json", "runs.csv"):
         (out / name).write_text((ref / name).read_text())
+    return out
+
+
+def test_non_finite_metrics_are_empty_cells_and_counted(pool_campaign, tmp_path):
+    """A NaN metric never reaches summary.json (which must stay valid JSON)."""
+    out = copy_campaign(pool_campaign[1], tmp_path / "nan")
     lines = (out / "runs.csv").read_text().splitlines()
     header = lines[0].split(",")
     cells = lines[1].split(",")
@@ -260,11 +264,7 @@ def test_a_second_campaign_on_the_same_folder_is_refused(pool_campaign, tmp_path
     import subprocess
     import sys
 
-    _, ref = pool_campaign
-    out = tmp_path / "locked"
-    out.mkdir()
-    for name in ("campaign.json", "runs.csv"):
-        (out / name).write_text((ref / name).read_text())
+    out = copy_campaign(pool_campaign[1], tmp_path / "locked")
     (out / ".lock").write_text(str(os.getpid()))          # a live owner
     with pytest.raises(ValueError, match="in use by another campaign"):
         in_threads(out, RUNS)
