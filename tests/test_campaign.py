@@ -305,3 +305,18 @@ def test_pool_workers_die_with_a_killed_parent(tmp_path):
     pool_workers = [c for c in alive if "spawn_main" in open(f"/proc/{c}/cmdline").read()
                     and "resource_tracker" not in open(f"/proc/{c}/cmdline").read()]
     assert not pool_workers, f"pool workers still running: {pool_workers}"
+
+
+@pytest.mark.parametrize("table, match", [
+    ("[scenario]\ninputs_deg = []", "inputs_deg must be a non-empty"),
+    ("[scenario]\nlandmarks = [[0.0, nan]]", "landmarks must be finite"),
+    ('[simulation]\ndistance = "edges"', "cannot run scenario.*'edges' does not accept"),
+    ("[simulation]\nfilter_gain_weight = -1.0", "filter_gain_weight must be a finite"),
+])
+def test_values_that_fail_only_inside_a_run_fail_before_any_file(tmp_path, table, match):
+    spec = tmp_path / "bad.toml"
+    spec.write_text(f'base = "paper"\n{table}\n')
+    out = tmp_path / "campaign"
+    with pytest.raises(ValueError, match=match):
+        run_campaign(spec, 1, 0, out, workers=1, progress=False)
+    assert not out.exists()

@@ -108,6 +108,12 @@ class WalkingRobotParameters:
         if np.shape(self.landmarks)[1:] != (2,) or len(self.landmarks) == 0:
             raise ValueError(f"landmarks must be a non-empty sequence of (x, y) pairs, "
                              f"got {self.landmarks!r}")
+        if not np.all(np.isfinite(np.asarray(self.landmarks, dtype=float))):
+            raise ValueError(f"landmarks must be finite, got {self.landmarks!r}")
+        inputs = np.asarray(self.inputs_deg, dtype=float)
+        if inputs.ndim != 1 or inputs.size == 0 or not np.all(np.isfinite(inputs)):
+            raise ValueError("inputs_deg must be a non-empty sequence of finite angles, "
+                             f"got {self.inputs_deg!r}")
         if len(self.start) != 3:
             raise ValueError(f"start must be (x, y, φ), got {self.start!r}")
         if self.symbolic not in ("SX", "MX"):

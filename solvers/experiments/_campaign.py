@@ -37,6 +37,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
+from . import _closed_loop
 from ._closed_loop import simulate
 from ._controllers import CONTROLLERS, controller_factory, make_controller
 from ._metrics import METRIC_NAMES
@@ -69,6 +70,35 @@ def run_task(task: CampaignTask) -> Row:
     metrics = log.metrics()
     return {"scenario": task.scenario.name, "seed": task.seed, "controller": task.controller,
             **{name: metrics[name] for name in METRIC_NAMES}}
+
+
+#: Steps of the dry run before a campaign writes anything (enough for a first update).
+DRY_RUN_STEPS = 10
+
+
+def _dry_run(sc: CampaignScenario, controllers: Sequence[str],
+             factories: dict[str, object], seed: int) -> None:
+    """A few steps of every controller before any file is written.
+
+    Values that can only fail inside a run (an empty input set, a distance method
+    that does not accept the walls, a NaN landmark) then fail here, naming the
+    controller, instead of after ``campaign.json`` exists.
+    """
+    one_step = sc.with_steps(min(sc.settings.steps, DRY_RUN_STEPS))
+    for name in controllers:
+        spec = name if factories[name] is None else factories[name]
+        try:
+            # the closed loop itself, not this module's (patchable) ``simulate``
+            metrics = _closed_loop.simulate(one_step.build(), spec, seed,
+                                            one_step.settings).metrics()
+        except Exception as exc:  # any failure: report it before anything is written
+            raise ValueError(f"controller {name!r} cannot run scenario {sc.name!r}: "
+                             f"{type(exc).__name__}: {exc}") from exc
+        bad = [k for k in METRIC_NAMES
+               if isinstance(metrics[k], float) and not np.isfinite(metrics[k])]
+        if bad:
+            raise ValueError(f"controller {name!r} on scenario {sc.name!r}: a first step "
+                             f"gives non-finite {bad}")
 
 
 @contextmanager
@@ -219,6 +249,8 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
     done = {(r["seed"], r["controller"]) for r in rows}
     todo = [CampaignTask(sc, s, c, factories[c]) for s in seeds for c in controllers
             if (s, c) not in done]
+    if todo:
+        _dry_run(sc, controllers, factories, seed)
     with ExitStack() as stack:
         # Connect before writing anything: an unreachable scheduler leaves no files.
         ex = stack.enter_context(_executor(executor, workers, scheduler, len(todo))) \

@@ -50,7 +50,7 @@ class ClosedLoopSettings:
                 and 1 <= self.bias_jump_min <= self.bias_jump_max):
             raise ValueError("bias_jump_min and bias_jump_max must be integers with "
                              f"1 <= min <= max, got {self.bias_jump_min!r}, {self.bias_jump_max!r}")
-        for name in ("margin_kappa", "set_kappa"):
+        for name in ("margin_kappa", "set_kappa", "filter_gain_weight"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
