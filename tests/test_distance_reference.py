@@ -214,3 +214,14 @@ def test_single_closed_form_fast_path_equals_the_batched_closed_form():
         for wall in walls:
             want = exact_distance_batch(e.center[None], e.shape[None], wall).distances[0]
             assert exact_distance(e, wall) == pytest.approx(want, rel=1e-12, abs=1e-12)
+
+
+def test_unknown_distance_options_raise():
+    """A misspelt option must not be dropped silently (num_sample= used 64 samples)."""
+    e = sn.Ellipsoid([0.0, 1.0], 0.1 * np.eye(2))
+    wall = HalfPlane([0.0, 1.0], 0.0)
+    assert approximate_distance(e, wall, "sampled", num_samples=4) > 0.0
+    with pytest.raises(TypeError, match=r"unknown option\(s\) \['num_sample'\]"):
+        approximate_distance(e, wall, "sampled", num_sample=4)
+    with pytest.raises(TypeError, match="takes no options"):
+        approximate_distance(e, wall, "center", bogus=1)

@@ -247,7 +247,9 @@ def _approximate(batch: Ellipsoids, wall: Wall, method: str,
                  **options: object) -> DistanceBatch:
     if method not in backend_names(exact=False):
         raise ValueError(f"method must be one of {backend_names(exact=False)}, got {method!r}")
-    raw = backend(method).compute(batch, wall, **options)
+    be = backend(method)
+    be.check_options(options)
+    raw = be.compute(batch, wall, **options)
     n = len(raw.distances)
     return DistanceBatch(raw.distances, raw.ellipsoid_points, raw.wall_points,
                          np.full(n, OPTIMAL), method, np.zeros(n, dtype=bool))

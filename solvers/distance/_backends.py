@@ -68,6 +68,20 @@ class DistanceBackend(ABC):
     status_map: ClassVar[dict[str, str]] = {OPTIMAL: OPTIMAL}
     #: Takes a :class:`~formulations.geometry.Walls` union as a whole.
     handles_unions: ClassVar[bool] = False
+    #: Keyword options :meth:`compute` takes (``None``: passed on unchecked, e.g. to
+    #: a solver); any other keyword is refused with a ``TypeError`` naming it.
+    options: ClassVar[tuple[str, ...] | None] = ()
+
+    @classmethod
+    def check_options(cls, options: dict[str, object]) -> None:
+        """Raise ``TypeError`` for keyword options this backend does not take."""
+        if cls.options is None:
+            return
+        unknown = sorted(set(options) - set(cls.options))
+        if unknown:
+            takes = ", ".join(cls.options) if cls.options else "no options"
+            raise TypeError(f"distance method {cls.name!r} got unknown option(s) {unknown}; "
+                            f"it takes {takes}")
 
     @classmethod
     def is_installed(cls) -> bool:
@@ -173,6 +187,7 @@ class SOCPBackend(DistanceBackend):
     """The reference: the batched cvxpy SOCP solved by Clarabel (any convex wall, any dim)."""
 
     name = "socp"
+    options = None          # Clarabel settings, passed on to the solver
     wall_types = (HalfPlane, Line, Segment, Polygon)
     modules = ("cvxpy", "clarabel")
     solver = "CLARABEL (via cvxpy)"
@@ -273,6 +288,7 @@ class SampledBackend(DistanceBackend):
     """
 
     name = "sampled"
+    options = ("num_samples", "rng")
     exact = False
     handles_unions = True
 

@@ -20,7 +20,7 @@ from setnmpc.ellipsoid import Ellipsoid
 
 from .._markdown import markdown_table
 from ._api import approximate_distance_batch, exact_distance_batch
-from ._backends import backend_names
+from ._backends import backend, backend_names
 
 __all__ = ["ComparisonRow", "ComparisonTable", "compare_distances", "random_ellipsoids"]
 
@@ -112,10 +112,18 @@ def compare_distances(ellipsoids: object, walls: Sequence[Wall],
     if not walls or not all(isinstance(w, Wall) for w in walls):
         raise TypeError("walls must be a non-empty sequence of Wall objects")
     approx = set(backend_names(exact=False))
+    taken = {name: backend(name).options for name in approx}
+    known = {o for opts in taken.values() if opts is not None for o in opts}
+    unknown = sorted(set(options) - known)
+    if unknown:
+        raise TypeError(f"unknown option(s) {unknown}; the approximate methods take "
+                        f"{sorted(known)}")
 
     def run(method: str, wall: Wall) -> np.ndarray:
         if method in approx:
-            return approximate_distance_batch(centers, shapes, wall, method, **options).distances
+            mine = {k: v for k, v in options.items()
+                    if taken[method] is None or k in taken[method]}  # type: ignore[operator]
+            return approximate_distance_batch(centers, shapes, wall, method, **mine).distances
         return exact_distance_batch(centers, shapes, wall, method).distances
 
     def timed(method: str) -> tuple[np.ndarray, float]:
