@@ -161,7 +161,7 @@ class PlanningProblem:
                 upd = update_batch(c, x, cov, self.model, meas.name, meas.noise_cov, z=None,
                                    measurement_bias=meas.bias_shape, gain=self.gain,
                                    lam=self.gain_weight, points_per_axis=self.points_per_axis,
-                                   jacobian_weight=self.jacobian_weight)
+                                   jacobian_weight=self.jacobian_weight, inflate=self.inflate)
                 c, x, cov = upd.centers, upd.shapes, upd.covs
         return c, x, cov
 

@@ -112,7 +112,7 @@ class BatchPrediction(NamedTuple):
 
 def predict_batch(centers: object, shapes: object, covs: object, inputs: object, model: Model,
                   noise_cov: object, bias_set: Ellipsoid, *, points_per_axis: int = 1,
-                  jacobian_weight: float = 1.0, inflate: bool = False) -> BatchPrediction:
+                  jacobian_weight: float = 1.0, inflate: bool = True) -> BatchPrediction:
     """Nonlinear prediction of ``B`` sets of densities in one mapped CasADi call.
 
     Parameters
@@ -141,6 +141,9 @@ def predict_batch(centers: object, shapes: object, covs: object, inputs: object,
         bounds ``|ε_k| ≤ r_k`` (:func:`setnmpc.remainder.linearization_bounds`),
         enclosed by ``E(0, diag(r_k Σ_j r_j))``, so that the predicted set holds
         ``a(x, u, 0, d)`` for every ``x`` in the mean set and ``d`` in the bound.
+        On by default, as in :class:`setnmpc.SetOfDensitiesFilter`: without it the
+        set is not an enclosure of the nonlinear prediction. The planner turns it
+        off for speed (``PlanningProblem.inflate``).
 
     Returns
     -------
@@ -218,7 +221,7 @@ def predict_batch(centers: object, shapes: object, covs: object, inputs: object,
 
 def predict(state_set: GaussianSet, model: Model, u: object, noise_cov: object,
             bias_set: Ellipsoid, *, points_per_axis: int = 1, jacobian_weight: float = 1.0,
-            inflate: bool = False, return_info: bool = False
+            inflate: bool = True, return_info: bool = False
             ) -> GaussianSet | tuple[GaussianSet, BatchPrediction]:
     """Nonlinear prediction of one set of densities through ``x⁺ = a(x, u, w, d)``.
 

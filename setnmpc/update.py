@@ -128,7 +128,7 @@ def update_batch(centers: object, shapes: object, covs: object, model: Model,
                  measurement: Measurement, R: object, z: object = None, *,
                  measurement_bias: object = None, gain: Gain = "kalman", lam: float = 1.0,
                  points_per_axis: int = 1, jacobian_weight: float = 1.0,
-                 inflate: bool = False, return_info: bool = False
+                 inflate: bool = True, return_info: bool = False
                  ) -> BatchUpdate | tuple[BatchUpdate, UpdateInfo]:
     """Measurement update of ``B`` sets of densities with one gain per set.
 
@@ -163,7 +163,7 @@ def update_batch(centers: object, shapes: object, covs: object, model: Model,
         ``R_ε = diag(r_k Σ_j r_j)``, which joins ``R_s`` (outer sum) both in
         ``⊕ K R_s Kᵀ`` and in the combined gain. The members' nonlinear posterior
         means then stay in the set, and the combined gain trusts a measurement less
-        the less linear ``h`` is over the set.
+        the less linear ``h`` is over the set. On by default, as in the filter.
     return_info : bool
         Also return :class:`UpdateInfo`.
 
@@ -301,7 +301,7 @@ def update(state_set: GaussianSet, model: Model, z: object, measurement: Measure
            R: object, *,
            measurement_bias: object = None, gain: Gain = "kalman", lam: float = 1.0,
            points_per_axis: int = 1, jacobian_weight: float = 1.0,
-           inflate: bool = False) -> GaussianSet:
+           inflate: bool = True) -> GaussianSet:
     """Measurement update of one set of densities: :func:`update_batch` with ``B = 1``.
 
     Returns

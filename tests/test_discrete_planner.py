@@ -115,7 +115,8 @@ def test_measurement_aware_prediction_matches_a_filter_update_for_any_value():
     rng = np.random.default_rng(0)
     for _ in range(3):
         z = sc.model.measure(plain[2].center, "ranges") + rng.normal(0, 0.05, 3)
-        filtered = sn.update(plain[2], sc.model, z, "ranges", sc.measurement_noise_cov)
+        filtered = sn.update(plain[2], sc.model, z, "ranges", sc.measurement_noise_cov,
+                             inflate=False)        # as the planner's (inflate=False)
         assert np.allclose(with_update[2].mean_set.shape, filtered.mean_set.shape,
                            rtol=1e-10, atol=1e-16)
         assert np.allclose(with_update[2].cov, filtered.cov, rtol=1e-10, atol=1e-16)

@@ -75,8 +75,9 @@ def combined_objective(K, C, X, H, R, lam):
 def test_combined_gain_minimizes_the_trace_objective(lam):
     _, H, model, state, R = random_case(12)
     C, X = state.cov, state.mean_set.shape
+    # inflate=False: the closed-form combined gain (a linear h has no linearization error)
     post, info = sn.update_batch(state.center[None], X[None], C[None], model, "lin", R,
-                                 gain="combined", lam=lam, return_info=True)
+                                 gain="combined", lam=lam, inflate=False, return_info=True)
     K = info.gains[0]
     found = minimize(lambda v: combined_objective(v.reshape(3, 2), C, X, H, R, lam),
                      np.zeros(6), method="BFGS", options={"gtol": 1e-12})
@@ -86,7 +87,8 @@ def test_combined_gain_minimizes_the_trace_objective(lam):
     ikh = np.eye(3) - K @ H
     np.testing.assert_allclose(post.covs[0], ikh @ C @ ikh.T + K @ R @ K.T, atol=1e-12)
     assert np.trace(post.covs[0]) + lam * np.trace(post.shapes[0]) == pytest.approx(got)
-    kalman = sn.update_batch(state.center[None], X[None], C[None], model, "lin", R)
+    kalman = sn.update_batch(state.center[None], X[None], C[None], model, "lin", R,
+                             inflate=False)
     assert got <= np.trace(kalman.covs[0]) + lam * np.trace(kalman.shapes[0]) + 1e-12
     if lam == 0.0:
         np.testing.assert_allclose(post.shapes, kalman.shapes, atol=1e-12)
