@@ -42,10 +42,11 @@ def main() -> None:
     for m in (1, 3):
         def batch(m=m):
             return sn.predict_batch(centers, shapes, covs, inputs, sc.model, sc.noise_cov,
-                                    sc.bias_set, points_per_axis=m)
+                                    sc.bias_set, points_per_axis=m, inflate=False)
 
         def loop(m=m):
-            return [sn.predict(s, sc.model, u, sc.noise_cov, sc.bias_set, points_per_axis=m)
+            return [sn.predict(s, sc.model, u, sc.noise_cov, sc.bias_set, points_per_axis=m,
+                               inflate=False)
                     for s, u in zip(sets, inputs, strict=True)]
 
         batch()
