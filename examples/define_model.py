@@ -58,14 +58,15 @@ def main(argv: list[str] | None = None) -> list[float]:
     bias_set = sn.Ellipsoid([0.0, 0.0], np.diag([0.05, 0.05]) ** 2)
     state = sn.GaussianSet(sn.Ellipsoid([0.0, 0.0, 0.0], np.diag([0.02, 0.02, 0.03]) ** 2),
                            np.diag([0.01, 0.01, 0.01]) ** 2)
-    # inflate=True enlarges each predicted mean set by the fit residual of the
-    # linearization over it, so the set stays an enclosure of the nonlinear truth.
+    # inflate=True (the default) adds the bounded linearization error over each
+    # predicted mean set, so the set stays an enclosure of the nonlinear truth;
+    # inflate=False (the planner's setting) leaves it out.
     sets, plain = [state], [state]
     for _ in range(steps):
         sets.append(sn.predict(sets[-1], model, wheels, noise_cov, bias_set, points_per_axis=2,
                                inflate=True))
         plain.append(sn.predict(plain[-1], model, wheels, noise_cov, bias_set,
-                                points_per_axis=2))
+                                points_per_axis=2, inflate=False))
 
     rng = np.random.default_rng(0)
     means = state.mean_set.sample(samples, rng)
