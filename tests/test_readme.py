@@ -42,7 +42,8 @@ def corridor_rows() -> list[str]:
 
 #: The walking-robot campaign tables of the README: folder under docs/ and its command.
 WALKING_CAMPAIGNS = ("campaign-paper", "campaign-harsh", "campaign-paper-kalman",
-                     "campaign-paper-flat", "campaign-long", "campaign-long-mapped")
+                     "campaign-paper-flat", "campaign-long", "campaign-long-seed5000",
+                     "campaign-long-mapped")
 
 WALKING_HEADER = ("| controller | runs | crashes | estimate lost (halted) | runs below s "
                   "| deep-violation runs | min distance [cm] | mean distance [cm] "
