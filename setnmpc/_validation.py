@@ -69,7 +69,8 @@ def as_psd(value: object, name: str, dim: int | None = None,
     mat = as_matrix(value, name, dim, dim)
     if mat.shape[0] != mat.shape[1]:
         raise ValueError(f"{name} must be square, got shape {mat.shape}")
-    scale = max(1.0, float(np.max(np.abs(mat)))) if mat.size else 1.0
+    # relative to the matrix's own scale: an absolute floor would pass anything small
+    scale = float(np.max(np.abs(mat))) if mat.size else 0.0
     asym = float(np.max(np.abs(mat - mat.T))) if mat.size else 0.0
     if asym > rtol * scale:
         raise ValueError(f"{name} must be symmetric (largest asymmetry {asym:.3g})")

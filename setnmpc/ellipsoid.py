@@ -57,7 +57,7 @@ def _small_psd(center: object, shape: object) -> tuple[np.ndarray, np.ndarray] |
     if n == 2:
         a, b, b2, d = flat
         asym = abs(b - b2)
-        if asym > PSD_RTOL * max(1.0, top):
+        if asym > PSD_RTOL * top:
             return None
         if b == 0.0 and b2 == 0.0:
             ok = (a == 0.0 or a > delta) and (d == 0.0 or d > delta)
@@ -78,7 +78,7 @@ def _small_psd(center: object, shape: object) -> tuple[np.ndarray, np.ndarray] |
 def _cholesky_with_margin(rows: list[list[float]], n: int, top: float, delta: float) -> bool:
     """Symmetric to :data:`PSD_RTOL` and ``X_S − δI`` positive definite on the live rows."""
     if n > 1 and max([abs(rows[i][j] - rows[j][i]) for i in range(1, n)
-                      for j in range(i)]) > PSD_RTOL * max(1.0, top):
+                      for j in range(i)]) > PSD_RTOL * top:
         return False
     cols = list(zip(*rows, strict=True))
     live = [i for i in range(n) if any(rows[i]) or any(cols[i])]

@@ -176,14 +176,14 @@ def check_psd_batch(mats: np.ndarray, name: str, rtol: float = 1e-8) -> np.ndarr
     """Symmetrize; raise ``ValueError`` naming the first bad batch index.
 
     A matrix is rejected when it holds NaN/inf or has an eigenvalue below
-    ``−rtol · max(1, max |entry|)``.
+    ``−rtol · max |entry|`` (relative: small matrices get no absolute slack).
     """
     finite = np.all(np.isfinite(mats), axis=(-2, -1))
     if not np.all(finite):
         idx = int(np.flatnonzero(~finite)[0])
         raise ValueError(f"{name} at batch index {idx} is not finite")
     sym = 0.5 * (mats + np.swapaxes(mats, -1, -2))
-    scale = np.maximum(1.0, np.max(np.abs(sym), axis=(-2, -1)))
+    scale = np.max(np.abs(sym), axis=(-2, -1))        # relative: no absolute floor
     low = np.linalg.eigvalsh(sym)[..., 0]
     bad = low < -rtol * scale
     if np.any(bad):

@@ -195,3 +195,16 @@ def test_small_fast_path_accepts_and_rejects_as_the_general_checks(n):
         e = sn.Ellipsoid(np.zeros(n), shape)
         np.testing.assert_allclose(e.shape, want, rtol=0, atol=1e-12 * (1 + np.abs(want).max()))
         assert np.array_equal(e.shape, e.shape.T)
+
+
+@pytest.mark.parametrize("scale", [1e-12, 1e-9, 1e-3, 1.0, 1e6])
+def test_psd_and_symmetry_checks_are_scale_free(scale):
+    """A tolerance with an absolute floor passed anything small (issue 13)."""
+    with pytest.raises(ValueError, match="positive semi-definite"):
+        sn.Ellipsoid([0.0, 0.0], scale * np.array([[1e-9, 0.0], [0.0, -1.0]]))
+    with pytest.raises(ValueError, match="symmetric"):
+        sn.Ellipsoid([0.0, 0.0], scale * np.array([[1.0, 0.2], [0.0, 1.0]]))
+    with pytest.raises(ValueError, match="symmetric"):
+        sn.Ellipsoid([0.0, 0.0, 0.0], scale * np.array([[1.0, 0.2, 0], [0, 1.0, 0], [0, 0, 1.0]]))
+    ok = sn.Ellipsoid([0.0, 0.0], scale * np.array([[2.0, 0.5], [0.5, 1.0]]))
+    np.testing.assert_allclose(ok.shape, scale * np.array([[2.0, 0.5], [0.5, 1.0]]))
