@@ -49,6 +49,7 @@ import numpy as np
 from formulations.geometry import HalfPlane, Line, Polygon, Segment, Wall
 from formulations.planning import PlanningProblem
 from formulations.rewards import WallFollowingReward
+from setnmpc import Model
 
 #: How many built NLPs one planner keeps (least recently used are dropped).
 NLP_CACHE_SIZE = 8
@@ -124,18 +125,26 @@ class _Vars:
         return ca.vertcat(*self.parts)
 
 
+def expanded_dynamics(model: Model) -> tuple[ca.Function, type]:
+    """The model's dynamics as an SX function where it expands, and the symbol type.
+
+    An MX model that cannot be expanded keeps its MX function (and MX symbols).
+    """
+    dyn = model.dynamics_function
+    if model.is_sx:
+        return dyn, ca.SX
+    try:
+        return dyn.expand(), ca.SX
+    except RuntimeError:
+        return dyn, ca.MX
+
+
 def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: float,
               margin: float, options: dict) -> BuiltNLP:
     """Build the NLP described in the module docstring for ``problem``."""
     model = problem.model
     n, nu, horizon = model.nx, model.nu, problem.horizon
-    dyn = model.dynamics_function
-    sym: type = ca.SX
-    if not model.is_sx:
-        try:
-            dyn = dyn.expand()
-        except RuntimeError:
-            sym = ca.MX
+    dyn, sym = expanded_dynamics(model)
     z, p = _Vars(sym), _Vars(sym)
     u_all, _ = z.add("u", horizon * nu)
     xi, _ = z.add("xi", horizon)

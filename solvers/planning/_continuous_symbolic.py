@@ -29,6 +29,8 @@ from formulations.planning import PlanningProblem
 from formulations.symbolic_rewards import NotSymbolic
 from setnmpc import GaussianSet
 
+from ._continuous_nlp import expanded_dynamics
+
 #: Built NLPs kept per process (least recently used are dropped).
 CACHE_SIZE = 8
 
@@ -57,13 +59,7 @@ def build(problem: PlanningProblem, options: dict) -> SymbolicNLP:
     """The NLP of the module docstring for ``problem``."""
     model = problem.model
     n, nu, horizon = model.nx, model.nu, problem.horizon
-    dyn = model.dynamics_function
-    sym: type = ca.SX
-    if not model.is_sx:
-        try:
-            dyn = dyn.expand()
-        except RuntimeError:
-            sym = ca.MX
+    dyn, sym = expanded_dynamics(model)
     u_all = sym.sym("u", horizon * nu)
     c0, d_hat = sym.sym("c0", n), sym.sym("d_hat", model.nd)
     offsets = sym.sym("offsets", horizon * n)
