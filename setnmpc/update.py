@@ -151,7 +151,9 @@ def update_batch(centers: object, shapes: object, covs: object, model: Model,
         ``R_s``: a bounded measurement bias ``e ∈ E(0, R_s)`` adds ``⊕ K R_s Kᵀ`` to ``X'``.
     gain : {"kalman", "combined"}
         ``"kalman"``: ``K = C Hᵀ (H C Hᵀ + R)⁻¹``. ``"combined"``: the minimizer of
-        ``tr C' + λ tr X'``, ``K = P Hᵀ (H P Hᵀ + R + λ R_s)⁻¹`` with ``P = C + λ X``.
+        ``C' + λ X'``: ``K = P Hᵀ (H P Hᵀ + R)⁻¹`` with ``P = C + λ X`` when there is
+        no bounded measurement error; with one (``R_s`` and/or the linearization
+        error of ``inflate``) the gain that also accounts for the outer sum, see Notes.
     lam : float
         ``λ ≥ 0`` of the combined gain.
     points_per_axis, jacobian_weight : int, float
@@ -180,11 +182,14 @@ def update_batch(centers: object, shapes: object, covs: object, model: Model,
 
     Notes
     -----
-    With ``R_s`` the combined gain minimizes ``tr C' + λ tr((I−KH)X(I−KH)ᵀ + K R_s Kᵀ)``,
-    a quadratic in ``K``; the trace-optimal outer sum used for ``X'`` has trace
-    ``(√tr X₁ + √tr X₂)²``, larger by the cross term. Without ``R_s`` the objective
-    is exact and, being quadratic, has the closed-form minimizer above
-    (``∂/∂K = 0 ⇔ K (H P Hᵀ + R) = P Hᵀ``).
+    Without bounded measurement errors the objective ``C' + λ X'`` is a quadratic in
+    ``K`` with the closed-form Loewner-minimizer above
+    (``∂/∂K = 0 ⇔ K (H P Hᵀ + R) = P Hᵀ``). With a bounded error ``R_e`` (``R_s`` ⊕ the
+    linearization box) the enclosure is an outer sum
+    ``X' = (1 + 1/p)(I−KH)X(I−KH)ᵀ + (1 + p) K R_e Kᵀ``; for each ``p`` of a grid the
+    minimizer is the gain of ``P_p = C + λ(1 + 1/p)X`` and ``R + λ(1 + p)R_e``, and the
+    candidate (or ``K = 0``) with the smallest unit-free size is kept
+    (``_outer_aware_gain``).
     """
     mdl = check_model(model)
     names, rows, k = measurement_rows(mdl, measurement)
