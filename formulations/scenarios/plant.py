@@ -115,6 +115,10 @@ class SimulatedPlant:
         What is measured and when.
     bias_jump : (int, int)
         Fewest and most steps between two jumps of the systematic error.
+    fixed_bias : array_like, shape (nd,), optional
+        A constant systematic error for the whole run instead of the jumping profile
+        (e.g. the end of the bound that turns the robot towards the wall); it must
+        lie in ``bias_set``.
 
     Notes
     -----
@@ -123,11 +127,14 @@ class SimulatedPlant:
     ``integers(lo, hi + 1)`` and its value (``d̂ + uniform(−√D, √D)`` for a scalar
     error, ``bias_set.sample`` otherwise); the process noise ``(steps, nw)``; the
     stacked noise of all sensors ``(steps, Σ nz)`` (drawn only when there is a sensor).
+    With ``fixed_bias`` the profile's draws are made all the same (and discarded),
+    so the noise of a seed is the same as with the jumping profile: runs of the two
+    are paired.
     """
 
     def __init__(self, model: Model, initial_set: GaussianSet, noise_cov: object,
                  bias_set: Ellipsoid, sensors: Sequence[Sensor] = (),
-                 bias_jump: tuple[int, int] = (40, 120)) -> None:
+                 bias_jump: tuple[int, int] = (40, 120), fixed_bias: object = None) -> None:
         if not isinstance(model, Model):
             raise TypeError(f"model must be a setnmpc.Model, got {type(model).__name__}")
         if not isinstance(initial_set, GaussianSet):
@@ -144,6 +151,15 @@ class SimulatedPlant:
         self.bias_set = bias_set
         self.sensors = tuple(sensors)
         self.bias_jump = (int(lo), int(hi))
+        self.fixed_bias: np.ndarray | None = None
+        if fixed_bias is not None:
+            value = np.atleast_1d(np.asarray(fixed_bias, dtype=float))
+            if value.shape != (model.nd,) or not np.all(np.isfinite(value)):
+                raise ValueError(f"fixed_bias must be a finite vector of length {model.nd}, "
+                                 f"got {fixed_bias!r}")
+            if not bias_set.contains(value, tol=1e-9):
+                raise ValueError(f"fixed_bias {value.tolist()} lies outside bias_set")
+            self.fixed_bias = value
         self._x = np.asarray(initial_set.center, dtype=float).copy()
         self._bias = np.zeros((0, model.nd))
         self._w = np.zeros((0, model.nw))
@@ -173,7 +189,7 @@ class SimulatedPlant:
             else:
                 bias[k:k + length] = self.bias_set.sample(1, rng)[0]
             k += length
-        self._bias = bias
+        self._bias = bias if self.fixed_bias is None else np.tile(self.fixed_bias, (steps, 1))
         self._w = rng.multivariate_normal(np.zeros(self.model.nw), self.noise_cov, size=steps)
         if self.sensors:
             r = block_diag(*(s.noise_cov for s in self.sensors))
@@ -231,22 +247,43 @@ class RangeSensingExperiment:
         """The sensor, every ``measurement_period``-th step."""
         return (Sensor(self.sensor_name, self.measurement_period, self.measurement_noise_cov),)
 
-    def plant(self, settings: object = None) -> SimulatedPlant:
-        """The true system: the model with its noise and a bias that jumps in its bound.
+    @property
+    def plant_fixed_bias(self) -> np.ndarray | None:
+        """A constant true systematic error instead of the jumping one (``None``: jumping)."""
+        return None
 
-        ``settings`` may carry ``bias_jump_min`` and ``bias_jump_max`` (default 40, 120
-        steps between jumps), as :class:`solvers.experiments.ClosedLoopSettings` does.
-        """
-        jump = (getattr(settings, "bias_jump_min", 40), getattr(settings, "bias_jump_max", 120))
+    @property
+    def measurement_bias_shape(self) -> np.ndarray | None:
+        """``R_s`` of a bounded measurement bias ``e ∈ E(0, R_s)`` (``None``: none)."""
+        return None
+
+    @property
+    def ekf_measurement_noise_cov(self) -> np.ndarray:
+        """The ``R`` the EKF baselines use (default: the sensor's own)."""
+        return self.measurement_noise_cov
+
+    def bias_jump(self, settings: object = None) -> tuple[int, int]:
+        """Fewest and most steps between jumps: ``settings``' ``bias_jump_min``/``_max``
+        (default 40, 120), as :class:`solvers.experiments.ClosedLoopSettings` carries them."""
+        return (getattr(settings, "bias_jump_min", 40), getattr(settings, "bias_jump_max", 120))
+
+    def plant(self, settings: object = None) -> SimulatedPlant:
+        """The true system: the model with its noise and a bias that jumps in its bound
+        (or stays at :attr:`plant_fixed_bias`)."""
         return SimulatedPlant(self.model, self.initial_set, self.noise_cov, self.bias_set,
-                              self.sensors, bias_jump=jump)
+                              self.sensors, bias_jump=self.bias_jump(settings),
+                              fixed_bias=self.plant_fixed_bias)
 
     def set_filter(self, **options: object) -> SetOfDensitiesFilter:
         """The set-of-densities filter started at ``initial_set``.
 
         ``options`` go to :class:`setnmpc.SetOfDensitiesFilter` (``gain``, ``lam``,
-        ``inflate``, ...).
+        ``inflate``, ...); a :attr:`measurement_bias_shape` is passed as its
+        ``measurement_bias``.
         """
+        bias = self.measurement_bias_shape
+        if bias is not None:
+            options.setdefault("measurement_bias", {self.sensor_name: bias})
         return SetOfDensitiesFilter(self.model, self.initial_set, self.noise_cov, self.bias_set,
                                     {self.sensor_name: self.measurement_noise_cov}, **options)
 
@@ -256,10 +293,11 @@ class RangeSensingExperiment:
         Prior: mean the centre of ``initial_set``; state covariance ``C₀ + X₀/4``
         (``X₀/4`` is the covariance of a uniform distribution on a disc of means);
         bias ``N(d̂, D/3)``, the variance of a uniform scalar bias in its bound;
-        random walk σ_b = ``ekf_bias_sigma`` per step.
+        random walk σ_b = ``ekf_bias_sigma`` per step; measurement noise
+        :attr:`ekf_measurement_noise_cov`.
         """
         return BiasAugmentedEKF(
             self.model, self.initial_set.center,
             self.initial_set.cov + 0.25 * self.initial_set.mean_set.shape, self.noise_cov,
             self.bias_set.center, self.bias_set.shape / 3.0, self.ekf_bias_sigma,
-            {self.sensor_name: self.measurement_noise_cov})
+            {self.sensor_name: self.ekf_measurement_noise_cov})

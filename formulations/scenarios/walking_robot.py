@@ -25,8 +25,9 @@ from setnmpc import Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
 from ..geometry import HalfPlane
 from ..planning import PlanningProblem
 from ..rewards import WallFollowingReward
-from .plant import FigureStyle, RangeSensingExperiment, planar_pose_set
+from .plant import FigureStyle, RangeSensingExperiment, SimulatedPlant, planar_pose_set
 from .preset import ScenarioPreset, parameters_from
+from .survey_error import SurveyErrorPlant
 
 _DEG = np.pi / 180.0
 
@@ -86,6 +87,18 @@ class WalkingRobotParameters:
     heading_cap_deg: float | None = 20.0
     """Predicted headings beyond ±this many degrees score like a violation (``None``:
     no cap, the paper's reward)."""
+    landmark_offset_bound: float = 0.0
+    """``b``: each landmark's true position lies within ``b`` metres of its surveyed
+    one (``landmarks``), off by a constant unknown offset drawn per run
+    (:class:`~formulations.scenarios.survey_error.SurveyErrorPlant`). The set filter
+    carries the range error as a bounded measurement bias in ``E(0, L b² I)`` (the
+    smallest-trace ellipsoid around the box ``|e_i| ≤ b``); the EKF baselines add
+    the variance ``b²/3`` of a uniform error on ``[−b, b]`` to each range's ``R``.
+    0: the map is exact."""
+    bias_profile: str = "jumping"
+    """The true steering bias: ``"jumping"`` (piecewise constant, a uniform value in
+    the bound per piece, the paper's) or ``"toward-wall"`` (``−d_max`` at every
+    step: the end of the bound that turns the robot towards the wall)."""
     heading_validity_deg: float | None = 30.0
     """The set-of-densities filter reports :class:`setnmpc.EstimateLost` once the
     heading half-width of its mean set ⊕ 3σ exceeds this many degrees: the fits then
@@ -98,7 +111,8 @@ class WalkingRobotParameters:
             value = getattr(self, name)
             if not np.isfinite(value) or value <= 0:
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-        for name in ("initial_bound_position", "bias_bound", "ekf_bias_walk_factor"):
+        for name in ("initial_bound_position", "bias_bound", "ekf_bias_walk_factor",
+                     "landmark_offset_bound"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
@@ -120,6 +134,9 @@ class WalkingRobotParameters:
             raise ValueError(f"symbolic must be 'SX' or 'MX', got {self.symbolic!r}")
         if not isinstance(self.horizon, int) or self.horizon < 1:
             raise ValueError(f"horizon must be an integer >= 1, got {self.horizon!r}")
+        if self.bias_profile not in ("jumping", "toward-wall"):
+            raise ValueError("bias_profile must be 'jumping' or 'toward-wall', "
+                             f"got {self.bias_profile!r}")
         if self.penalty not in ("graded", "flat"):
             raise ValueError(f"penalty must be 'graded' or 'flat', got {self.penalty!r}")
         for name in ("safety_distance", "alpha"):
@@ -251,6 +268,35 @@ class Scenario(RangeSensingExperiment):
         """σ_b of the EKF baseline's bias random walk per step."""
         return self.parameters.ekf_bias_walk_factor * self.parameters.bias_bound
 
+    @property
+    def plant_fixed_bias(self) -> np.ndarray | None:
+        """``[−d_max]`` for ``bias_profile="toward-wall"``, else ``None`` (jumping)."""
+        if self.parameters.bias_profile == "toward-wall":
+            return np.array([-self.parameters.bias_bound])
+        return None
+
+    @property
+    def measurement_bias_shape(self) -> np.ndarray | None:
+        """``L b² I`` for a landmark survey error ``b > 0``, else ``None``."""
+        b = self.parameters.landmark_offset_bound
+        return None if b == 0 else len(self.landmarks) * b**2 * np.eye(len(self.landmarks))
+
+    @property
+    def ekf_measurement_noise_cov(self) -> np.ndarray:
+        """``(σ_v² + b²/3) I``: the EKF's ``R`` with the survey error's variance added."""
+        b = self.parameters.landmark_offset_bound
+        return self.measurement_noise_cov + b**2 / 3.0 * np.eye(len(self.landmarks))
+
+    def plant(self, settings: object = None) -> SimulatedPlant:
+        """The true system; with a survey error the ranges go to the true landmarks."""
+        b = self.parameters.landmark_offset_bound
+        if b == 0:
+            return super().plant(settings)
+        return SurveyErrorPlant(self.model, self.initial_set, self.noise_cov, self.bias_set,
+                                self.sensors, self.bias_jump(settings), self.landmarks, b,
+                                self.sensor_name, self.position_indices,
+                                fixed_bias=self.plant_fixed_bias)
+
     def set_filter(self, **options: object) -> SetOfDensitiesFilter:
         """The set-of-densities filter started at :attr:`initial_set`.
 
@@ -297,8 +343,16 @@ _PAPER = {"bias_bound": 0.2 * _DEG, "range_sigma": 0.01,
 #: The walking robot's presets, one entry each:
 #:
 #: * ``paper`` — the defaults: d_max 0.2°/step, σ_v 1 cm, landmarks (0, 1), (1.5, 1),
-#:   (3, 1) m, N = 3, α = 2·10⁻³, graded penalty, 20° heading cap, 300 steps;
+#:   (3, 1) m, N = 3, α = 2·10⁻³, graded penalty, 20° heading cap, 300 steps; the
+#:   steering bias jumps to a uniform value in its bound every 40–120 steps;
 #: * ``harsh`` — as ``paper`` with d_max 0.3°/step and σ_v 2 cm;
+#: * ``landmark-bias`` — as ``paper``, and each landmark's true position is off
+#:   its surveyed one by a constant unknown offset of at most b = 3 cm;
+#: * ``switching`` — as ``paper``, the steering bias takes a new value every 3–10
+#:   steps; the EKF's bias random walk is matched to that (σ_b = 0.32 d_max per
+#:   step: a jump's variance 2 d_max²/3 spread over 6.5 steps);
+#: * ``adversarial`` — as ``paper``, the steering bias is −d_max at every step,
+#:   the end of its bound that turns the robot towards the wall;
 #: * ``long`` — as ``paper`` for 1,500 steps: the robot walks 12 m past the last
 #:   landmark, so the ranges (still measured, from behind) carry less and less;
 #: * ``long-mapped`` — as ``paper`` with landmarks every 3 m along 30 m of wall
@@ -308,6 +362,12 @@ PRESETS = {
     "harsh": ScenarioPreset(paper_scenario,
                             {**_PAPER, "bias_bound": 0.3 * _DEG, "range_sigma": 0.02},
                             {"steps": 300}),
+    "landmark-bias": ScenarioPreset(paper_scenario, {**_PAPER, "landmark_offset_bound": 0.03},
+                                    {"steps": 300}),
+    "switching": ScenarioPreset(paper_scenario, {**_PAPER, "ekf_bias_walk_factor": 0.32},
+                                {"steps": 300, "bias_jump_min": 3, "bias_jump_max": 10}),
+    "adversarial": ScenarioPreset(paper_scenario, {**_PAPER, "bias_profile": "toward-wall"},
+                                  {"steps": 300}),
     "long": ScenarioPreset(paper_scenario, _PAPER, {"steps": 1500}),
     "long-mapped": ScenarioPreset(
         paper_scenario, {**_PAPER, "landmarks": tuple((3.0 * i, 1.0) for i in range(11))},

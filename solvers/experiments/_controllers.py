@@ -12,7 +12,12 @@ reward, built from what the scenario offers (``set_filter``, ``bias_ekf``,
 * ``"ekf"`` — the bias-augmented EKF and the distance of the predicted means, the
   systematic error fixed at its estimate over the horizon (the paper's baseline);
 * ``"ekf-margin"`` — the same EKF, the mean's distance shrunk by ``κ σ``
-  (``κ = margin_kappa``), an honest stronger baseline.
+  (``κ = margin_kappa``), an honest stronger baseline;
+* ``"multi-stage"`` — the same EKF and a robust multi-stage scenario tree
+  (:class:`~solvers.planning.MultiStagePlanner`) over the systematic error branched
+  to the centre and the ends of its bound (``{0, ±d_max}`` for a scalar bound), the
+  branch means kept ``κ σ`` (``κ = multistage_kappa``) off the wall: what a do-mpc
+  user builds.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ import numpy as np
 from formulations.planning import PlanningProblem, ScheduledMeasurement
 from setnmpc import GaussianSet
 
-from ..planning import DiscreteMaxMinPlanner, Plan
+from ..planning import DiscreteMaxMinPlanner, MultiStagePlanner, Plan, branch_values
 from ._estimators import as_estimator
 from ._protocols import Controller, Measurements
 from ._settings import ClosedLoopSettings
@@ -179,8 +184,24 @@ def ekf_margin(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:
                             settings.measurement_aware)
 
 
+def multi_stage(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:
+    """The bias-augmented EKF and a multi-stage tree over the branched bias bound."""
+    branches = branch_values(scenario.bias_set)
+
+    def planner() -> MultiStagePlanner:
+        return MultiStagePlanner(branches, robust_horizon=settings.robust_horizon,
+                                 aggregate=settings.multistage_aggregate,
+                                 distance=settings.distance)
+
+    return MaxMinController("multi-stage", scenario.bias_ekf,
+                            scenario.problem(use="mean", kappa=settings.multistage_kappa),
+                            planner, getattr(scenario, "sensors", ()),
+                            settings.measurement_aware)
+
+
 _REGISTRY: dict[str, ControllerFactory] = {
-    "sets-of-densities": sets_of_densities, "ekf": ekf, "ekf-margin": ekf_margin}
+    "sets-of-densities": sets_of_densities, "ekf": ekf, "ekf-margin": ekf_margin,
+    "multi-stage": multi_stage}
 
 CONTROLLERS = tuple(_REGISTRY)
 """The built-in controllers' names."""

@@ -24,6 +24,15 @@ class ClosedLoopSettings:
     enlarged by the κ-σ ellipse of the covariance (0 = the paper's reward). With the
     combined gain the mean set is tight and the covariance carries more of the
     uncertainty, so the reward must see it (``docs/filter_stability.md``)."""
+    multistage_kappa: float = 2.0
+    """``κ`` of the built-in ``multi-stage`` controller: each branch's predicted mean
+    keeps a κ-σ margin from the wall."""
+    robust_horizon: int = 1
+    """Stages of the ``multi-stage`` controller's scenario tree that branch (do-mpc's
+    ``n_robust``)."""
+    multistage_aggregate: str = "mean"
+    """How the ``multi-stage`` controller combines a stage's branches: ``"mean"``
+    (equal scenario weights, do-mpc's default) or ``"worst"``."""
     distance: str = "auto"
     """Distance method inside the planner (any exact or approximate method)."""
     measurement_aware: bool = False
@@ -50,7 +59,13 @@ class ClosedLoopSettings:
                 and 1 <= self.bias_jump_min <= self.bias_jump_max):
             raise ValueError("bias_jump_min and bias_jump_max must be integers with "
                              f"1 <= min <= max, got {self.bias_jump_min!r}, {self.bias_jump_max!r}")
-        for name in ("margin_kappa", "set_kappa", "filter_gain_weight"):
+        if (not isinstance(self.robust_horizon, int) or isinstance(self.robust_horizon, bool)
+                or self.robust_horizon < 1):
+            raise ValueError(f"robust_horizon must be an integer >= 1, got {self.robust_horizon!r}")
+        if self.multistage_aggregate not in ("mean", "worst"):
+            raise ValueError("multistage_aggregate must be 'mean' or 'worst', "
+                             f"got {self.multistage_aggregate!r}")
+        for name in ("margin_kappa", "set_kappa", "filter_gain_weight", "multistage_kappa"):
             value = getattr(self, name)
             if not np.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")

@@ -41,3 +41,28 @@ def summary_table(summary: Mapping[str, object]) -> str:
              _pct(m["containment_rate"]), _ms(m["mean_plan_seconds"]))
             for name, m in controllers.items()]
     return markdown_table(header, rows)
+
+
+def _interval(stat: Mapping[str, object], scale: float, fmt: str) -> str:
+    if stat.get("value") is None:
+        return "–"
+    value = f"{scale * float(stat['value']):{fmt}}"  # type: ignore[arg-type]
+    if stat.get("low") is None or stat.get("high") is None:
+        return value
+    return (f"{value} [{scale * float(stat['low']):{fmt}}, "  # type: ignore[arg-type]
+            f"{scale * float(stat['high']):{fmt}}]")  # type: ignore[arg-type]
+
+
+def frontier_table(record: Mapping[str, object]) -> str:
+    """A frontier's points (``frontier.json``) as a table: rates in % and distances in cm,
+    each with its 95 % interval."""
+    header = ("curve", "knob", "runs below s [%]", "deep-violation runs [%]", "crashes",
+              "mean distance [cm]", "mean of run minima [cm]")
+    rows = []
+    for p in record["points"]:  # type: ignore[attr-defined]
+        knob, value = next(iter(p["knobs"].items()))
+        rows.append((p["curve"], f"{knob}={value}", _interval(p["below_s"], 100, ".0f"),
+                     _interval(p["deep_violation"], 100, ".0f"), p["crash"]["count"],
+                     _interval(p["mean_distance"], 100, ".2f"),
+                     _interval(p["mean_min_distance"], 100, ".2f")))
+    return markdown_table(header, rows)

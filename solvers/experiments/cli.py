@@ -3,7 +3,11 @@
 * ``setnmpc run`` — a scenario's controllers on one seed: a comparison table and
   the closed-loop figures;
 * ``setnmpc compare`` — a Monte Carlo campaign over seeds (``runs.csv``,
-  ``summary.json``, a table), on a local process pool or a Dask cluster;
+  ``summary.json``, a table, ``min_distance.png``), on a local process pool or a
+  Dask cluster;
+* ``setnmpc frontier`` — every controller family along its conservatism knobs
+  (one campaign per point, same seeds), ``frontier.json`` with 95 % intervals and
+  ``frontier.png``;
 * ``setnmpc demo`` — predict a set of densities and save a figure.
 
 ``--scenario`` takes a registered name, a TOML file or ``module:function``;
@@ -137,8 +141,47 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if result.simulated:
         print(f"{result.simulated} simulations in {result.seconds:.1f} s "
               f"({result.seconds / result.simulated:.2f} s each, wall clock)")
-    print(f"wrote {out / 'runs.csv'}, {out / 'summary.json'} "
+    from ._frontier_plots import plot_min_distances
+    from ._runs_csv import read_runs
+
+    figure = plot_min_distances(
+        read_runs(out / "runs.csv"), float(scenario.build().safety_distance),
+        out / "min_distance.png",
+        title=f"{scenario.name}: {args.runs} runs from seed {args.seed}")
+    print(f"wrote {out / 'runs.csv'}, {out / 'summary.json'}, {figure} "
           f"({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+def _cmd_frontier(args: argparse.Namespace) -> int:
+    from ._frontier import run_frontier
+    from ._sweep import load_sweep, sweep_points
+
+    scenario = _scenario(args)
+    try:
+        sweep = None if args.sweep is None else load_sweep(args.sweep)
+        if sweep is not None:
+            sweep_points(sweep, scenario.settings)  # a bad spec fails before anything runs
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    out = Path(args.out or f"out/frontier-{scenario.name}")
+    try:
+        record = run_frontier(scenario, args.runs, args.seed, out, sweep,
+                              workers=args.workers, scheduler=args.scheduler)
+    except (ValueError, TypeError, ImportError, OSError) as exc:
+        raise UsageError(str(exc)) from None
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: finished runs are kept under {out}; run the same command "
+              "again to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except RuntimeError as exc:
+        print(f"setnmpc frontier: {exc}\nfinished runs are kept under {out}", file=sys.stderr)
+        return EXIT_FAILED
+    from ._tables import frontier_table
+
+    print(f"scenario {scenario.name}: {args.runs} runs per point from seed {args.seed}\n")
+    print(frontier_table(record))
+    print(f"\nwrote {out / 'frontier.json'}, {out / 'frontier.png'}")
     return 0
 
 
@@ -191,6 +234,29 @@ def build_parser() -> argparse.ArgumentParser:
                        help="a Dask scheduler address, e.g. tcp://host:8786 "
                             "(needs setnmpc[dask])")
     compare.set_defaults(func=_cmd_compare)
+
+    frontier = sub.add_parser(
+        "frontier", help="each controller family along its conservatism knobs: frontier.json, "
+                         "frontier.png",
+        description="One campaign per sweep point (DIR/<controller>/<knobs>/), all on seeds "
+                    "S .. S+N-1; rerunning the same command resumes. The default sweep: "
+                    "sets-of-densities set_kappa x filter_gain, ekf-margin margin_kappa, "
+                    "multi-stage multistage_kappa.")
+    frontier.add_argument("--runs", type=_count(1), required=True, help="runs per point N")
+    frontier.add_argument("--seed", type=_count(0), default=0, help="first seed S (default 0)")
+    frontier.add_argument("--out", help="frontier folder DIR (default out/frontier-SCENARIO)")
+    frontier.add_argument("--sweep", metavar="FILE",
+                          help="a TOML sweep: [controller] knob = [values] (default: the "
+                               "built-in grid)")
+    frontier.add_argument("--scenario", default=DEFAULT_PRESET, help=scenario_help)
+    frontier.add_argument("--steps", type=_count(1), help=steps_help)
+    frontier.add_argument("--import", dest="imports", action="append", default=[],
+                          metavar="MODULE", help="import MODULE first")
+    where = frontier.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_count(1),
+                       help="processes of the local pool (default: the number of CPUs)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler address")
+    frontier.set_defaults(func=_cmd_frontier)
     return parser
 
 

@@ -2,11 +2,14 @@
 
 :class:`DiscreteMaxMinPlanner` searches a discrete input set level by level
 (batched, branch and bound, equal to exhaustive enumeration);
-:class:`ContinuousPlanner` solves a CasADi NLP with IPOPT over box-bounded inputs.
-Both return a :class:`Plan`.
+:class:`ContinuousPlanner` solves a CasADi NLP with IPOPT over box-bounded inputs;
+:class:`MultiStagePlanner` evaluates a robust multi-stage scenario tree over branched
+values of the systematic error (the do-mpc-style baseline). All return a :class:`Plan`.
 """
 
 from ._continuous import ContinuousPlanner as ContinuousPlanner
 from ._discrete import DiscreteMaxMinPlanner as DiscreteMaxMinPlanner
 from ._discrete import Plan as Plan
 from ._discrete import PlanningError as PlanningError
+from ._multistage import MultiStagePlanner as MultiStagePlanner
+from ._multistage import branch_values as branch_values
