@@ -10,7 +10,6 @@ import pytest
 
 import solvers.experiments._campaign as campaign
 from solvers.experiments import (
-    CONTROLLERS,
     read_runs,
     run_campaign,
     summarize,
@@ -61,13 +60,17 @@ def in_threads(out, runs, **kwargs):
         return run_campaign(SCENARIO, runs, SEED, out, executor=ex, progress=False, **kwargs)
 
 
+#: The walking robot's default controllers (what a campaign without ``controllers`` runs).
+DEFAULTS = ("sets-of-densities", "ekf", "ekf-margin")
+
+
 def test_files_have_the_documented_shape(pool_campaign):
     result, out = pool_campaign
     summary = json.loads((out / "summary.json").read_text())
     assert summary == result.summary
     assert set(summary) == {"scenario", "runs", "seed", "controllers"}
     assert (summary["scenario"], summary["runs"], summary["seed"]) == ("paper", RUNS, SEED)
-    assert list(summary["controllers"]) == list(CONTROLLERS)
+    assert list(summary["controllers"]) == list(DEFAULTS)
     required = {"runs", "crashes", "runs_with_violation", "deep_violation_runs",
                 "violation_steps", "min_distance", "mean_distance", "containment_rate",
                 "mean_plan_seconds"}
@@ -79,13 +82,13 @@ def test_files_have_the_documented_shape(pool_campaign):
     assert tuple(rows[0]) == RUN_HEADER
     assert "min_distance [m]" in RUN_HEADER and "mean_plan_seconds [s]" in RUN_HEADER
     assert sorted((int(r["seed"]), r["controller"]) for r in rows) == sorted(
-        (s, c) for s in range(SEED, SEED + RUNS) for c in CONTROLLERS)
+        (s, c) for s in range(SEED, SEED + RUNS) for c in DEFAULTS)
     assert all(r["steps"] == "15" for r in rows)
     rows = [{k.split(" [")[0]: v for k, v in r.items()} for r in rows]
     assert (result.simulated, result.resumed) == (RUNS * 3, 0)
     table = result.table()
-    assert all(name in table for name in CONTROLLERS)
-    assert table.count("\n") == 1 + len(CONTROLLERS)
+    assert all(name in table for name in DEFAULTS)
+    assert table.count("\n") == 1 + len(DEFAULTS)
 
 
 def test_summary_equals_a_recount_of_runs_csv(pool_campaign):
@@ -134,7 +137,7 @@ def test_interrupted_campaign_resumes_without_rerunning(pool_campaign, tmp_path,
     resumed = in_threads(tmp_path, runs=RUNS)
     rerun = (int(cut.split(",")[1]), cut.split(",")[2])
     assert sorted(counter.calls) == sorted(
-        [rerun] + [(SEED + 2, c) for c in CONTROLLERS])
+        [rerun] + [(SEED + 2, c) for c in DEFAULTS])
     assert (resumed.simulated, resumed.resumed) == (4, 5)
     assert without_timing(resumed.summary) == without_timing(pool_campaign[0].summary)
     assert len(read_runs(path)) == RUNS * 3
@@ -154,7 +157,7 @@ def test_failed_simulation_keeps_finished_rows(tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match=f"seed {SEED + 1}, controller 'sets-of-densities'"):
         in_threads(tmp_path, runs=2)
     rows = read_runs(tmp_path / "runs.csv")
-    assert {(r["seed"], r["controller"]) for r in rows} == {(SEED, c) for c in CONTROLLERS}
+    assert {(r["seed"], r["controller"]) for r in rows} == {(SEED, c) for c in DEFAULTS}
     assert not (tmp_path / "summary.json").exists()
 
 
@@ -190,7 +193,7 @@ def test_bad_arguments_write_nothing(tmp_path, kwargs, match):
 
 
 def test_summary_of_no_rows_and_foreign_header(tmp_path):
-    empty = summarize([], "paper", 2, 0)
+    empty = summarize([], "paper", 2, 0, DEFAULTS)
     assert empty["controllers"]["ekf"]["runs"] == 0
     assert empty["controllers"]["ekf"]["mean_distance"] is None
     assert "–" in summary_table(empty)

@@ -39,7 +39,7 @@ import numpy as np
 
 from . import _closed_loop
 from ._closed_loop import simulate
-from ._controllers import CONTROLLERS, controller_factory, make_controller
+from ._controllers import CONTROLLERS, controller_factory, controller_names, make_controller
 from ._metrics import METRIC_NAMES
 from ._presets import CampaignScenario, factory_reference, given_scenario, load_scenario
 from ._progress import Progress
@@ -356,7 +356,7 @@ def _as_finished(executor: Executor, tasks: Iterable[CampaignTask]) -> Iterator[
 
 
 def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
-              controllers: Sequence[str] = CONTROLLERS) -> dict[str, object]:
+              controllers: Sequence[str] | None = None) -> dict[str, object]:
     """The campaign summary from ``runs.csv`` rows of seeds ``seed .. seed+runs−1``.
 
     Per controller ``M``: ``runs``; ``crashes``, ``runs_with_violation``,
@@ -367,13 +367,19 @@ def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
     the per-run values); ``crash_seeds`` and ``deep_violation_seeds`` (to rerun
     with ``setnmpc run --seed``). Rows are sorted by seed first, so the numbers do
     not depend on the order runs finished in; a repeated (seed, controller) row
-    counts once (the first). Means of no runs are ``None``.
+    counts once (the first). Means of no runs are ``None``. ``controllers``
+    defaults to those in the rows (registered ones in registry order, then the rest
+    in order of appearance).
     """
     seeds = range(seed, seed + runs)
     unique: dict[tuple[object, object], Row] = {}
     for r in rows:
         if r["seed"] in seeds:
             unique.setdefault((r["seed"], r["controller"]), r)
+    if controllers is None:
+        present = list(dict.fromkeys(str(c) for _, c in unique))
+        known = [c for c in controller_names() if c in present]
+        controllers = known + [c for c in present if c not in known]
     by_controller: dict[str, object] = {}
     for name in controllers:
         mine = sorted((r for (_, c), r in unique.items() if c == name),
