@@ -6,6 +6,13 @@ for stochastic noise and an ellipsoid of means for bounded systematic errors.
 
 from .densities import GaussianSet as GaussianSet
 from .ellipsoid import Ellipsoid as Ellipsoid
+from .errors import BatchError as BatchError
+from .errors import DimensionError as DimensionError
+from .errors import InvalidInputError as InvalidInputError
+from .errors import InvalidTypeError as InvalidTypeError
+from .errors import PlanningError as PlanningError
+from .errors import SetnmpcError as SetnmpcError
+from .errors import SolverError as SolverError
 from .estimation import BiasAugmentedEKF as BiasAugmentedEKF
 from .estimation import EstimateLost as EstimateLost
 from .estimation import EstimateLostWarning as EstimateLostWarning
@@ -24,15 +31,22 @@ from .update import update_batch as update_batch
 __version__ = "0.1.0"
 
 __all__ = [
+    "BatchError",
     "BatchPrediction",
     "BatchUpdate",
     "BiasAugmentedEKF",
+    "DimensionError",
     "Ellipsoid",
     "EstimateLost",
     "EstimateLostWarning",
     "GaussianSet",
+    "InvalidInputError",
+    "InvalidTypeError",
     "Model",
+    "PlanningError",
     "SetOfDensitiesFilter",
+    "SetnmpcError",
+    "SolverError",
     "UpdateInfo",
     "minkowski_sum",
     "predict",

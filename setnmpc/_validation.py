@@ -2,30 +2,36 @@
 
 Every public function validates what a user hands it with these helpers, so a bad
 shape or a NaN is reported where it enters, never as a traceback from deep inside
-numpy, CasADi or a solver.
+numpy, CasADi or a solver. They raise the typed errors of :mod:`setnmpc.errors`
+(subclasses of ``ValueError``/``TypeError``), with the argument's name as a field.
 """
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
+
+from .errors import DimensionError, InvalidInputError, InvalidTypeError
 
 #: Relative tolerance under which a shape counts as symmetric / PSD up to round-off.
 PSD_RTOL = 1e-8
 
 
 def as_float_array(value: object, name: str) -> np.ndarray:
-    """Convert ``value`` to a float array or raise ``TypeError`` naming ``name``."""
+    """Convert ``value`` to a float array or raise :class:`InvalidTypeError` naming ``name``."""
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as err:
-        raise TypeError(f"{name} must be an array of numbers, got {type(value).__name__}") from err
+        raise InvalidTypeError(f"{name} must be an array of numbers, got {type(value).__name__}",
+                               argument=name) from err
     return arr
 
 
 def check_finite(arr: np.ndarray, name: str) -> np.ndarray:
-    """Raise ``ValueError`` if ``arr`` holds NaN or inf."""
+    """Raise :class:`InvalidInputError` if ``arr`` holds NaN or inf."""
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or inf")
+        raise InvalidInputError(f"{name} contains NaN or inf", argument=name)
     return arr
 
 
@@ -35,9 +41,10 @@ def as_vector(value: object, name: str, dim: int | None = None) -> np.ndarray:
     if arr.ndim == 0:
         arr = arr.reshape(1)
     if arr.ndim != 1:
-        raise ValueError(f"{name} must be a vector, got an array of shape {arr.shape}")
+        raise DimensionError(f"{name} must be a vector, got an array of shape {arr.shape}",
+                             argument=name)
     if dim is not None and arr.size != dim:
-        raise ValueError(f"{name} must have length {dim}, got {arr.size}")
+        raise DimensionError(f"{name} must have length {dim}, got {arr.size}", argument=name)
     return check_finite(arr, name)
 
 
@@ -50,11 +57,14 @@ def as_matrix(value: object, name: str, rows: int | None = None,
     if arr.ndim == 1 and cols == 1 and rows in (None, arr.size):
         arr = arr.reshape(-1, 1)
     if arr.ndim != 2:
-        raise ValueError(f"{name} must be a matrix, got an array of shape {arr.shape}")
+        raise DimensionError(f"{name} must be a matrix, got an array of shape {arr.shape}",
+                             argument=name)
     if rows is not None and arr.shape[0] != rows:
-        raise ValueError(f"{name} must have {rows} rows, got shape {arr.shape}")
+        raise DimensionError(f"{name} must have {rows} rows, got shape {arr.shape}",
+                             argument=name)
     if cols is not None and arr.shape[1] != cols:
-        raise ValueError(f"{name} must have {cols} columns, got shape {arr.shape}")
+        raise DimensionError(f"{name} must have {cols} columns, got shape {arr.shape}",
+                             argument=name)
     return check_finite(arr, name)
 
 
@@ -64,24 +74,26 @@ def as_psd(value: object, name: str, dim: int | None = None,
 
     A matrix that is symmetric and PSD up to round-off (relative to its largest
     entry) is symmetrized and its tiny negative eigenvalues are clipped to zero.
-    Anything further off raises ``ValueError``.
+    Anything further off raises :class:`InvalidInputError` (a wrong size
+    :class:`DimensionError`).
     """
     mat = as_matrix(value, name, dim, dim)
     if mat.shape[0] != mat.shape[1]:
-        raise ValueError(f"{name} must be square, got shape {mat.shape}")
+        raise DimensionError(f"{name} must be square, got shape {mat.shape}", argument=name)
     # relative to the matrix's own scale: an absolute floor would pass anything small
     scale = float(np.max(np.abs(mat))) if mat.size else 0.0
     asym = float(np.max(np.abs(mat - mat.T))) if mat.size else 0.0
     if asym > rtol * scale:
-        raise ValueError(f"{name} must be symmetric (largest asymmetry {asym:.3g})")
+        raise InvalidInputError(f"{name} must be symmetric (largest asymmetry {asym:.3g})",
+                                argument=name)
     mat = 0.5 * (mat + mat.T)
     if mat.size == 0:
         return mat
     eigval, eigvec = np.linalg.eigh(mat)
     if eigval[0] < -rtol * scale:
-        raise ValueError(
-            f"{name} must be positive semi-definite (smallest eigenvalue {eigval[0]:.3g})"
-        )
+        raise InvalidInputError(
+            f"{name} must be positive semi-definite (smallest eigenvalue {eigval[0]:.3g})",
+            argument=name)
     if eigval[0] < 0.0:
         eigval = np.clip(eigval, 0.0, None)
         mat = (eigvec * eigval) @ eigvec.T
@@ -94,9 +106,11 @@ def as_positive(value: object, name: str) -> float:
     try:
         val = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError) as err:
-        raise TypeError(f"{name} must be a number, got {type(value).__name__}") from err
+        raise InvalidTypeError(f"{name} must be a number, got {type(value).__name__}",
+                               argument=name) from err
     if not np.isfinite(val) or val <= 0.0:
-        raise ValueError(f"{name} must be a finite number > 0, got {val!r}")
+        raise InvalidInputError(f"{name} must be a finite number > 0, got {val!r}",
+                                argument=name)
     return val
 
 
@@ -106,4 +120,78 @@ def as_rng(rng: object) -> np.random.Generator:
         return rng
     if rng is None or isinstance(rng, (int, np.integer)):
         return np.random.default_rng(rng)
-    raise TypeError(f"rng must be a numpy Generator, an int seed or None, got {type(rng).__name__}")
+    raise InvalidTypeError("rng must be a numpy Generator, an int seed or None, "
+                           f"got {type(rng).__name__}", argument="rng")
+
+
+def _bounds(minimum: int | None, maximum: int | None) -> str:
+    if minimum is not None and maximum is not None:
+        return f" in {minimum}..{maximum}"
+    if minimum is not None:
+        return f" >= {minimum}"
+    return "" if maximum is None else f" <= {maximum}"
+
+
+def _integer(value: object) -> int | None:
+    """``value`` as an int if it is a Python or numpy integer (not a bool), else ``None``."""
+    if isinstance(value, (bool, np.bool_)):
+        return None
+    try:
+        return operator.index(value)  # type: ignore[arg-type]
+    except TypeError:
+        return None
+
+
+def as_int(value: object, name: str, minimum: int | None = None,
+           maximum: int | None = None) -> int:
+    """An integer count or index: Python or numpy integers only, within bounds.
+
+    Floats are refused even when integral (``1.0``), and so are bools: a float
+    where an index or a count belongs is a mistake, and truncating it would
+    silently use another value.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``value`` is not an integer.
+    InvalidInputError
+        If it lies outside ``minimum..maximum``.
+    """
+    message = f"{name} must be an integer{_bounds(minimum, maximum)}, got {value!r}"
+    out = _integer(value)
+    if out is None:
+        raise InvalidTypeError(message, argument=name)
+    if (minimum is not None and out < minimum) or (maximum is not None and out > maximum):
+        raise InvalidInputError(message, argument=name)
+    return out
+
+
+def as_indices(value: object, name: str, size: int | None = None,
+               distinct: bool = True) -> tuple[int, ...]:
+    """A non-empty sequence of integer indices (each ``0..size − 1`` when ``size`` is given).
+
+    Every entry must be an integer as in :func:`as_int`, so ``(0.7, 1.2)`` raises
+    instead of becoming ``(0, 1)``.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``value`` is not a sequence of integers.
+    InvalidInputError
+        If it is empty, an index is out of range or (with ``distinct``) repeated.
+    """
+    top = None if size is None else size - 1
+    message = f"{name} must be a sequence of integers{_bounds(0, top)}, got {value!r}"
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise InvalidTypeError(message, argument=name)
+    items = (list(np.asarray(value, dtype=object).ravel()) if isinstance(value, np.ndarray)
+             else list(value))  # type: ignore[call-overload]
+    out = [_integer(i) for i in items]
+    if any(i is None for i in out):
+        raise InvalidTypeError(message, argument=name)
+    if not out or any(i < 0 or (top is not None and i > top) for i in out):  # type: ignore[operator]
+        raise InvalidInputError(message, argument=name)
+    if distinct and len(set(out)) != len(out):
+        raise InvalidInputError(f"{name} must not repeat an index, got {value!r}",
+                                argument=name)
+    return tuple(out)  # type: ignore[arg-type]

@@ -11,8 +11,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._validation import as_float_array
+from ._validation import as_float_array, as_int
 from .ellipsoid import RANK_RTOL
+from .errors import BatchError, DimensionError, InvalidInputError, InvalidTypeError
 from .model import Model
 
 
@@ -173,7 +174,7 @@ def minkowski_trace_batch(shape1: np.ndarray, shape2: np.ndarray) -> np.ndarray:
 
 
 def check_psd_batch(mats: np.ndarray, name: str, rtol: float = 1e-8) -> np.ndarray:
-    """Symmetrize; raise ``ValueError`` naming the first bad batch index.
+    """Symmetrize; raise :class:`~setnmpc.errors.BatchError` at the first bad batch index.
 
     A matrix is rejected when it holds NaN/inf or has an eigenvalue below
     ``−rtol · max |entry|`` (relative: small matrices get no absolute slack).
@@ -181,58 +182,65 @@ def check_psd_batch(mats: np.ndarray, name: str, rtol: float = 1e-8) -> np.ndarr
     finite = np.all(np.isfinite(mats), axis=(-2, -1))
     if not np.all(finite):
         idx = int(np.flatnonzero(~finite)[0])
-        raise ValueError(f"{name} at batch index {idx} is not finite")
+        raise BatchError(f"{name} at batch index {idx} is not finite", batch_index=idx,
+                         argument=name)
     sym = 0.5 * (mats + np.swapaxes(mats, -1, -2))
     scale = np.max(np.abs(sym), axis=(-2, -1))        # relative: no absolute floor
     low = np.linalg.eigvalsh(sym)[..., 0]
     bad = low < -rtol * scale
     if np.any(bad):
         idx = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"{name} at batch index {idx} is not positive semi-definite "
-                         f"(smallest eigenvalue {low[idx]:.3g})")
+        raise BatchError(f"{name} at batch index {idx} is not positive semi-definite "
+                         f"(smallest eigenvalue {low[idx]:.3g})", batch_index=idx, argument=name)
     return sym
 
 
 def check_finite_batch(arr: np.ndarray, name: str) -> np.ndarray:
-    """Raise ``ValueError`` naming the first batch index holding NaN/inf."""
+    """Raise :class:`~setnmpc.errors.BatchError` at the first batch index holding NaN/inf."""
     finite = np.all(np.isfinite(arr.reshape(arr.shape[0], -1)), axis=1)
     if not np.all(finite):
-        raise ValueError(f"{name} at batch index {int(np.flatnonzero(~finite)[0])} "
-                         "is not finite")
+        idx = int(np.flatnonzero(~finite)[0])
+        raise BatchError(f"{name} at batch index {idx} is not finite", batch_index=idx,
+                         argument=name)
     return arr
 
 
 def check_model(model: object) -> Model:
-    """Raise ``TypeError`` unless ``model`` is a :class:`Model`."""
+    """Raise :class:`~setnmpc.errors.InvalidTypeError` unless ``model`` is a :class:`Model`."""
     if not isinstance(model, Model):
-        raise TypeError(f"model must be a setnmpc.Model, got {type(model).__name__}")
+        raise InvalidTypeError(f"model must be a setnmpc.Model, got {type(model).__name__}",
+                               argument="model")
     return model
 
 
 def check_batch_sets(centers: object, shapes: object, covs: object, n: int
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Validate batched sets: centres ``(B, n)``, shapes and covariances ``(B, n, n)``."""
-    c = check_finite_batch(as_float_array(centers, "centers"), "centers")
+    c = as_float_array(centers, "centers")
     if c.ndim != 2 or c.shape[1] != n:
-        raise ValueError(f"centers must have shape (B, {n}), got {c.shape}")
-    out = [c]
+        raise DimensionError(f"centers must have shape (B, {n}), got {c.shape}",
+                             argument="centers")
+    out = [check_finite_batch(c, "centers")]
     for name, value in (("shapes", shapes), ("covs", covs)):
         arr = as_float_array(value, name)
         if arr.shape != (c.shape[0], n, n):
-            raise ValueError(f"{name} must have shape ({c.shape[0]}, {n}, {n}), got {arr.shape}")
+            raise DimensionError(f"{name} must have shape ({c.shape[0]}, {n}, {n}), "
+                                 f"got {arr.shape}", argument=name)
         out.append(check_finite_batch(arr, name))
     return out[0], out[1], out[2]
 
 
 def check_fit_options(points_per_axis: object, jacobian_weight: object) -> tuple[int, float]:
-    """Validate ``m >= 1`` (int) and the Jacobian weight ``ω >= 0``."""
-    if (not isinstance(points_per_axis, (int, np.integer)) or isinstance(points_per_axis, bool)
-            or points_per_axis < 1):
-        raise ValueError(f"points_per_axis must be an integer >= 1, got {points_per_axis!r}")
+    """Validate ``m >= 1`` (an integer, not a float) and the Jacobian weight ``ω >= 0``."""
+    m = as_int(points_per_axis, "points_per_axis", minimum=1)
+    if isinstance(jacobian_weight, (bool, np.bool_)):
+        raise InvalidTypeError("jacobian_weight must be a number", argument="jacobian_weight")
     try:
         weight = float(jacobian_weight)  # type: ignore[arg-type]
     except (TypeError, ValueError) as err:
-        raise TypeError("jacobian_weight must be a number") from err
+        raise InvalidTypeError("jacobian_weight must be a number",
+                               argument="jacobian_weight") from err
     if not np.isfinite(weight) or weight < 0.0:
-        raise ValueError(f"jacobian_weight must be finite and >= 0, got {jacobian_weight!r}")
-    return int(points_per_axis), weight
+        raise InvalidInputError(f"jacobian_weight must be finite and >= 0, got {jacobian_weight!r}",
+                                argument="jacobian_weight")
+    return m, weight

@@ -34,6 +34,7 @@ import numpy as np
 from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
 from setnmpc import GaussianSet
+from setnmpc.errors import BatchError, PlanningError
 
 from ..distance import CountingDistance, distance_function, is_exact
 from ._level_kernel import KernelUnavailable, LevelKernel, level_kernel, trusted_set
@@ -44,20 +45,6 @@ KERNEL_MODES = ("auto", "compiled", "interpreted", "batched")
 #: greedy dive and the shifted previous plan); smaller trees are evaluated whole, which
 #: is faster there (``benchmarks/bench_planner.py`` measures both).
 INCUMBENT_MIN_TREE = 1000
-
-
-class PlanningError(RuntimeError):
-    """A prediction or reward failed inside the search tree.
-
-    Attributes
-    ----------
-    prefix : tuple
-        The input prefix (values of the inputs) whose prediction failed.
-    """
-
-    def __init__(self, message: str, prefix: tuple) -> None:
-        super().__init__(f"{message} (input prefix {prefix})")
-        self.prefix = prefix
 
 
 @dataclass
@@ -215,7 +202,7 @@ class DiscreteMaxMinPlanner:
                                                  np.repeat(level.shapes, k, axis=0),
                                                  np.repeat(level.covs, k, axis=0), u, depth + 1)
             except ValueError as err:
-                bad = _batch_index(str(err))
+                bad = err.batch_index if isinstance(err, BatchError) else None
                 prefix = tuple(inputs[paths[bad]].ravel().tolist()) if bad is not None else ()
                 raise PlanningError(f"prediction failed: {err}", prefix) from err
         stats["nodes_evaluated"] += len(u)
@@ -418,13 +405,3 @@ def _path_sets(levels: list[_Level], indices: np.ndarray) -> list[GaussianSet] |
         i = int(rows[0])
         sets.append(trusted_set(level.centers[i], level.shapes[i], level.covs[i]))
     return sets
-
-
-def _batch_index(message: str) -> int | None:
-    """The batch index named in a prediction error message, if any."""
-    marker = "batch index "
-    if marker not in message:
-        return None
-    tail = message.split(marker, 1)[1]
-    digits = "".join(ch for ch in tail[:12] if ch.isdigit() or ch == " ").split()
-    return int(digits[0]) if digits else None

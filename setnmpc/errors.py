@@ -1,0 +1,136 @@
+"""The typed exceptions every layer of setnmpc raises.
+
+One family under :class:`SetnmpcError`. Each class also derives from the built-in
+exception callers already catch (``ValueError``, ``TypeError``, ``RuntimeError``),
+so ``except ValueError`` keeps working. What a caller may need to act on (the
+argument, the batch item, the solver status) is carried in attributes, never to
+be parsed back out of the message.
+"""
+
+from __future__ import annotations
+
+__all__ = ["BatchError", "DimensionError", "InvalidInputError", "InvalidTypeError",
+           "PlanningError", "SetnmpcError", "SolverError"]
+
+
+class SetnmpcError(Exception):
+    """Base class of every error setnmpc raises on purpose.
+
+    Errors pickle with their fields (campaign workers send them to the parent
+    process), whatever their constructor's signature.
+    """
+
+    def __reduce__(self) -> tuple:
+        return _rebuild, (type(self), self.args, self.__dict__)
+
+
+def _rebuild(cls: type[SetnmpcError], args: tuple, fields: dict) -> SetnmpcError:
+    """Unpickle without calling ``cls.__init__`` (its signature may differ from ``args``)."""
+    err = cls.__new__(cls)
+    err.args = args
+    err.__dict__.update(fields)
+    return err
+
+
+class InvalidInputError(SetnmpcError, ValueError):
+    """A value given to a public function or constructor is not acceptable.
+
+    Parameters
+    ----------
+    message : str
+        What was wrong, naming the argument.
+    argument : str, optional
+        The argument's name.
+
+    Attributes
+    ----------
+    argument : str or None
+    """
+
+    def __init__(self, message: str, *, argument: str | None = None) -> None:
+        super().__init__(message)
+        self.argument = argument
+
+
+class InvalidTypeError(InvalidInputError, TypeError):
+    """A value of the wrong type (e.g. a float where an integer index is needed)."""
+
+
+class DimensionError(InvalidInputError):
+    """An array has the wrong number of dimensions or the wrong size."""
+
+
+class BatchError(SetnmpcError, ValueError):
+    """One item of a batch is invalid: an input, or a result computed from it.
+
+    Parameters
+    ----------
+    message : str
+        What was wrong (it names the batch index too, for people).
+    batch_index : int
+        The first offending item.
+    argument : str, optional
+        The batched quantity (``"centers"``, ``"predicted covariance"``, ...).
+
+    Attributes
+    ----------
+    batch_index : int
+    argument : str or None
+    """
+
+    def __init__(self, message: str, *, batch_index: int,
+                 argument: str | None = None) -> None:
+        super().__init__(message)
+        self.batch_index = int(batch_index)
+        self.argument = argument
+
+
+class SolverError(SetnmpcError, RuntimeError):
+    """A numerical solver did not return a result that can be trusted.
+
+    Parameters
+    ----------
+    message : str
+        What happened (solver, status and, where possible, a reproducer).
+    status : str, optional
+        The solver's own status string (e.g. ``"optimal_inaccurate"``).
+    method : str, optional
+        The method of setnmpc that ran the solver (e.g. ``"socp"``).
+    solver : str, optional
+        The numerical engine (e.g. ``"CLARABEL (via cvxpy)"``).
+    batch_index : int, optional
+        The first batch item concerned, when the solve was batched.
+
+    Attributes
+    ----------
+    status, method, solver : str or None
+    batch_index : int or None
+    """
+
+    def __init__(self, message: str, *, status: str | None = None, method: str | None = None,
+                 solver: str | None = None, batch_index: int | None = None) -> None:
+        super().__init__(message)
+        self.status = status
+        self.method = method
+        self.solver = solver
+        self.batch_index = None if batch_index is None else int(batch_index)
+
+
+class PlanningError(SetnmpcError, RuntimeError):
+    """A prediction or reward failed inside a planner's search tree.
+
+    Parameters
+    ----------
+    message : str
+        What failed; ``(input prefix …)`` is appended.
+    prefix : tuple
+        The input prefix (values of the inputs) whose prediction or reward failed.
+
+    Attributes
+    ----------
+    prefix : tuple
+    """
+
+    def __init__(self, message: str, prefix: tuple) -> None:
+        super().__init__(f"{message} (input prefix {prefix})")
+        self.prefix = prefix
