@@ -18,6 +18,7 @@ import numpy as np
 
 from setnmpc import Ellipsoid, GaussianSet, Model
 from setnmpc._validation import as_float_array, as_psd
+from setnmpc.errors import SolverError
 from setnmpc.prediction import predict_batch
 from setnmpc.update import update_batch
 
@@ -212,15 +213,17 @@ class PlanningProblem:
 def reference_distance(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
     """Exact distances by the cvxpy/Clarabel SOCP (the reference), minimum over a union.
 
-    Raises ``RuntimeError`` when Clarabel does not report an optimal solution.
+    Raises :class:`setnmpc.errors.SolverError` (a ``RuntimeError``) when Clarabel
+    does not report an optimal solution: an inaccurate solve never becomes a reward.
     """
     _, _, sqrts = batch_sqrt(shapes)
     out = np.full(len(centers), np.inf)
     for member in wall.members:
         res = distance_socp(member, len(centers)).solve(centers, sqrts)
         if res.status != "optimal":
-            raise RuntimeError(f"Clarabel returned {res.status!r} for the distance SOCP "
-                               f"against {member!r}; use solvers.exact_distance_batch for "
-                               "fallbacks")
+            raise SolverError(f"Clarabel returned {res.status!r} for the distance SOCP "
+                              f"against {member!r}; use solvers.exact_distance_batch for "
+                              "fallbacks", status=res.status, method="socp",
+                              solver="CLARABEL (via cvxpy)")
         out = np.minimum(out, res.distances)
     return out

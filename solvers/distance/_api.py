@@ -25,6 +25,7 @@ import numpy as np
 from formulations.distance import batch_sqrt
 from formulations.geometry import HalfPlane, Line, Wall
 from setnmpc.ellipsoid import Ellipsoid
+from setnmpc.errors import SolverError
 
 from ._backends import (
     FAILED,
@@ -43,8 +44,13 @@ __all__ = ["DistanceAccuracyWarning", "DistanceBatch", "DistanceSolverError",
 _SEVERITY = {OPTIMAL: 0, INACCURATE: 1, FAILED: 2}
 
 
-class DistanceSolverError(RuntimeError):
-    """A distance backend failed (the message names solver, status and a reproducer)."""
+class DistanceSolverError(SolverError):
+    """A distance backend failed or was not accurate where it had to be.
+
+    The message names solver, status and a reproducer; the fields ``status``
+    (ours: ``"failed"`` or ``"inaccurate"``, or the backend's own), ``method``,
+    ``solver`` and ``batch_index`` (the first item concerned) carry the same.
+    """
 
 
 class DistanceAccuracyWarning(UserWarning):
@@ -144,7 +150,8 @@ def _exact_convex(batch: Ellipsoids, wall: Wall, method: str,
         raise DistanceSolverError(
             f"distance backend {b.name!r} (solver {b.solver}) "
             f"returned status {raw.raw_status[i]!r} for {failed.size} of {len(status)} items; "
-            f"reproduce with {_reproducer(batch, i, wall, b.name)}")
+            f"reproduce with {_reproducer(batch, i, wall, b.name)}",
+            status=str(raw.raw_status[i]), method=b.name, solver=b.solver, batch_index=i)
     used = np.zeros(len(status), dtype=bool)
     d, x, y = raw.distances.copy(), raw.ellipsoid_points.copy(), raw.wall_points.copy()
     label = b.name
@@ -178,7 +185,7 @@ def _min_over_members(results: list[DistanceBatch]) -> DistanceBatch:
 
 
 def exact_distance_batch(centers: object, shapes: object, wall: Wall, method: str = "auto",
-                         fallback: bool = True) -> DistanceBatch:
+                         fallback: bool = True, strict: bool = False) -> DistanceBatch:
     r"""Exact distances of ``B`` ellipsoids ``E(cᵢ, Xᵢ)`` to one wall.
 
     Parameters
@@ -195,30 +202,53 @@ def exact_distance_batch(centers: object, shapes: object, wall: Wall, method: st
     fallback : bool
         Recompute items an SOCP reports as inaccurate with the next exact method
         (recorded in ``method`` and ``fallback`` of the result).
+    strict : bool
+        Raise instead of returning an item whose status is still ``"inaccurate"``
+        after the fallback (what planners use: no inaccurate number reaches them).
 
     Returns
     -------
     DistanceBatch
+        Without ``strict``, items may have status ``"inaccurate"``; check
+        ``status`` before using their ``distances``.
 
     Raises
     ------
     TypeError, ValueError
         Bad input (names the argument) or a method that does not accept the wall.
     DistanceSolverError
-        A backend failed; the message names solver, status and a reproducer.
+        A backend failed, or (with ``strict``) an item stayed inaccurate; the
+        message names solver, status and a reproducer, the fields carry them.
 
     Notes
     -----
     The SOCP is ``min t`` s.t. ``‖c + L v − y‖ ≤ t``, ``‖v‖ ≤ 1``, ``y ∈ W``; the
     closed form for a half-plane ``{nᵀy ≤ b}`` is ``max(0, nᵀc − b − √(nᵀXn))``.
     """
-    return _exact(_validate(centers, shapes, wall), wall, method, fallback)
+    return _exact(_validate(centers, shapes, wall), wall, method, fallback, strict)
 
 
-def _exact(batch: Ellipsoids, wall: Wall, method: str, fallback: bool) -> DistanceBatch:
+def _exact(batch: Ellipsoids, wall: Wall, method: str, fallback: bool,
+           strict: bool = False) -> DistanceBatch:
     if not isinstance(method, str):
         raise TypeError(f"method must be a string, got {type(method).__name__}")
-    return _min_over_members([_exact_convex(batch, w, method, fallback) for w in wall.members])
+    res = _min_over_members([_exact_convex(batch, w, method, fallback) for w in wall.members])
+    if strict:
+        _require_optimal(res, batch, wall, method)
+    return res
+
+
+def _require_optimal(res: DistanceBatch, batch: Ellipsoids, wall: Wall, method: str) -> None:
+    """Raise :class:`DistanceSolverError` if an item is still not optimal after fallbacks."""
+    inexact = np.flatnonzero(res.status != OPTIMAL)
+    if inexact.size:
+        i = int(inexact[0])
+        raise DistanceSolverError(
+            f"distance by {res.method!r} has status {res.status[i]!r} for {inexact.size} of "
+            f"{len(res)} items and no other exact method could recompute them; reproduce "
+            f"with {_reproducer(batch, i, wall, method)} (full_output=True returns the "
+            "inaccurate value with its status)",
+            status=str(res.status[i]), method=res.method, batch_index=i)
 
 
 def approximate_distance_batch(centers: object, shapes: object, wall: Wall,
@@ -298,13 +328,21 @@ def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "auto",
     """Exact ``d(E, W)`` for one ellipsoid: :func:`exact_distance_batch` on a batch of one.
 
     Returns the float distance, or the one-item :class:`DistanceBatch` when
-    ``full_output``. An inaccurate result issues a :class:`DistanceAccuracyWarning`.
+    ``full_output``.
+
+    Raises
+    ------
+    DistanceSolverError
+        If the solver failed or, for a float result, if the distance is still
+        inaccurate after the fallback to another exact method. With
+        ``full_output`` an inaccurate result is returned with its status and a
+        :class:`DistanceAccuracyWarning`.
     """
     if not full_output and method in ("auto", "closed_form"):
         fast = _closed_form_single(ellipsoid, wall)
         if fast is not None:
             return fast
-    res = _exact(_single(ellipsoid, wall), wall, method, fallback=True)
+    res = _exact(_single(ellipsoid, wall), wall, method, fallback=True, strict=not full_output)
     if res.status[0] != OPTIMAL:
         warnings.warn(f"distance by {res.method!r} has status {res.status[0]!r}",
                       DistanceAccuracyWarning, stacklevel=2)

@@ -124,7 +124,7 @@ def compare_distances(ellipsoids: object, walls: Sequence[Wall],
             mine = {k: v for k, v in options.items()
                     if taken[method] is None or k in taken[method]}  # type: ignore[operator]
             return approximate_distance_batch(centers, shapes, wall, method, **mine).distances
-        return exact_distance_batch(centers, shapes, wall, method).distances
+        return exact_distance_batch(centers, shapes, wall, method, strict=True).distances
 
     def timed(method: str) -> tuple[np.ndarray, float]:
         vals = [run(method, w) for w in walls]  # also warms up compiled problems

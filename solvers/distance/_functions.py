@@ -30,6 +30,10 @@ def is_exact(method: object) -> bool:
 def distance_function(method: str | DistanceFunction) -> DistanceFunction:
     """``(centers, shapes, wall) -> distances`` for a method name or a callable.
 
+    An exact method's function never returns an inaccurate solve: an item the
+    fallback cannot make optimal raises :class:`~solvers.distance.DistanceSolverError`
+    (a :class:`setnmpc.errors.SolverError`).
+
     Raises
     ------
     ValueError
@@ -39,7 +43,8 @@ def distance_function(method: str | DistanceFunction) -> DistanceFunction:
         return method
     if is_exact(method):
         def exact(centers: np.ndarray, shapes: np.ndarray, wall: object) -> np.ndarray:
-            return exact_distance_batch(centers, shapes, wall, method=method).distances
+            return exact_distance_batch(centers, shapes, wall, method=method,
+                                        strict=True).distances
         return exact
     if method in backend_names(exact=False):
         def approx(centers: np.ndarray, shapes: np.ndarray, wall: object) -> np.ndarray:

@@ -126,9 +126,12 @@ def _run(log: ClosedLoopLog, sc: Any, ctrl: Controller, plant: Any,
 
 
 def true_distance(wall: object, position: np.ndarray) -> tuple[float, np.ndarray]:
-    """Distance of a point to ``wall`` and the unit normal from the wall towards it."""
+    """Distance of a point to ``wall`` and the unit normal from the wall towards it.
+
+    A solve that stays inaccurate raises: a metric is never an inaccurate number.
+    """
     k = position.size
-    res = exact_distance_batch(position[None], np.zeros((1, k, k)), wall)
+    res = exact_distance_batch(position[None], np.zeros((1, k, k)), wall, strict=True)
     d = float(res.distances[0])
     gap = position - res.wall_points[0]
     norm = float(np.linalg.norm(gap))
