@@ -16,7 +16,7 @@ import pytest
 
 import setnmpc as sn
 from formulations import HalfPlane, Line, Polygon, Segment, Walls
-from formulations.distance import DistanceSOCP, SOCPResult
+from formulations.distance import DistanceSOCP
 from solvers import approximate_distance, exact_distance, exact_distance_batch
 from solvers.distance import (
     DistanceAccuracyWarning,
@@ -24,6 +24,8 @@ from solvers.distance import (
     backend,
     exact_backends_for,
 )
+
+from .solver_fakes import fake_solve
 
 #: Absolute tolerance per backend (the SOCP is an interior-point solve).
 TOLERANCE = {"closed_form": 1e-12, "edges": 1e-12, "dual": 1e-12, "socp": 1e-8}
@@ -149,17 +151,8 @@ def test_bad_input_is_rejected_with_named_argument():
         exact_distance(sn.Ellipsoid(np.zeros(3), np.eye(3)), SQUARE)
 
 
-def _fake_solve(status):
-    def solve(self, centers, sqrts, **settings):
-        # A pair 5 apart along the last axis: feasible-looking but not certifiable.
-        far = centers.copy()
-        far[:, -1] += 5.0
-        return SOCPResult(np.full(len(centers), 5.0), centers.copy(), far, status, 0.0)
-    return solve
-
-
 def test_solver_failure_raises_with_solver_status_and_reproducer(monkeypatch):
-    monkeypatch.setattr(DistanceSOCP, "solve", _fake_solve("infeasible"))
+    monkeypatch.setattr(DistanceSOCP, "solve", fake_solve("infeasible"))
     with pytest.raises(DistanceSolverError) as info:
         exact_distance(sn.Ellipsoid.ball([0, 3], 1.0), SQUARE, method="socp")
     msg = str(info.value)
@@ -167,14 +160,14 @@ def test_solver_failure_raises_with_solver_status_and_reproducer(monkeypatch):
 
 
 def test_inaccurate_solve_falls_back_and_says_so(monkeypatch):
-    monkeypatch.setattr(DistanceSOCP, "solve", _fake_solve("optimal_inaccurate"))
+    monkeypatch.setattr(DistanceSOCP, "solve", fake_solve("optimal_inaccurate"))
     res = exact_distance(sn.Ellipsoid.ball([0, 3], 1.0), SQUARE, method="socp", full_output=True)
     assert res.fallback[0] and "fallback" in res.method and res.status[0] == "optimal"
     assert res.distances[0] == pytest.approx(1.0)
 
 
 def test_inaccurate_without_fallback_is_reported(monkeypatch):
-    monkeypatch.setattr(DistanceSOCP, "solve", _fake_solve("optimal_inaccurate"))
+    monkeypatch.setattr(DistanceSOCP, "solve", fake_solve("optimal_inaccurate"))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         res = exact_distance(sn.Ellipsoid.ball([3, 0, 0], 1.0), CUBE, full_output=True)

@@ -1,8 +1,7 @@
 """A non-optimal solver status never becomes a number on the planner's path.
 
-The statuses are injected by replacing ``DistanceSOCP.solve`` (monkeypatch): the
-fake returns a feasible-looking pair 5 apart that the duality certificate cannot
-confirm, as an inaccurate Clarabel solve would.
+The statuses are injected by replacing ``DistanceSOCP.solve`` (monkeypatch) with
+:func:`tests.solver_fakes.fake_solve`.
 """
 
 from __future__ import annotations
@@ -12,22 +11,15 @@ import pytest
 
 import setnmpc as sn
 from formulations import Polygon, Segment
-from formulations.distance import DistanceSOCP, SOCPResult
+from formulations.distance import DistanceSOCP
 from formulations.planning import reference_distance
 from solvers import DiscreteMaxMinPlanner, exact_distance, exact_distance_batch
 from solvers.distance import DistanceSolverError, distance_function
 
 from .planning_cases import robot_problem
+from .solver_fakes import fake_solve
 
 CUBE = Polygon.from_inequalities(np.vstack([np.eye(3), -np.eye(3)]), np.ones(6))
-
-
-def _fake_solve(status):
-    def solve(self, centers, sqrts, **settings):
-        far = centers.copy()
-        far[:, -1] += 5.0
-        return SOCPResult(np.full(len(centers), 5.0), centers.copy(), far, status, 0.0)
-    return solve
 
 
 def _cube_batch():
@@ -36,7 +28,7 @@ def _cube_batch():
 
 
 def test_planner_distance_raises_on_an_inaccurate_solve_without_fallback(monkeypatch):
-    monkeypatch.setattr(DistanceSOCP, "solve", _fake_solve("optimal_inaccurate"))
+    monkeypatch.setattr(DistanceSOCP, "solve", fake_solve("optimal_inaccurate"))
     centers, shapes = _cube_batch()
     with pytest.raises(sn.SolverError) as info:
         distance_function("socp")(centers, shapes, CUBE)
@@ -49,7 +41,7 @@ def test_planner_distance_raises_on_an_inaccurate_solve_without_fallback(monkeyp
 
 
 def test_the_float_distance_raises_where_full_output_reports(monkeypatch):
-    monkeypatch.setattr(DistanceSOCP, "solve", _fake_solve("optimal_inaccurate"))
+    monkeypatch.setattr(DistanceSOCP, "solve", fake_solve("optimal_inaccurate"))
     ell = sn.Ellipsoid.ball([3.0, 0.0, 0.0], 1.0)
     with pytest.raises(DistanceSolverError, match="inaccurate"):
         exact_distance(ell, CUBE)
@@ -64,7 +56,7 @@ def test_the_float_distance_raises_where_full_output_reports(monkeypatch):
 
 
 def test_a_failed_status_carries_the_solver_fields(monkeypatch):
-    monkeypatch.setattr(DistanceSOCP, "solve", _fake_solve("infeasible"))
+    monkeypatch.setattr(DistanceSOCP, "solve", fake_solve("infeasible"))
     with pytest.raises(sn.SolverError) as info:
         distance_function("socp")(*_cube_batch(), CUBE)
     assert info.value.status == "infeasible"
@@ -78,7 +70,7 @@ def test_an_inaccurate_2d_solve_falls_back_to_an_exact_method(monkeypatch):
     roots = rng.normal(size=(12, 2, 2)) * 0.4
     shapes = roots @ np.swapaxes(roots, 1, 2)
     edges = exact_distance_batch(centers, shapes, wall, method="edges").distances
-    monkeypatch.setattr(DistanceSOCP, "solve", _fake_solve("optimal_inaccurate"))
+    monkeypatch.setattr(DistanceSOCP, "solve", fake_solve("optimal_inaccurate"))
     res = exact_distance_batch(centers, shapes, wall, method="socp")
     assert res.fallback.all() and "fallback" in res.method
     np.testing.assert_allclose(distance_function("socp")(centers, shapes, wall), edges,
@@ -89,18 +81,18 @@ def test_the_planner_with_socp_never_scores_an_inaccurate_distance(monkeypatch):
     """On the half-plane wall the closed form recomputes every inaccurate item."""
     sc, problem = robot_problem(2)
     reference = DiscreteMaxMinPlanner(distance="closed_form").solve(problem, sc.initial_set)
-    monkeypatch.setattr(DistanceSOCP, "solve", _fake_solve("optimal_inaccurate"))
+    monkeypatch.setattr(DistanceSOCP, "solve", fake_solve("optimal_inaccurate"))
     plan = DiscreteMaxMinPlanner(distance="socp").solve(problem, sc.initial_set)
     assert plan.value == pytest.approx(reference.value, rel=1e-12)
     np.testing.assert_array_equal(plan.inputs, reference.inputs)
-    monkeypatch.setattr(DistanceSOCP, "solve", _fake_solve("solver_error"))
+    monkeypatch.setattr(DistanceSOCP, "solve", fake_solve("solver_error"))
     with pytest.raises(sn.SolverError):
         DiscreteMaxMinPlanner(distance="socp").solve(problem, sc.initial_set)
 
 
 def test_evaluate_refuses_an_inaccurate_reference_distance(monkeypatch):
     sc, problem = robot_problem(2)
-    monkeypatch.setattr(DistanceSOCP, "solve", _fake_solve("optimal_inaccurate"))
+    monkeypatch.setattr(DistanceSOCP, "solve", fake_solve("optimal_inaccurate"))
     with pytest.raises(sn.SolverError) as info:
         reference_distance(np.zeros((1, 2)), np.eye(2)[None], problem.stage_reward.wall)
     assert (info.value.status, info.value.method) == ("optimal_inaccurate", "socp")
