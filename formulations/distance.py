@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from setnmpc._validation import as_int
 from setnmpc.ellipsoid import RANK_RTOL
 
 from .geometry import Wall
@@ -122,9 +123,7 @@ class DistanceSOCP:
 
         if not isinstance(wall, Wall) or len(wall.members) != 1 or wall.members[0] is not wall:
             raise TypeError("wall must be one convex Wall (solve unions member by member)")
-        if not isinstance(batch_size, (int, np.integer)) or batch_size < 1:
-            raise ValueError(f"batch_size must be an integer >= 1, got {batch_size!r}")
-        k, n = wall.dim, int(batch_size)
+        k, n = wall.dim, as_int(batch_size, "batch_size", minimum=1)
         self.wall, self.batch_size, self.dim = wall, n, k
         self.center = cp.Parameter((n, k), name="center")
         # sqrt_flat[i, a*k + j] = L_i[a, j]; L_i v_i = (sqrt_flat ∘ (V R)) S.

@@ -17,8 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from setnmpc import Ellipsoid, GaussianSet, Model
-from setnmpc._validation import as_float_array, as_psd
-from setnmpc.errors import SolverError
+from setnmpc._validation import as_float_array, as_int, as_psd
+from setnmpc.errors import InvalidTypeError, SolverError
+from setnmpc.linearization import check_fit_options
 from setnmpc.prediction import predict_batch
 from setnmpc.update import update_batch
 
@@ -50,6 +51,13 @@ class ScheduledMeasurement:
     name: str
     noise_cov: np.ndarray
     bias_shape: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        # a float step (1.5) would match no prediction step and never be applied
+        object.__setattr__(self, "step", as_int(self.step, "step", minimum=1))
+        if not isinstance(self.name, str):
+            raise InvalidTypeError(f"name must be a measurement name (str), got {self.name!r}",
+                                   argument="name")
 
 
 @dataclass(frozen=True)
@@ -103,9 +111,10 @@ class PlanningProblem:
         if not isinstance(self.bias_set, Ellipsoid) or self.bias_set.dim != self.model.nd:
             raise ValueError(f"bias_set must be an Ellipsoid of dimension {self.model.nd}")
         object.__setattr__(self, "noise_cov", as_psd(self.noise_cov, "noise_cov", self.model.nw))
-        if (not isinstance(self.horizon, (int, np.integer)) or isinstance(self.horizon, bool)
-                or self.horizon < 1):
-            raise ValueError(f"horizon must be an integer >= 1, got {self.horizon!r}")
+        object.__setattr__(self, "horizon", as_int(self.horizon, "horizon", minimum=1))
+        # checked where given, not at the first prediction
+        m, _ = check_fit_options(self.points_per_axis, self.jacobian_weight)
+        object.__setattr__(self, "points_per_axis", m)
         for name in ("stage_reward", "terminal_reward"):
             rew = getattr(self, name)
             if rew is not None and not isinstance(rew, SetReward):

@@ -20,6 +20,8 @@ from typing import Literal
 
 import numpy as np
 
+from setnmpc._validation import as_indices, as_int
+from setnmpc.errors import InvalidTypeError
 from setnmpc.linearization import axis_points_batch, minkowski_trace_batch
 
 from . import symbolic_rewards as sym
@@ -166,10 +168,12 @@ class WallFollowingReward(SetReward):
             raise ValueError(f"use must be 'set' or 'mean', got {self.use!r}")
         if self.heading_cap is not None and not self.heading_cap > 0:
             raise ValueError(f"heading_cap must be > 0 radians or None, got {self.heading_cap!r}")
-        idx = tuple(int(i) for i in self.position_indices)
-        if not idx or len(set(idx)) != len(idx) or min(idx) < 0:
-            raise ValueError("position_indices must be distinct non-negative integers")
-        object.__setattr__(self, "position_indices", idx)
+        # integers only: (0.7, 1.2) must not become (0, 1)
+        object.__setattr__(self, "position_indices",
+                           as_indices(self.position_indices, "position_indices"))
+        if self.heading_index is not None:
+            object.__setattr__(self, "heading_index",
+                               as_int(self.heading_index, "heading_index", minimum=0))
 
     # -- the pieces ------------------------------------------------------------
     @property
@@ -301,6 +305,15 @@ class WorstMemberReward(SetReward):
     member_reward: Callable[[np.ndarray, np.ndarray], np.ndarray]
     points_per_axis: int = 3
     state_sup: float = np.inf  # type: ignore[misc]
+
+    def __post_init__(self) -> None:
+        if not callable(self.member_reward):
+            raise InvalidTypeError("member_reward must be callable, got "
+                                   f"{type(self.member_reward).__name__}",
+                                   argument="member_reward")
+        # 0 would score the centre only: not a worst member of the set
+        object.__setattr__(self, "points_per_axis",
+                           as_int(self.points_per_axis, "points_per_axis", minimum=1))
 
     def symbolic(self, center: object, shape: object, cov: object) -> object:
         """Not available: ``member_reward`` is a Python callable."""

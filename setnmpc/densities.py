@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import as_psd, as_rng, as_vector
+from ._validation import as_int, as_psd, as_rng, as_vector
 from .ellipsoid import Ellipsoid
 from .minkowski import Method, minkowski_sum
 
@@ -95,6 +95,7 @@ class GaussianSet:
         With ``mean`` given, all draws come from that one member; otherwise each draw
         uses its own member mean drawn uniformly from the mean set.
         """
+        n = as_int(n, "n", minimum=0)
         gen = as_rng(rng)
         means = (np.tile(self.member(mean)[0], (n, 1)) if mean is not None
                  else self.member_means(n, gen))

@@ -15,15 +15,20 @@ import numpy as np
 from ._validation import (
     PSD_RTOL,
     as_float_array,
+    as_int,
     as_matrix,
     as_psd,
     as_rng,
     as_vector,
     check_finite,
 )
+from .errors import InvalidInputError
 
 #: Eigenvalues below ``RANK_RTOL * λ_max`` count as zero semi-axes.
 RANK_RTOL = 1e-12
+
+#: Largest ``|VᵀV − I|`` entry accepted for the directions of :meth:`Ellipsoid.from_semi_axes`.
+ORTHONORMAL_RTOL = 1e-8
 
 
 #: Dimensions that :func:`_small_psd` checks without an eigendecomposition.
@@ -158,13 +163,38 @@ class Ellipsoid:
     @classmethod
     def from_semi_axes(cls, center: object, semi_axes: object,
                        directions: object | None = None) -> Ellipsoid:
-        """``E(c, V diag(s²) Vᵀ)`` from semi-axis lengths ``s`` and directions ``V``."""
+        """``E(c, V diag(s²) Vᵀ)`` from semi-axis lengths ``s`` and directions ``V``.
+
+        Parameters
+        ----------
+        center : array_like, shape (n,)
+        semi_axes : array_like, shape (n,)
+            Lengths ``sᵢ >= 0``.
+        directions : array_like, shape (n, n), optional
+            Orthonormal columns ``vᵢ`` (default: the coordinate axes).
+
+        Raises
+        ------
+        InvalidInputError
+            If a length is negative or the directions are not orthonormal:
+            ``max |VᵀV − I| > ORTHONORMAL_RTOL`` (``VᵀV`` is scale-free, so this
+            tolerance is relative to the unit length the columns must have).
+        """
         c = as_vector(center, "center")
         s = as_vector(semi_axes, "semi_axes", dim=c.size)
         if np.any(s < 0):
-            raise ValueError("semi_axes must be >= 0")
-        v = np.eye(c.size) if directions is None else as_matrix(directions, "directions",
-                                                                c.size, c.size)
+            raise InvalidInputError("semi_axes must be >= 0", argument="semi_axes")
+        if directions is None:
+            v = np.eye(c.size)
+        else:
+            v = as_matrix(directions, "directions", c.size, c.size)
+            # not orthonormal: V diag(s²) Vᵀ would have other semi-axes than s
+            off = float(np.max(np.abs(v.T @ v - np.eye(c.size)))) if v.size else 0.0
+            if off > ORTHONORMAL_RTOL:
+                raise InvalidInputError(
+                    "directions must have orthonormal columns (largest entry of "
+                    f"|VᵀV − I| is {off:.3g}, more than {ORTHONORMAL_RTOL:g})",
+                    argument="directions")
         return cls(c, (v * s**2) @ v.T)
 
     # --- basic attributes -----------------------------------------------------
@@ -313,8 +343,7 @@ class Ellipsoid:
         for each ``k``). Zero-length axes give copies of the centre, so the layout
         does not depend on the rank.
         """
-        if not isinstance(m, (int, np.integer)) or isinstance(m, bool) or m < 1:
-            raise ValueError(f"m must be an integer >= 1, got {m!r}")
+        m = as_int(m, "m", minimum=1)
         steps = np.arange(1, m + 1) / m
         offsets = self.sqrt.T  # row i: s_i v_i
         signed = np.concatenate([steps, -steps])  # (2m,)
@@ -326,8 +355,7 @@ class Ellipsoid:
         if self.dim != 2:
             raise ValueError(f"boundary() needs a 2-D ellipsoid, this one is {self.dim}-D; "
                              "project() it first")
-        if not isinstance(num, (int, np.integer)) or num < 3:
-            raise ValueError(f"num must be an integer >= 3, got {num!r}")
+        num = as_int(num, "num", minimum=3)
         theta = np.linspace(0.0, 2.0 * np.pi, num, endpoint=False)
         return self._center + np.column_stack([np.cos(theta), np.sin(theta)]) @ self.sqrt.T
 
@@ -337,8 +365,7 @@ class Ellipsoid:
         Draws uniformly in the unit ball of dimension ``r = rank X`` and maps by the
         non-zero columns of ``L``.
         """
-        if not isinstance(n, (int, np.integer)) or n < 0:
-            raise ValueError(f"n must be an integer >= 0, got {n!r}")
+        n = as_int(n, "n", minimum=0)
         gen = as_rng(rng)
         r = self.rank
         if r == 0:

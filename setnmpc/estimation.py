@@ -19,7 +19,7 @@ from scipy.linalg import block_diag
 from ._validation import as_psd, as_vector
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
-from .linearization import check_model
+from .linearization import check_fit_options, check_model
 from .model import Model
 from .prediction import predict
 from .update import Gain, gain_matrix, joseph, measurement_names, update
@@ -161,7 +161,9 @@ class SetOfDensitiesFilter:
                       else _noise_by_name(model, dict(measurement_bias)))
         self.gain = gain
         self.lam = lam
-        self.fit_options = {"points_per_axis": points_per_axis,
+        # checked here, where given, not at the first prediction
+        m, _ = check_fit_options(points_per_axis, jacobian_weight)
+        self.fit_options = {"points_per_axis": m,
                             "jacobian_weight": jacobian_weight, "inflate": inflate}
         self.last_residual = 0.0
         self.validity_limits = _validity_limits(validity_limits, model.nx)

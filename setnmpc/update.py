@@ -22,6 +22,7 @@ import numpy as np
 from ._validation import as_float_array, as_psd, as_vector, check_finite
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
+from .errors import InvalidTypeError
 from .linearization import (
     axis_points_batch,
     check_batch_sets,
@@ -74,8 +75,14 @@ def measurement_names(model: Model, measurement: str | Sequence[str] | None) -> 
             raise ValueError("measurement is required: this model has measurements "
                              f"{list(model.measurement_names) or 'none'}")
         return list(model.measurement_names)
-    names = [measurement] if isinstance(measurement, str) else list(measurement)
+    names = ([measurement] if isinstance(measurement, str) or not isinstance(measurement, Sequence)
+             else list(measurement))
     for name in names:
+        if not isinstance(name, str):
+            # a float row index (1.5, or 1.0 among integers) would be truncated
+            raise InvalidTypeError("measurement must be a name, a sequence of names or "
+                                   f"integer row indices, got {measurement!r}",
+                                   argument="measurement")
         if name not in model.measurement_names:
             raise ValueError(f"measurement {name!r} is not one of the model's "
                              f"{list(model.measurement_names)}")

@@ -294,11 +294,10 @@ class SampledBackend(DistanceBackend):
 
     def compute(self, batch: Ellipsoids, wall: Wall, num_samples: int = 64,
                 rng: object = 0, **options: object) -> RawResult:
-        from setnmpc._validation import as_rng
+        from setnmpc._validation import as_int, as_rng
 
         n, k = batch.centers.shape
-        if not isinstance(num_samples, (int, np.integer)) or num_samples < 3:
-            raise ValueError(f"num_samples must be an integer >= 3, got {num_samples!r}")
+        num_samples = as_int(num_samples, "num_samples", minimum=3)
         if k == 2:
             theta = np.linspace(0.0, 2.0 * np.pi, num_samples, endpoint=False)
             u = np.column_stack([np.cos(theta), np.sin(theta)])
