@@ -16,6 +16,7 @@ import numpy as np
 from ._validation import as_float_array, as_matrix, as_psd, as_vector, check_finite
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
+from .errors import DimensionError, InvalidTypeError
 from .linearization import (
     axis_points_batch,
     check_batch_sets,
@@ -174,14 +175,16 @@ def predict_batch(centers: object, shapes: object, covs: object, inputs: object,
     u = as_float_array(inputs, "inputs")
     u = u.reshape(1, -1) if u.ndim <= 1 else u
     if u.ndim != 2 or u.shape[1] != mdl.nu or u.shape[0] not in (1, bsz):
-        raise ValueError(f"inputs must have shape ({bsz}, {mdl.nu}) or ({mdl.nu},), "
-                         f"got {np.shape(inputs)}")
+        raise DimensionError(f"inputs must have shape ({bsz}, {mdl.nu}) or ({mdl.nu},), "
+                             f"got {np.shape(inputs)}", argument="inputs")
     check_finite(u, "inputs")
     c_w = as_psd(noise_cov, "noise_cov", nw)
     if not isinstance(bias_set, Ellipsoid):
-        raise TypeError(f"bias_set must be an Ellipsoid, got {type(bias_set).__name__}")
+        raise InvalidTypeError(f"bias_set must be an Ellipsoid, got {type(bias_set).__name__}",
+                               argument="bias_set")
     if bias_set.dim != nd:
-        raise ValueError(f"bias_set must have dimension {nd} (model.nd), got {bias_set.dim}")
+        raise DimensionError(f"bias_set must have dimension {nd} (model.nd), "
+                             f"got {bias_set.dim}", argument="bias_set")
     m, weight = check_fit_options(points_per_axis, jacobian_weight)
 
     joint_c = np.concatenate([c, np.broadcast_to(bias_set.center, (bsz, nd))], axis=1)

@@ -22,7 +22,7 @@ import numpy as np
 from ._validation import as_float_array, as_psd, as_vector, check_finite
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
-from .errors import InvalidTypeError
+from .errors import DimensionError, InvalidInputError, InvalidTypeError
 from .linearization import (
     axis_points_batch,
     check_batch_sets,
@@ -207,17 +207,19 @@ def update_batch(centers: object, shapes: object, covs: object, model: Model,
     r_bias = None if measurement_bias is None else as_psd(measurement_bias,
                                                           "measurement_bias", k)
     if gain not in ("kalman", "combined"):
-        raise ValueError(f"gain must be 'kalman' or 'combined', got {gain!r}")
+        raise InvalidInputError(f"gain must be 'kalman' or 'combined', got {gain!r}",
+                                argument="gain")
     lam_val = float(lam)
     if not np.isfinite(lam_val) or lam_val < 0.0:
-        raise ValueError(f"lam must be finite and >= 0, got {lam!r}")
+        raise InvalidInputError(f"lam must be finite and >= 0, got {lam!r}", argument="lam")
     m, weight = check_fit_options(points_per_axis, jacobian_weight)
     z_arr = None
     if z is not None:
         z_arr = check_finite(as_float_array(z, "z"), "z")
         z_arr = z_arr.reshape(1, -1) if z_arr.ndim <= 1 else z_arr
         if z_arr.ndim != 2 or z_arr.shape[1] != k or z_arr.shape[0] not in (1, bsz):
-            raise ValueError(f"z must have shape ({bsz}, {k}) or ({k},), got {np.shape(z)}")
+            raise DimensionError(f"z must have shape ({bsz}, {k}) or ({k},), got {np.shape(z)}",
+                                 argument="z")
 
     samples = axis_points_batch(c, x_shape, m)
     n_pts = samples.points.shape[1]

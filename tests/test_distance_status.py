@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import setnmpc as sn
-from formulations import Polygon, Segment
+from formulations import HalfPlane, Polygon, Segment
 from formulations.distance import DistanceSOCP
 from formulations.planning import reference_distance
 from solvers import DiscreteMaxMinPlanner, exact_distance, exact_distance_batch
@@ -98,3 +98,22 @@ def test_evaluate_refuses_an_inaccurate_reference_distance(monkeypatch):
     assert (info.value.status, info.value.method) == ("optimal_inaccurate", "socp")
     with pytest.raises(RuntimeError, match="optimal_inaccurate"):
         problem.evaluate(sc.initial_set, problem.inputs[[0, 0]])
+
+
+def test_batch_checks_are_scale_free_and_name_the_item():
+    plane = HalfPlane([0.0, 1.0], -1.0)
+    tiny = 1e-9 * np.array([[1.0, 0.5], [0.49, 1.0]])  # 2 % asymmetric
+    shapes = np.stack([np.eye(2), tiny])
+    with pytest.raises(sn.BatchError, match="symmetric") as info:
+        exact_distance_batch(np.zeros((2, 2)), shapes, plane)
+    assert info.value.batch_index == 1
+    negative = 1e-9 * np.diag([1.0, -0.01])
+    with pytest.raises(sn.BatchError, match="positive semi-definite") as info:
+        exact_distance_batch(np.zeros((2, 2)), np.stack([negative, np.eye(2)]), plane)
+    assert info.value.batch_index == 0
+    small = exact_distance_batch(np.zeros((1, 2)), 1e-12 * np.eye(2)[None], plane)
+    assert small.distances[0] == pytest.approx(1.0 - 1e-6, rel=1e-12)
+    with pytest.raises(sn.BatchError) as info:
+        exact_distance_batch(np.array([[0.0, 0.0], [np.nan, 0.0]]), np.stack([np.eye(2)] * 2),
+                             plane)
+    assert (info.value.batch_index, info.value.argument) == (1, "centers")

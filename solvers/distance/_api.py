@@ -25,7 +25,7 @@ import numpy as np
 from formulations.distance import batch_sqrt
 from formulations.geometry import HalfPlane, Line, Wall
 from setnmpc.ellipsoid import Ellipsoid
-from setnmpc.errors import SolverError
+from setnmpc.errors import BatchError, DimensionError, InvalidTypeError, SolverError
 
 from ._backends import (
     FAILED,
@@ -89,34 +89,42 @@ class DistanceBatch:
 
 def _validate(centers: object, shapes: object, wall: object) -> Ellipsoids:
     if not isinstance(wall, Wall):
-        raise TypeError(f"wall must be a formulations Wall, got {type(wall).__name__}")
+        raise InvalidTypeError(f"wall must be a formulations Wall, got {type(wall).__name__}",
+                               argument="wall")
     try:
         c = np.asarray(centers, dtype=float)
         x = np.asarray(shapes, dtype=float)
     except (TypeError, ValueError) as err:
-        raise TypeError("centers and shapes must be arrays of numbers") from err
+        raise InvalidTypeError("centers and shapes must be arrays of numbers") from err
     if c.ndim != 2 or c.shape[1] != wall.dim:
-        raise ValueError(f"centers must have shape (B, {wall.dim}) to match the wall, "
-                         f"got {c.shape}")
+        raise DimensionError(f"centers must have shape (B, {wall.dim}) to match the wall, "
+                             f"got {c.shape}", argument="centers")
     if x.shape != (len(c), wall.dim, wall.dim):
-        raise ValueError(f"shapes must have shape ({len(c)}, {wall.dim}, {wall.dim}), "
-                         f"got {x.shape}")
-    if not np.all(np.isfinite(c)):
-        raise ValueError("centers contains NaN or inf")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("shapes contains NaN or inf")
-    scale = np.maximum(1.0, np.max(np.abs(x), axis=(1, 2))) if len(x) else np.ones(0)
+        raise DimensionError(f"shapes must have shape ({len(c)}, {wall.dim}, {wall.dim}), "
+                             f"got {x.shape}", argument="shapes")
+    for name, arr in (("centers", c), ("shapes", x)):
+        finite = np.all(np.isfinite(arr.reshape(len(arr), -1)), axis=1)
+        if not np.all(finite):
+            raise BatchError(f"{name} contains NaN or inf", argument=name,
+                             batch_index=int(np.flatnonzero(~finite)[0]))
+    # relative to each shape's own scale, no absolute floor (which would pass any
+    # asymmetry or negative eigenvalue of a small shape), as setnmpc.Ellipsoid
+    scale = np.max(np.abs(x), axis=(1, 2)) if len(x) else np.ones(0)
     asym = np.max(np.abs(x - np.swapaxes(x, 1, 2)), axis=(1, 2)) if len(x) else np.zeros(0)
     if np.any(asym > 1e-8 * scale):
-        raise ValueError(f"shapes must be symmetric (item {int(np.argmax(asym / scale))})")
+        i = int(np.argmax(asym > 1e-8 * scale))
+        raise BatchError(f"shapes must be symmetric (item {i})", batch_index=i,
+                         argument="shapes")
     x = 0.5 * (x + np.swapaxes(x, 1, 2))
     k = wall.dim
     if len(x):
         semi, axes, root, low = batch_sqrt(x, return_min_eigenvalue=True)
         bad = low < -1e-8 * scale
         if np.any(bad):
-            raise ValueError("shapes must be positive semi-definite "
-                             f"(item {int(np.argmax(bad))} has eigenvalue {low[bad][0]:.3g})")
+            i = int(np.argmax(bad))
+            raise BatchError("shapes must be positive semi-definite "
+                             f"(item {i} has eigenvalue {low[bad][0]:.3g})", batch_index=i,
+                             argument="shapes")
     else:
         semi, axes, root = np.zeros((0, k)), np.zeros((0, k, k)), np.zeros((0, k, k))
     # Rebuild X = L Lᵀ after the rank cut, so every method sees the same set as
