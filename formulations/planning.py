@@ -45,6 +45,12 @@ class ScheduledMeasurement:
         ``R`` of the measurement noise.
     bias_shape : ndarray or None
         ``R_s``: a systematic measurement error bounded by ``E(0, R_s)``, if any.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``step`` is not an integer (``1.5`` would match no prediction step) or
+        ``name`` is not a string.
     """
 
     step: int

@@ -126,7 +126,8 @@ class WallFollowingReward(SetReward):
         Heading weight ``α``; about 2·10⁻³ with ``N = 3`` makes the robot settle
         near the safety distance, so the constraint is active.
     position_indices : tuple of int
-        State coordinates of the position (``Pos``).
+        State coordinates of the position (``Pos``); integers, distinct (a float
+        raises instead of being truncated).
     heading_index : int or None
         State coordinate of the heading ``φ`` (``None``: no heading term).
     wall_heading : float

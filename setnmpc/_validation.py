@@ -181,7 +181,9 @@ def as_indices(value: object, name: str, size: int | None = None,
         If it is empty, an index is out of range or (with ``distinct``) repeated.
     """
     top = None if size is None else size - 1
-    message = f"{name} must be a sequence of integers{_bounds(0, top)}, got {value!r}"
+    kind = "distinct non-negative integers" if distinct else "non-negative integers"
+    below = "" if size is None else f" below {size}"
+    message = f"{name} must be {kind}{below}, got {value!r}"
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
         raise InvalidTypeError(message, argument=name)
     items = (list(np.asarray(value, dtype=object).ravel()) if isinstance(value, np.ndarray)
@@ -192,6 +194,5 @@ def as_indices(value: object, name: str, size: int | None = None,
     if not out or any(i < 0 or (top is not None and i > top) for i in out):  # type: ignore[operator]
         raise InvalidInputError(message, argument=name)
     if distinct and len(set(out)) != len(out):
-        raise InvalidInputError(f"{name} must not repeat an index, got {value!r}",
-                                argument=name)
+        raise InvalidInputError(message, argument=name)
     return tuple(out)  # type: ignore[arg-type]

@@ -44,13 +44,14 @@ def test_as_int_accepts_python_and_numpy_integers_within_bounds():
 def test_as_indices():
     assert as_indices(np.array([2, 0]), "idx", size=3) == (2, 0)
     for bad in [(0.7, 1.2), (0, 1.0), np.array([0.0, 1.0]), (True, 0), "01", 3]:
-        with pytest.raises(sn.InvalidTypeError, match="idx must be a sequence of integers"):
+        with pytest.raises(sn.InvalidTypeError, match="idx must be distinct non-negative integers"):
             as_indices(bad, "idx")
     with pytest.raises(sn.InvalidInputError, match="idx"):
         as_indices((), "idx")
     with pytest.raises(sn.InvalidInputError, match="idx"):
         as_indices((0, 3), "idx", size=3)
-    with pytest.raises(sn.InvalidInputError, match="repeat"):
+    assert as_indices((1, 1), "idx", distinct=False) == (1, 1)
+    with pytest.raises(sn.InvalidInputError, match="distinct"):
         as_indices((1, 1), "idx")
 
 
