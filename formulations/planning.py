@@ -17,7 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from setnmpc import Ellipsoid, GaussianSet, Model
-from setnmpc._validation import as_float_array, as_psd
+from setnmpc._validation import as_float_array, as_int, as_psd
+from setnmpc.errors import InvalidTypeError, SolverError
+from setnmpc.linearization import check_fit_options
 from setnmpc.prediction import predict_batch
 from setnmpc.update import update_batch
 
@@ -43,12 +45,25 @@ class ScheduledMeasurement:
         ``R`` of the measurement noise.
     bias_shape : ndarray or None
         ``R_s``: a systematic measurement error bounded by ``E(0, R_s)``, if any.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``step`` is not an integer (``1.5`` would match no prediction step) or
+        ``name`` is not a string.
     """
 
     step: int
     name: str
     noise_cov: np.ndarray
     bias_shape: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        # a float step (1.5) would match no prediction step and never be applied
+        object.__setattr__(self, "step", as_int(self.step, "step", minimum=1))
+        if not isinstance(self.name, str):
+            raise InvalidTypeError(f"name must be a measurement name (str), got {self.name!r}",
+                                   argument="name")
 
 
 @dataclass(frozen=True)
@@ -102,9 +117,10 @@ class PlanningProblem:
         if not isinstance(self.bias_set, Ellipsoid) or self.bias_set.dim != self.model.nd:
             raise ValueError(f"bias_set must be an Ellipsoid of dimension {self.model.nd}")
         object.__setattr__(self, "noise_cov", as_psd(self.noise_cov, "noise_cov", self.model.nw))
-        if (not isinstance(self.horizon, (int, np.integer)) or isinstance(self.horizon, bool)
-                or self.horizon < 1):
-            raise ValueError(f"horizon must be an integer >= 1, got {self.horizon!r}")
+        object.__setattr__(self, "horizon", as_int(self.horizon, "horizon", minimum=1))
+        # checked where given, not at the first prediction
+        m, _ = check_fit_options(self.points_per_axis, self.jacobian_weight)
+        object.__setattr__(self, "points_per_axis", m)
         for name in ("stage_reward", "terminal_reward"):
             rew = getattr(self, name)
             if rew is not None and not isinstance(rew, SetReward):
@@ -212,15 +228,17 @@ class PlanningProblem:
 def reference_distance(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
     """Exact distances by the cvxpy/Clarabel SOCP (the reference), minimum over a union.
 
-    Raises ``RuntimeError`` when Clarabel does not report an optimal solution.
+    Raises :class:`setnmpc.errors.SolverError` (a ``RuntimeError``) when Clarabel
+    does not report an optimal solution: an inaccurate solve never becomes a reward.
     """
     _, _, sqrts = batch_sqrt(shapes)
     out = np.full(len(centers), np.inf)
     for member in wall.members:
         res = distance_socp(member, len(centers)).solve(centers, sqrts)
         if res.status != "optimal":
-            raise RuntimeError(f"Clarabel returned {res.status!r} for the distance SOCP "
-                               f"against {member!r}; use solvers.exact_distance_batch for "
-                               "fallbacks")
+            raise SolverError(f"Clarabel returned {res.status!r} for the distance SOCP "
+                              f"against {member!r}; use solvers.exact_distance_batch for "
+                              "fallbacks", status=res.status, method="socp",
+                              solver="CLARABEL (via cvxpy)")
         out = np.minimum(out, res.distances)
     return out

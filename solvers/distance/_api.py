@@ -25,6 +25,7 @@ import numpy as np
 from formulations.distance import batch_sqrt
 from formulations.geometry import HalfPlane, Line, Wall
 from setnmpc.ellipsoid import Ellipsoid
+from setnmpc.errors import BatchError, DimensionError, InvalidTypeError, SolverError
 
 from ._backends import (
     FAILED,
@@ -43,8 +44,13 @@ __all__ = ["DistanceAccuracyWarning", "DistanceBatch", "DistanceSolverError",
 _SEVERITY = {OPTIMAL: 0, INACCURATE: 1, FAILED: 2}
 
 
-class DistanceSolverError(RuntimeError):
-    """A distance backend failed (the message names solver, status and a reproducer)."""
+class DistanceSolverError(SolverError):
+    """A distance backend failed or was not accurate where it had to be.
+
+    The message names solver, status and a reproducer; the fields ``status``
+    (ours: ``"failed"`` or ``"inaccurate"``, or the backend's own), ``method``,
+    ``solver`` and ``batch_index`` (the first item concerned) carry the same.
+    """
 
 
 class DistanceAccuracyWarning(UserWarning):
@@ -83,34 +89,42 @@ class DistanceBatch:
 
 def _validate(centers: object, shapes: object, wall: object) -> Ellipsoids:
     if not isinstance(wall, Wall):
-        raise TypeError(f"wall must be a formulations Wall, got {type(wall).__name__}")
+        raise InvalidTypeError(f"wall must be a formulations Wall, got {type(wall).__name__}",
+                               argument="wall")
     try:
         c = np.asarray(centers, dtype=float)
         x = np.asarray(shapes, dtype=float)
     except (TypeError, ValueError) as err:
-        raise TypeError("centers and shapes must be arrays of numbers") from err
+        raise InvalidTypeError("centers and shapes must be arrays of numbers") from err
     if c.ndim != 2 or c.shape[1] != wall.dim:
-        raise ValueError(f"centers must have shape (B, {wall.dim}) to match the wall, "
-                         f"got {c.shape}")
+        raise DimensionError(f"centers must have shape (B, {wall.dim}) to match the wall, "
+                             f"got {c.shape}", argument="centers")
     if x.shape != (len(c), wall.dim, wall.dim):
-        raise ValueError(f"shapes must have shape ({len(c)}, {wall.dim}, {wall.dim}), "
-                         f"got {x.shape}")
-    if not np.all(np.isfinite(c)):
-        raise ValueError("centers contains NaN or inf")
-    if not np.all(np.isfinite(x)):
-        raise ValueError("shapes contains NaN or inf")
-    scale = np.maximum(1.0, np.max(np.abs(x), axis=(1, 2))) if len(x) else np.ones(0)
+        raise DimensionError(f"shapes must have shape ({len(c)}, {wall.dim}, {wall.dim}), "
+                             f"got {x.shape}", argument="shapes")
+    for name, arr in (("centers", c), ("shapes", x)):
+        finite = np.all(np.isfinite(arr.reshape(len(arr), -1)), axis=1)
+        if not np.all(finite):
+            raise BatchError(f"{name} contains NaN or inf", argument=name,
+                             batch_index=int(np.flatnonzero(~finite)[0]))
+    # relative to each shape's own scale, no absolute floor (which would pass any
+    # asymmetry or negative eigenvalue of a small shape), as setnmpc.Ellipsoid
+    scale = np.max(np.abs(x), axis=(1, 2)) if len(x) else np.ones(0)
     asym = np.max(np.abs(x - np.swapaxes(x, 1, 2)), axis=(1, 2)) if len(x) else np.zeros(0)
     if np.any(asym > 1e-8 * scale):
-        raise ValueError(f"shapes must be symmetric (item {int(np.argmax(asym / scale))})")
+        i = int(np.argmax(asym > 1e-8 * scale))
+        raise BatchError(f"shapes must be symmetric (item {i})", batch_index=i,
+                         argument="shapes")
     x = 0.5 * (x + np.swapaxes(x, 1, 2))
     k = wall.dim
     if len(x):
         semi, axes, root, low = batch_sqrt(x, return_min_eigenvalue=True)
         bad = low < -1e-8 * scale
         if np.any(bad):
-            raise ValueError("shapes must be positive semi-definite "
-                             f"(item {int(np.argmax(bad))} has eigenvalue {low[bad][0]:.3g})")
+            i = int(np.argmax(bad))
+            raise BatchError("shapes must be positive semi-definite "
+                             f"(item {i} has eigenvalue {low[bad][0]:.3g})", batch_index=i,
+                             argument="shapes")
     else:
         semi, axes, root = np.zeros((0, k)), np.zeros((0, k, k)), np.zeros((0, k, k))
     # Rebuild X = L Lᵀ after the rank cut, so every method sees the same set as
@@ -144,7 +158,8 @@ def _exact_convex(batch: Ellipsoids, wall: Wall, method: str,
         raise DistanceSolverError(
             f"distance backend {b.name!r} (solver {b.solver}) "
             f"returned status {raw.raw_status[i]!r} for {failed.size} of {len(status)} items; "
-            f"reproduce with {_reproducer(batch, i, wall, b.name)}")
+            f"reproduce with {_reproducer(batch, i, wall, b.name)}",
+            status=str(raw.raw_status[i]), method=b.name, solver=b.solver, batch_index=i)
     used = np.zeros(len(status), dtype=bool)
     d, x, y = raw.distances.copy(), raw.ellipsoid_points.copy(), raw.wall_points.copy()
     label = b.name
@@ -178,7 +193,7 @@ def _min_over_members(results: list[DistanceBatch]) -> DistanceBatch:
 
 
 def exact_distance_batch(centers: object, shapes: object, wall: Wall, method: str = "auto",
-                         fallback: bool = True) -> DistanceBatch:
+                         fallback: bool = True, strict: bool = False) -> DistanceBatch:
     r"""Exact distances of ``B`` ellipsoids ``E(cᵢ, Xᵢ)`` to one wall.
 
     Parameters
@@ -195,30 +210,53 @@ def exact_distance_batch(centers: object, shapes: object, wall: Wall, method: st
     fallback : bool
         Recompute items an SOCP reports as inaccurate with the next exact method
         (recorded in ``method`` and ``fallback`` of the result).
+    strict : bool
+        Raise instead of returning an item whose status is still ``"inaccurate"``
+        after the fallback (what planners use: no inaccurate number reaches them).
 
     Returns
     -------
     DistanceBatch
+        Without ``strict``, items may have status ``"inaccurate"``; check
+        ``status`` before using their ``distances``.
 
     Raises
     ------
     TypeError, ValueError
         Bad input (names the argument) or a method that does not accept the wall.
     DistanceSolverError
-        A backend failed; the message names solver, status and a reproducer.
+        A backend failed, or (with ``strict``) an item stayed inaccurate; the
+        message names solver, status and a reproducer, the fields carry them.
 
     Notes
     -----
     The SOCP is ``min t`` s.t. ``‖c + L v − y‖ ≤ t``, ``‖v‖ ≤ 1``, ``y ∈ W``; the
     closed form for a half-plane ``{nᵀy ≤ b}`` is ``max(0, nᵀc − b − √(nᵀXn))``.
     """
-    return _exact(_validate(centers, shapes, wall), wall, method, fallback)
+    return _exact(_validate(centers, shapes, wall), wall, method, fallback, strict)
 
 
-def _exact(batch: Ellipsoids, wall: Wall, method: str, fallback: bool) -> DistanceBatch:
+def _exact(batch: Ellipsoids, wall: Wall, method: str, fallback: bool,
+           strict: bool = False) -> DistanceBatch:
     if not isinstance(method, str):
         raise TypeError(f"method must be a string, got {type(method).__name__}")
-    return _min_over_members([_exact_convex(batch, w, method, fallback) for w in wall.members])
+    res = _min_over_members([_exact_convex(batch, w, method, fallback) for w in wall.members])
+    if strict:
+        _require_optimal(res, batch, wall, method)
+    return res
+
+
+def _require_optimal(res: DistanceBatch, batch: Ellipsoids, wall: Wall, method: str) -> None:
+    """Raise :class:`DistanceSolverError` if an item is still not optimal after fallbacks."""
+    inexact = np.flatnonzero(res.status != OPTIMAL)
+    if inexact.size:
+        i = int(inexact[0])
+        raise DistanceSolverError(
+            f"distance by {res.method!r} has status {res.status[i]!r} for {inexact.size} of "
+            f"{len(res)} items and no other exact method could recompute them; reproduce "
+            f"with {_reproducer(batch, i, wall, method)} (full_output=True returns the "
+            "inaccurate value with its status)",
+            status=str(res.status[i]), method=res.method, batch_index=i)
 
 
 def approximate_distance_batch(centers: object, shapes: object, wall: Wall,
@@ -298,13 +336,21 @@ def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "auto",
     """Exact ``d(E, W)`` for one ellipsoid: :func:`exact_distance_batch` on a batch of one.
 
     Returns the float distance, or the one-item :class:`DistanceBatch` when
-    ``full_output``. An inaccurate result issues a :class:`DistanceAccuracyWarning`.
+    ``full_output``.
+
+    Raises
+    ------
+    DistanceSolverError
+        If the solver failed or, for a float result, if the distance is still
+        inaccurate after the fallback to another exact method. With
+        ``full_output`` an inaccurate result is returned with its status and a
+        :class:`DistanceAccuracyWarning`.
     """
     if not full_output and method in ("auto", "closed_form"):
         fast = _closed_form_single(ellipsoid, wall)
         if fast is not None:
             return fast
-    res = _exact(_single(ellipsoid, wall), wall, method, fallback=True)
+    res = _exact(_single(ellipsoid, wall), wall, method, fallback=True, strict=not full_output)
     if res.status[0] != OPTIMAL:
         warnings.warn(f"distance by {res.method!r} has status {res.status[0]!r}",
                       DistanceAccuracyWarning, stacklevel=2)
