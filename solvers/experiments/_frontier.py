@@ -137,3 +137,28 @@ def frontier_record(scenario: str, runs: int, seed: int,
                        **point_statistics(rows)})
     return {"scenario": scenario, "runs": runs, "seed": seed, "safety_distance": s,
             "points": points}
+
+
+#: The safety level of :func:`operating_points`: at most this fraction of runs below ``s``.
+TARGET_BELOW_S = 0.05
+
+
+def operating_points(record: Mapping[str, Any], target: float = TARGET_BELOW_S
+                     ) -> dict[str, Mapping[str, Any] | None]:
+    """Per curve, the least conservative point that is safe enough.
+
+    The point with the smallest mean distance among those with at most ``target``
+    of their runs below ``s`` (point estimate); ``None`` for a curve none of whose
+    points gets there. Comparing curves at one safety level reads the frontier the
+    way a user picks a knob.
+    """
+    best: dict[str, Mapping[str, Any] | None] = {}
+    for p in record["points"]:
+        curve = str(p["curve"])
+        best.setdefault(curve, None)
+        if p["below_s"]["value"] > target:
+            continue
+        held = best[curve]
+        if held is None or p["mean_distance"]["value"] < held["mean_distance"]["value"]:
+            best[curve] = p
+    return best

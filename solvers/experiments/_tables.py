@@ -66,3 +66,26 @@ def frontier_table(record: Mapping[str, object]) -> str:
                      _interval(p["mean_distance"], 100, ".2f"),
                      _interval(p["mean_min_distance"], 100, ".2f")))
     return markdown_table(header, rows)
+
+
+def operating_point_table(records: Mapping[str, Mapping[str, object]],
+                          target: float = 0.05) -> str:
+    """Per scenario and curve, the least conservative point with ≤ ``target`` of runs
+    below ``s`` (:func:`~solvers.experiments._frontier.operating_points`)."""
+    from ._frontier import operating_points
+
+    header = ("scenario", "curve", "knob", "runs below s [%]", "deep-violation runs [%]",
+              "crashes", "mean distance [cm]", "mean of run minima [cm]")
+    rows = []
+    for scenario, record in records.items():
+        for curve, p in operating_points(record, target).items():
+            if p is None:
+                rows.append((scenario, curve, f"none ≤ {100 * target:.0f} %", "–", "–", "–",
+                             "–", "–"))
+                continue
+            knob, value = next(iter(p["knobs"].items()))
+            rows.append((scenario, curve, f"{knob}={value}", _interval(p["below_s"], 100, ".0f"),
+                         _interval(p["deep_violation"], 100, ".0f"), p["crash"]["count"],
+                         _interval(p["mean_distance"], 100, ".2f"),
+                         _interval(p["mean_min_distance"], 100, ".2f")))
+    return markdown_table(header, rows)
