@@ -148,15 +148,16 @@ def operating_points(record: Mapping[str, Any], target: float = TARGET_BELOW_S
     """Per curve, the least conservative point that is safe enough.
 
     The point with the smallest mean distance among those with at most ``target``
-    of their runs below ``s`` (point estimate); ``None`` for a curve none of whose
-    points gets there. Comparing curves at one safety level reads the frontier the
-    way a user picks a knob.
+    of their runs below ``s`` and at most ``target`` of them halted because the
+    estimate was lost (a robot that stops has not done the task); point estimates.
+    ``None`` for a curve none of whose points gets there. Comparing curves at one
+    safety level reads the frontier the way a user picks a knob.
     """
     best: dict[str, Mapping[str, Any] | None] = {}
     for p in record["points"]:
         curve = str(p["curve"])
         best.setdefault(curve, None)
-        if p["below_s"]["value"] > target:
+        if p["below_s"]["value"] > target or p["estimates_lost"] > target * p["runs"]:
             continue
         held = best[curve]
         if held is None or p["mean_distance"]["value"] < held["mean_distance"]["value"]:

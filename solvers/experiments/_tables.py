@@ -57,13 +57,13 @@ def frontier_table(record: Mapping[str, object]) -> str:
     """A frontier's points (``frontier.json``) as a table: rates in % and distances in cm,
     each with its 95 % interval."""
     header = ("curve", "knob", "runs below s [%]", "deep-violation runs [%]", "crashes",
-              "mean distance [cm]", "mean of run minima [cm]")
+              "estimate lost (halted)", "mean distance [cm]", "mean of run minima [cm]")
     rows = []
     for p in record["points"]:  # type: ignore[attr-defined]
         knob, value = next(iter(p["knobs"].items()))
         rows.append((p["curve"], f"{knob}={value}", _interval(p["below_s"], 100, ".0f"),
                      _interval(p["deep_violation"], 100, ".0f"), p["crash"]["count"],
-                     _interval(p["mean_distance"], 100, ".2f"),
+                     p["estimates_lost"], _interval(p["mean_distance"], 100, ".2f"),
                      _interval(p["mean_min_distance"], 100, ".2f")))
     return markdown_table(header, rows)
 
@@ -75,17 +75,18 @@ def operating_point_table(records: Mapping[str, Mapping[str, object]],
     from ._frontier import operating_points
 
     header = ("scenario", "curve", "knob", "runs below s [%]", "deep-violation runs [%]",
-              "crashes", "mean distance [cm]", "mean of run minima [cm]")
+              "crashes", "estimate lost (halted)", "mean distance [cm]",
+              "mean of run minima [cm]")
     rows = []
     for scenario, record in records.items():
         for curve, p in operating_points(record, target).items():
             if p is None:
                 rows.append((scenario, curve, f"none ≤ {100 * target:.0f} %", "–", "–", "–",
-                             "–", "–"))
+                             "–", "–", "–"))
                 continue
             knob, value = next(iter(p["knobs"].items()))
             rows.append((scenario, curve, f"{knob}={value}", _interval(p["below_s"], 100, ".0f"),
                          _interval(p["deep_violation"], 100, ".0f"), p["crash"]["count"],
-                         _interval(p["mean_distance"], 100, ".2f"),
+                         p["estimates_lost"], _interval(p["mean_distance"], 100, ".2f"),
                          _interval(p["mean_min_distance"], 100, ".2f")))
     return markdown_table(header, rows)
