@@ -323,3 +323,14 @@ def test_values_that_fail_only_inside_a_run_fail_before_any_file(tmp_path, table
     with pytest.raises(ValueError, match=match):
         run_campaign(spec, 1, 0, out, workers=1, progress=False)
     assert not out.exists()
+
+
+def test_reading_runs_never_changes_the_file(tmp_path, pool_campaign):
+    _, out = pool_campaign
+    path = tmp_path / "runs.csv"
+    text = (out / "runs.csv").read_text()
+    cut = text[:-20]  # a row cut short, as a kill while writing leaves it
+    path.write_text(cut)
+    rows = read_runs(path)
+    assert path.read_text() == cut
+    assert len(rows) == text.count("\n") - 2  # the header and the cut row are not rows

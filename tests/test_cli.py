@@ -43,6 +43,8 @@ def test_compare_writes_runs_and_summary(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "| sets-of-densities |" in captured.out
     assert "6/6" in captured.err  # the progress line
+    assert (out / "min_distance.png").stat().st_size > 0
+    assert "min_distance.png" in captured.out
     # The same command again resumes: nothing left to simulate.
     assert main(["compare", "--runs", "2", "--seed", "4", "--steps", "10",
                  "--out", str(out)]) == 0

@@ -50,7 +50,15 @@ def _parse(value: str) -> object:
 
 @contextmanager
 def _appender(path: Path) -> Iterator:
-    """``append(row)`` writes one ``runs.csv`` row and flushes it to the OS."""
+    """``append(row)`` writes one ``runs.csv`` row and flushes it to the OS.
+
+    A last line cut short by an interruption is removed first (its simulation is
+    missing from the rows, so the campaign runs it again).
+    """
+    if path.exists():
+        text = path.read_text(encoding="utf-8")
+        if text and not text.endswith("\n"):
+            path.write_text(text[:text.rfind("\n") + 1], encoding="utf-8")
     new = not path.exists() or path.stat().st_size == 0
     with path.open("a", newline="", encoding="utf-8") as handle:
         writer = csv.writer(handle)
@@ -68,8 +76,8 @@ def _appender(path: Path) -> Iterator:
 def read_runs(path: str | Path) -> list[Row]:
     """The rows of a ``runs.csv``, typed (bools, ints, floats; seed an int).
 
-    A last line cut short by an interruption is removed from the file, so that
-    simulation runs again when the campaign resumes.
+    A last line cut short by an interruption is left out (the file is not
+    changed; the campaign's appender removes it before it appends).
 
     Raises
     ------
@@ -81,7 +89,6 @@ def read_runs(path: str | Path) -> list[Row]:
     text = path.read_text(encoding="utf-8")
     if text and not text.endswith("\n"):
         text = text[:text.rfind("\n") + 1]
-        path.write_text(text, encoding="utf-8")
     reader = csv.reader(io.StringIO(text))
     header = next(reader, None)
     if header is None:

@@ -1,0 +1,50 @@
+"""The committed frontiers: files consistent with their runs, README and docs tables from them."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from solvers.experiments._frontier import frontier_record
+from solvers.experiments._sweep import DEFAULT_SWEEP, sweep_points
+from solvers.experiments._tables import frontier_table, operating_point_table
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+PAGE = ROOT / "docs" / "frontiers.md"
+#: The scenarios whose frontiers the README reports, in its order.
+FRONTIERS = ("paper", "landmark-bias", "switching", "adversarial", "long")
+
+
+def _record(name: str) -> dict:
+    return json.loads((ROOT / "docs" / f"frontier-{name}" / "frontier.json").read_text())
+
+
+@pytest.mark.parametrize("name", FRONTIERS)
+def test_frontier_json_is_what_its_runs_give(name):
+    record = _record(name)
+    folder = ROOT / "docs" / f"frontier-{name}"
+    points = sweep_points(DEFAULT_SWEEP)
+    again = frontier_record(record["scenario"], record["runs"], record["seed"],
+                            [(p, folder / p.slug) for p in points], record["safety_distance"])
+    assert again == record
+    assert (folder / "frontier.png").exists()
+
+
+def test_readme_operating_points_match_the_frontiers():
+    table = operating_point_table({name: _record(name) for name in FRONTIERS})
+    for line in table.splitlines()[2:]:
+        assert line in README, f"README lacks the measured row {line!r}"
+    for name in FRONTIERS:
+        r = _record(name)
+        assert (f"setnmpc frontier --scenario {name} --runs {r['runs']} --seed {r['seed']} "
+                f"--out docs/frontier-{name}") in README + PAGE.read_text(encoding="utf-8")
+
+
+def test_frontier_page_holds_every_table():
+    page = PAGE.read_text(encoding="utf-8")
+    for name in FRONTIERS:
+        for line in frontier_table(_record(name)).splitlines()[2:]:
+            assert line in page, f"docs/frontiers.md lacks the row {line!r} of {name}"
