@@ -334,3 +334,49 @@ def test_reading_runs_never_changes_the_file(tmp_path, pool_campaign):
     rows = read_runs(path)
     assert path.read_text() == cut
     assert len(rows) == text.count("\n") - 2  # the header and the cut row are not rows
+
+
+def test_rows_carry_the_campaign_identity(pool_campaign, tmp_path):
+    from solvers.experiments._runs_csv import campaign_identity
+
+    _, ref = pool_campaign
+    record = json.loads((ref / "campaign.json").read_text())
+    rows = read_runs(ref / "runs.csv")
+    assert {r["campaign"] for r in rows} == {campaign_identity(record)}
+    # the record differs in one setting: another identity
+    other = {**record, "settings": {**record["settings"], "margin_kappa": 2.5}}
+    assert campaign_identity(other) != campaign_identity(record)
+
+
+def test_rows_of_another_campaign_are_refused(pool_campaign, tmp_path):
+    _, ref = pool_campaign
+    out = copy_campaign(ref, tmp_path / "foreign")
+    lines = (out / "runs.csv").read_text().splitlines()
+    cells = lines[1].split(",")
+    cells[-1] = "0123456789abcdef"                       # a row copied from elsewhere
+    (out / "runs.csv").write_text("\n".join([lines[0], ",".join(cells), *lines[2:]]) + "\n")
+    before = {p.name: p.read_text() for p in out.iterdir()}
+    with pytest.raises(ValueError, match="line 2: the row belongs to another campaign"):
+        in_threads(out, RUNS)
+    assert {p.name: p.read_text() for p in out.iterdir()} == before   # nothing written
+    # an older file without identities, but rows of another scenario's name
+    legacy = copy_campaign(ref, tmp_path / "renamed")
+    text = (legacy / "runs.csv").read_text().splitlines()
+    stripped = [",".join(line.split(",")[:-1]) for line in text]
+    stripped[1] = stripped[1].replace("paper,", "harsh,", 1)
+    (legacy / "runs.csv").write_text("\n".join(stripped) + "\n")
+    with pytest.raises(ValueError, match="a row of scenario 'harsh' in a campaign of 'paper'"):
+        in_threads(legacy, RUNS)
+
+
+def test_an_older_file_without_identities_resumes(pool_campaign, tmp_path, monkeypatch):
+    _, ref = pool_campaign
+    out = copy_campaign(ref, tmp_path / "old")
+    text = (out / "runs.csv").read_text().splitlines()
+    stripped = [",".join(line.split(",")[:-1]) for line in text[:-1]]  # one run missing
+    (out / "runs.csv").write_text("\n".join(stripped) + "\n")
+    monkeypatch.setattr(campaign, "simulate", CountingSimulate())
+    result = in_threads(out, RUNS)
+    assert result.simulated == 1
+    rows = read_runs(out / "runs.csv")
+    assert len(rows) == RUNS * 3 and all(r["campaign"] is None for r in rows)

@@ -45,7 +45,7 @@ from ._presets import CampaignScenario, factory_reference, given_scenario, load_
 from ._progress import Progress
 from ._protocols import Scenario
 from ._result import CampaignResult
-from ._runs_csv import Row, _appender, read_runs
+from ._runs_csv import IDENTITY_COLUMN, Row, _appender, campaign_identity, read_runs
 from ._settings import ClosedLoopSettings
 
 #: Summary entries that are wall-clock timings (differ between machines and executors).
@@ -245,6 +245,8 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
     csv_path = out / "runs.csv"
     _check_directory(out, record)
     rows = read_runs(csv_path) if csv_path.exists() else []
+    identity = campaign_identity(record)
+    _check_rows(rows, csv_path, sc.name, identity)
     seeds = range(seed, seed + runs)
     done = {(r["seed"], r["controller"]) for r in rows}
     todo = [CampaignTask(sc, s, c, factories[c]) for s in seeds for c in controllers
@@ -264,7 +266,7 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
         stack.callback(bar.close)
         t0 = time.perf_counter()
         if ex is not None:
-            append = stack.enter_context(_appender(csv_path))
+            append = stack.enter_context(_appender(csv_path, identity))
             # closing: cancel unstarted tasks before the executor waits for its work.
             for row in stack.enter_context(closing(_as_finished(ex, todo))):
                 append(row)
@@ -287,6 +289,22 @@ def _controller_name(spec: object, scenario: Any, settings: ClosedLoopSettings) 
 def _check_count(value: object, name: str, least: int) -> None:
     if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < least:
         raise ValueError(f"{name} must be an integer >= {least}, got {value!r}")
+
+
+def _check_rows(rows: Sequence[Row], path: Path, name: str, identity: str) -> None:
+    """Refuse rows of another campaign: another identity, or another scenario's name.
+
+    Nothing is written before this check, so a refused folder stays as it was.
+    """
+    for number, row in enumerate(rows, start=2):
+        theirs = row.get(IDENTITY_COLUMN)
+        if theirs is not None and theirs != identity:
+            raise ValueError(f"{path}, line {number}: the row belongs to another campaign "
+                             f"(identity {theirs}, this campaign's {identity}); "
+                             "use another directory")
+        if row["scenario"] != name:
+            raise ValueError(f"{path}, line {number}: a row of scenario {row['scenario']!r} "
+                             f"in a campaign of {name!r}; use another directory")
 
 
 def _check_directory(out: Path, record: dict[str, object]) -> None:

@@ -3,6 +3,11 @@
 The header names each metric with its unit, ``min_distance [m]``; the rows hold
 the numbers in the scenario's units (metres, radians, seconds for the shipped
 scenarios). A header without units (older campaigns) reads the same.
+
+The last column, ``campaign``, is the campaign's identity: the first 16 hex digits
+of the SHA-256 of its ``campaign.json`` record (:func:`campaign_identity`), so a row
+copied from another campaign is recognised. Files written before the column
+existed read with ``campaign = None`` (and keep being appended to without it).
 """
 
 from __future__ import annotations
@@ -19,8 +24,20 @@ from ._metrics import METRIC_NAMES, METRIC_UNITS
 
 #: Columns of ``runs.csv`` (the keys of a row).
 RUN_COLUMNS = ("scenario", "seed", "controller", *METRIC_NAMES)
-#: The header line of ``runs.csv``: the columns with their units.
-RUN_HEADER = tuple(f"{c} [{METRIC_UNITS[c]}]" if c in METRIC_UNITS else c for c in RUN_COLUMNS)
+#: The identity column (last), absent from files of older campaigns.
+IDENTITY_COLUMN = "campaign"
+#: The header line of ``runs.csv``: the columns with their units, then the identity.
+RUN_HEADER = (*(f"{c} [{METRIC_UNITS[c]}]" if c in METRIC_UNITS else c for c in RUN_COLUMNS),
+              IDENTITY_COLUMN)
+
+
+def campaign_identity(record: object) -> str:
+    """The first 16 hex digits of the SHA-256 of ``record`` as canonical JSON."""
+    import hashlib
+    import json
+
+    text = json.dumps(record, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 Row = dict[str, object]
 
@@ -49,16 +66,21 @@ def _parse(value: str) -> object:
 
 
 @contextmanager
-def _appender(path: Path) -> Iterator:
-    """``append(row)`` writes one ``runs.csv`` row and flushes it to the OS.
+def _appender(path: Path, identity: str | None = None) -> Iterator:
+    """``append(row)`` writes one ``runs.csv`` row (with ``identity``) and flushes it.
 
     A last line cut short by an interruption is removed first (its simulation is
-    missing from the rows, so the campaign runs it again).
+    missing from the rows, so the campaign runs it again). A file of an older
+    campaign, without the identity column, is continued in its own format.
     """
+    legacy = False
     if path.exists():
         text = path.read_text(encoding="utf-8")
         if text and not text.endswith("\n"):
-            path.write_text(text[:text.rfind("\n") + 1], encoding="utf-8")
+            text = text[:text.rfind("\n") + 1]
+            path.write_text(text, encoding="utf-8")
+        first = text.split("\n", 1)[0]
+        legacy = bool(first) and not first.rstrip("\r").endswith("," + IDENTITY_COLUMN)
     new = not path.exists() or path.stat().st_size == 0
     with path.open("a", newline="", encoding="utf-8") as handle:
         writer = csv.writer(handle)
@@ -67,7 +89,8 @@ def _appender(path: Path) -> Iterator:
             handle.flush()
 
         def append(row: Row) -> None:
-            writer.writerow([_format(row[c]) for c in RUN_COLUMNS])
+            cells = [_format(row[c]) for c in RUN_COLUMNS]
+            writer.writerow(cells if legacy else [*cells, identity or ""])
             handle.flush()
 
         yield append
@@ -93,18 +116,20 @@ def read_runs(path: str | Path) -> list[Row]:
     header = next(reader, None)
     if header is None:
         return []
-    if tuple(h.split(" [", 1)[0] for h in header) != RUN_COLUMNS:
+    names = tuple(h.split(" [", 1)[0] for h in header)
+    if names not in (RUN_COLUMNS, (*RUN_COLUMNS, IDENTITY_COLUMN)):
         raise ValueError(f"{path}: columns {header} are not {list(RUN_HEADER)}; "
                          "use another directory")
     rows = []
     for number, values in enumerate(reader, start=2):
-        if len(values) != len(RUN_COLUMNS):
+        if len(values) != len(names):
             raise ValueError(f"{path}, line {number}: {len(values)} fields, "
-                             f"expected {len(RUN_COLUMNS)}")
+                             f"expected {len(names)}")
         try:
             row: Row = {c: (v if c in ("scenario", "controller") else _parse(v))
-                        for c, v in zip(RUN_COLUMNS, values, strict=True)}
+                        for c, v in zip(RUN_COLUMNS, values, strict=False)}
         except ValueError as exc:
             raise ValueError(f"{path}, line {number}: {exc}") from None
+        row[IDENTITY_COLUMN] = values[-1] or None if len(names) > len(RUN_COLUMNS) else None
         rows.append(row)
     return rows
