@@ -5,6 +5,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
+#: The default-operating-point campaigns moved from the README to their own page.
+CAMPAIGNS_PAGE = (ROOT / "docs" / "campaigns.md").read_text(encoding="utf-8")
 
 
 def test_python_blocks_run(capsys):
@@ -70,8 +72,9 @@ def test_walking_robot_tables_match_the_campaign_files():
         if not (ROOT / "docs" / folder / "summary.json").exists():
             raise AssertionError(f"docs/{folder}/summary.json is missing")
         for row in campaign_rows(folder):
-            assert row in README, f"README lacks the measured row {row!r} of {folder}"
-        assert f"--out docs/{folder}" in README
+            assert row in README + CAMPAIGNS_PAGE, \
+                f"README and docs/campaigns.md lack the measured row {row!r} of {folder}"
+        assert f"--out docs/{folder}" in README + CAMPAIGNS_PAGE
 
 
 def test_corridor_table_matches_the_campaign_files():
