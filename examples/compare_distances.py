@@ -1,4 +1,5 @@
 """Compare the cheap ellipsoid-to-wall distance approximations with the exact value.
+=================================================================================
 
 Run from anywhere::
 
@@ -70,7 +71,7 @@ def plot(path: Path, ellipsoid: sn.Ellipsoid, wall_list: list) -> None:
 
 
 def main(argv: list[str] | None = None) -> str:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
     parser.add_argument("--n", type=int, default=500, help="random ellipsoids per wall")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--repeats", type=int, default=3, help="timing repeats (best of)")

@@ -1,4 +1,5 @@
 """A user's own experiment: a planar double integrator with a bounded actuator bias near a wall.
+=============================================================================================
 
 Nothing in the package is edited. The model, the true plant (a constant bias drawn
 in its bound, its own noise, positions measured every third step) and two
@@ -86,7 +87,7 @@ ex.register_controller("optimistic", partial(wall_keeper, "optimistic", use="mea
 
 def main(argv: list[str] | None = None) -> dict:
     """One closed loop per controller and a 4-run campaign; returns the campaign summary."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
     parser.add_argument("--out", default="out/custom_scenario", help="campaign folder")
     parser.add_argument("--quick", action="store_true", help="30 steps instead of 100")
     args = parser.parse_args(argv)

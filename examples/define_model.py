@@ -1,4 +1,5 @@
 """Define a new model symbolically, predict its set of densities, check it by Monte Carlo.
+=======================================================================================
 
 A differential-drive robot (state ``(x, y, θ)``, inputs the wheel speeds
 ``(v_l, v_r)``) whose wheels turn at a systematically wrong speed: each wheel's
@@ -46,7 +47,7 @@ def differential_drive() -> sn.Model:
 
 def main(argv: list[str] | None = None) -> list[float]:
     """Predict, check and (with ``--out``) plot; returns the contained fraction per step."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
     parser.add_argument("--out", type=Path, default=None, help="folder for define_model.png")
     parser.add_argument("--quick", action="store_true", help="fewer steps and samples")
     args = parser.parse_args(argv)

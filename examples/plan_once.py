@@ -1,4 +1,5 @@
 """One planning problem, solved with every distance method and both planners.
+==========================================================================
 
 The paper's walking robot, 7 cm from the wall and heading 6° towards it, with a
 set of possible means 3 cm long along the wall and 5 mm across it: which steering
@@ -30,7 +31,7 @@ from solvers.distance import distance_function
 
 def main(argv: list[str] | None = None) -> list[dict[str, object]]:
     """Solve the problem with each planner; print and return one row per planner."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
     parser.add_argument("--out", type=Path, default=None, help="folder for plan_once.png")
     parser.add_argument("--quick", action="store_true", help="horizon 2 instead of 3")
     args = parser.parse_args(argv)

@@ -1,4 +1,5 @@
 """The closed loop from Python: three controllers along the wall on one seed.
+==========================================================================
 
 The paper's walking robot walks along the wall ``y = 0`` keeping the safety
 distance while its steering has a systematic error that jumps at random times.
@@ -39,7 +40,7 @@ _SCALE = {"min_distance": 100.0, "mean_distance": 100.0, "input_variation": 180.
 
 def main(argv: list[str] | None = None) -> dict[str, ClosedLoopLog]:
     """Simulate every controller, print their metrics, write the figures; returns the logs."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.partition("\n")[0])
     parser.add_argument("--out", type=Path, default=Path("out/wall_following"),
                         help="folder for the figures")
     parser.add_argument("--quick", action="store_true",

@@ -357,7 +357,7 @@ def _as_finished(executor: Executor, tasks: Iterable[CampaignTask]) -> Iterator[
 
 def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
               controllers: Sequence[str] | None = None) -> dict[str, object]:
-    """The campaign summary from ``runs.csv`` rows of seeds ``seed .. seed+runs−1``.
+    """The campaign summary from the ``runs.csv`` rows of seeds ``seed`` to ``seed + runs − 1``.
 
     Per controller ``M``: ``runs``; ``crashes``, ``runs_with_violation``,
     ``deep_violation_runs``, ``estimates_lost`` (runs with any); ``violation_steps``,
