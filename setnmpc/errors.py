@@ -53,11 +53,27 @@ class InvalidInputError(SetnmpcError, ValueError):
 
 
 class InvalidTypeError(InvalidInputError, TypeError):
-    """A value of the wrong type (e.g. a float where an integer index is needed)."""
+    """A value of the wrong type (e.g. a float where an integer index is needed).
+
+    Parameters
+    ----------
+    message : str
+        What was wrong, naming the argument.
+    argument : str, optional
+        The argument's name (also the attribute ``argument``).
+    """
 
 
 class DimensionError(InvalidInputError):
-    """An array has the wrong number of dimensions or the wrong size."""
+    """An array has the wrong number of dimensions or the wrong size.
+
+    Parameters
+    ----------
+    message : str
+        What was wrong, naming the argument.
+    argument : str, optional
+        The argument's name (also the attribute ``argument``).
+    """
 
 
 class BatchError(SetnmpcError, ValueError):

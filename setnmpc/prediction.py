@@ -229,7 +229,29 @@ def predict(state_set: GaussianSet, model: Model, u: object, noise_cov: object,
     """Nonlinear prediction of one set of densities through ``x⁺ = a(x, u, w, d)``.
 
     A thin wrapper around :func:`predict_batch` with ``B = 1``; see there for the
-    parameters and the equations.
+    equations (Hekler, Lyons, Noack and Hanebeck, CCA 2010).
+
+    Parameters
+    ----------
+    state_set : GaussianSet
+        The set of densities ``(E(c, X), C)`` at the current step.
+    model : Model
+        ``x⁺ = a(x, u, w, d)``.
+    u : array_like, shape (nu,)
+        The input applied during the step.
+    noise_cov : array_like, shape (nw, nw)
+        ``C_w`` of the zero-mean Gaussian noise ``w``.
+    bias_set : Ellipsoid
+        ``E(d̂, D)``, the bound of the systematic error ``d``.
+    points_per_axis : int
+        ``m``, the points per principal semi-axis of the joint ellipsoid of ``(x, d)``.
+    jacobian_weight : float
+        ``ω``: weight of the exact Jacobians in the fit (0 = values only).
+    inflate : bool
+        Add the bounded linearization error to ``X⁺`` so that the predicted set
+        encloses the nonlinear prediction (default on, as in the filter).
+    return_info : bool
+        Also return the fit's diagnostics.
 
     Returns
     -------

@@ -50,6 +50,19 @@ class DistanceSolverError(SolverError):
     The message names solver, status and a reproducer; the fields ``status``
     (ours: ``"failed"`` or ``"inaccurate"``, or the backend's own), ``method``,
     ``solver`` and ``batch_index`` (the first item concerned) carry the same.
+
+    Parameters
+    ----------
+    message : str
+        What failed, for people.
+    status : str, optional
+        ``"failed"``, ``"inaccurate"`` or the backend's own status.
+    method : str, optional
+        The distance method that ran.
+    solver : str, optional
+        Its numerical engine (e.g. ``"Clarabel"``).
+    batch_index : int, optional
+        The first item of the batch concerned.
     """
 
 
@@ -335,8 +348,22 @@ def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "auto",
                    full_output: bool = False) -> float | DistanceBatch:
     """Exact ``d(E, W)`` for one ellipsoid: :func:`exact_distance_batch` on a batch of one.
 
-    Returns the float distance, or the one-item :class:`DistanceBatch` when
-    ``full_output``.
+    Parameters
+    ----------
+    ellipsoid : Ellipsoid
+        ``E(c, X)``, in the wall's dimension (project a state set first).
+    wall : Wall
+        Convex wall or :class:`~formulations.Walls` union (minimum over members).
+    method : {"auto", "closed_form", "edges", "dual", "socp"}
+        The exact method (see :func:`exact_distance_batch`).
+    full_output : bool
+        Return the one-item :class:`DistanceBatch` (closest points, status, method)
+        instead of the float.
+
+    Returns
+    -------
+    float or DistanceBatch
+        The distance, or the one-item :class:`DistanceBatch` when ``full_output``.
 
     Raises
     ------
@@ -359,6 +386,24 @@ def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "auto",
 
 def approximate_distance(ellipsoid: Ellipsoid, wall: Wall, method: str = "center",
                          full_output: bool = False, **options: object) -> float | DistanceBatch:
-    """Approximate ``d(E, W)`` for one ellipsoid (see :func:`approximate_distance_batch`)."""
+    """Approximate ``d(E, W)`` for one ellipsoid (see :func:`approximate_distance_batch`).
+
+    Parameters
+    ----------
+    ellipsoid : Ellipsoid
+        ``E(c, X)``, in the wall's dimension.
+    wall : Wall
+        Convex wall or :class:`~formulations.Walls` union.
+    method : {"center", "ball", "sampled"}
+        The approximation (see :func:`approximate_distance_batch`).
+    full_output : bool
+        Return the one-item :class:`DistanceBatch` instead of the float.
+    **options
+        ``num_samples`` (default 64) and ``rng`` for ``"sampled"``.
+
+    Returns
+    -------
+    float or DistanceBatch
+    """
     res = _approximate(_single(ellipsoid, wall), wall, method, **options)
     return res if full_output else float(res.distances[0])

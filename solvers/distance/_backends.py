@@ -126,19 +126,43 @@ def register_backend(cls: type[DistanceBackend]) -> type[DistanceBackend]:
 
 
 def backend(name: str) -> DistanceBackend:
-    """An instance of the backend registered as ``name``."""
+    """An instance of the backend registered as ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A registered backend name (:func:`backend_names`).
+
+    Raises
+    ------
+    ValueError
+        For a name that is not registered (the message lists the registered ones).
+    """
     if name not in _REGISTRY:
         raise ValueError(f"method must be one of {sorted(_REGISTRY)}, got {name!r}")
     return _REGISTRY[name]()
 
 
 def backend_names(exact: bool | None = None) -> list[str]:
-    """Registered names (only exact or only approximate ones when ``exact`` is given)."""
+    """Registered names (only exact or only approximate ones when ``exact`` is given).
+
+    Parameters
+    ----------
+    exact : bool, optional
+        ``True`` for the exact backends, ``False`` for the approximations, ``None``
+        (default) for all, in the order they were registered.
+    """
     return [n for n, c in _REGISTRY.items() if exact is None or c.exact == exact]
 
 
 def exact_backends_for(wall: Wall) -> list[str]:
-    """Installed exact backends accepting ``wall``, fastest first."""
+    """Installed exact backends accepting ``wall``, fastest first.
+
+    Parameters
+    ----------
+    wall : Wall
+        A convex wall (a union's members are asked one by one by the caller).
+    """
     return [n for n in EXACT_ORDER
             if n in _REGISTRY and _REGISTRY[n].accepts(wall) and _REGISTRY[n].is_installed()]
 

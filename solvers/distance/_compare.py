@@ -46,9 +46,13 @@ class ComparisonTable:
     """Rows per method plus the raw values (``values[method]`` has shape ``(W, B)``)."""
 
     rows: list[ComparisonRow]
+    """One :class:`ComparisonRow` per method, in the order the methods were given."""
     exact: np.ndarray
+    """``(W, B)`` exact distances of every (wall, ellipsoid) pair, the reference."""
     values: dict[str, np.ndarray]
+    """``(W, B)`` distances of each method, keyed by method name."""
     exact_method: str
+    """The exact method the reference came from."""
 
     def to_markdown(self) -> str:
         """The table as GitHub markdown (compact cells)."""
@@ -64,7 +68,24 @@ def random_ellipsoids(n: int, rng: object = None, dim: int = 2, box: float = 4.0
                       max_semi_axis: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
     """``n`` random ellipsoids: centres uniform in ``[−box, box]ᵈ``, random axes.
 
-    Returns ``(centers (n, d), shapes (n, d, d))``.
+    Parameters
+    ----------
+    n : int
+        Number of ellipsoids.
+    rng : numpy.random.Generator or int, optional
+        Source of randomness (a seed is turned into a generator).
+    dim : int
+        Dimension ``d``.
+    box : float
+        Half-width of the cube the centres are drawn from.
+    max_semi_axis : float
+        Largest semi-axis length; each is uniform in ``[0.05, max_semi_axis]`` along
+        random orthogonal axes.
+
+    Returns
+    -------
+    centers : ndarray, shape (n, d)
+    shapes : ndarray, shape (n, d, d)
     """
     from setnmpc._validation import as_rng
 

@@ -23,7 +23,13 @@ def exact_methods() -> list[str]:
 
 
 def is_exact(method: object) -> bool:
-    """Whether ``method`` names an exact distance method."""
+    """Whether ``method`` names an exact distance method.
+
+    Parameters
+    ----------
+    method : object
+        A method name (anything else, a callable included, is not exact).
+    """
     return isinstance(method, str) and method in exact_methods()
 
 
@@ -32,7 +38,18 @@ def distance_function(method: str | DistanceFunction) -> DistanceFunction:
 
     An exact method's function never returns an inaccurate solve: an item the
     fallback cannot make optimal raises :class:`~solvers.distance.DistanceSolverError`
-    (a :class:`setnmpc.errors.SolverError`).
+    (a :class:`setnmpc.SolverError`).
+
+    Parameters
+    ----------
+    method : str or callable
+        An exact method (:func:`exact_methods`) or an approximation (``"center"``,
+        ``"ball"``, ``"sampled"``); a callable is returned as it is.
+
+    Returns
+    -------
+    callable
+        ``(centers (B, n), shapes (B, n, n), wall) -> distances (B,)``.
 
     Raises
     ------
@@ -55,7 +72,14 @@ def distance_function(method: str | DistanceFunction) -> DistanceFunction:
 
 
 class CountingDistance:
-    """Wraps a distance function and counts the distances it evaluated."""
+    """Wraps a distance function and counts the distances it evaluated.
+
+    Parameters
+    ----------
+    function : callable
+        ``(centers, shapes, wall) -> distances``, the function counted; the number
+        of distances it evaluated is in the attribute ``count``.
+    """
 
     def __init__(self, function: DistanceFunction) -> None:
         self.function = function

@@ -370,6 +370,19 @@ def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
     counts once (the first). Means of no runs are ``None``. ``controllers``
     defaults to those in the rows (registered ones in registry order, then the rest
     in order of appearance).
+
+    Parameters
+    ----------
+    rows : iterable of dict
+        ``runs.csv`` rows (:func:`read_runs`); rows of other seeds are ignored.
+    scenario : str
+        The scenario's name, recorded in the summary.
+    runs : int
+        Number of runs of the campaign.
+    seed : int
+        Its first seed.
+    controllers : sequence of str, optional
+        The controllers summarized, in this order.
     """
     seeds = range(seed, seed + runs)
     unique: dict[tuple[object, object], Row] = {}

@@ -12,7 +12,9 @@ from ._protocols import Plant, Scenario
 class DimensionMismatch(ValueError):
     """Two pieces of a scenario disagree in a dimension.
 
-    Attributes
+    Each parameter is kept as the attribute of the same name.
+
+    Parameters
     ----------
     what : str
         The piece that disagrees (``"plant.model.nu"``, ``"sensor 'name' noise_cov shape"``, …).
@@ -30,6 +32,13 @@ class DimensionMismatch(ValueError):
 
 def check_scenario(scenario: Any, settings: Any = None) -> Plant:
     """Check that model, plant, sensors, inputs and indices agree; returns a fresh plant.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario to check (any object of the :class:`Scenario` protocol).
+    settings : ClosedLoopSettings, optional
+        Passed to ``scenario.plant`` to build the plant that is checked.
 
     Raises
     ------

@@ -45,14 +45,21 @@ ControllerFactory = Callable[[Any, ClosedLoopSettings], Controller]
 class UnknownNameError(ValueError):
     """A controller or scenario name that is not registered.
 
-    Attributes
+    Parameters
     ----------
     kind : str
         ``"controller"`` or ``"scenario"``.
     name : str
         The name asked for.
+    known : sequence of str
+        The registered names (listed in the message).
+    detail : str
+        Why the name did not resolve, added to the message in parentheses.
+
+    Attributes
+    ----------
+    kind, name : str
     known : tuple of str
-        The registered names.
     """
 
     def __init__(self, kind: str, name: object, known: Sequence[str], detail: str = "") -> None:
@@ -215,6 +222,15 @@ def register_controller(name: str, factory: ControllerFactory, *,
     Register at import time of the module that defines the factory, so that worker
     processes, which import it to unpickle a campaign task, know the name too.
 
+    Parameters
+    ----------
+    name : str
+        The name campaigns, settings and ``setnmpc --controller`` use.
+    factory : callable
+        ``(scenario, settings) -> Controller``.
+    replace : bool
+        Allow replacing a controller already registered under ``name``.
+
     Raises
     ------
     ValueError
@@ -276,7 +292,29 @@ def controller_factory(spec: object) -> ControllerFactory | Controller:
 
 
 def make_controller(spec: object, scenario: Any, settings: ClosedLoopSettings) -> Controller:
-    """The controller ``spec`` names, builds (a factory) or is (a Controller object)."""
+    """The controller ``spec`` names, builds (a factory) or is (a Controller object).
+
+    Parameters
+    ----------
+    spec : str, callable or Controller
+        A registered controller name or ``"module:function"``, a factory
+        ``(scenario, settings) -> Controller``, or a controller itself.
+    scenario : Scenario
+        The scenario a factory builds the controller for.
+    settings : ClosedLoopSettings
+        The settings a factory reads (κ values, distance method, ...).
+
+    Returns
+    -------
+    Controller
+
+    Raises
+    ------
+    UnknownNameError
+        For a name that is not registered.
+    TypeError
+        When a factory returns something that is not a :class:`Controller`.
+    """
     made = controller_factory(spec)
     if not isinstance(made, Controller):
         made = made(scenario, settings)  # type: ignore[operator]

@@ -15,6 +15,11 @@ class SetFilterEstimator:
     The filter never estimates the systematic error: it carries its bound, so
     :meth:`bias_estimate` is the bound's centre and semi-axes along the coordinates,
     and the planner predicts with the whole ``bias_set``.
+
+    Parameters
+    ----------
+    filter : SetOfDensitiesFilter
+        The filter wrapped (stepped in place).
     """
 
     def __init__(self, filter: SetOfDensitiesFilter) -> None:
@@ -55,6 +60,16 @@ class EKFEstimator:
 
     Its estimate is a one-point mean set ``E(x̂, 0)`` with the state covariance; the
     planner fixes the systematic error at its estimate ``d̂`` over the horizon.
+
+    Parameters
+    ----------
+    filter : BiasAugmentedEKF
+        The filter wrapped (stepped in place).
+
+    Raises
+    ------
+    TypeError
+        When ``filter`` is not a :class:`setnmpc.BiasAugmentedEKF`.
     """
 
     def __init__(self, filter: BiasAugmentedEKF) -> None:
@@ -94,6 +109,11 @@ class EKFEstimator:
 
 def as_estimator(obj: object) -> Estimator:
     """``obj`` as an :class:`Estimator`: the two setnmpc filters are wrapped, others kept.
+
+    Parameters
+    ----------
+    obj : SetOfDensitiesFilter, BiasAugmentedEKF or Estimator
+        A setnmpc filter, or an object that already has the Estimator methods.
 
     Raises
     ------

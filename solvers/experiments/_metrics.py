@@ -29,7 +29,7 @@ def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float 
       when (−1 if never).
     * ``violation_steps`` — steps with the true distance below the safety distance
       ``s``; ``violation`` if any.
-    * ``deep_violation_steps`` — steps with ``d < s − κσ`` (``κ = 3``), ``σ`` the
+    * ``deep_violation_steps`` — steps with ``d < s − κσ`` (``κ = deep_kappa``), ``σ`` the
       controller's own standard deviation along the wall normal: a violation its
       own uncertainty model cannot explain. ``deep_violation`` if any.
     * ``min_distance``, ``mean_distance`` of the true position over the run.
@@ -41,6 +41,13 @@ def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float 
     * ``estimate_lost_step`` — the filter step at which the set-of-densities
       estimate left its validity limits (:class:`setnmpc.EstimateLost`), −1 if never.
     * ``mean_plan_seconds`` — wall-clock time per plan.
+
+    Parameters
+    ----------
+    log : ClosedLoopLog
+        The run.
+    deep_kappa : float
+        ``κ`` of the deep-violation threshold ``s − κσ`` (default 3).
     """
     d = np.asarray(log.true_distances[1:]) if len(log.true_distances) > 1 else \
         np.asarray(log.true_distances)

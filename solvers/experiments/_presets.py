@@ -226,6 +226,16 @@ def scenario_names() -> tuple[str, ...]:
 def load_scenario(name_or_path: str | Path) -> CampaignScenario:
     """A registered scenario, a ``"module:function"`` factory, or a scenario from a TOML file.
 
+    A TOML file or a ``"module:function"`` that names a factory imports that module
+    and runs that function: load them only from sources you trust.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A registered scenario name (:func:`scenario_names`), a ``"module:function"``
+        factory ``(**parameters) -> Scenario``, or the path of a TOML scenario file
+        (the module docstring of ``solvers.experiments._presets`` has its keys).
+
     Returns
     -------
     CampaignScenario

@@ -71,6 +71,11 @@ def read_runs(path: str | Path) -> list[Row]:
     A last line cut short by an interruption is removed from the file, so that
     simulation runs again when the campaign resumes.
 
+    Parameters
+    ----------
+    path : str or Path
+        The ``runs.csv`` of a campaign folder.
+
     Raises
     ------
     ValueError

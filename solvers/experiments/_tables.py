@@ -20,7 +20,18 @@ def _ms(seconds: object) -> str:
 
 
 def runs_table(metrics: Mapping[str, Mapping[str, object]]) -> str:
-    """One closed-loop run per controller: ``{controller: log.metrics()}`` as a table."""
+    """One closed-loop run per controller: ``{controller: log.metrics()}`` as a table.
+
+    Parameters
+    ----------
+    metrics : mapping of str to mapping
+        Per controller name, the metrics of its run (:func:`run_metrics`).
+
+    Returns
+    -------
+    str
+        A GitHub markdown table, one row per controller.
+    """
     header = ("controller", "crash", "violation steps", "deep violation steps",
               "min distance [cm]", "mean distance [cm]", "containment", "ms per plan")
     rows = [(name, "yes" if m["crash"] else "no", m["violation_steps"],
@@ -31,7 +42,18 @@ def runs_table(metrics: Mapping[str, Mapping[str, object]]) -> str:
 
 
 def summary_table(summary: Mapping[str, object]) -> str:
-    """A campaign's ``summary.json`` content as a table, one row per controller."""
+    """A campaign's ``summary.json`` content as a table, one row per controller.
+
+    Parameters
+    ----------
+    summary : mapping
+        What :func:`summarize` returns (or ``summary.json`` read back).
+
+    Returns
+    -------
+    str
+        A GitHub markdown table.
+    """
     header = ("controller", "runs", "crashes", "runs with violation", "deep-violation runs",
               "violation steps", "min distance [cm]", "mean distance [cm]", "containment",
               "ms per plan")

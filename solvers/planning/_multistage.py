@@ -45,6 +45,11 @@ def branch_values(bias_set: Ellipsoid) -> np.ndarray:
 
     ``d̂`` first, then ``d̂ ∓ √λ_i v_i`` for each eigenpair of ``D`` with ``λ_i > 0``:
     ``{0, −d_max, +d_max}`` for a scalar bound ``[−d_max, d_max]``.
+
+    Parameters
+    ----------
+    bias_set : Ellipsoid
+        ``E(d̂, D)``, the bound of the systematic error.
     """
     if not isinstance(bias_set, Ellipsoid):
         raise TypeError(f"bias_set must be an Ellipsoid, got {type(bias_set).__name__}")
