@@ -57,10 +57,9 @@ class InvalidTypeError(InvalidInputError, TypeError):
 
     Parameters
     ----------
-    message : str
-        What was wrong, naming the argument.
-    argument : str, optional
-        The argument's name (also the attribute ``argument``).
+    message, argument : str
+        As in :class:`InvalidInputError` (``argument`` optional, a keyword); the
+        message names the argument, the type expected and the type given.
     """
 
 
@@ -70,9 +69,9 @@ class DimensionError(InvalidInputError):
     Parameters
     ----------
     message : str
-        What was wrong, naming the argument.
+        What was wrong: the argument, the shape expected and the shape given.
     argument : str, optional
-        The argument's name (also the attribute ``argument``).
+        The array argument's name, kept as the attribute ``argument``.
     """
 
 
