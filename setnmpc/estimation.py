@@ -113,7 +113,7 @@ class SetOfDensitiesFilter:
     measurement_bias : mapping, optional
         ``R_s`` per measurement name, a bounded measurement bias ``e ∈ E(0, R_s)``.
     gain : {"kalman", "combined"}
-        The update gain (see :func:`setnmpc.update.update_batch`).
+        The update gain (see :func:`setnmpc.update_batch`).
     lam : float
         ``λ`` of the combined gain.
     points_per_axis, jacobian_weight : int, float

@@ -46,7 +46,7 @@ class ComparisonTable:
     """Rows per method plus the raw values (``values[method]`` has shape ``(W, B)``)."""
 
     rows: list[ComparisonRow]
-    """One :class:`ComparisonRow` per method, in the order the methods were given."""
+    """One row (errors and cost) per method, in the order the methods were given."""
     exact: np.ndarray
     """``(W, B)`` exact distances of every (wall, ellipsoid) pair, the reference."""
     values: dict[str, np.ndarray]

@@ -210,7 +210,6 @@ _REGISTRY: dict[str, ControllerFactory] = {
     "sets-of-densities": sets_of_densities, "ekf": ekf, "ekf-margin": ekf_margin,
     "multi-stage": multi_stage}
 
-#: The shipped controllers' names (those registered later are in :func:`controller_names`).
 CONTROLLERS = tuple(_REGISTRY)
 """The built-in controllers' names."""
 
