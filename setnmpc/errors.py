@@ -53,11 +53,26 @@ class InvalidInputError(SetnmpcError, ValueError):
 
 
 class InvalidTypeError(InvalidInputError, TypeError):
-    """A value of the wrong type (e.g. a float where an integer index is needed)."""
+    """A value of the wrong type (e.g. a float where an integer index is needed).
+
+    Parameters
+    ----------
+    message, argument : str
+        As in :class:`InvalidInputError` (``argument`` optional, a keyword); the
+        message names the argument, the type expected and the type given.
+    """
 
 
 class DimensionError(InvalidInputError):
-    """An array has the wrong number of dimensions or the wrong size."""
+    """An array has the wrong number of dimensions or the wrong size.
+
+    Parameters
+    ----------
+    message : str
+        What was wrong: the argument, the shape expected and the shape given.
+    argument : str, optional
+        The array argument's name, kept as the attribute ``argument``.
+    """
 
 
 class BatchError(SetnmpcError, ValueError):

@@ -375,7 +375,7 @@ def _as_finished(executor: Executor, tasks: Iterable[CampaignTask]) -> Iterator[
 
 def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
               controllers: Sequence[str] | None = None) -> dict[str, object]:
-    """The campaign summary from ``runs.csv`` rows of seeds ``seed .. seed+runs−1``.
+    """The campaign summary from the ``runs.csv`` rows of seeds ``seed`` to ``seed + runs − 1``.
 
     Per controller ``M``: ``runs``; ``crashes``, ``runs_with_violation``,
     ``deep_violation_runs``, ``estimates_lost`` (runs with any); ``violation_steps``,
@@ -388,6 +388,19 @@ def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
     counts once (the first). Means of no runs are ``None``. ``controllers``
     defaults to those in the rows (registered ones in registry order, then the rest
     in order of appearance).
+
+    Parameters
+    ----------
+    rows : iterable of dict
+        ``runs.csv`` rows (:func:`read_runs`); rows of other seeds are ignored.
+    scenario : str
+        The scenario's name, recorded in the summary.
+    runs : int
+        Number of runs of the campaign.
+    seed : int
+        Its first seed.
+    controllers : sequence of str, optional
+        The controllers summarized, in this order.
     """
     seeds = range(seed, seed + runs)
     unique: dict[tuple[object, object], Row] = {}

@@ -102,6 +102,11 @@ def read_runs(path: str | Path) -> list[Row]:
     A last line cut short by an interruption is left out (the file is not
     changed; the campaign's appender removes it before it appends).
 
+    Parameters
+    ----------
+    path : str or Path
+        The ``runs.csv`` of a campaign folder.
+
     Raises
     ------
     ValueError
