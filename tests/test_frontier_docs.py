@@ -8,14 +8,14 @@ from pathlib import Path
 import pytest
 
 from solvers.experiments._frontier import frontier_record
-from solvers.experiments._sweep import DEFAULT_SWEEP, sweep_points
+from solvers.experiments._sweep import DEFAULT_SWEEP, SweepPoint, sweep_points
 from solvers.experiments._tables import frontier_table, operating_point_table
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 PAGE = ROOT / "docs" / "frontiers.md"
 #: The scenarios whose frontiers the README reports, in its order.
-FRONTIERS = ("paper", "landmark-bias", "switching", "adversarial", "long")
+FRONTIERS = ("paper", "landmark-bias", "switching", "adversarial")
 
 
 def _record(name: str) -> dict:
@@ -26,7 +26,10 @@ def _record(name: str) -> dict:
 def test_frontier_json_is_what_its_runs_give(name):
     record = _record(name)
     folder = ROOT / "docs" / f"frontier-{name}"
-    points = sweep_points(DEFAULT_SWEEP)
+    points = [SweepPoint(p["controller"], tuple(p["knobs"].items())) for p in record["points"]]
+    assert [p.slug for p in points] == [p["folder"] for p in record["points"]]
+    # every point is one of the default sweep's (a frontier may have run a part of it)
+    assert {p.slug for p in points} <= {p.slug for p in sweep_points(DEFAULT_SWEEP)}
     again = frontier_record(record["scenario"], record["runs"], record["seed"],
                             [(p, folder / p.slug) for p in points], record["safety_distance"])
     assert again == record

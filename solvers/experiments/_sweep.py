@@ -37,7 +37,7 @@ DEFAULT_SWEEP: dict[str, dict[str, list[object]]] = {
     "sets-of-densities": {"set_kappa": [0.0, 1.0, 2.0, 3.0],
                           "filter_gain": ["kalman", "combined"]},
     "ekf-margin": {"margin_kappa": [0.0, 1.0, 2.0, 3.0, 4.0]},
-    "multi-stage": {"multistage_kappa": [0.0, 1.0, 2.0, 3.0]},
+    "multi-stage": {"multistage_kappa": [0.0, 1.0, 2.0, 3.0, 4.0]},
 }
 
 #: Settings that are not conservatism knobs (they change the experiment itself).
