@@ -28,7 +28,7 @@ from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction, WallFollowingReward
 from setnmpc import GaussianSet
 
-from ..distance import CountingDistance, distance_function
+from ..distance import CountingDistance, distance_function, is_exact
 from ._continuous_nlp import (
     BuiltNLP,
     NLPCache,
@@ -41,6 +41,9 @@ from ._continuous_symbolic import NotSymbolic, check_symbolic, maximise
 from ._discrete import DiscreteMaxMinPlanner, Plan
 
 _IPOPT_QUIET = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
+#: Search counts the continuous plan sums from its discrete warm start and its own calls.
+_SEARCH_COUNTS = ("nodes_evaluated", "nodes_pruned", "incumbent_evaluations", "exact_solves",
+                  "approximate_evaluations")
 
 
 def _positive(value: object, name: str, integer: bool = False, allow_zero: bool = False) -> None:
@@ -170,7 +173,7 @@ class ContinuousPlanner:
 
     # -- one linearization and one NLP solve -----------------------------------------
     def _parameters(self, problem: PlanningProblem, built: BuiltNLP, state_set: GaussianSet,
-                    u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                    u: np.ndarray, dist: DistanceFunction) -> tuple[np.ndarray, np.ndarray]:
         """NLP parameters at the linearization along ``u`` and the auxiliary start values."""
         sets = problem.predict_sequence(state_set, u)
         c = np.array([s.center for s in sets])
@@ -184,7 +187,7 @@ class ContinuousPlanner:
             pos_c, pos_x = stage.reward.measured_ellipsoids(c[i + 1:i + 2], x[i + 1:i + 2],
                                                             cov[i + 1:i + 2])
             if len(stage.members) > 1:
-                dists = np.array([self._distance(pos_c, pos_x, m)[0] for m in stage.members])
+                dists = np.array([dist(pos_c, pos_x, m)[0] for m in stage.members])
             else:
                 dists = np.zeros(1)
             parts.append(stage_parameters(stage, pos_c[0], pos_x[0], dists))
@@ -233,8 +236,11 @@ class ContinuousPlanner:
         Returns
         -------
         Plan
-            ``stats`` holds ``nodes_evaluated``, ``nodes_pruned`` and
-            ``exact_solves`` (of the discrete warm start and the true evaluations),
+            ``stats`` holds ``nodes_evaluated``, ``nodes_pruned``,
+            ``incumbent_evaluations``, ``exact_solves`` and ``approximate_evaluations``
+            (of the discrete warm start, the linearizations and the true
+            evaluations; distances of an approximate method or a callable count as
+            approximate),
             ``seconds``, ``ipopt_iterations`` (total), ``relinearizations`` (NLP
             solves), ``ipopt_status`` (the last solve's ``return_status``),
             ``used_warm_start`` (the warm start scored higher than every NLP
@@ -253,7 +259,7 @@ class ContinuousPlanner:
         t0 = time.perf_counter()
         prob = self._check(problem, state_set)
         dist = CountingDistance(self._distance)
-        stats = {"nodes_evaluated": 0, "nodes_pruned": 0, "exact_solves": 0}
+        stats = dict.fromkeys(_SEARCH_COUNTS, 0)
         start = self._start(prob, state_set, warm_start, stats)
         evaluate = partial(prob.evaluate, state_set, distance=dist)
         if not isinstance(prob.stage_reward, WallFollowingReward) or \
@@ -261,8 +267,8 @@ class ContinuousPlanner:
             out = maximise(prob, state_set, start, evaluate, self._options, self.relinearize,
                            self.max_relinearizations, self.input_tol)
             best_u, plan_status = out.pop("inputs"), out.pop("status")
-            stats.update(out, nlp="symbolic reward", exact_solves=stats["exact_solves"]
-                         + dist.count, seconds=time.perf_counter() - t0)
+            self._count_distances(stats, dist)
+            stats.update(out, nlp="symbolic reward", seconds=time.perf_counter() - t0)
             return Plan(inputs=best_u[:, 0] if prob.model.nu == 1 else best_u,
                         value=stats.pop("value"), stats=stats, indices=None,
                         predicted=prob.predict_sequence(state_set, best_u),
@@ -280,7 +286,7 @@ class ContinuousPlanner:
         iterations, solves, status, settled = 0, 0, "", False
         value, step, last_change = -np.inf, 1.0, np.inf
         for _ in range(self.max_relinearizations if self.relinearize else 1):
-            params, aux = self._parameters(prob, built, state_set, u)
+            params, aux = self._parameters(prob, built, state_set, u, dist)
             guess = np.concatenate([u.ravel(), np.zeros(2 * prob.horizon), aux])
             if x0 is not None:
                 guess[:built.n_inputs] = x0[:built.n_inputs]
@@ -313,7 +319,7 @@ class ContinuousPlanner:
             plan_status = "locally_optimal"
         predicted = prob.predict_sequence(state_set, best_u)
         safety, heading = self._violations(prob, predicted, dist)
-        stats["exact_solves"] += dist.count
+        self._count_distances(stats, dist)
         stats.update(seconds=time.perf_counter() - t0, nlp="wall-following",
                      ipopt_iterations=iterations, relinearizations=solves,
                      ipopt_status=status, ipopt_success=success,
@@ -323,6 +329,10 @@ class ContinuousPlanner:
         out = best_u[:, 0] if prob.model.nu == 1 else best_u
         return Plan(inputs=out, value=best, stats=stats, indices=None,
                     predicted=predicted, status=plan_status)
+
+    def _count_distances(self, stats: dict, dist: CountingDistance) -> None:
+        key = "exact_solves" if is_exact(self.distance) else "approximate_evaluations"
+        stats[key] += dist.count
 
     @staticmethod
     def _violations(problem: PlanningProblem, predicted: list[GaussianSet],
@@ -348,7 +358,7 @@ class ContinuousPlanner:
         lo, hi = problem.input_bounds  # type: ignore[misc]
         if problem.inputs is not None and np.all((problem.inputs >= lo) & (problem.inputs <= hi)):
             plan = DiscreteMaxMinPlanner(distance=self.distance).solve(problem, state_set)
-            for key in ("nodes_evaluated", "nodes_pruned", "exact_solves"):
+            for key in _SEARCH_COUNTS:
                 stats[key] += int(plan.stats.get(key, 0))
             return self._box_sequence(problem, plan.inputs, "the discrete plan")
         return np.tile(0.5 * (lo + hi), (problem.horizon, 1))

@@ -61,15 +61,36 @@ class Plan:
         ``nodes_evaluated`` (predicted sets), ``nodes_pruned``, ``exact_solves``
         (exact distance evaluations), ``approximate_evaluations`` (approximate
         distances and distance bounds, counted apart), ``seconds``, plus
-        planner-specific entries (the discrete planner: ``path``, which of the
-        compiled kernel, the interpreted one or the batched numpy path ran, and
-        ``fallback_reason``, why not the compiled kernel, or ``None``).
+        planner-specific entries. The discrete planner's, over a tree of
+        ``tree_size`` ``= Σ_{d=1}^{N} K^d`` nodes (``K`` inputs):
+
+        - ``nodes_evaluated``: nodes of the search predicted (and scored), each
+          once, so ``nodes_evaluated + nodes_skipped == tree_size``;
+        - ``nodes_pruned``: evaluated nodes dropped by branch and bound (0 with
+          ``prune=False``); ``nodes_skipped``: their descendants, never evaluated;
+        - ``incumbent_evaluations``: nodes predicted by the dives that find a
+          first incumbent (the shifted previous plan, the greedy dive), which the
+          search evaluates again and counts in ``nodes_evaluated``;
+        - ``bound_decided``: nodes whose reward the distance bounds fixed without
+          an exact solve;
+        - ``exact_solves``: exact distance evaluations (on the compiled kernel
+          path, one per node it scored), of the dives and the search; 0 with an
+          approximate distance or a callable, whose calls count in
+          ``approximate_evaluations`` (as do the two bounds per bounded node);
+        - ``path``: which of the compiled kernel, the interpreted one or the
+          batched numpy path ran, and ``fallback_reason``: why not the compiled
+          kernel, or ``None``.
     indices : ndarray or None
         Indices into the discrete input set (discrete planners).
     predicted : list of GaussianSet
         ``S_0, …, S_N`` along the plan.
     status : str
-        ``"optimal"`` when the planner proved optimality over its search space.
+        What the planner proved. ``"optimal"``: the value is the maximum over the
+        search space (exhaustive, or branch and bound with valid bounds, with
+        exact distances). The discrete planners with an approximate distance or a
+        callable say ``"approximate-distance"``: optimal for the rewards that
+        distance gives, not for the exact ones. The continuous planner says
+        ``"locally_optimal"`` or ``"not_converged: …"``.
     """
 
     inputs: np.ndarray
@@ -164,8 +185,12 @@ class DiscreteMaxMinPlanner:
 
     def _expand(self, problem: PlanningProblem, level: _Level, depth: int,
                 dist: DistanceFunction, incumbent: float, stats: dict,
-                only: np.ndarray | None = None) -> _Level:
-        """Children at ``depth + 1`` of every node (or of inputs ``only``), scored."""
+                only: np.ndarray | None = None, counter: str = "nodes_evaluated") -> _Level:
+        """Children at ``depth + 1`` of every node (or of inputs ``only``), scored.
+
+        Their number is added to ``stats[counter]``, and each pruned node's
+        descendants to ``stats["nodes_skipped"]``.
+        """
         inputs = problem.inputs
         choices = np.arange(len(inputs)) if only is None else np.asarray(only)
         k = len(choices)
@@ -195,7 +220,7 @@ class DiscreteMaxMinPlanner:
                 values = out[4] if terminal else out[3]
                 stats["exact_solves"] += len(u)
                 return self._scored(problem, paths, out[:3], values, level.acc, k, depth,
-                                    incumbent, stats)
+                                    incumbent, stats, counter)
         else:
             try:
                 c, x, cov = problem.predict_step(np.repeat(level.centers, k, axis=0),
@@ -205,7 +230,7 @@ class DiscreteMaxMinPlanner:
                 bad = err.batch_index if isinstance(err, BatchError) else None
                 prefix = tuple(inputs[paths[bad]].ravel().tolist()) if bad is not None else ()
                 raise PlanningError(f"prediction failed: {err}", prefix) from err
-        stats["nodes_evaluated"] += len(u)
+        stats[counter] += len(u)
         acc = np.repeat(level.acc, k) + problem.stage_reward.input_values(u)
         reward = problem.terminal if terminal else problem.stage_reward
         remaining = self._remaining_sup(problem, depth + 1)
@@ -230,15 +255,16 @@ class DiscreteMaxMinPlanner:
         acc = acc + np.where(keep, values, 0.0)
         if self.prune and np.isfinite(incumbent):
             keep &= acc + remaining > incumbent
-        stats["nodes_pruned"] += int(np.count_nonzero(~keep))
+        _count_pruned(stats, int(np.count_nonzero(~keep)), problem.horizon - depth - 1,
+                      len(inputs))
         return _Level(paths, c, x, cov, acc).take(keep)
 
     def _scored(self, problem: PlanningProblem, paths: np.ndarray, sets: tuple,
                 values: np.ndarray, parent_acc: np.ndarray, k: int, depth: int,
-                incumbent: float, stats: dict) -> _Level:
+                incumbent: float, stats: dict, counter: str) -> _Level:
         """The kernel's scored children as a level, pruned against ``incumbent``."""
         u = problem.inputs[paths[:, -1]]
-        stats["nodes_evaluated"] += len(u)
+        stats[counter] += len(u)
         acc = np.repeat(parent_acc, k) + problem.stage_reward.input_values(u) + values
         if not np.isfinite(acc.sum()):
             i = int(np.flatnonzero(~np.isfinite(acc))[0])
@@ -249,7 +275,7 @@ class DiscreteMaxMinPlanner:
             keep = acc + self._remaining_sup(problem, depth + 1) > incumbent
             pruned = len(keep) - int(np.count_nonzero(keep))
             if pruned:
-                stats["nodes_pruned"] += pruned
+                _count_pruned(stats, pruned, problem.horizon - depth - 1, len(problem.inputs))
                 return level.take(keep)
         return level
 
@@ -272,7 +298,7 @@ class DiscreteMaxMinPlanner:
         levels = [root]
         for depth, idx in enumerate(seq):
             levels.append(self._expand(problem, levels[-1], depth, dist, -np.inf, stats,
-                                       only=[idx]))
+                                       only=[idx], counter="incumbent_evaluations"))
         return float(levels[-1].acc[0]), levels
 
     def _greedy(self, problem: PlanningProblem, root: _Level, dist: DistanceFunction,
@@ -280,7 +306,8 @@ class DiscreteMaxMinPlanner:
         """Best child at each depth: a cheap first incumbent (and the levels along it)."""
         levels = [root]
         for depth in range(problem.horizon):
-            level = self._expand(problem, levels[-1], depth, dist, -np.inf, stats)
+            level = self._expand(problem, levels[-1], depth, dist, -np.inf, stats,
+                                 counter="incumbent_evaluations")
             levels.append(level.take(np.array([int(np.argmax(level.acc))])))
         return levels[-1].paths[0], float(levels[-1].acc[0]), levels
 
@@ -312,8 +339,9 @@ class DiscreteMaxMinPlanner:
             raise TypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}")
         n, k = problem.horizon, len(problem.inputs)
         tree = int(sum(k**d for d in range(1, n + 1)))
-        stats = {"nodes_evaluated": 0, "nodes_pruned": 0, "bound_decided": 0,
-                 "exact_solves": 0, "approximate_evaluations": 0, "tree_size": tree}
+        stats = {"nodes_evaluated": 0, "nodes_pruned": 0, "nodes_skipped": 0,
+                 "incumbent_evaluations": 0, "bound_decided": 0, "exact_solves": 0,
+                 "approximate_evaluations": 0, "tree_size": tree}
         stats.update(self._select_path(problem))
         dist = CountingDistance(self._distance)
         root = self._root(problem, state_set, dist)
@@ -354,7 +382,8 @@ class DiscreteMaxMinPlanner:
                      or problem.predict_sequence(state_set, u))
         stats["seconds"] = time.perf_counter() - t0
         return Plan(inputs=u[:, 0] if problem.model.nu == 1 else u, value=best, stats=stats,
-                    indices=indices, predicted=predicted)
+                    indices=indices, predicted=predicted,
+                    status="optimal" if self._distance_exact else "approximate-distance")
 
     def _select_path(self, problem: PlanningProblem) -> dict:
         """Pick the kernel for ``problem`` (or none) and say which path runs and why."""
@@ -391,6 +420,12 @@ class DiscreteMaxMinPlanner:
                 np.all(self._previous < k):
             return np.concatenate([self._previous[1:], self._previous[-1:]])
         return None
+
+
+def _count_pruned(stats: dict, pruned: int, below: int, k: int) -> None:
+    """Count ``pruned`` nodes, each with the ``Σ_{j=1}^{below} k^j`` descendants it cuts."""
+    stats["nodes_pruned"] += pruned
+    stats["nodes_skipped"] += pruned * sum(k**j for j in range(1, below + 1))
 
 
 def _path_sets(levels: list[_Level], indices: np.ndarray) -> list[GaussianSet] | None:

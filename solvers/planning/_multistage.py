@@ -32,7 +32,7 @@ from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
 from setnmpc import Ellipsoid, GaussianSet
 
-from ..distance import CountingDistance, distance_function
+from ..distance import CountingDistance, distance_function, is_exact
 from ._discrete import Plan
 from ._level_kernel import KernelUnavailable, LevelKernel, level_kernel, trusted_set
 
@@ -135,12 +135,18 @@ class MultiStagePlanner:
         u = problem.inputs[path]
         predicted = [state_set] + [trusted_set(lv.c[r], lv.x[r], lv.cov[r])
                                    for lv, r in zip(levels[1:], rows, strict=True)]
-        stats = {"nodes_evaluated": int(sum(len(lv.c) for lv in levels[1:])), "path": kernel_path,
+        nodes = int(sum(len(lv.c) for lv in levels[1:]))
+        exact = is_exact(self.distance)
+        # the kernel scores each node with exact closed forms, outside ``dist``
+        exact_solves = nodes if levels[-1].terminal is not None else dist.count if exact else 0
+        stats = {"nodes_evaluated": nodes, "path": kernel_path,
                  "branches": len(values), "robust_horizon": self.robust_horizon,
-                 "aggregate": self.aggregate, "exact_solves": dist.count,
+                 "aggregate": self.aggregate, "exact_solves": exact_solves,
+                 "approximate_evaluations": 0 if exact else dist.count,
                  "first_input_values": best_u.tolist(), "seconds": time.perf_counter() - t0}
         return Plan(inputs=u[:, 0] if problem.model.nu == 1 else u, value=value, stats=stats,
-                    indices=path, predicted=predicted)
+                    indices=path, predicted=predicted,
+                    status="optimal" if exact else "approximate-distance")
 
     def _grow(self, problem: PlanningProblem, per_branch: list[PlanningProblem],
               state_set: GaussianSet) -> tuple[list[_Node], str]:
