@@ -138,7 +138,7 @@ class DistanceSOCP:
                 rep[j, a * k + j] = 1.0
                 summ[a * k + j, a] = 1.0
         lv = cp.multiply(self.sqrt_flat, self.v @ rep) @ summ
-        cons = [cp.SOC(self.t, self.center + lv - self.y, axis=1),
+        cons: list[cp.Constraint] = [cp.SOC(self.t, self.center + lv - self.y, axis=1),
                 cp.SOC(np.ones(n), self.v, axis=1)]
         self._rhs: list[tuple[cp.Parameter, np.ndarray, np.ndarray, bool]] = []
         for (a_mat, b_vec), equal in ((wall.inequalities, False), (wall.equalities, True)):

@@ -16,6 +16,7 @@ members.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from setnmpc._validation import as_vector
 
@@ -35,7 +36,7 @@ class _Hyperplane(Wall):
     def __repr__(self) -> str:
         return f"{type(self).__name__}(normal={self.normal.tolist()}, offset={self.offset!r})"
 
-    def _along_normal(self, directions: object) -> tuple[np.ndarray, np.ndarray, bool]:
+    def _along_normal(self, directions: ArrayLike) -> tuple[np.ndarray, np.ndarray, bool]:
         """``μ = aᵀn`` per direction, whether ``a = μ n`` (up to tolerance), single flag."""
         a, single = _as_points(directions, self.dim, "directions")
         mu = a @ self.normal
@@ -64,13 +65,13 @@ class HalfPlane(_Hyperplane):
     def inequalities(self) -> tuple[np.ndarray, np.ndarray]:
         return self.normal[None, :], np.array([self.offset])
 
-    def project(self, points: object) -> np.ndarray:
+    def project(self, points: ArrayLike) -> np.ndarray:
         """``p − max(0, nᵀp − b) n``."""
         pts, single = _as_points(points, self.dim)
         out = pts - np.maximum(pts @ self.normal - self.offset, 0.0)[:, None] * self.normal
         return out[0] if single else out
 
-    def min_dot(self, directions: object) -> np.ndarray | float:
+    def min_dot(self, directions: ArrayLike) -> np.ndarray | float:
         """``μ b`` when ``a = μ n`` with ``μ ≤ 0`` (a points into the wall), else ``−∞``."""
         mu, parallel, single = self._along_normal(directions)
         val = np.where(parallel & (mu <= 0), mu * self.offset, -np.inf)
@@ -97,13 +98,13 @@ class Line(_Hyperplane):
     def equalities(self) -> tuple[np.ndarray, np.ndarray]:
         return self.normal[None, :], np.array([self.offset])
 
-    def project(self, points: object) -> np.ndarray:
+    def project(self, points: ArrayLike) -> np.ndarray:
         """``p − (nᵀp − b) n``."""
         pts, single = _as_points(points, self.dim)
         out = pts - (pts @ self.normal - self.offset)[:, None] * self.normal
         return out[0] if single else out
 
-    def min_dot(self, directions: object) -> np.ndarray | float:
+    def min_dot(self, directions: ArrayLike) -> np.ndarray | float:
         """``μ b`` when ``a = μ n``, else ``−∞``."""
         mu, parallel, single = self._along_normal(directions)
         val = np.where(parallel, mu * self.offset, -np.inf)
@@ -161,7 +162,7 @@ class Segment(Wall):
         comp = vt[1:]
         return comp, comp @ self.start
 
-    def project(self, points: object) -> np.ndarray:
+    def project(self, points: ArrayLike) -> np.ndarray:
         """``s + clip(λ, 0, 1) (e − s)`` with ``λ = (p − s)ᵀ(e − s)/‖e − s‖²``."""
         pts, single = _as_points(points, self.dim)
         dd = float(self.direction @ self.direction)
@@ -170,7 +171,7 @@ class Segment(Wall):
         out = self.start + lam[:, None] * self.direction
         return out[0] if single else out
 
-    def min_dot(self, directions: object) -> np.ndarray | float:
+    def min_dot(self, directions: ArrayLike) -> np.ndarray | float:
         """``min(aᵀs, aᵀe)``."""
         a, single = _as_points(directions, self.dim, "directions")
         val = np.minimum(a @ self.start, a @ self.end)
@@ -225,7 +226,7 @@ class Walls(Wall):
     def equalities(self) -> tuple[np.ndarray, np.ndarray]:
         raise TypeError("a union of walls is not convex and has no H-representation")
 
-    def project(self, points: object) -> np.ndarray:
+    def project(self, points: ArrayLike) -> np.ndarray:
         """Nearest point over all members."""
         pts, single = _as_points(points, self.dim)
         cands = np.stack([w.project(pts) for w in self._members])  # (M, N, k)
@@ -233,7 +234,7 @@ class Walls(Wall):
         out = cands[idx, np.arange(len(pts))]
         return out[0] if single else out
 
-    def min_dot(self, directions: object) -> np.ndarray | float:
+    def min_dot(self, directions: ArrayLike) -> np.ndarray | float:
         """``min`` over members."""
         vals = np.min(np.stack([np.atleast_1d(w.min_dot(directions)) for w in self._members]),
                       axis=0)

@@ -15,13 +15,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from setnmpc import Ellipsoid, GaussianSet, Model
 from setnmpc._validation import as_float_array, as_int, as_psd
 from setnmpc.errors import InvalidTypeError, SolverError
 from setnmpc.linearization import check_fit_options
 from setnmpc.prediction import predict_batch
-from setnmpc.update import update_batch
+from setnmpc.update import Gain, update_batch
 
 from .distance import batch_sqrt, distance_socp
 from .geometry import Wall
@@ -108,7 +109,7 @@ class PlanningProblem:
     points_per_axis: int = 1
     jacobian_weight: float = 1.0
     inflate: bool = False
-    gain: str = "kalman"
+    gain: Gain = "kalman"
     gain_weight: float = 1.0
 
     def __post_init__(self) -> None:
@@ -149,7 +150,7 @@ class PlanningProblem:
             if meas.name not in self.model.measurement_names:
                 raise ValueError(f"the model has no measurement {meas.name!r}")
 
-    def _input_rows(self, inputs: object) -> np.ndarray:
+    def _input_rows(self, inputs: ArrayLike) -> np.ndarray:
         arr = as_float_array(inputs, "inputs")
         if arr.ndim == 1 and self.model.nu == 1:
             arr = arr.reshape(-1, 1)
@@ -181,7 +182,7 @@ class PlanningProblem:
                 c, x, cov = upd.centers, upd.shapes, upd.covs
         return c, x, cov
 
-    def predict_sequence(self, state_set: GaussianSet, inputs: object) -> list[GaussianSet]:
+    def predict_sequence(self, state_set: GaussianSet, inputs: ArrayLike) -> list[GaussianSet]:
         """``[S_0, S_1, …, S_N]`` along one input sequence of length ``N``."""
         seq = self._sequence(inputs)
         c = state_set.center[None]
@@ -193,7 +194,7 @@ class PlanningProblem:
             sets.append(GaussianSet(Ellipsoid(c[0], x[0]), cov[0]))
         return sets
 
-    def _sequence(self, inputs: object) -> np.ndarray:
+    def _sequence(self, inputs: ArrayLike) -> np.ndarray:
         seq = as_float_array(inputs, "inputs")
         if seq.ndim == 1 and self.model.nu == 1:
             seq = seq.reshape(-1, 1)

@@ -6,6 +6,7 @@ from functools import cached_property
 from itertools import combinations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from setnmpc._validation import as_matrix, as_vector
 
@@ -107,7 +108,7 @@ class Polygon(Wall):
                              method="highs")
             if extent.status == 3:
                 raise ValueError("A y <= b is unbounded; a Polygon must be bounded")
-        if res.status != 0:
+        if res.status != 0 or res.x is None:
             raise ValueError(f"could not analyse A y <= b (linprog status {res.status})")
         scale = max(1.0, float(np.max(np.abs(bb))))
         if res.x[-1] < -GEOMETRY_RTOL * scale:
@@ -156,7 +157,7 @@ class Polygon(Wall):
         return [(list(s), np.linalg.pinv(self.normals[list(s)]))
                 for size in range(1, self.dim + 1) for s in combinations(rows, size)]
 
-    def project(self, points: object) -> np.ndarray:
+    def project(self, points: ArrayLike) -> np.ndarray:
         """Nearest point by enumerating faces.
 
         The projection lies in the relative interior of one face; that face's affine
@@ -179,7 +180,7 @@ class Polygon(Wall):
             best[better], best_d[better] = cand[better], d[better]
         return best[0] if single else best
 
-    def min_dot(self, directions: object) -> np.ndarray | float:
+    def min_dot(self, directions: ArrayLike) -> np.ndarray | float:
         """``min_j aᵀv_j`` over the vertices."""
         a, single = _as_points(directions, self.dim, "directions")
         val = np.min(a @ self.vertices.T, axis=1)

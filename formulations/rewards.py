@@ -26,9 +26,10 @@ from setnmpc.linearization import axis_points_batch, minkowski_trace_batch
 
 from . import symbolic_rewards as sym
 from .symbolic_rewards import NotSymbolic
+from .wall_base import Wall
 
 #: ``distance(centers (B, k), shapes (B, k, k), wall) -> distances (B,)``.
-DistanceFunction = Callable[[np.ndarray, np.ndarray, object], np.ndarray]
+DistanceFunction = Callable[[np.ndarray, np.ndarray, Wall], np.ndarray]
 
 
 class SetReward(ABC):
@@ -142,7 +143,7 @@ class WallFollowingReward(SetReward):
         Stochastic margin in standard deviations.
     """
 
-    wall: object
+    wall: Wall
     safety_distance: float
     alpha: float = 2e-3
     position_indices: tuple[int, ...] = (0, 1)
@@ -305,7 +306,7 @@ class WorstMemberReward(SetReward):
 
     member_reward: Callable[[np.ndarray, np.ndarray], np.ndarray]
     points_per_axis: int = 3
-    state_sup: float = np.inf  # type: ignore[misc]
+    state_sup: float = np.inf
 
     def __post_init__(self) -> None:
         if not callable(self.member_reward):

@@ -187,10 +187,9 @@ def edges_distance(center: ca.SX, shape: ca.SX, wall: Segment | Polygon) -> ca.S
     else:
         pairs = [(i, (i + 1) % len(verts)) for i in range(len(verts))]
     semi, axes = _eig2(shape)
-    best = None
-    for v in verts:
-        dist = _vertex_distance(center, semi, axes, v)
-        best = dist if best is None else ca.fmin(best, dist)
+    best = _vertex_distance(center, semi, axes, verts[0])
+    for v in verts[1:]:
+        best = ca.fmin(best, _vertex_distance(center, semi, axes, v))
     root = ca.horzcat(*(s * v for s, v in zip(semi, axes, strict=True)))  # L, L Lᵀ = X
     for i, j in pairs:
         start, along = verts[i], verts[j] - verts[i]

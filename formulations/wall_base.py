@@ -5,12 +5,13 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from setnmpc._validation import as_float_array, as_vector
 
 GEOMETRY_RTOL = 1e-9
 
-def _as_points(points: object, dim: int, name: str = "points") -> tuple[np.ndarray, bool]:
+def _as_points(points: ArrayLike, dim: int, name: str = "points") -> tuple[np.ndarray, bool]:
     """Return ``(N, dim)`` finite points and whether a single ``(dim,)`` point was given."""
     pts = as_float_array(points, name)
     single = pts.ndim == 1
@@ -67,20 +68,20 @@ class Wall(ABC):
         return np.zeros((0, self.dim)), np.zeros(0)
 
     @abstractmethod
-    def project(self, points: object) -> np.ndarray:
+    def project(self, points: ArrayLike) -> np.ndarray:
         """Nearest point of ``W`` to each point (``(k,)`` or ``(N, k)``)."""
 
     @abstractmethod
-    def min_dot(self, directions: object) -> np.ndarray | float:
+    def min_dot(self, directions: ArrayLike) -> np.ndarray | float:
         """``min_{y∈W} aᵀy`` for each direction ``a`` (``−∞`` if unbounded below)."""
 
-    def distance_to(self, points: object) -> np.ndarray | float:
+    def distance_to(self, points: ArrayLike) -> np.ndarray | float:
         """Euclidean distance ``min_{y∈W} ‖p − y‖`` of each point."""
         pts, single = _as_points(points, self.dim)
         d = np.linalg.norm(pts - self.project(pts), axis=1)
         return float(d[0]) if single else d
 
-    def contains(self, points: object, tol: float = GEOMETRY_RTOL) -> np.ndarray | bool:
+    def contains(self, points: ArrayLike, tol: float = GEOMETRY_RTOL) -> np.ndarray | bool:
         """Whether each point lies in ``W`` up to ``tol`` (absolute distance)."""
         pts, single = _as_points(points, self.dim)
         if not (isinstance(tol, (int, float, np.floating, np.integer)) and np.isfinite(tol)

@@ -11,6 +11,7 @@ from functools import cached_property
 from math import gamma, isfinite, pi, sqrt
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import (
     PSD_RTOL,
@@ -89,7 +90,7 @@ def _cholesky_with_margin(rows: list[list[float]], n: int, top: float, delta: fl
     live = [i for i in range(n) if any(rows[i]) or any(cols[i])]
     chol: list[list[float]] = []
     for a, i in enumerate(live):
-        row = []
+        row: list[float] = []
         for b in range(a):
             j = live[b]
             row.append((0.5 * (rows[i][j] + rows[j][i])
@@ -271,11 +272,11 @@ class Ellipsoid:
             c = c + as_vector(b, "b", dim=a.shape[0])
         return Ellipsoid(c, a @ self._shape @ a.T)
 
-    def translate(self, offset: object) -> Ellipsoid:
+    def translate(self, offset: ArrayLike) -> Ellipsoid:
         """``E(c + offset, X)``."""
         return Ellipsoid(self._center + as_vector(offset, "offset", self.dim), self._shape)
 
-    def _rows(self, value: object, name: str) -> tuple[np.ndarray, bool]:
+    def _rows(self, value: ArrayLike, name: str) -> tuple[np.ndarray, bool]:
         """``value`` as finite rows of length ``n``, and whether it was one vector."""
         arr = as_float_array(value, name)
         single = arr.ndim == 1
@@ -285,7 +286,7 @@ class Ellipsoid:
                              f"got {np.shape(value)}")
         return check_finite(arr, name), single
 
-    def support(self, direction: object) -> np.ndarray | float:
+    def support(self, direction: ArrayLike) -> np.ndarray | float:
         """Support function ``h(a) = max_{x∈E} aᵀx = aᵀc + √(aᵀXa)`` (exact).
 
         ``direction`` of shape ``(n,)`` gives a float; ``(k, n)`` gives ``k`` values.
@@ -295,7 +296,7 @@ class Ellipsoid:
         val = a @ self._center + np.sqrt(np.clip(quad, 0.0, None))
         return float(val[0]) if single else val
 
-    def support_point(self, direction: object) -> np.ndarray:
+    def support_point(self, direction: ArrayLike) -> np.ndarray:
         """A maximiser ``c + X a / √(aᵀXa)`` of ``aᵀx`` over ``E`` (the centre if ``Xa = 0``)."""
         a = as_vector(direction, "direction", self.dim)
         xa = self._shape @ a
@@ -311,7 +312,7 @@ class Ellipsoid:
             raise ValueError(f"indices must lie in 0..{self.dim - 1}, got {idx.tolist()}")
         return Ellipsoid(self._center[idx], self._shape[np.ix_(idx, idx)])
 
-    def contains(self, points: object, tol: float = 1e-9) -> np.ndarray | bool:
+    def contains(self, points: ArrayLike, tol: float = 1e-9) -> np.ndarray | bool:
         """Membership test ``(x − c)ᵀ X⁺ (x − c) ≤ 1`` with tolerance.
 
         A point counts as inside when it lies in ``E`` enlarged by ``tol`` relative

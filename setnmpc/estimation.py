@@ -12,8 +12,10 @@ from __future__ import annotations
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TypedDict
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.linalg import block_diag
 
 from ._validation import as_psd, as_vector
@@ -95,6 +97,12 @@ def _validity_limits(limits: object, n: int) -> np.ndarray:
     return out
 
 
+class _FitOptions(TypedDict):
+    points_per_axis: int
+    jacobian_weight: float
+    inflate: bool
+
+
 class SetOfDensitiesFilter:
     """Recursive estimator whose state is a set of densities ``(E(c, X), C)``.
 
@@ -163,8 +171,9 @@ class SetOfDensitiesFilter:
         self.lam = lam
         # checked here, where given, not at the first prediction
         m, _ = check_fit_options(points_per_axis, jacobian_weight)
-        self.fit_options = {"points_per_axis": m,
-                            "jacobian_weight": jacobian_weight, "inflate": inflate}
+        self.fit_options: _FitOptions = {"points_per_axis": m,
+                                         "jacobian_weight": jacobian_weight,
+                                         "inflate": inflate}
         self.last_residual = 0.0
         self.validity_limits = _validity_limits(validity_limits, model.nx)
         kappa = float(validity_kappa)
@@ -194,7 +203,7 @@ class SetOfDensitiesFilter:
                           f"{half[i]:.3g} of state {i} exceeds its validity limit "
                           f"{self.validity_limits[i]:.3g}", EstimateLostWarning, stacklevel=3)
 
-    def predict(self, u: object) -> GaussianSet:
+    def predict(self, u: ArrayLike) -> GaussianSet:
         """Predict through the dynamics with input ``u``; returns the new state."""
         self._state, info = predict(self._state, self.model, u, self.noise_cov, self.bias_set,
                                     return_info=True, **self.fit_options)
@@ -203,7 +212,7 @@ class SetOfDensitiesFilter:
         self._check_validity()
         return self._state
 
-    def update(self, z: object, measurement: str | Sequence[str] | None = None) -> GaussianSet:
+    def update(self, z: ArrayLike, measurement: str | Sequence[str] | None = None) -> GaussianSet:
         """Update with the measured value(s) ``z`` of ``measurement`` (names stacked)."""
         names = measurement_names(self.model, measurement)
         r_bias = None

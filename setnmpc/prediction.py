@@ -9,9 +9,10 @@ the whole set of means (:mod:`setnmpc.linearization`), then predicted the same w
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Literal, NamedTuple, overload
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import as_float_array, as_matrix, as_psd, as_vector, check_finite
 from .densities import GaussianSet
@@ -111,8 +112,8 @@ class BatchPrediction(NamedTuple):
     joint set (only with ``inflate=True``; see :mod:`setnmpc.remainder`)."""
 
 
-def predict_batch(centers: object, shapes: object, covs: object, inputs: object, model: Model,
-                  noise_cov: object, bias_set: Ellipsoid, *, points_per_axis: int = 1,
+def predict_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, inputs: ArrayLike,
+                  model: Model, noise_cov: object, bias_set: Ellipsoid, *, points_per_axis: int = 1,
                   jacobian_weight: float = 1.0, inflate: bool = True) -> BatchPrediction:
     """Nonlinear prediction of ``B`` sets of densities in one mapped CasADi call.
 
@@ -222,7 +223,21 @@ def predict_batch(centers: object, shapes: object, covs: object, inputs: object,
                            a_mat, b_d, b_w, bounds)
 
 
-def predict(state_set: GaussianSet, model: Model, u: object, noise_cov: object,
+@overload
+def predict(state_set: GaussianSet, model: Model, u: ArrayLike, noise_cov: object,
+            bias_set: Ellipsoid, *, points_per_axis: int = ..., jacobian_weight: float = ...,
+            inflate: bool = ..., return_info: Literal[False] = ...) -> GaussianSet: ...
+@overload
+def predict(state_set: GaussianSet, model: Model, u: ArrayLike, noise_cov: object,
+            bias_set: Ellipsoid, *, points_per_axis: int = ..., jacobian_weight: float = ...,
+            inflate: bool = ..., return_info: Literal[True]
+            ) -> tuple[GaussianSet, BatchPrediction]: ...
+@overload
+def predict(state_set: GaussianSet, model: Model, u: ArrayLike, noise_cov: object,
+            bias_set: Ellipsoid, *, points_per_axis: int = ..., jacobian_weight: float = ...,
+            inflate: bool = ..., return_info: bool
+            ) -> GaussianSet | tuple[GaussianSet, BatchPrediction]: ...
+def predict(state_set: GaussianSet, model: Model, u: ArrayLike, noise_cov: object,
             bias_set: Ellipsoid, *, points_per_axis: int = 1, jacobian_weight: float = 1.0,
             inflate: bool = True, return_info: bool = False
             ) -> GaussianSet | tuple[GaussianSet, BatchPrediction]:

@@ -15,9 +15,10 @@ shifts the centre; the planner uses that to predict updates before measuring.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal, NamedTuple
+from typing import Literal, NamedTuple, overload
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import as_float_array, as_psd, as_vector, check_finite
 from .densities import GaussianSet
@@ -131,8 +132,29 @@ def joseph(cov: np.ndarray, K: np.ndarray, H: np.ndarray, R: np.ndarray) -> np.n
     return sandwich(ikh, cov) + sandwich(K, R)
 
 
-def update_batch(centers: object, shapes: object, covs: object, model: Model,
-                 measurement: Measurement, R: object, z: object = None, *,
+@overload
+def update_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, model: Model,
+                 measurement: Measurement, R: object, z: ArrayLike | None = ..., *,
+                 measurement_bias: object = ..., gain: Gain = ..., lam: float = ...,
+                 points_per_axis: int = ..., jacobian_weight: float = ...,
+                 inflate: bool = ..., return_info: Literal[False] = ...
+                 ) -> BatchUpdate: ...
+@overload
+def update_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, model: Model,
+                 measurement: Measurement, R: object, z: ArrayLike | None = ..., *,
+                 measurement_bias: object = ..., gain: Gain = ..., lam: float = ...,
+                 points_per_axis: int = ..., jacobian_weight: float = ...,
+                 inflate: bool = ..., return_info: Literal[True]
+                 ) -> tuple[BatchUpdate, UpdateInfo]: ...
+@overload
+def update_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, model: Model,
+                 measurement: Measurement, R: object, z: ArrayLike | None = ..., *,
+                 measurement_bias: object = ..., gain: Gain = ..., lam: float = ...,
+                 points_per_axis: int = ..., jacobian_weight: float = ...,
+                 inflate: bool = ..., return_info: bool
+                 ) -> BatchUpdate | tuple[BatchUpdate, UpdateInfo]: ...
+def update_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, model: Model,
+                 measurement: Measurement, R: object, z: ArrayLike | None = None, *,
                  measurement_bias: object = None, gain: Gain = "kalman", lam: float = 1.0,
                  points_per_axis: int = 1, jacobian_weight: float = 1.0,
                  inflate: bool = True, return_info: bool = False
@@ -311,7 +333,7 @@ def _measure(model: Model, names: list[str], rows: np.ndarray | None,
     return values, jac
 
 
-def update(state_set: GaussianSet, model: Model, z: object, measurement: Measurement,
+def update(state_set: GaussianSet, model: Model, z: ArrayLike, measurement: Measurement,
            R: object, *,
            measurement_bias: object = None, gain: Gain = "kalman", lam: float = 1.0,
            points_per_axis: int = 1, jacobian_weight: float = 1.0,

@@ -19,6 +19,7 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 from math import sqrt
+from typing import cast
 
 import numpy as np
 
@@ -322,7 +323,7 @@ def _closed_form_single(ellipsoid: object, wall: object) -> float | None:
         return None
     center, shape = ellipsoid.center, ellipsoid.shape
     best = np.inf
-    for member in members:
+    for member in cast("list[HalfPlane | Line]", members):
         normal = member.normal
         gap = float(normal @ center) - member.offset
         if type(member) is Line:

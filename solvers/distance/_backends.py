@@ -13,7 +13,7 @@ import functools
 import importlib.util
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar, cast
 
 import numpy as np
 
@@ -101,7 +101,7 @@ class DistanceBackend(ABC):
         return np.array([cls.status_map.get(str(s), FAILED) for s in raw], dtype=object)
 
     @abstractmethod
-    def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
+    def compute(self, batch: Ellipsoids, wall: Wall, **options: Any) -> RawResult:
         """Distances for every ellipsoid of ``batch`` to ``wall``."""
 
     @staticmethod
@@ -153,7 +153,8 @@ class ClosedFormBackend(DistanceBackend):
     def compute(self, batch: Ellipsoids, wall: Wall, **options: object) -> RawResult:
         if isinstance(wall, HalfPlane):
             return self._ok(*fx.halfplane_closed_form(batch.centers, batch.sqrt, wall))
-        return self._ok(*fx.line_closed_form(batch.centers, batch.sqrt, wall))
+        # wall_types admits a Line here
+        return self._ok(*fx.line_closed_form(batch.centers, batch.sqrt, cast(Line, wall)))
 
 
 @register_backend
@@ -203,7 +204,7 @@ class SOCPBackend(DistanceBackend):
             size = next((s for s in BATCH_SIZES if s >= n - start), BATCH_SIZES[-1])
             stop = min(start + size, n)
             c, root = _padded(batch.centers[start:stop], batch.sqrt[start:stop], size)
-            res = distance_socp(wall, size).solve(c, root, **options)  # type: ignore[arg-type]
+            res = distance_socp(wall, size).solve(c, root, **options)
             if self.status_map.get(res.status) == INACCURATE:
                 # One retry with Clarabel's iterative refinement back on.
                 res = distance_socp(wall, size).solve(c, root, iterative_refinement_enable=True)

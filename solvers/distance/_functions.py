@@ -11,10 +11,12 @@ from collections.abc import Callable
 
 import numpy as np
 
+from formulations.wall_base import Wall
+
 from ._api import approximate_distance_batch, exact_distance_batch
 from ._backends import backend_names
 
-DistanceFunction = Callable[[np.ndarray, np.ndarray, object], np.ndarray]
+DistanceFunction = Callable[[np.ndarray, np.ndarray, Wall], np.ndarray]
 
 
 def exact_methods() -> list[str]:
@@ -42,12 +44,12 @@ def distance_function(method: str | DistanceFunction) -> DistanceFunction:
     if callable(method):
         return method
     if is_exact(method):
-        def exact(centers: np.ndarray, shapes: np.ndarray, wall: object) -> np.ndarray:
+        def exact(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
             return exact_distance_batch(centers, shapes, wall, method=method,
                                         strict=True).distances
         return exact
     if method in backend_names(exact=False):
-        def approx(centers: np.ndarray, shapes: np.ndarray, wall: object) -> np.ndarray:
+        def approx(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
             return approximate_distance_batch(centers, shapes, wall, method=method).distances
         return approx
     names = exact_methods() + backend_names(exact=False)
@@ -61,7 +63,7 @@ class CountingDistance:
         self.function = function
         self.count = 0
 
-    def __call__(self, centers: np.ndarray, shapes: np.ndarray, wall: object) -> np.ndarray:
+    def __call__(self, centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
         """Evaluate and count ``len(centers)`` distances (skips empty batches)."""
         if len(centers) == 0:
             return np.zeros(0)

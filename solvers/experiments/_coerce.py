@@ -85,7 +85,7 @@ def _coerce(value: object, hint: object, key: str) -> object:
     elif hint is int:
         ok = isinstance(value, int) and not isinstance(value, bool)
     elif hint in (bool, str):
-        ok = isinstance(value, hint)  # type: ignore[arg-type]
+        ok = isinstance(value, hint)
     elif origin is typing.Literal:
         ok = value in args
     else:  # a field type without a check here: the dataclass validates the value

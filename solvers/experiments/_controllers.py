@@ -269,7 +269,7 @@ def controller_factory(spec: object) -> ControllerFactory | Controller:
             return resolve_factory(spec)
         raise UnknownNameError("controller", spec, controller_names())
     if isinstance(spec, Controller) or callable(spec):
-        return spec  # type: ignore[return-value]
+        return spec
     raise TypeError(f"a controller must be a registered name, a factory or a Controller, "
                     f"got {type(spec).__name__}")
 
@@ -278,7 +278,7 @@ def make_controller(spec: object, scenario: Any, settings: ClosedLoopSettings) -
     """The controller ``spec`` names, builds (a factory) or is (a Controller object)."""
     made = controller_factory(spec)
     if not isinstance(made, Controller):
-        made = made(scenario, settings)  # type: ignore[operator]
+        made = made(scenario, settings)
         if not isinstance(made, Controller):
             raise TypeError(f"controller factory {spec!r} returned {type(made).__name__}, "
                             "not a Controller (name, reset, act)")

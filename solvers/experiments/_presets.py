@@ -280,7 +280,7 @@ def scenario_from_dict(data: dict[str, object], default_name: str = "custom"
     base_name = data.get("base", DEFAULT_PRESET if factory_ref is None else None)
     if base_name is not None and base_name not in PRESETS:
         raise ValueError(f"base: expected one of {list(PRESETS)}, got {base_name!r}")
-    base = PRESETS[base_name] if base_name is not None else None  # type: ignore[index]
+    base = PRESETS[base_name] if base_name is not None else None
     if factory_ref is not None:
         try:
             factory: Any = resolve_factory(factory_ref)  # type: ignore[arg-type]
