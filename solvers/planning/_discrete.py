@@ -28,8 +28,10 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
@@ -185,7 +187,7 @@ class DiscreteMaxMinPlanner:
 
     def _expand(self, problem: PlanningProblem, level: _Level, depth: int,
                 dist: DistanceFunction, incumbent: float, stats: dict,
-                only: np.ndarray | None = None, counter: str = "nodes_evaluated") -> _Level:
+                only: ArrayLike | None = None, counter: str = "nodes_evaluated") -> _Level:
         """Children at ``depth + 1`` of every node (or of inputs ``only``), scored.
 
         Their number is added to ``stats[counter]``, and each pruned node's
@@ -339,7 +341,7 @@ class DiscreteMaxMinPlanner:
             raise TypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}")
         n, k = problem.horizon, len(problem.inputs)
         tree = int(sum(k**d for d in range(1, n + 1)))
-        stats = {"nodes_evaluated": 0, "nodes_pruned": 0, "nodes_skipped": 0,
+        stats: dict[str, Any] = {"nodes_evaluated": 0, "nodes_pruned": 0, "nodes_skipped": 0,
                  "incumbent_evaluations": 0, "bound_decided": 0, "exact_solves": 0,
                  "approximate_evaluations": 0, "tree_size": tree}
         stats.update(self._select_path(problem))
@@ -391,8 +393,9 @@ class DiscreteMaxMinPlanner:
         if self.kernel == "batched":
             return {"path": "batched", "fallback_reason": "kernel='batched' requested"}
         try:
-            kernel = level_kernel(problem, compile={"auto": True, "compiled": "force",
-                                                    "interpreted": False}[self.kernel])
+            modes: dict[str, bool | str] = {"auto": True, "compiled": "force",
+                                            "interpreted": False}
+            kernel = level_kernel(problem, compile=modes[self.kernel])
         except KernelUnavailable as err:
             return {"path": "batched", "fallback_reason": err.reason}
         self._active = kernel
