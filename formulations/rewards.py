@@ -16,7 +16,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -27,6 +27,9 @@ from setnmpc.linearization import axis_points_batch, minkowski_trace_batch
 from . import symbolic_rewards as sym
 from .symbolic_rewards import NotSymbolic
 from .wall_base import Wall
+
+if TYPE_CHECKING:
+    import casadi as ca
 
 #: ``distance(centers (B, k), shapes (B, k, k), wall) -> distances (B,)``.
 DistanceFunction = Callable[[np.ndarray, np.ndarray, Wall], np.ndarray]
@@ -61,7 +64,7 @@ class SetReward(ABC):
         """Cheap bounds ``r_lo ≤ r ≤ r_hi`` from distance bounds, or ``None`` if unknown."""
         return None
 
-    def symbolic(self, center: object, shape: object, cov: object) -> object:
+    def symbolic(self, center: ca.SX, shape: ca.SX, cov: ca.SX) -> ca.SX:
         """``r(S)`` as a CasADi expression of ``c (n, 1)``, ``X (n, n)``, ``C (n, n)``.
 
         Compiled planners use it (:mod:`formulations.symbolic_rewards`). Raises
@@ -72,7 +75,7 @@ class SetReward(ABC):
         raise NotSymbolic(f"{type(self).__name__} does not state itself symbolically "
                           "(no symbolic() method)")
 
-    def symbolic_input(self, u: object) -> object:
+    def symbolic_input(self, u: ca.SX) -> ca.SX | float:
         """``q(u)`` as a CasADi expression of ``u (nu, 1)``: zero unless overridden.
 
         A subclass that overrides :meth:`input_values` must override this too, or
@@ -234,7 +237,7 @@ class WallFollowingReward(SetReward):
         d_eff = np.where(violation, d_pen, d)
         return -(d_eff**2 + self.alpha * dev)
 
-    def symbolic(self, center: object, shape: object, cov: object) -> object:
+    def symbolic(self, center: ca.SX, shape: ca.SX, cov: ca.SX) -> ca.SX:
         """:meth:`from_distances` of the exact wall distance, as one CasADi expression.
 
         Exact for half-plane and line walls and unions of them; other walls raise
@@ -317,7 +320,7 @@ class WorstMemberReward(SetReward):
         object.__setattr__(self, "points_per_axis",
                            as_int(self.points_per_axis, "points_per_axis", minimum=1))
 
-    def symbolic(self, center: object, shape: object, cov: object) -> object:
+    def symbolic(self, center: ca.SX, shape: ca.SX, cov: ca.SX) -> ca.SX:
         """Not available: ``member_reward`` is a Python callable."""
         raise NotSymbolic("WorstMemberReward wraps a Python callable (member_reward), "
                           "which has no CasADi form")

@@ -58,7 +58,7 @@ def symmetric(mat: ca.SX) -> ca.SX:
     return 0.5 * (mat + mat.T)
 
 
-def sandwich(a: ca.SX, x: ca.SX) -> ca.SX:
+def sandwich(a: ca.SX, x: ca.SX | ca.DM) -> ca.SX:
     """Symmetric ``A X Aᵀ`` (as :func:`setnmpc.linearization.sandwich`)."""
     return symmetric(ca.mtimes([a, x, a.T]))
 
@@ -208,9 +208,9 @@ def edges_distance(center: ca.SX, shape: ca.SX, wall: Segment | Polygon) -> ca.S
         on_edge = ca.logic_and(lam >= 0.0, lam <= 1.0)
         best = ca.fmin(best, ca.if_else(on_edge, ca.fmax(ca.fabs(gap) - sigma, 0.0), ca.inf))
     if isinstance(wall, Polygon):
-        inside = None
-        for normal, offset in zip(wall.normals, wall.offsets, strict=True):
-            cond = ca.dot(ca.DM(normal), center) <= float(offset)
-            inside = cond if inside is None else ca.logic_and(inside, cond)
+        normals, offsets = wall.normals, wall.offsets
+        inside = ca.dot(ca.DM(normals[0]), center) <= float(offsets[0])
+        for normal, offset in zip(normals[1:], offsets[1:], strict=True):
+            inside = ca.logic_and(inside, ca.dot(ca.DM(normal), center) <= float(offset))
         best = ca.if_else(inside, 0.0, best)
     return best

@@ -15,9 +15,11 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ._validation import as_float_array, check_finite
 
@@ -28,6 +30,9 @@ MAP_CACHE_SIZE = 32
 EXACT_SIZES = 64
 
 _SYMBOL_NAMES = ("x", "u", "w", "d")
+#: A CasADi SX or MX expression (a model's are all of one kind). casadi's stubs type
+#: SX and MX apart, with no operation that takes either, hence ``Any``.
+Symbolic = Any
 
 
 def _symbol_kind(value: object, name: str) -> type:
@@ -38,7 +43,7 @@ def _symbol_kind(value: object, name: str) -> type:
     raise TypeError(f"{name} must be a CasADi SX or MX symbol, got {type(value).__name__}")
 
 
-def _check_symbol(value: object, name: str, kind: type) -> ca.SX | ca.MX:
+def _check_symbol(value: Any, name: str, kind: type) -> Symbolic:
     if value is None:
         return kind(0, 1)
     if _symbol_kind(value, name) is not kind:
@@ -52,7 +57,7 @@ def _check_symbol(value: object, name: str, kind: type) -> ca.SX | ca.MX:
     return value
 
 
-def _check_expression(expr: object, name: str, kind: type, rows: int | None) -> ca.SX | ca.MX:
+def _check_expression(expr: Any, name: str, kind: type, rows: int | None) -> Symbolic:
     if isinstance(expr, (ca.SX, ca.MX)) and not isinstance(expr, kind):
         raise TypeError(f"{name} must be a {kind.__name__} expression like the symbols, "
                         f"got {type(expr).__name__}")
@@ -146,9 +151,9 @@ class _Mapped:
             self.maps.move_to_end(size)
         buffer, evaluate = entry
         for i, arg in enumerate(args):
-            buffer.set_arg(i, memoryview(arg))
+            buffer.set_arg(i, arg.data)
         for i, out in enumerate(outs):
-            buffer.set_res(i, memoryview(out))
+            buffer.set_res(i, out.data)
         evaluate()
 
 
@@ -299,7 +304,7 @@ class Model:
                              f"{list(self._meas) or 'none'}")
         return name
 
-    def _rows(self, value: object, name: str, dim: int, count: int | None) -> np.ndarray:
+    def _rows(self, value: ArrayLike | None, name: str, dim: int, count: int | None) -> np.ndarray:
         """Points as rows ``(M, dim)``; ``None`` is zeros, one vector is broadcast."""
         if value is None:
             return np.zeros((count or 1, dim))
@@ -315,7 +320,8 @@ class Model:
             raise ValueError(f"{name} must have 1 or {count} rows, got {arr.shape[0]}")
         return arr
 
-    def _points(self, x: object, u: object, w: object, d: object) -> list[np.ndarray]:
+    def _points(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None, d: ArrayLike | None
+                ) -> list[np.ndarray]:
         xs = self._rows(x, "x", self.nx, None)
         count = xs.shape[0]
         rest = zip((u, w, d), _SYMBOL_NAMES[1:], self._dims[1:], strict=True)
@@ -323,7 +329,8 @@ class Model:
         return [np.broadcast_to(r, (count, r.shape[1])) for r in rows]
 
     # --- evaluation -------------------------------------------------------------
-    def step(self, x: object, u: object, w: object = None, d: object = None) -> np.ndarray:
+    def step(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None = None,
+             d: ArrayLike | None = None) -> np.ndarray:
         """One step ``a(x, u, w, d)`` for a single point, shape ``(n,)``.
 
         ``w`` and ``d`` default to zero.
@@ -333,21 +340,22 @@ class Model:
                 raise ValueError(f"{name} must be a vector for step(); use step_batch()")
         return self.step_batch(x, u, w, d)[0]
 
-    def step_batch(self, x: object, u: object, w: object = None,
-                   d: object = None) -> np.ndarray:
+    def step_batch(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None = None,
+                   d: ArrayLike | None = None) -> np.ndarray:
         """``a`` at ``M`` points in one mapped call: rows in, rows out, shape ``(M, n)``.
 
         Each of ``u, w, d`` may be one vector (used for every point) or ``M`` rows.
         """
         return self._dyn(self._points(x, u, w, d))[0][:, :, 0]
 
-    def jacobians(self, x: object, u: object, w: object = None,
-                  d: object = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def jacobians(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None = None,
+                  d: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Exact ``(∂a/∂x, ∂a/∂d, ∂a/∂w)`` at one point, shapes ``(n, n), (n, nd), (n, nw)``."""
         _, a_x, a_d, a_w = self.evaluate_batch(x, u, w, d)
         return a_x[0], a_d[0], a_w[0]
 
-    def evaluate_batch(self, x: object, u: object, w: object = None, d: object = None
+    def evaluate_batch(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None = None,
+                       d: ArrayLike | None = None
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Values and exact Jacobians at ``M`` points in one mapped call.
 
@@ -362,13 +370,13 @@ class Model:
         values, a_x, a_d, a_w = self._dyn_jac(self._points(x, u, w, d))
         return values[:, :, 0], a_x, a_d, a_w
 
-    def measure(self, x: object, name: str | None = None) -> np.ndarray:
+    def measure(self, x: ArrayLike, name: str | None = None) -> np.ndarray:
         """``h_name(x)`` for one state, shape ``(k,)`` (``name`` optional with one sensor)."""
         if np.ndim(x) > 1:
             raise ValueError("x must be a vector for measure(); use measure_batch()")
         return self.measure_batch(x, name)[0][0]
 
-    def measure_batch(self, x: object, name: str | None = None
+    def measure_batch(self, x: ArrayLike, name: str | None = None
                       ) -> tuple[np.ndarray, np.ndarray]:
         """``h_name`` and its exact Jacobian ``∂h/∂x`` at ``M`` states in one mapped call.
 

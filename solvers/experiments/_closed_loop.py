@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from formulations.wall_base import Wall
 from setnmpc import EstimateLostWarning, GaussianSet
 
 from ..distance import exact_distance_batch
@@ -125,7 +126,7 @@ def _run(log: ClosedLoopLog, sc: Any, ctrl: Controller, plant: Any,
             break
 
 
-def true_distance(wall: object, position: np.ndarray) -> tuple[float, np.ndarray]:
+def true_distance(wall: Wall, position: np.ndarray) -> tuple[float, np.ndarray]:
     """Distance of a point to ``wall`` and the unit normal from the wall towards it.
 
     A solve that stays inaccurate raises: a metric is never an inaccurate number.

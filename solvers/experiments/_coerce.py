@@ -74,8 +74,8 @@ def _coerce(value: object, hint: object, key: str) -> object:
     elif origin is tuple:
         variadic = len(args) == 2 and args[1] is Ellipsis
         ok = isinstance(value, list) and (variadic or len(value) == len(args))
-        if ok:
-            items = [args[0]] * len(value) if variadic else list(args)  # type: ignore[arg-type]
+        if ok and isinstance(value, list):
+            items = [args[0]] * len(value) if variadic else list(args)
             return tuple(_coerce(v, h, f"{key}[{i}]")
                          for i, (v, h) in enumerate(zip(value, items, strict=True)))
     elif hint is float:

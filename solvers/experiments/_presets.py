@@ -110,7 +110,7 @@ def given_scenario(scenario: Any) -> ScenarioFactory:
 
 def _parameter_type(factory: str | ScenarioFactory) -> type | None:
     ptype = getattr(resolve_factory(factory), "parameter_type", None)
-    return ptype if dataclasses.is_dataclass(ptype) else None
+    return ptype if isinstance(ptype, type) and dataclasses.is_dataclass(ptype) else None
 
 
 @dataclass(frozen=True)
@@ -158,7 +158,8 @@ class CampaignScenario:
     def to_dict(self) -> dict[str, object]:
         """A JSON-ready record: ``name``, ``factory``, full ``parameters``, ``settings``."""
         built = getattr(self.build(), "parameters", None)
-        params = asdict(built) if dataclasses.is_dataclass(built) else dict(self.parameters)
+        params = (asdict(built) if dataclasses.is_dataclass(built) and not isinstance(built, type)
+                  else dict(self.parameters))
         return {"name": self.name, "factory": factory_reference(self.factory),
                 "parameters": _jsonable(params), "settings": _jsonable(asdict(self.settings))}
 
@@ -292,7 +293,8 @@ def scenario_from_dict(data: dict[str, object], default_name: str = "custom"
     base_params = base.parameters if base is not None and base.factory == factory else {}
     ptype = _parameter_type(factory)
     parameters = {**base_params, **parameter_overrides(table_of(data, "scenario"), ptype)}
-    simulation = overrides(table_of(data, "simulation"), ClosedLoopSettings, "[simulation]")
+    simulation: dict[str, Any] = overrides(table_of(data, "simulation"), ClosedLoopSettings,
+                                           "[simulation]")
     try:
         settings = replace(base.settings if base is not None else ClosedLoopSettings(),
                            **simulation)

@@ -21,9 +21,12 @@ from __future__ import annotations
 
 import time
 from functools import partial
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from formulations import Polygon, Segment
 from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction, WallFollowingReward
 from setnmpc import GaussianSet
@@ -153,11 +156,11 @@ class ContinuousPlanner:
                                  f"that state themselves symbolically: {err.reason}") from err
             return problem
         for name, reward in rewards:
-            wall_members(reward, f"problem.{name}")
+            wall_members(cast(WallFollowingReward, reward), f"problem.{name}")
         return problem
 
     @staticmethod
-    def _box_sequence(problem: PlanningProblem, seq: object, name: str) -> np.ndarray:
+    def _box_sequence(problem: PlanningProblem, seq: ArrayLike, name: str) -> np.ndarray:
         lo, hi = problem.input_bounds  # type: ignore[misc]
         arr = np.asarray(seq, dtype=float)
         n, nu = problem.horizon, problem.model.nu
@@ -206,7 +209,9 @@ class ContinuousPlanner:
         for stage, vslices in zip(built.stages, built.var_slices, strict=True):
             for member, sl in zip(stage.members, vslices, strict=True):
                 if sl.stop > sl.start:
-                    lbx[sl.stop - len(member.vertices):sl.stop] = 0.0  # λ ≥ 0
+                    # a member with multipliers has vertices (a segment or polygon)
+                    vertices = cast("Segment | Polygon", member).vertices
+                    lbx[sl.stop - len(vertices):sl.stop] = 0.0  # λ ≥ 0
         return lbx, ubx
 
     def _solve_nlp(self, built: BuiltNLP, params: np.ndarray, x0: np.ndarray,
@@ -219,7 +224,7 @@ class ContinuousPlanner:
 
     # -- the plan ----------------------------------------------------------------
     def solve(self, problem: PlanningProblem, state_set: GaussianSet,
-              warm_start: object | None = None) -> Plan:
+              warm_start: ArrayLike | None = None) -> Plan:
         """Best input sequence in the box of ``problem`` from ``state_set``.
 
         Parameters
@@ -259,7 +264,7 @@ class ContinuousPlanner:
         t0 = time.perf_counter()
         prob = self._check(problem, state_set)
         dist = CountingDistance(self._distance)
-        stats = dict.fromkeys(_SEARCH_COUNTS, 0)
+        stats: dict[str, Any] = dict.fromkeys(_SEARCH_COUNTS, 0)
         start = self._start(prob, state_set, warm_start, stats)
         evaluate = partial(prob.evaluate, state_set, distance=dist)
         if not isinstance(prob.stage_reward, WallFollowingReward) or \
@@ -340,7 +345,9 @@ class ContinuousPlanner:
         """Largest ``s − d(S_i, W)`` and ``|φ̂_i − φ_wall| − φ_max`` over ``i ≥ 1`` (≥ 0)."""
         safety = heading = 0.0
         for i, s in enumerate(predicted[1:]):
-            reward = problem.terminal if i == problem.horizon - 1 else problem.stage_reward
+            # solve() comes here with wall-following rewards only
+            reward = cast(WallFollowingReward, problem.terminal if i == problem.horizon - 1
+                          else problem.stage_reward)
             pos_c, pos_x = reward.measured_ellipsoids(s.center[None], s.mean_set.shape[None],
                                                       s.cov[None])
             d = float(dist(pos_c, pos_x, reward.wall)[0])
@@ -350,7 +357,7 @@ class ContinuousPlanner:
                 heading = max(heading, dev - float(reward.heading_cap))
         return safety, heading
 
-    def _start(self, problem: PlanningProblem, state_set: GaussianSet, warm_start: object,
+    def _start(self, problem: PlanningProblem, state_set: GaussianSet, warm_start: ArrayLike | None,
                stats: dict) -> np.ndarray:
         """The warm-start sequence ``(N, nu)``: given, discrete plan, or box centre."""
         if warm_start is not None:

@@ -42,6 +42,7 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from dataclasses import dataclass
+from typing import Any, cast
 
 import casadi as ca
 import numpy as np
@@ -50,6 +51,7 @@ from formulations.geometry import HalfPlane, Line, Polygon, Segment, Wall
 from formulations.planning import PlanningProblem
 from formulations.rewards import WallFollowingReward
 from setnmpc import Model
+from setnmpc.model import Symbolic
 
 #: How many built NLPs one planner keeps (least recently used are dropped).
 NLP_CACHE_SIZE = 8
@@ -74,7 +76,8 @@ def wall_members(reward: WallFollowingReward, name: str) -> tuple[Wall, ...]:
 def _member_key(member: Wall) -> tuple:
     if isinstance(member, (HalfPlane, Line)):
         return (type(member).__name__, tuple(member.normal.tolist()), member.offset)
-    return (type(member).__name__, member.vertices.tobytes(), member.vertices.shape)
+    verts = cast("Segment | Polygon", member).vertices  # the members wall_members admits
+    return (type(member).__name__, verts.tobytes(), verts.shape)
 
 
 def reward_key(reward: WallFollowingReward) -> tuple:
@@ -111,21 +114,22 @@ class BuiltNLP:
 class _Vars:
     """Allocates a flat decision (or parameter) vector piece by piece."""
 
-    def __init__(self, sym: type) -> None:
-        self.sym, self.parts, self.size = sym, [], 0
+    def __init__(self, sym: Any) -> None:
+        self.parts: list[Symbolic] = []
+        self.sym, self.size = sym, 0
 
-    def add(self, name: str, n: int) -> tuple[object, slice]:
+    def add(self, name: str, n: int) -> tuple[Symbolic, slice]:
         part = self.sym.sym(name, n)
         self.parts.append(part)
         sl = slice(self.size, self.size + n)
         self.size += n
         return part, sl
 
-    def vector(self) -> object:
+    def vector(self) -> Symbolic:
         return ca.vertcat(*self.parts)
 
 
-def expanded_dynamics(model: Model) -> tuple[ca.Function, type]:
+def expanded_dynamics(model: Model) -> tuple[ca.Function, Any]:
     """The model's dynamics as an SX function where it expands, and the symbol type.
 
     An MX model that cannot be expanded keeps its MX function (and MX symbols).
@@ -155,21 +159,22 @@ def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: floa
     eps2 = smoothing**2
     lower_b: list[float] = []
     upper_b: list[float] = []
-    g: list[object] = []
+    g: list[Symbolic] = []
 
-    def constrain(expr: object, lo: float, hi: float) -> None:
+    def constrain(expr: Symbolic, lo: float, hi: float) -> None:
         g.append(expr)
         lower_b.extend([lo] * expr.numel())
         upper_b.extend([hi] * expr.numel())
 
-    reward_sum: object = 0
+    reward_sum: Symbolic = 0
     stages: list[StageLayout] = []
     var_slices: list[list[slice]] = []
     c = c0
     for i in range(horizon):
         u_i = u_all[i * nu:(i + 1) * nu]
         c = dyn(c, u_i, ca.DM.zeros(model.nw), d_hat) + offsets[i * n:(i + 1) * n]
-        reward = problem.terminal if i == horizon - 1 else problem.stage_reward
+        reward = cast(WallFollowingReward,  # build_nlp serves wall-following rewards only
+                      problem.terminal if i == horizon - 1 else problem.stage_reward)
         members = reward.wall.members
         pos = ca.vertcat(*[c[j] for j in reward.position_indices])
         k = len(reward.position_indices)
@@ -185,7 +190,7 @@ def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: floa
                 reward_sum -= weight * dist**2
                 vslices.append(slice(0, 0))
             else:
-                verts = np.asarray(member.vertices, dtype=float)
+                verts = np.asarray(cast("Segment | Polygon", member).vertices, dtype=float)
                 data, sl = p.add(f"L_{i}_{j}", k * k)
                 chol = ca.reshape(data, k, k)
                 a, sa = z.add(f"a_{i}_{j}", k)
@@ -209,9 +214,10 @@ def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: floa
                 constrain(dev + eta[i], -float(reward.heading_cap), ca.inf)
         stages.append(StageLayout(reward, members, slices))
         var_slices.append(vslices)
-    scale = max(max(float(r.safety_distance) ** 2 for r in
+    scale = max(max(float(cast(WallFollowingReward, r).safety_distance) ** 2 for r in
                     (problem.stage_reward, problem.terminal)), 1e-8) * horizon
-    objective = -(reward_sum - violation_weight * (ca.sum1(xi) + ca.sum1(eta))) / scale
+    slack: Symbolic = ca.sum1(xi) + ca.sum1(eta)
+    objective = -(reward_sum - violation_weight * slack) / scale
     nlp = {"x": z.vector(), "p": p.vector(), "f": objective, "g": ca.vertcat(*g)}
     solver = ca.nlpsol("solver", "ipopt", nlp, options)
     return BuiltNLP(solver, dyn, z.size, horizon * nu, stages, var_slices, p.size,
@@ -229,7 +235,8 @@ class NLPCache:
     def key(problem: PlanningProblem) -> tuple:
         """The structure the NLP depends on (the model is compared by identity)."""
         return (id(problem.model.dynamics_function), problem.horizon, problem.model.nu,
-                reward_key(problem.stage_reward), reward_key(problem.terminal))
+                reward_key(cast(WallFollowingReward, problem.stage_reward)),
+                reward_key(cast(WallFollowingReward, problem.terminal)))
 
     def get(self, problem: PlanningProblem, build: object) -> tuple[BuiltNLP, bool]:
         """The cached NLP for ``problem`` (``build(problem)`` on a miss) and whether it hit."""
@@ -284,7 +291,7 @@ def auxiliary_guess(stage: StageLayout, pos_c: np.ndarray, pos_x: np.ndarray) ->
         if isinstance(member, (HalfPlane, Line)):
             out.append(np.zeros(0))
             continue
-        verts = np.asarray(member.vertices, dtype=float)
+        verts = np.asarray(cast("Segment | Polygon", member).vertices, dtype=float)
         nearest = member.project(pos_c)
         toward = nearest - pos_c
         norm = float(np.linalg.norm(toward))

@@ -64,7 +64,8 @@ def build(problem: PlanningProblem, options: dict) -> SymbolicNLP:
     c0, d_hat = sym.sym("c0", n), sym.sym("d_hat", model.nd)
     offsets = sym.sym("offsets", horizon * n)
     frozen = sym.sym("frozen", horizon * 2 * n * n)
-    c, total = c0, 0
+    c = c0
+    total: ca.SX | int = 0
     for i in range(horizon):
         u_i = u_all[i * nu:(i + 1) * nu]
         c = dyn(c, u_i, ca.DM.zeros(model.nw), d_hat) + offsets[i * n:(i + 1) * n]

@@ -39,7 +39,7 @@ from setnmpc import GaussianSet
 from setnmpc.errors import BatchError, PlanningError
 
 from ..distance import CountingDistance, distance_function, is_exact
-from ._level_kernel import KernelUnavailable, LevelKernel, level_kernel, trusted_set
+from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel, trusted_set
 
 #: Kernel modes of :class:`DiscreteMaxMinPlanner`.
 KERNEL_MODES = ("auto", "compiled", "interpreted", "batched")
@@ -110,7 +110,7 @@ class _Level:
                  covs: np.ndarray, acc: np.ndarray) -> None:
         self.paths, self.centers, self.shapes, self.covs, self.acc = (
             paths, centers, shapes, covs, acc)
-        self.factors: tuple[np.ndarray, ...] | None = None
+        self.factors: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def take(self, keep: np.ndarray) -> _Level:
         return _Level(self.paths[keep], self.centers[keep], self.shapes[keep], self.covs[keep],
@@ -193,7 +193,7 @@ class DiscreteMaxMinPlanner:
         Their number is added to ``stats[counter]``, and each pruned node's
         descendants to ``stats["nodes_skipped"]``.
         """
-        inputs = problem.inputs
+        inputs = input_set(problem)
         choices = np.arange(len(inputs)) if only is None else np.asarray(only)
         k = len(choices)
         m = len(level.acc)
@@ -221,7 +221,7 @@ class DiscreteMaxMinPlanner:
             if self._kernel_rewards:
                 values = out[4] if terminal else out[3]
                 stats["exact_solves"] += len(u)
-                return self._scored(problem, paths, out[:3], values, level.acc, k, depth,
+                return self._scored(problem, paths, (c, x, cov), values, level.acc, k, depth,
                                     incumbent, stats, counter)
         else:
             try:
@@ -261,23 +261,25 @@ class DiscreteMaxMinPlanner:
                       len(inputs))
         return _Level(paths, c, x, cov, acc).take(keep)
 
-    def _scored(self, problem: PlanningProblem, paths: np.ndarray, sets: tuple,
+    def _scored(self, problem: PlanningProblem, paths: np.ndarray,
+                sets: tuple[np.ndarray, np.ndarray, np.ndarray],
                 values: np.ndarray, parent_acc: np.ndarray, k: int, depth: int,
                 incumbent: float, stats: dict, counter: str) -> _Level:
         """The kernel's scored children as a level, pruned against ``incumbent``."""
-        u = problem.inputs[paths[:, -1]]
+        inputs = input_set(problem)
+        u = inputs[paths[:, -1]]
         stats[counter] += len(u)
         acc = np.repeat(parent_acc, k) + problem.stage_reward.input_values(u) + values
         if not np.isfinite(acc.sum()):
             i = int(np.flatnonzero(~np.isfinite(acc))[0])
             raise PlanningError("the reward returned a non-finite value",
-                                tuple(problem.inputs[paths[i]].ravel().tolist()))
+                                tuple(inputs[paths[i]].ravel().tolist()))
         level = _Level(paths, *sets, acc)
         if self.prune and np.isfinite(incumbent):
             keep = acc + self._remaining_sup(problem, depth + 1) > incumbent
             pruned = len(keep) - int(np.count_nonzero(keep))
             if pruned:
-                _count_pruned(stats, pruned, problem.horizon - depth - 1, len(problem.inputs))
+                _count_pruned(stats, pruned, problem.horizon - depth - 1, len(inputs))
                 return level.take(keep)
         return level
 

@@ -73,7 +73,7 @@ def function_key(function: ca.Function) -> str:
     """Hash of the expression graph, the CasADi version and the compiler flags."""
     digest = hashlib.sha256()
     digest.update(function.serialize().encode())
-    digest.update(ca.__version__.encode())
+    digest.update(ca.__version__.encode())  # type: ignore[attr-defined]  # not in casadi's stubs
     digest.update(" ".join(CFLAGS).encode())
     return digest.hexdigest()[:24]
 

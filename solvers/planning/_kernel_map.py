@@ -52,7 +52,7 @@ class MappedKernel:
                 args = [np.zeros(dim) if i in self.shared else np.zeros((padded, dim))
                         for i, dim in enumerate(self.in_dims)]
                 for i, arg in enumerate(args):
-                    buffer.set_arg(i, memoryview(arg))
+                    buffer.set_arg(i, arg.data)  # type: ignore[call-arg]  # stubs: (i, a, size)
                 entry = self.sizes[padded] = (buffer, evaluate, args)
             buffer, evaluate, args = entry
             for arg, row in zip(args, [*rows, *shared], strict=True):
@@ -61,7 +61,7 @@ class MappedKernel:
                 else:
                     arg[:size] = row.reshape(size, -1)
             for i, out in enumerate(outs):
-                buffer.set_res(i, memoryview(out))
+                buffer.set_res(i, out.data)
             evaluate()
         return [out[:size] for out in outs]
 

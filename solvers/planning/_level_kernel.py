@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import threading
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -87,8 +88,8 @@ def _measurement(problem: PlanningProblem, name: str) -> ca.Function:
     return ca.Function("meas", [x], [h, ca.jacobian(h, x)])
 
 
-def _fit(evaluate: object, center: ca.SX, axes: list[ca.SX], semi: ca.SX, m: int,
-         weight: float, k: int) -> tuple[ca.SX, ca.SX, ca.SX]:
+def _fit(evaluate: Callable[[ca.SX], tuple[ca.SX, ca.SX]], center: ca.SX, axes: list[ca.SX],
+         semi: ca.SX, m: int, weight: float, k: int) -> tuple[ca.SX, ca.SX, ca.SX]:
     """``b, J, residual`` of :func:`setnmpc.linearization.fit_affine`, symbolically.
 
     ``evaluate(z) -> (f (k,), ∂f/∂z (k, nz))``; ``axes`` the unit directions ``vᵢ``
@@ -139,8 +140,8 @@ def _fit(evaluate: object, center: ca.SX, axes: list[ca.SX], semi: ca.SX, m: int
 class _Rewards:
     """Symbolic stage and terminal rewards, or why there are none."""
 
-    stage: object
-    terminal: object
+    stage: ca.SX | None
+    terminal: ca.SX | None
     reason: str | None
 
 
@@ -162,7 +163,7 @@ def _set_symbols(n: int) -> tuple[ca.SX, ...]:
 
 def _outputs(c: ca.SX, x: ca.SX, cov: ca.SX, rewards: _Rewards) -> list[ca.SX]:
     outs = [c, ca.vec(x), ca.vec(cov)]
-    if rewards.reason is None:
+    if rewards.stage is not None and rewards.terminal is not None:  # reason is None
         outs += [rewards.stage, rewards.terminal]
     return outs
 
@@ -272,7 +273,7 @@ class LevelKernel:
 
     def __init__(self, problem: PlanningProblem, compile: bool | str = True) -> None:
         self.n = problem.model.nx
-        self.k = len(problem.inputs)
+        self.k = len(input_set(problem))
         pred, self.reward_reason = predict_function(problem)
         updates = [update_function(problem, i) for i in range(len(problem.measurements))]
         funs, paths, reasons = [], [], []
@@ -288,7 +289,7 @@ class LevelKernel:
         self.compile_reason = next((r for r in reasons if r is not None), None)
         self._predict, self._updates = funs[0], funs[1:]
         self._steps = [meas.step for meas in problem.measurements]
-        self._reward = None
+        self._reward: MappedKernel | None = None
         if self.has_rewards:
             c, xf, cf, _, _ = _set_symbols(self.n)
             r = problem.stage_reward.symbolic(c, ca.reshape(xf, self.n, self.n),
@@ -297,6 +298,8 @@ class LevelKernel:
 
     def reward(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray) -> np.ndarray:
         """The symbolic stage reward of ``B`` sets (interpreted; for the root)."""
+        if self._reward is None:
+            raise ValueError("the kernel has no symbolic reward (has_rewards is False)")
         bsz = len(centers)
         return self._reward([centers, shapes.reshape(bsz, -1), covs.reshape(bsz, -1)])[0][:, 0]
 
@@ -353,12 +356,19 @@ _CACHE: OrderedDict[tuple, tuple[object, LevelKernel]] = OrderedDict()
 _CACHE_LOCK = threading.Lock()
 
 
-def _structure_key(problem: PlanningProblem, compile: bool) -> tuple:
+def input_set(problem: PlanningProblem) -> np.ndarray:
+    """``problem.inputs``, the discrete input set the kernel and the tree planners need."""
+    if problem.inputs is None:
+        raise ValueError("a discrete input set (problem.inputs) is needed")
+    return problem.inputs
+
+
+def _structure_key(problem: PlanningProblem, compile: bool | str) -> tuple:
     meas = tuple((m.step, m.name, np.asarray(m.noise_cov, float).tobytes(),
                   None if m.bias_shape is None else np.asarray(m.bias_shape, float).tobytes())
                  for m in problem.measurements)
     return (id(problem.model), repr(problem.stage_reward), repr(problem.terminal),
-            problem.inputs.tobytes(), problem.points_per_axis,
+            input_set(problem).tobytes(), problem.points_per_axis,
             float(problem.jacobian_weight), bool(problem.inflate), problem.gain,
             float(problem.gain_weight), meas, compile)
 

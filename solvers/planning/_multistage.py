@@ -27,6 +27,7 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
@@ -34,7 +35,7 @@ from setnmpc import Ellipsoid, GaussianSet
 
 from ..distance import CountingDistance, distance_function, is_exact
 from ._discrete import Plan
-from ._level_kernel import KernelUnavailable, LevelKernel, level_kernel, trusted_set
+from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel, trusted_set
 
 #: Aggregations over the branches of a stage.
 AGGREGATIONS = ("mean", "worst")
@@ -81,7 +82,7 @@ class MultiStagePlanner:
     value were the truth); ``Plan.predicted`` the sets along it.
     """
 
-    def __init__(self, branches: object = None, robust_horizon: int = 1,
+    def __init__(self, branches: ArrayLike | None = None, robust_horizon: int = 1,
                  aggregate: str = "mean", distance: str | DistanceFunction = "auto") -> None:
         if (not isinstance(robust_horizon, (int, np.integer)) or isinstance(robust_horizon, bool)
                 or robust_horizon < 1):
@@ -161,7 +162,8 @@ class MultiStagePlanner:
         kernel, path = self._kernel(problem)
         bound = None if kernel is None else [kernel.bind(p) for p in per_branch]
         scored = kernel is not None and kernel.has_rewards and self.distance == "auto"
-        k_in, n_br = len(problem.inputs), len(per_branch)
+        discrete_inputs = input_set(problem)
+        k_in, n_br = len(discrete_inputs), len(per_branch)
         root = _Node(state_set.center[None], state_set.mean_set.shape[None],
                      state_set.cov[None], np.full(1, -1))
         if scored:
@@ -191,7 +193,7 @@ class MultiStagePlanner:
                         np.repeat(par.c[nodes], k_in, axis=0),
                         np.repeat(par.x[nodes], k_in, axis=0),
                         np.repeat(par.cov[nodes], k_in, axis=0),
-                        np.tile(problem.inputs, (nodes.size, 1)), depth + 1)
+                        np.tile(discrete_inputs, (nodes.size, 1)), depth + 1)
                 else:
                     inputs = bound[b]  # type: ignore[index]
                     factors = kernel.factor(par.x[nodes], inputs)
@@ -218,8 +220,9 @@ class MultiStagePlanner:
                   dist: DistanceFunction) -> tuple[np.ndarray, float, np.ndarray, list[int]]:
         """Values by backward recursion: the root's per-input values, ``V(S_0)``, and the
         nominal path (input indices and the row of each of its sets in its level)."""
-        n, k_in = problem.horizon, len(problem.inputs)
-        q = np.asarray(problem.stage_reward.input_values(problem.inputs), dtype=float)
+        inputs = input_set(problem)
+        n, k_in = problem.horizon, len(inputs)
+        q = np.asarray(problem.stage_reward.input_values(inputs), dtype=float)
         leaf = levels[n]
         value = (leaf.terminal if leaf.terminal is not None
                  else problem.terminal.state_values(leaf.c, leaf.x, leaf.cov, dist))
