@@ -58,7 +58,7 @@ def symmetric(mat: ca.SX) -> ca.SX:
     return 0.5 * (mat + mat.T)
 
 
-def sandwich(a: ca.SX, x: ca.SX) -> ca.SX:
+def sandwich(a: ca.SX, x: ca.SX | ca.DM) -> ca.SX:
     """Symmetric ``A X Aᵀ`` (as :func:`setnmpc.linearization.sandwich`)."""
     return symmetric(ca.mtimes([a, x, a.T]))
 
@@ -187,10 +187,9 @@ def edges_distance(center: ca.SX, shape: ca.SX, wall: Segment | Polygon) -> ca.S
     else:
         pairs = [(i, (i + 1) % len(verts)) for i in range(len(verts))]
     semi, axes = _eig2(shape)
-    best = None
-    for v in verts:
-        dist = _vertex_distance(center, semi, axes, v)
-        best = dist if best is None else ca.fmin(best, dist)
+    best = _vertex_distance(center, semi, axes, verts[0])
+    for v in verts[1:]:
+        best = ca.fmin(best, _vertex_distance(center, semi, axes, v))
     root = ca.horzcat(*(s * v for s, v in zip(semi, axes, strict=True)))  # L, L Lᵀ = X
     for i, j in pairs:
         start, along = verts[i], verts[j] - verts[i]
@@ -209,9 +208,9 @@ def edges_distance(center: ca.SX, shape: ca.SX, wall: Segment | Polygon) -> ca.S
         on_edge = ca.logic_and(lam >= 0.0, lam <= 1.0)
         best = ca.fmin(best, ca.if_else(on_edge, ca.fmax(ca.fabs(gap) - sigma, 0.0), ca.inf))
     if isinstance(wall, Polygon):
-        inside = None
-        for normal, offset in zip(wall.normals, wall.offsets, strict=True):
-            cond = ca.dot(ca.DM(normal), center) <= float(offset)
-            inside = cond if inside is None else ca.logic_and(inside, cond)
+        normals, offsets = wall.normals, wall.offsets
+        inside = ca.dot(ca.DM(normals[0]), center) <= float(offsets[0])
+        for normal, offset in zip(normals[1:], offsets[1:], strict=True):
+            inside = ca.logic_and(inside, ca.dot(ca.DM(normal), center) <= float(offset))
         best = ca.if_else(inside, 0.0, best)
     return best

@@ -27,14 +27,15 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
 from setnmpc import Ellipsoid, GaussianSet
 
-from ..distance import CountingDistance, distance_function
+from ..distance import CountingDistance, distance_function, is_exact
 from ._discrete import Plan
-from ._level_kernel import KernelUnavailable, LevelKernel, level_kernel, trusted_set
+from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel, trusted_set
 
 #: Aggregations over the branches of a stage.
 AGGREGATIONS = ("mean", "worst")
@@ -86,7 +87,7 @@ class MultiStagePlanner:
     value were the truth); ``Plan.predicted`` the sets along it.
     """
 
-    def __init__(self, branches: object = None, robust_horizon: int = 1,
+    def __init__(self, branches: ArrayLike | None = None, robust_horizon: int = 1,
                  aggregate: str = "mean", distance: str | DistanceFunction = "auto") -> None:
         if (not isinstance(robust_horizon, (int, np.integer)) or isinstance(robust_horizon, bool)
                 or robust_horizon < 1):
@@ -140,12 +141,18 @@ class MultiStagePlanner:
         u = problem.inputs[path]
         predicted = [state_set] + [trusted_set(lv.c[r], lv.x[r], lv.cov[r])
                                    for lv, r in zip(levels[1:], rows, strict=True)]
-        stats = {"nodes_evaluated": int(sum(len(lv.c) for lv in levels[1:])), "path": kernel_path,
+        nodes = int(sum(len(lv.c) for lv in levels[1:]))
+        exact = is_exact(self.distance)
+        # the kernel scores each node with exact closed forms, outside ``dist``
+        exact_solves = nodes if levels[-1].terminal is not None else dist.count if exact else 0
+        stats = {"nodes_evaluated": nodes, "path": kernel_path,
                  "branches": len(values), "robust_horizon": self.robust_horizon,
-                 "aggregate": self.aggregate, "exact_solves": dist.count,
+                 "aggregate": self.aggregate, "exact_solves": exact_solves,
+                 "approximate_evaluations": 0 if exact else dist.count,
                  "first_input_values": best_u.tolist(), "seconds": time.perf_counter() - t0}
         return Plan(inputs=u[:, 0] if problem.model.nu == 1 else u, value=value, stats=stats,
-                    indices=path, predicted=predicted)
+                    indices=path, predicted=predicted,
+                    status="optimal" if exact else "approximate-distance")
 
     def _grow(self, problem: PlanningProblem, per_branch: list[PlanningProblem],
               state_set: GaussianSet) -> tuple[list[_Node], str]:
@@ -160,7 +167,8 @@ class MultiStagePlanner:
         kernel, path = self._kernel(problem)
         bound = None if kernel is None else [kernel.bind(p) for p in per_branch]
         scored = kernel is not None and kernel.has_rewards and self.distance == "auto"
-        k_in, n_br = len(problem.inputs), len(per_branch)
+        discrete_inputs = input_set(problem)
+        k_in, n_br = len(discrete_inputs), len(per_branch)
         root = _Node(state_set.center[None], state_set.mean_set.shape[None],
                      state_set.cov[None], np.full(1, -1))
         if scored:
@@ -190,7 +198,7 @@ class MultiStagePlanner:
                         np.repeat(par.c[nodes], k_in, axis=0),
                         np.repeat(par.x[nodes], k_in, axis=0),
                         np.repeat(par.cov[nodes], k_in, axis=0),
-                        np.tile(problem.inputs, (nodes.size, 1)), depth + 1)
+                        np.tile(discrete_inputs, (nodes.size, 1)), depth + 1)
                 else:
                     inputs = bound[b]  # type: ignore[index]
                     factors = kernel.factor(par.x[nodes], inputs)
@@ -217,8 +225,9 @@ class MultiStagePlanner:
                   dist: DistanceFunction) -> tuple[np.ndarray, float, np.ndarray, list[int]]:
         """Values by backward recursion: the root's per-input values, ``V(S_0)``, and the
         nominal path (input indices and the row of each of its sets in its level)."""
-        n, k_in = problem.horizon, len(problem.inputs)
-        q = np.asarray(problem.stage_reward.input_values(problem.inputs), dtype=float)
+        inputs = input_set(problem)
+        n, k_in = problem.horizon, len(inputs)
+        q = np.asarray(problem.stage_reward.input_values(inputs), dtype=float)
         leaf = levels[n]
         value = (leaf.terminal if leaf.terminal is not None
                  else problem.terminal.state_values(leaf.c, leaf.x, leaf.cov, dist))
