@@ -12,8 +12,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.linalg import block_diag
 
 from setnmpc import BiasAugmentedEKF, Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
@@ -205,7 +207,7 @@ class SimulatedPlant:
         """The true systematic error ``d_step`` acting during step ``step``."""
         return self._bias[step].copy()
 
-    def step(self, step: int, u: object) -> np.ndarray:
+    def step(self, step: int, u: ArrayLike) -> np.ndarray:
         """Apply ``u`` during step ``step``: ``x ← a(x, u, w_step, d_step)``; the new state."""
         self._x = self.model.step(self._x, u, self._w[step], self._bias[step])
         return self._x.copy()
@@ -239,8 +241,16 @@ class RangeSensingExperiment:
     noise_cov: np.ndarray
     bias_set: Ellipsoid
     measurement_noise_cov: np.ndarray
-    measurement_period: int
-    ekf_bias_sigma: float
+
+    @property
+    def measurement_period(self) -> int:
+        """The sensor measures every this many steps (the scenario supplies it)."""
+        raise NotImplementedError
+
+    @property
+    def ekf_bias_sigma(self) -> float:
+        """σ_b of the EKF's bias random walk per step (the scenario supplies it)."""
+        raise NotImplementedError
 
     @property
     def sensors(self) -> tuple[Sensor, ...]:
@@ -274,7 +284,7 @@ class RangeSensingExperiment:
                               self.sensors, bias_jump=self.bias_jump(settings),
                               fixed_bias=self.plant_fixed_bias)
 
-    def set_filter(self, **options: object) -> SetOfDensitiesFilter:
+    def set_filter(self, **options: Any) -> SetOfDensitiesFilter:
         """The set-of-densities filter started at ``initial_set``.
 
         ``options`` go to :class:`setnmpc.SetOfDensitiesFilter` (``gain``, ``lam``,

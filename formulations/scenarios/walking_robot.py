@@ -15,7 +15,7 @@ experiment run over hundreds of seeds.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
@@ -153,7 +153,7 @@ class WalkingRobotParameters:
 
 def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX") -> Model:
     """The robot's :class:`setnmpc.Model` with measurement ``"ranges"`` to ``landmarks``."""
-    sym = ca.SX if symbolic == "SX" else ca.MX
+    sym: Any = ca.SX if symbolic == "SX" else ca.MX  # SX or MX: setnmpc.model.Symbolic
     x, u, w, d = sym.sym("x", 3), sym.sym("u"), sym.sym("w", 3), sym.sym("d")
     heading = x[2] + u + d
     dynamics = ca.vertcat(x[0] + step_size * ca.cos(heading) + w[0],
@@ -297,7 +297,7 @@ class Scenario(RangeSensingExperiment):
                                 self.sensor_name, self.position_indices,
                                 fixed_bias=self.plant_fixed_bias)
 
-    def set_filter(self, **options: object) -> SetOfDensitiesFilter:
+    def set_filter(self, **options: Any) -> SetOfDensitiesFilter:
         """The set-of-densities filter started at :attr:`initial_set`.
 
         ``options`` go to :class:`setnmpc.SetOfDensitiesFilter` (``gain``, ``lam``,

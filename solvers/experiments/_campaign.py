@@ -28,7 +28,7 @@ import multiprocessing
 import os
 import sys
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
 from contextlib import ExitStack, closing, contextmanager
 from dataclasses import dataclass
@@ -45,7 +45,14 @@ from ._presets import CampaignScenario, factory_reference, given_scenario, load_
 from ._progress import Progress
 from ._protocols import Scenario
 from ._result import CampaignResult
-from ._runs_csv import IDENTITY_COLUMN, Row, _appender, campaign_identity, read_runs
+from ._runs_csv import (
+    IDENTITY_COLUMN,
+    Row,
+    _appender,
+    campaign_identity,
+    estimate_was_lost,
+    read_runs,
+)
 from ._settings import ClosedLoopSettings
 
 #: Summary entries that are wall-clock timings (differ between machines and executors).
@@ -77,7 +84,7 @@ DRY_RUN_STEPS = 10
 
 
 def _dry_run(sc: CampaignScenario, controllers: Sequence[str],
-             factories: dict[str, object], seed: int) -> None:
+             factories: Mapping[str, object], seed: int) -> None:
     """A few steps of every controller before any file is written.
 
     Values that can only fail inside a run (an empty input set, a distance method
@@ -225,7 +232,7 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
         sc = load_scenario(scenario)
     _check_count(runs, "runs", 1)
     _check_count(seed, "seed", 0)
-    runs, seed = int(runs), int(seed)  # type: ignore[call-overload]
+    runs, seed = int(runs), int(seed)
     built = sc.check()
     specs = tuple(built.controllers if controllers is None else controllers)
     names = tuple(_controller_name(c, built, sc.settings) for c in specs)
@@ -348,7 +355,7 @@ def _executor(executor: Executor | None, workers: int | None, scheduler: str | N
         yield ex
 
 
-def _as_finished(executor: Executor, tasks: Iterable[CampaignTask]) -> Iterator[Row]:
+def _as_finished(executor: Executor, tasks: Iterable[CampaignTask]) -> Generator[Row, None, None]:
     """Rows in the order their simulations finish; on failure, cancel what is left."""
     pending: dict[Future, CampaignTask] = {executor.submit(run_task, t): t for t in tasks}
     tasks_of = dict(pending)
@@ -419,6 +426,11 @@ def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
     return {"scenario": scenario, "runs": runs, "seed": seed, "controllers": by_controller}
 
 
+def _missing(value: object) -> bool:
+    """An empty cell or a non-finite number."""
+    return value is None or (isinstance(value, float) and not np.isfinite(value))
+
+
 def _controller_summary(rows: list[Row]) -> dict[str, object]:
     def values(key: str) -> np.ndarray:
         """The finite values of a metric (empty cells and NaN/inf left out)."""
@@ -429,16 +441,14 @@ def _controller_summary(rows: list[Row]) -> dict[str, object]:
         vals = values(key)
         return float(vals.mean()) if vals.size else None
 
-    non_finite = sum(1 for r in rows for k in METRIC_NAMES
-                     if r[k] is None or (isinstance(r[k], float) and not np.isfinite(r[k])))
+    non_finite = sum(1 for r in rows for k in METRIC_NAMES if _missing(r[k]))
 
     return {
         "runs": len(rows),
         "crashes": sum(bool(r["crash"]) for r in rows),
         "runs_with_violation": sum(bool(r["violation"]) for r in rows),
         "deep_violation_runs": sum(bool(r["deep_violation"]) for r in rows),
-        "estimates_lost": sum(r["estimate_lost_step"] is not None
-                              and int(r["estimate_lost_step"]) >= 0 for r in rows),
+        "estimates_lost": sum(estimate_was_lost(r) for r in rows),
         "violation_steps": int(values("violation_steps").sum()),
         "deep_violation_steps": int(values("deep_violation_steps").sum()),
         "min_distance": (float(values("min_distance").min())

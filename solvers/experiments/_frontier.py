@@ -27,7 +27,7 @@ import numpy as np
 
 from ._campaign import _write_atomic, campaign_executor, run_campaign
 from ._presets import CampaignScenario, load_scenario
-from ._runs_csv import Row, read_runs
+from ._runs_csv import Row, estimate_was_lost, read_runs
 from ._stats import bootstrap_mean_interval, wilson_interval
 from ._sweep import DEFAULT_SWEEP, SweepPoint, sweep_points
 
@@ -59,8 +59,7 @@ def point_statistics(rows: Sequence[Row]) -> dict[str, object]:
         out[name] = {"value": float(vals.mean()) if vals.size else None,
                      "low": lo if np.isfinite(lo) else None,
                      "high": hi if np.isfinite(hi) else None}
-    out["estimates_lost"] = sum(r["estimate_lost_step"] is not None
-                                and int(r["estimate_lost_step"]) >= 0 for r in rows)
+    out["estimates_lost"] = sum(estimate_was_lost(r) for r in rows)
     return out
 
 

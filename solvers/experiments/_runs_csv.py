@@ -31,6 +31,12 @@ RUN_HEADER = (*(f"{c} [{METRIC_UNITS[c]}]" if c in METRIC_UNITS else c for c in 
               IDENTITY_COLUMN)
 
 
+def estimate_was_lost(row: Row) -> bool:
+    """Whether the run's estimator reported ``EstimateLost`` (``estimate_lost_step >= 0``)."""
+    step = row["estimate_lost_step"]
+    return isinstance(step, int) and step >= 0
+
+
 def campaign_identity(record: object) -> str:
     """The first 16 hex digits of the SHA-256 of ``record`` as canonical JSON."""
     import hashlib

@@ -127,4 +127,4 @@ def load_sweep(path: str | Path) -> dict[str, dict[str, list[object]]]:
         data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ValueError(f"{path}: cannot read the sweep file: {exc}") from None
-    return data  # type: ignore[return-value]
+    return data
