@@ -91,15 +91,12 @@ class SOCPResult:
         ``x = c + L v/max(1, ‖v‖)`` and the projection onto ``W`` of the solver's ``y``.
     status : str
         cvxpy's status string for the whole batch (``"optimal"``, ``"optimal_inaccurate"``, ...).
-    solve_seconds : float
-        Wall-clock time of ``problem.solve``.
     """
 
     distances: np.ndarray
     ellipsoid_points: np.ndarray
     wall_points: np.ndarray
     status: str
-    solve_seconds: float
 
 
 class DistanceSOCP:
@@ -158,7 +155,6 @@ class DistanceSOCP:
         sqrts : ndarray, shape (B, k, k)
             Square roots ``Lᵢ`` (from :func:`batch_sqrt`), ``B == batch_size``.
         """
-        import time
 
         import cvxpy as cp
 
@@ -168,7 +164,6 @@ class DistanceSOCP:
         for rhs, _, b_vec, _ in self._rhs:
             rhs.value = np.broadcast_to(b_vec, (n, b_vec.size))
         opts = {**CLARABEL_SETTINGS, **settings}
-        start = time.perf_counter()
         try:
             with warnings.catch_warnings():
                 # The status is returned and folded by the caller; no console noise.
@@ -176,20 +171,18 @@ class DistanceSOCP:
                 self.problem.solve(solver=cp.CLARABEL, **opts)
         except cp.error.SolverError:
             return SOCPResult(np.full(n, np.nan), np.full((n, k), np.nan),
-                              np.full((n, k), np.nan), "solver_error",
-                              time.perf_counter() - start)
-        seconds = time.perf_counter() - start
+                              np.full((n, k), np.nan), "solver_error")
         status = str(self.problem.status)
         if self.v.value is None or self.y.value is None:
             nan = np.full((n, k), np.nan)
-            return SOCPResult(np.full(n, np.nan), nan, nan.copy(), status, seconds)
+            return SOCPResult(np.full(n, np.nan), nan, nan.copy(), status)
         v = self.v.value
         v = v / np.maximum(1.0, np.linalg.norm(v, axis=1))[:, None]
         x = centers + np.einsum("bij,bj->bi", sqrts, v)
         # the wall point nearest to the solver's ellipsoid point: a feasible pair at
         # least as close as the solver's own (exactly 0 when x lies in W)
         y = self.wall.project(x)
-        return SOCPResult(np.linalg.norm(x - y, axis=1), x, y, status, seconds)
+        return SOCPResult(np.linalg.norm(x - y, axis=1), x, y, status)
 
 
 _LOCAL = threading.local()

@@ -21,10 +21,7 @@ def run_demo(out: str | Path = "out/demo.png", steps: int = 6) -> list[GaussianS
     ``x = (p_x, p_y, v_x, v_y)``, ``x⁺ = A x + B (u + w + d)`` with ``d`` in a ball
     of radius 0.05 (a miscalibrated actuator) and Gaussian ``w``.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: the caller's backend is left alone
 
     from .plotting import plot_ellipsoid
 
@@ -39,7 +36,8 @@ def run_demo(out: str | Path = "out/demo.png", steps: int = 6) -> list[GaussianS
     for _ in range(steps):
         sets.append(predict_linear(sets[-1], A, B, np.array([0.0, 0.1]), B, noise, B, bias))
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+    fig = Figure(figsize=(6, 4))
+    ax = fig.subplots()
     for k, s in enumerate(sets):
         plot_ellipsoid(ax, s.mean_set, color="C0", label="mean set" if k == 0 else None)
         plot_ellipsoid(ax, s.confidence_set(3.0), color="C1", linestyle="--",
@@ -56,6 +54,5 @@ def run_demo(out: str | Path = "out/demo.png", steps: int = 6) -> list[GaussianS
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120, bbox_inches="tight")
-    plt.close(fig)
     print(f"figure written to {out}")
     return sets

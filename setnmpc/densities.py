@@ -47,11 +47,6 @@ class GaussianSet:
         out._cov.setflags(write=False)
         return out
 
-    @classmethod
-    def from_arrays(cls, center: object, shape: object, cov: object) -> GaussianSet:
-        """``GaussianSet(Ellipsoid(center, shape), cov)``."""
-        return cls(Ellipsoid(center, shape), cov)
-
     @property
     def mean_set(self) -> Ellipsoid:
         """The ellipsoid of means ``E(c, X)``."""

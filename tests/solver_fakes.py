@@ -16,5 +16,5 @@ def fake_solve(status: str):
     def solve(self, centers, sqrts, **settings):
         far = centers.copy()
         far[:, -1] += 5.0
-        return SOCPResult(np.full(len(centers), 5.0), centers.copy(), far, status, 0.0)
+        return SOCPResult(np.full(len(centers), 5.0), centers.copy(), far, status)
     return solve

@@ -101,12 +101,10 @@ class BuiltNLP:
     """A compiled IPOPT solver and the layout of its variables and parameters."""
 
     solver: ca.Function
-    dynamics: ca.Function
     n_vars: int
     n_inputs: int
     stages: list[StageLayout]
     var_slices: list[list[slice]]
-    n_params: int
     lbg: np.ndarray
     ubg: np.ndarray
 
@@ -220,7 +218,7 @@ def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: floa
     objective = -(reward_sum - violation_weight * slack) / scale
     nlp = {"x": z.vector(), "p": p.vector(), "f": objective, "g": ca.vertcat(*g)}
     solver = ca.nlpsol("solver", "ipopt", nlp, options)
-    return BuiltNLP(solver, dyn, z.size, horizon * nu, stages, var_slices, p.size,
+    return BuiltNLP(solver, z.size, horizon * nu, stages, var_slices,
                     np.array(lower_b), np.array(upper_b))
 
 
@@ -229,7 +227,6 @@ class NLPCache:
 
     def __init__(self) -> None:
         self._items: OrderedDict[tuple, tuple[object, BuiltNLP]] = OrderedDict()
-        self.hits = 0
 
     @staticmethod
     def key(problem: PlanningProblem) -> tuple:
@@ -244,7 +241,6 @@ class NLPCache:
         item = self._items.get(key)
         if item is not None and item[0] is problem.model.dynamics_function:
             self._items.move_to_end(key)
-            self.hits += 1
             return item[1], True
         built = build(problem)  # type: ignore[operator]
         self._items[key] = (problem.model.dynamics_function, built)

@@ -43,7 +43,6 @@ class SymbolicNLP:
     """An IPOPT solver over the inputs with the frozen sets as parameters."""
 
     solver: ca.Function
-    n_params: int
 
 
 def check_symbolic(problem: PlanningProblem) -> None:
@@ -76,7 +75,7 @@ def build(problem: PlanningProblem, options: dict) -> SymbolicNLP:
     params = ca.vertcat(c0, d_hat, offsets, frozen)
     solver = ca.nlpsol("symbolic_reward", "ipopt", {"x": u_all, "p": params, "f": -total},
                        options)
-    return SymbolicNLP(solver, params.numel())
+    return SymbolicNLP(solver)
 
 
 def cached(problem: PlanningProblem, options: dict) -> tuple[SymbolicNLP, bool]:
