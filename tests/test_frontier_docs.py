@@ -51,3 +51,17 @@ def test_frontier_page_holds_every_table():
     for name in FRONTIERS:
         for line in frontier_table(_record(name)).splitlines()[2:]:
             assert line in page, f"docs/frontiers.md lacks the row {line!r} of {name}"
+
+
+@pytest.mark.parametrize("name", FRONTIERS)
+def test_multi_stage_tracks_ekf_margin_within_the_intervals(name):
+    """The README says so: at every κ each one's value lies in the other's interval."""
+    points = _record(name)["points"]
+    ekf = {p["knobs"]["margin_kappa"]: p for p in points if p["controller"] == "ekf-margin"}
+    multi = [p for p in points if p["controller"] == "multi-stage"]
+    assert multi
+    for p in multi:
+        e = ekf[p["knobs"]["multistage_kappa"]]
+        for key in ("below_s", "mean_distance"):
+            assert p[key]["low"] <= e[key]["value"] <= p[key]["high"]
+            assert e[key]["low"] <= p[key]["value"] <= e[key]["high"]
