@@ -10,6 +10,7 @@ same disturbances and the comparison is paired.
 
 from __future__ import annotations
 
+from abc import abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -243,14 +244,14 @@ class RangeSensingExperiment:
     measurement_noise_cov: np.ndarray
 
     @property
+    @abstractmethod
     def measurement_period(self) -> int:
-        """The sensor measures every this many steps (the scenario supplies it)."""
-        raise NotImplementedError
+        """The sensor measures every this many steps (each scenario defines it)."""
 
     @property
+    @abstractmethod
     def ekf_bias_sigma(self) -> float:
-        """σ_b of the EKF's bias random walk per step (the scenario supplies it)."""
-        raise NotImplementedError
+        """σ_b of the EKF's bias random walk per step (each scenario defines it)."""
 
     @property
     def sensors(self) -> tuple[Sensor, ...]:

@@ -78,6 +78,17 @@ def _scenario(args: argparse.Namespace) -> CampaignScenario:
     return scenario if args.steps is None else scenario.with_steps(args.steps)
 
 
+def _stopped(command: str, kept: Path, error: Exception | None = None) -> int:
+    """Report a campaign cut short (Ctrl-C, or a failed simulation); the exit code."""
+    where = f"in {kept}" if kept.suffix else f"under {kept}"
+    if error is None:
+        print(f"\ninterrupted: finished runs are kept {where}; run the same command again "
+              "to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    print(f"setnmpc {command}: {error}\nfinished runs are kept {where}", file=sys.stderr)
+    return EXIT_FAILED
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     from setnmpc.demo import run_demo
 
@@ -125,13 +136,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     except (ValueError, TypeError, ImportError, OSError) as exc:
         raise UsageError(str(exc)) from None
     except KeyboardInterrupt:
-        print(f"\ninterrupted: finished runs are kept in {out / 'runs.csv'}; run the same "
-              "command again to resume", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return _stopped("compare", out / "runs.csv")
     except RuntimeError as exc:
-        print(f"setnmpc compare: {exc}\nfinished runs are kept in {out / 'runs.csv'}",
-              file=sys.stderr)
-        return EXIT_FAILED
+        return _stopped("compare", out / "runs.csv", exc)
     print(f"scenario {scenario.name}: {args.runs} runs from seed {args.seed}, "
           f"{scenario.settings.steps} steps\n")
     print(result.table())
@@ -171,12 +178,9 @@ def _cmd_frontier(args: argparse.Namespace) -> int:
     except (ValueError, TypeError, ImportError, OSError) as exc:
         raise UsageError(str(exc)) from None
     except KeyboardInterrupt:
-        print(f"\ninterrupted: finished runs are kept under {out}; run the same command "
-              "again to resume", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return _stopped("frontier", out)
     except RuntimeError as exc:
-        print(f"setnmpc frontier: {exc}\nfinished runs are kept under {out}", file=sys.stderr)
-        return EXIT_FAILED
+        return _stopped("frontier", out, exc)
     from ._tables import frontier_table
 
     print(f"scenario {scenario.name}: {args.runs} runs per point from seed {args.seed}\n")

@@ -103,6 +103,23 @@ class Plan:
     status: str = "optimal"
 
 
+def check_tree_arguments(problem: object, state_set: object, planner: str) -> None:
+    """The arguments of a tree planner's ``solve``: a problem with a discrete input set
+    and a set of densities of the model's dimension.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Naming the argument.
+    """
+    if not isinstance(problem, PlanningProblem):
+        raise TypeError(f"problem must be a PlanningProblem, got {type(problem).__name__}")
+    if problem.inputs is None:
+        raise ValueError(f"{planner} needs a discrete input set (problem.inputs)")
+    if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
+        raise TypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}")
+
+
 class _Level:
     """Frontier of the tree: index paths and their sets, batched (factors on demand)."""
 
@@ -335,13 +352,8 @@ class DiscreteMaxMinPlanner:
         Plan
         """
         t0 = time.perf_counter()
-        if not isinstance(problem, PlanningProblem):
-            raise TypeError(f"problem must be a PlanningProblem, got {type(problem).__name__}")
-        if problem.inputs is None:
-            raise ValueError("DiscreteMaxMinPlanner needs a discrete input set (problem.inputs)")
-        if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
-            raise TypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}")
-        n, k = problem.horizon, len(problem.inputs)
+        check_tree_arguments(problem, state_set, "DiscreteMaxMinPlanner")
+        n, k = problem.horizon, len(input_set(problem))
         tree = int(sum(k**d for d in range(1, n + 1)))
         stats: dict[str, Any] = {"nodes_evaluated": 0, "nodes_pruned": 0, "nodes_skipped": 0,
                  "incumbent_evaluations": 0, "bound_decided": 0, "exact_solves": 0,
@@ -380,7 +392,7 @@ class DiscreteMaxMinPlanner:
             stats["exact_solves"] = 0
         indices = np.asarray(best_seq, dtype=int)
         self._previous = indices
-        u = problem.inputs[indices]
+        u = input_set(problem)[indices]
         predicted = (_path_sets(levels, indices)
                      or (incumbent_levels and _path_sets(incumbent_levels, indices))
                      or problem.predict_sequence(state_set, u))

@@ -34,7 +34,7 @@ from formulations.rewards import DistanceFunction
 from setnmpc import Ellipsoid, GaussianSet
 
 from ..distance import CountingDistance, distance_function, is_exact
-from ._discrete import Plan
+from ._discrete import Plan, check_tree_arguments
 from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel, trusted_set
 
 #: Aggregations over the branches of a stage.
@@ -127,18 +127,13 @@ class MultiStagePlanner:
             dimensions do not match the model.
         """
         t0 = time.perf_counter()
-        if not isinstance(problem, PlanningProblem):
-            raise TypeError(f"problem must be a PlanningProblem, got {type(problem).__name__}")
-        if problem.inputs is None:
-            raise ValueError("MultiStagePlanner needs a discrete input set (problem.inputs)")
-        if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
-            raise TypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}")
+        check_tree_arguments(problem, state_set, "MultiStagePlanner")
         values = self._branches(problem)
         per_branch = [replace(problem, bias_set=Ellipsoid.point(v)) for v in values]
         dist = CountingDistance(self._distance)
         levels, kernel_path = self._grow(problem, per_branch, state_set)
         best_u, value, path, rows = self._backward(problem, levels, len(values), dist)
-        u = problem.inputs[path]
+        u = input_set(problem)[path]
         predicted = [state_set] + [trusted_set(lv.c[r], lv.x[r], lv.cov[r])
                                    for lv, r in zip(levels[1:], rows, strict=True)]
         nodes = int(sum(len(lv.c) for lv in levels[1:]))
