@@ -24,7 +24,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from setnmpc.errors import DimensionError, InvalidInputError, InvalidTypeError
 from setnmpc.linearization import axis_points_batch, minkowski_trace_batch
 
 from . import symbolic_rewards as sym
+from .geometry import HALFSPACE, HYPERPLANE
 from .symbolic_rewards import NotSymbolic
 from .wall_base import Wall
 
@@ -176,6 +177,44 @@ class SetReward(ABC):
                           "symbolic_input")
 
 
+def wall_depths(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
+    """Penetration depths ``δ ≥ 0`` of ellipsoids ``E(cᵦ, Xᵦ)`` into a wall's half-spaces.
+
+    With ``σ = √(nᵀXn)`` and gap ``g = nᵀc − b``, a half-space member ``{nᵀy ≤ b}``
+    gives ``δ = max(0, σ − g)`` — how far ``E`` must move along ``n`` to clear it,
+    the negative of the signed distance ``g − σ`` — and a hyperplane ``{nᵀy = b}``
+    gives ``δ = max(0, σ − |g|)``; a union takes its deepest member. Members
+    without a closed form (segments, polygons) count 0.
+
+    Parameters
+    ----------
+    centers : numpy.ndarray, shape (B, k)
+        Centres ``cᵦ``.
+    shapes : numpy.ndarray, shape (B, k, k)
+        PSD shapes ``Xᵦ``.
+    wall : Wall
+        The wall.
+
+    Returns
+    -------
+    numpy.ndarray, shape (B,)
+        ``δᵦ`` (0 where the ellipsoid is apart from every half-space member).
+    """
+    out = np.zeros(len(centers))
+    for member in wall.members:
+        caps = member.capabilities
+        if not {HALFSPACE, HYPERPLANE} & caps:
+            continue
+        # a "halfspace" or "hyperplane" wall has the attributes normal and offset
+        normal = np.asarray(cast(Any, member).normal, dtype=float)
+        sigma = np.sqrt(np.maximum(np.einsum("i,bij,j->b", normal, shapes, normal), 0.0))
+        gap = centers @ normal - float(cast(Any, member).offset)
+        if HALFSPACE not in caps:
+            gap = np.abs(gap)
+        out = np.maximum(out, sigma - gap)
+    return out
+
+
 @dataclass(frozen=True)
 class WallFollowingReward(SetReward):
     """The wall-following reward of Hekler et al. (2010), eq. 18, on the worst member.
@@ -186,8 +225,13 @@ class WallFollowingReward(SetReward):
 
     * ``penalty="flat"`` (the paper): ``d̃ = C``. Once every candidate sequence
       violates, all score the same and the planner cannot tell which one recovers.
-    * ``penalty="graded"`` (default): ``d̃ = C + (s − d)``, so deeper violations
-      score worse and the planner steers out.
+    * ``penalty="graded"`` (default): ``d̃ = C + (s − d) + δ``, so deeper violations
+      score worse and the planner steers out. ``δ`` is the measured ellipsoid's
+      penetration depth into the wall (:func:`wall_depths`; 0 while it is apart),
+      so the grading goes on once the set overlaps the wall, where ``d = 0``
+      for every candidate: the planner still prefers the sequence that overlaps
+      least. Walls without a closed-form depth (segments, polygons) grade only
+      down to contact.
 
     ``heading_cap`` (radians, optional) scores a centre heading with
     ``|φ̂ − φ_wall| > φ_max`` like a violation, ``d̃ = C + (|φ̂ − φ_wall| − φ_max)``
@@ -352,7 +396,8 @@ class WallFollowingReward(SetReward):
         cap = np.inf if self.heading_cap is None else self.heading_cap
         return dev, np.maximum(dev - cap, 0.0)
 
-    def from_distances(self, distances: np.ndarray, centers: np.ndarray) -> np.ndarray:
+    def from_distances(self, distances: np.ndarray, centers: np.ndarray,
+                       depths: np.ndarray | None = None) -> np.ndarray:
         """``r = −(d̃² + α|φ̂ − φ_wall|)`` from distances ``d`` and set centres.
 
         A NaN distance gives a NaN reward, which planners and
@@ -364,6 +409,9 @@ class WallFollowingReward(SetReward):
             The distances ``d(S, W)`` of the measured ellipsoids.
         centers : numpy.ndarray, shape (B, n)
             Centres of the mean sets (their heading coordinate gives ``φ̂``).
+        depths : array_like, shape (B,), optional
+            Penetration depths ``δ`` of the measured ellipsoids (:func:`wall_depths`),
+            added to the graded penalty; ``None`` for 0.
 
         Returns
         -------
@@ -379,6 +427,8 @@ class WallFollowingReward(SetReward):
             d_pen = np.full_like(d, big)
         else:
             d_pen = big + np.maximum(s - d, 0.0) + excess
+            if depths is not None:
+                d_pen = d_pen + np.maximum(np.asarray(depths, dtype=float), 0.0)
         d_eff = np.where(violation, d_pen, d)
         return -(d_eff**2 + self.alpha * dev)
 
@@ -413,6 +463,7 @@ class WallFollowingReward(SetReward):
         if self.kappa > 0:
             pos_x = sym.minkowski_trace(pos_x, self.kappa**2 * sym.select(cov, idx))
         d = sym.wall_distance(pos_c, pos_x, self.wall)
+        depth = sym.wall_depth(pos_c, pos_x, self.wall)
         if self.heading_index is None:
             dev = excess = ca.SX(0.0)
         else:
@@ -421,7 +472,7 @@ class WallFollowingReward(SetReward):
                       else ca.fmax(dev - float(self.heading_cap), 0.0))
         s, big = float(self.safety_distance), float(self.penalty_value)
         violation = ca.logic_or(d < s, excess > 0)
-        d_pen = big if self.penalty == "flat" else big + ca.fmax(s - d, 0.0) + excess
+        d_pen = big if self.penalty == "flat" else big + ca.fmax(s - d, 0.0) + excess + depth
         d_eff = ca.if_else(violation, d_pen, d)
         return -(d_eff**2 + float(self.alpha) * dev)
 
@@ -447,7 +498,8 @@ class WallFollowingReward(SetReward):
             :meth:`from_distances` of the distances of :meth:`measured_ellipsoids`.
         """
         pos_c, pos_x = self.measured_ellipsoids(centers, shapes, covs)
-        return self.from_distances(distance(pos_c, pos_x, self.wall), centers)
+        return self.from_distances(distance(pos_c, pos_x, self.wall), centers,
+                                   wall_depths(pos_c, pos_x, self.wall))
 
     def state_bounds(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
                      lower: DistanceFunction, upper: DistanceFunction
@@ -478,7 +530,8 @@ class WallFollowingReward(SetReward):
         pos_c, pos_x = self.measured_ellipsoids(centers, shapes, covs)
         d_lo = np.maximum(lower(pos_c, pos_x, self.wall), 0.0)
         d_hi = np.maximum(upper(pos_c, pos_x, self.wall), d_lo)
-        r_lo_end = self.from_distances(d_lo, centers)
+        # a positive depth means the exact distance, and so d_lo, is 0
+        r_lo_end = self.from_distances(d_lo, centers, wall_depths(pos_c, pos_x, self.wall))
         r_hi_end = self.from_distances(d_hi, centers)
         s = float(self.safety_distance)
         peak = self.from_distances(np.clip(np.full_like(d_lo, s), d_lo, d_hi), centers)

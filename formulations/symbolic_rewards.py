@@ -20,7 +20,9 @@ The closed forms used (unit normal ``n``, offset ``b``, ``σ = √(nᵀXn)``):
   fixed number of Newton steps on the secular equation, each edge by the line closed
   form where its foot lies on the edge, zero inside a polygon — with the 2 × 2
   eigendecomposition in closed form;
-* a union of such walls: the minimum over its members.
+* a union of such walls: the minimum over its members;
+* the penetration depth of the graded penalty, ``max(0, σ − (nᵀc − b))`` on a
+  half-plane, ``max(0, σ − |nᵀc − b|)`` on a line, the largest over the members.
 """
 
 from __future__ import annotations
@@ -79,6 +81,17 @@ def minkowski_trace(shape1: ca.SX, shape2: ca.SX) -> ca.SX:
     return f1 * shape1 + f2 * shape2
 
 
+def _gap_and_width(center: ca.SX, shape: ca.SX, member: Wall) -> tuple[ca.SX, ca.SX]:
+    """``g = nᵀc − b`` (``|g|`` for a hyperplane) and ``σ = √(nᵀXn)`` of a flat member."""
+    # a "halfspace" or "hyperplane" wall has the attributes normal and offset
+    normal = ca.DM(np.asarray(cast(Any, member).normal, dtype=float))
+    sigma = ca.sqrt(ca.fmax(ca.bilin(shape, normal, normal), 0.0))
+    gap = ca.dot(normal, center) - float(cast(Any, member).offset)
+    if HALFSPACE not in member.capabilities:
+        gap = ca.fabs(gap)
+    return gap, sigma
+
+
 def wall_distance(center: ca.SX, shape: ca.SX, wall: Wall) -> ca.SX:
     """Exact ``d(E(c, X), W)`` for half-planes, lines and unions of them.
 
@@ -102,16 +115,30 @@ def wall_distance(center: ca.SX, shape: ca.SX, wall: Wall) -> ca.SX:
             dist = edges_distance(center, shape, view)
             out = dist if out is None else ca.fmin(out, dist)
             continue
-        # a "halfspace" or "hyperplane" wall has the attributes normal and offset
-        normal = ca.DM(np.asarray(cast(Any, member).normal, dtype=float))
-        sigma = ca.sqrt(ca.fmax(ca.bilin(shape, normal, normal), 0.0))
-        gap = ca.dot(normal, center) - float(cast(Any, member).offset)
-        if HALFSPACE not in caps:
-            gap = ca.fabs(gap)
+        gap, sigma = _gap_and_width(center, shape, member)
         dist = ca.fmax(gap - sigma, 0.0)
         out = dist if out is None else ca.fmin(out, dist)
     if out is None:
         raise NotSymbolic("the wall has no members")
+    return out
+
+
+def wall_depth(center: ca.SX, shape: ca.SX, wall: Wall) -> ca.SX:
+    """Penetration depth of ``E(c, X)`` into ``W``, as ``formulations.rewards.wall_depths``.
+
+    ``max(0, σ − (nᵀc − b))`` for a half-space member, ``max(0, σ − |nᵀc − b|)``
+    for a hyperplane, the largest over the members; 0 for members without a closed
+    form (the depth only grades the penalty, see ``WallFollowingReward``).
+    """
+    out = ca.SX(0.0)
+    if not isinstance(wall, Wall):
+        return out
+    for member in wall.members:
+        caps = member.capabilities
+        if not {HALFSPACE, HYPERPLANE} & caps:
+            continue
+        gap, sigma = _gap_and_width(center, shape, member)
+        out = ca.fmax(out, sigma - gap)
     return out
 
 
