@@ -32,53 +32,19 @@ from typing import Any, cast
 import casadi as ca
 import numpy as np
 
+from setnmpc._symbolic_prediction import NotSymbolic, minkowski_trace, sandwich, symmetric
 from setnmpc.ellipsoid import RANK_RTOL
 
 from .geometry import HALFSPACE, HYPERPLANE, Wall
 from .polygon import PlanarView, planar_view
 
+__all__ = ["NotSymbolic", "edges_distance", "minkowski_trace", "sandwich", "select",
+           "symmetric", "wall_depth", "wall_distance"]
+
 #: Newton steps on the secular equation of a point-to-ellipse projection: the cap of
 #: the numpy ``edges`` method, which stops earlier once converged (quadratic; ~6 typical);
 #: steps after convergence are zero, so the fixed count reproduces its result.
 SECULAR_STEPS = 60
-
-
-class NotSymbolic(ValueError):
-    """A reward (or its wall) has no exact symbolic form.
-
-    Attributes
-    ----------
-    reason : str
-        What is missing, for ``Plan.stats["fallback_reason"]``.
-    """
-
-    def __init__(self, reason: str) -> None:
-        super().__init__(reason)
-        self.reason = reason
-
-
-def symmetric(mat: ca.SX) -> ca.SX:
-    """``(M + Mᵀ) / 2``."""
-    return 0.5 * (mat + mat.T)
-
-
-def sandwich(a: ca.SX, x: ca.SX | ca.DM) -> ca.SX:
-    """Symmetric ``A X Aᵀ`` (as :func:`setnmpc.linearization.sandwich`)."""
-    return symmetric(ca.mtimes([a, x, a.T]))
-
-
-def minkowski_trace(shape1: ca.SX, shape2: ca.SX) -> ca.SX:
-    """Trace-optimal outer Minkowski sum; exact ``X₁ + X₂`` when a summand is zero.
-
-    The same branches as :func:`setnmpc.linearization.minkowski_trace_batch`.
-    """
-    t1 = ca.sqrt(ca.trace(shape1))
-    t2 = ca.sqrt(ca.trace(shape2))
-    both = ca.logic_and(t1 > 0, t2 > 0)
-    p = t1 / ca.if_else(both, t2, 1.0)
-    f1 = ca.if_else(both, 1.0 + 1.0 / ca.if_else(both, p, 1.0), 1.0)
-    f2 = ca.if_else(both, 1.0 + p, 1.0)
-    return f1 * shape1 + f2 * shape2
 
 
 def _gap_and_width(center: ca.SX, shape: ca.SX, member: Wall) -> tuple[ca.SX, ca.SX]:

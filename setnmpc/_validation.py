@@ -9,6 +9,7 @@ numpy, CasADi or a solver. They raise the typed errors of :mod:`setnmpc.errors`
 from __future__ import annotations
 
 import operator
+from math import isfinite, sqrt
 
 import numpy as np
 
@@ -68,6 +69,94 @@ def as_matrix(value: object, name: str, rows: int | None = None,
     return check_finite(arr, name)
 
 
+#: Dimensions that :func:`small_definite` checks without an eigendecomposition.
+SMALL_DIM = 3
+
+
+def small_definite(shape: object, n: int) -> np.ndarray | None:
+    """A small ``(n, n)`` shape accepted without an eigendecomposition, or ``None``.
+
+    For ``n ≤ SMALL_DIM``: finite, symmetric to :data:`PSD_RTOL` (scale-aware, as
+    :func:`as_psd`), and positive definite with margin on the block of rows that are
+    not exactly zero — a Cholesky factorization of ``X_S − δI`` with
+    ``δ = 1e-13 max|X|`` succeeds only when ``λ_min(X_S) > δ``, far above round-off,
+    so :func:`as_psd` would not clip either. Returns the symmetrized matrix; for
+    anything else (bad input, tiny or negative eigenvalues) ``None``, and the caller
+    takes the general path, which raises the usual errors or clips round-off.
+    """
+    try:
+        x = np.asarray(shape, dtype=float)
+    except (TypeError, ValueError):
+        return None
+    if x.shape != (n, n) or not 0 < n <= SMALL_DIM:
+        return None
+    flat = x.ravel().tolist()
+    if not isfinite(sum(flat)):
+        return None
+    top = max(max(flat), -min(flat))
+    delta = 1e-13 * top
+    if n == 1:
+        if not (flat[0] == 0.0 or flat[0] > delta):
+            return None
+        asym = 0.0
+    elif n == 2:
+        a, b, b2, d = flat
+        asym = abs(b - b2)
+        if asym > PSD_RTOL * top:
+            return None
+        if b == 0.0 and b2 == 0.0:
+            ok = (a == 0.0 or a > delta) and (d == 0.0 or d > delta)
+        else:
+            off = 0.5 * (b + b2)
+            ok = a > delta and (d - delta) - off * off / (a - delta) > 0.0
+        if not ok:
+            return None
+    elif all(flat[::4]):  # n = 3, no zero row: Cholesky of X − δI, unrolled
+        x00, x01, x02, x10, x11, x12, x20, x21, x22 = flat
+        asym = max(abs(x01 - x10), abs(x02 - x20), abs(x12 - x21))
+        if asym > PSD_RTOL * top:
+            return None
+        p0 = x00 - delta
+        if not p0 > 0.0:
+            return None
+        l0 = sqrt(p0)
+        l10, l20 = 0.5 * (x01 + x10) / l0, 0.5 * (x02 + x20) / l0
+        p1 = x11 - delta - l10 * l10
+        if not p1 > 0.0:
+            return None
+        l21 = (0.5 * (x12 + x21) - l20 * l10) / sqrt(p1)
+        if not x22 - delta - l20 * l20 - l21 * l21 > 0.0:
+            return None
+    elif not _cholesky_with_margin(x.tolist(), n, top, delta):
+        return None
+    else:
+        asym = max([abs(flat[i * n + j] - flat[j * n + i]) for i in range(1, n)
+                    for j in range(i)], default=0.0)
+    return (x.copy() if x is shape else x) if asym == 0.0 else 0.5 * (x + x.T)
+
+
+def _cholesky_with_margin(rows: list[list[float]], n: int, top: float, delta: float) -> bool:
+    """Symmetric to :data:`PSD_RTOL` and ``X_S − δI`` positive definite on the live rows."""
+    if n > 1 and max([abs(rows[i][j] - rows[j][i]) for i in range(1, n)
+                      for j in range(i)]) > PSD_RTOL * top:
+        return False
+    cols = list(zip(*rows, strict=True))
+    live = [i for i in range(n) if any(rows[i]) or any(cols[i])]
+    chol: list[list[float]] = []
+    for a, i in enumerate(live):
+        row: list[float] = []
+        for b in range(a):
+            j = live[b]
+            row.append((0.5 * (rows[i][j] + rows[j][i])
+                        - sum([row[k] * chol[b][k] for k in range(b)])) / chol[b][b])
+        pivot = rows[i][i] - delta - sum([v * v for v in row])
+        if not pivot > 0.0:
+            return False
+        row.append(sqrt(pivot))
+        chol.append(row)
+    return True
+
+
 def as_psd(value: object, name: str, dim: int | None = None,
            rtol: float = PSD_RTOL) -> np.ndarray:
     """Return a symmetric positive semi-definite matrix.
@@ -77,6 +166,10 @@ def as_psd(value: object, name: str, dim: int | None = None,
     Anything further off raises :class:`InvalidInputError` (a wrong size
     :class:`DimensionError`).
     """
+    if dim is not None and rtol == PSD_RTOL:
+        fast = small_definite(value, dim)
+        if fast is not None:
+            return fast
     mat = as_matrix(value, name, dim, dim)
     if mat.shape[0] != mat.shape[1]:
         raise DimensionError(f"{name} must be square, got shape {mat.shape}", argument=name)

@@ -8,13 +8,12 @@ The shape ``X`` is never inverted. All geometry goes through the eigendecomposit
 from __future__ import annotations
 
 from functools import cached_property
-from math import gamma, isfinite, pi, sqrt
+from math import gamma, isfinite, pi
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ._validation import (
-    PSD_RTOL,
     as_float_array,
     as_indices,
     as_int,
@@ -24,6 +23,7 @@ from ._validation import (
     as_rng,
     as_vector,
     check_finite,
+    small_definite,
 )
 from .errors import InvalidInputError
 
@@ -42,75 +42,24 @@ RANK_RTOL = 1e-14
 ORTHONORMAL_RTOL = 1e-8
 
 
-#: Dimensions that :func:`_small_psd` checks without an eigendecomposition.
-SMALL_DIM = 3
-
-
 def _small_psd(center: object, shape: object) -> tuple[np.ndarray, np.ndarray] | None:
     """``(c, X)`` accepted without an eigendecomposition, or ``None`` for the full checks.
 
-    For ``n ≤ SMALL_DIM``: finite, symmetric to :data:`PSD_RTOL` (scale-aware, as
-    :func:`as_psd`), and positive definite with margin on the block of rows that are
-    not exactly zero — a Cholesky factorization of ``X_S − δI`` with
-    ``δ = 1e-13 max|X|`` succeeds only when ``λ_min(X_S) > δ``, far above round-off,
-    so :func:`as_psd` would not clip either. Anything else (bad input, tiny or
-    negative eigenvalues) returns ``None`` and takes the general path, which raises
-    the usual errors or clips round-off.
+    A finite centre and a shape that :func:`~setnmpc._validation.small_definite`
+    accepts (``n ≤ 3``, definite with margin); anything else returns ``None`` and
+    takes the general path, which raises the usual errors or clips round-off.
     """
     try:
         c = np.asarray(center, dtype=float)
-        x = np.asarray(shape, dtype=float)
     except (TypeError, ValueError):
         return None
     n = c.size
-    if c.ndim != 1 or x.shape != (n, n) or not 0 < n <= SMALL_DIM:
+    if c.ndim != 1 or not isfinite(sum(c.tolist())):
         return None
-    flat = x.ravel().tolist()
-    if not isfinite(sum(flat) + sum(c.tolist())):
+    sym = small_definite(shape, n)
+    if sym is None:
         return None
-    top = max(max(flat), -min(flat))
-    delta = 1e-13 * top
-    if n == 2:
-        a, b, b2, d = flat
-        asym = abs(b - b2)
-        if asym > PSD_RTOL * top:
-            return None
-        if b == 0.0 and b2 == 0.0:
-            ok = (a == 0.0 or a > delta) and (d == 0.0 or d > delta)
-        else:
-            off = 0.5 * (b + b2)
-            ok = a > delta and (d - delta) - off * off / (a - delta) > 0.0
-        if not ok:
-            return None
-    elif not _cholesky_with_margin(x.tolist(), n, top, delta):
-        return None
-    else:
-        asym = max([abs(flat[i * n + j] - flat[j * n + i]) for i in range(1, n)
-                    for j in range(i)], default=0.0)
-    sym = x.copy() if asym == 0.0 else 0.5 * (x + x.T)
     return (c.copy() if c is center else c), sym
-
-
-def _cholesky_with_margin(rows: list[list[float]], n: int, top: float, delta: float) -> bool:
-    """Symmetric to :data:`PSD_RTOL` and ``X_S − δI`` positive definite on the live rows."""
-    if n > 1 and max([abs(rows[i][j] - rows[j][i]) for i in range(1, n)
-                      for j in range(i)]) > PSD_RTOL * top:
-        return False
-    cols = list(zip(*rows, strict=True))
-    live = [i for i in range(n) if any(rows[i]) or any(cols[i])]
-    chol: list[list[float]] = []
-    for a, i in enumerate(live):
-        row: list[float] = []
-        for b in range(a):
-            j = live[b]
-            row.append((0.5 * (rows[i][j] + rows[j][i])
-                        - sum([row[k] * chol[b][k] for k in range(b)])) / chol[b][b])
-        pivot = rows[i][i] - delta - sum([v * v for v in row])
-        if not pivot > 0.0:
-            return False
-        row.append(sqrt(pivot))
-        chol.append(row)
-    return True
 
 
 class Ellipsoid:

@@ -9,11 +9,13 @@ the whole set of means (:mod:`setnmpc.linearization`), then predicted the same w
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._kernel_map import MappedKernel, factor
+from ._symbolic_prediction import factor_bias, mapped_prediction
 from ._validation import as_bool, as_float_array, as_matrix, as_psd, as_vector, check_finite
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
@@ -200,7 +202,7 @@ def predict_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, inputs
     each outer sum with the trace-optimal ``p`` (exact when a summand is zero).
     """
     mdl = check_model(model)
-    n, nd, nw = mdl.nx, mdl.nd, mdl.nw
+    n = mdl.nx
     c, x_shape, cov = check_batch_sets(centers, shapes, covs, n)
     bsz = c.shape[0]
     u = as_float_array(inputs, "inputs")
@@ -209,16 +211,24 @@ def predict_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, inputs
         raise DimensionError(f"inputs must have shape ({bsz}, {mdl.nu}) or ({mdl.nu},), "
                              f"got {np.shape(inputs)}", argument="inputs")
     check_finite(u, "inputs")
-    c_w = as_psd(noise_cov, "noise_cov", nw)
+    c_w, m, weight, infl = _check_options(mdl, noise_cov, bias_set, points_per_axis,
+                                          jacobian_weight, inflate)
+    return predict_trusted(c, x_shape, cov, u, mdl, c_w, bias_set, m, weight, infl)
+
+
+def _check_options(mdl: Model, noise_cov: object, bias_set: object, points_per_axis: object,
+                   jacobian_weight: object, inflate: object
+                   ) -> tuple[np.ndarray, int, float, bool]:
+    """The checked noise covariance and fit options of :func:`predict_batch`."""
+    c_w = as_psd(noise_cov, "noise_cov", mdl.nw)
     if not isinstance(bias_set, Ellipsoid):
         raise InvalidTypeError(f"bias_set must be an Ellipsoid, got {type(bias_set).__name__}",
                                argument="bias_set")
-    if bias_set.dim != nd:
-        raise DimensionError(f"bias_set must have dimension {nd} (model.nd), "
+    if bias_set.dim != mdl.nd:
+        raise DimensionError(f"bias_set must have dimension {mdl.nd} (model.nd), "
                              f"got {bias_set.dim}", argument="bias_set")
     m, weight = check_fit_options(points_per_axis, jacobian_weight)
-    return predict_trusted(c, x_shape, cov, u, mdl, c_w, bias_set, m, weight,
-                           as_bool(inflate, "inflate"))
+    return c_w, m, weight, as_bool(inflate, "inflate")
 
 
 def predict_trusted(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, u: np.ndarray,
@@ -261,6 +271,41 @@ def predict_trusted(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, u: np.n
     BatchError
         Naming the batch index of a predicted set that is not finite or not PSD.
     """
+    if not inflate:
+        kernel = mapped_prediction(mdl, m, weight)
+        if kernel is not None:
+            return _predict_symbolic(kernel, c, x_shape, cov, u, mdl, c_w, bias_set)
+    return _predict_numpy(c, x_shape, cov, u, mdl, c_w, bias_set, m, weight, inflate)
+
+
+def _predict_symbolic(kernel: MappedKernel, c: np.ndarray, x_shape: np.ndarray,
+                      cov: np.ndarray, u: np.ndarray, mdl: Model, c_w: np.ndarray,
+                      bias_set: Ellipsoid) -> BatchPrediction:
+    """:func:`predict_trusted` through the CasADi function of ``setnmpc._symbolic_prediction``."""
+    bsz = c.shape[0]
+    n, nd, nw = mdl.nx, mdl.nd, mdl.nw
+    d_val, d_axes = factor_bias(bias_set)
+    axes, semi, semi_d = factor(x_shape, d_val)
+    rows = [c, x_shape.reshape(bsz, n * n), cov.reshape(bsz, n * n), axes, semi, semi_d,
+            np.broadcast_to(u, (bsz, mdl.nu))]
+    shared = (bias_set.center, d_axes, bias_set.shape.ravel(), c_w.ravel())
+    b, xn, cn, a_mat, b_d, b_w, resid = kernel(rows, shared)
+    check_finite_batch(b, "predicted centre")
+    # A X Aᵀ, B C Bᵀ (symmetrized) and their positively weighted sums are PSD by
+    # construction for PSD X, C, D, C_w: only non-finite numbers can go wrong here.
+    # Column-major vec of an (r, q) matrix, read row-major, is its transpose.
+    return BatchPrediction(b, check_finite_batch(xn.reshape(bsz, n, n),
+                                                 "predicted mean-set shape"),
+                           check_finite_batch(cn.reshape(bsz, n, n), "predicted covariance"),
+                           resid[:, 0], a_mat.reshape(bsz, n, n).transpose(0, 2, 1),
+                           b_d.reshape(bsz, nd, n).transpose(0, 2, 1),
+                           b_w.reshape(bsz, nw, n).transpose(0, 2, 1), None)
+
+
+def _predict_numpy(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, u: np.ndarray,
+                   mdl: Model, c_w: np.ndarray, bias_set: Ellipsoid, m: int, weight: float,
+                   inflate: bool) -> BatchPrediction:
+    """:func:`predict_trusted` in numpy (the path of ``inflate=True`` and of MX models)."""
     bsz = c.shape[0]
     n, nd, nw = mdl.nx, mdl.nd, mdl.nw
     joint_c = np.concatenate([c, np.broadcast_to(bias_set.center, (bsz, nd))], axis=1)
@@ -336,7 +381,10 @@ def predict(state_set: GaussianSet, model: Model, u: ArrayLike, noise_cov: objec
     s = _check_set(state_set)
     mdl = check_model(model)
     u_vec = as_vector(u, "u", mdl.nu)
-    out = predict_batch(s.center[None], s.mean_set.shape[None], s.cov[None], u_vec, mdl,
-                        noise_cov, bias_set, points_per_axis=points_per_axis,
-                        jacobian_weight=jacobian_weight, inflate=inflate)
-    return out.state_set(0)
+    c_w, m, weight, infl = _check_options(mdl, noise_cov, bias_set, points_per_axis,
+                                          jacobian_weight, inflate)
+    # a GaussianSet is valid by construction: no re-check of its shape and covariance
+    out = predict_trusted(s.center[None], s.mean_set.shape[None], s.cov[None], u_vec[None],
+                          mdl, c_w, cast(Ellipsoid, bias_set), m, weight, infl)
+    # the results are checked finite and PSD by predict_trusted
+    return GaussianSet._trusted(out.centers[0], out.shapes[0], out.covs[0])

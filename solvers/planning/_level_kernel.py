@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import threading
 from collections import OrderedDict
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -38,103 +37,34 @@ import casadi as ca
 import numpy as np
 
 from formulations.planning import PlanningProblem
-from formulations.symbolic_rewards import NotSymbolic, minkowski_trace, sandwich
 from setnmpc import GaussianSet
+from setnmpc._kernel_map import MappedKernel, factor
+from setnmpc._symbolic_prediction import (
+    SHARED_INPUTS,
+    NotSymbolic,
+    measurement_sx,
+    minkowski_trace,
+    prediction_node,
+    sandwich,
+    symbolic_fit,
+)
 from setnmpc.errors import InvalidInputError
 
 from ._kernel_cache import compiled
-from ._kernel_map import MappedKernel, factor
 
-#: Trailing inputs of the predict function that are the same for every node.
-SHARED_INPUTS = 4
 #: How many built kernels are kept per process (least recently used are dropped).
 KERNEL_CACHE_SIZE = 16
 
 
-class KernelUnavailable(ValueError):
+class KernelUnavailable(NotSymbolic):
     """The problem cannot be written as a kernel; ``reason`` says why."""
-
-    def __init__(self, reason: str) -> None:
-        super().__init__(reason)
-        self.reason = reason
-
-
-def _dynamics(problem: PlanningProblem) -> ca.Function:
-    """``(x, u, w, d) ↦ (a, ∂a/∂x, ∂a/∂d, ∂a/∂w)`` as an SX function."""
-    model = problem.model
-    fun = model.dynamics_function
-    if not model.is_sx:
-        try:
-            fun = fun.expand()
-        except RuntimeError as err:
-            raise KernelUnavailable("the MX model cannot be expanded to SX: "
-                                    f"{str(err).splitlines()[0]}") from err
-    x, u = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu)
-    w, d = ca.SX.sym("w", model.nw), ca.SX.sym("d", model.nd)
-    a = fun(x, u, w, d)
-    return ca.Function("dyn", [x, u, w, d],
-                       [a, ca.jacobian(a, x), ca.jacobian(a, d), ca.jacobian(a, w)])
 
 
 def _measurement(problem: PlanningProblem, name: str) -> ca.Function:
-    model = problem.model
-    fun = model.measurement_function(name)
-    if not model.is_sx:
-        try:
-            fun = fun.expand()
-        except RuntimeError as err:
-            raise KernelUnavailable(f"measurement {name!r} cannot be expanded to SX") from err
-    x = ca.SX.sym("x", model.nx)
-    h = fun(x)
-    return ca.Function("meas", [x], [h, ca.jacobian(h, x)])
-
-
-def _fit(evaluate: Callable[[ca.SX], tuple[ca.SX, ca.SX]], center: ca.SX, axes: list[ca.SX],
-         semi: ca.SX, m: int, weight: float, k: int) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """``b, J, residual`` of ``setnmpc.linearization.fit_affine``, symbolically.
-
-    ``evaluate(z) -> (f (k,), ∂f/∂z (k, nz))``; ``axes`` the unit directions ``vᵢ``
-    (columns of length ``nz``), ``semi`` their lengths ``sᵢ`` (exact zeros masked).
-    """
-    nz = center.size1()
-    frac = [j / m for j in range(1, m + 1)]
-    steps = frac + [-t for t in frac]
-    sum_t2 = float(sum(t * t for t in steps))
-    f0, j0 = evaluate(center)
-    active = [semi[i] > 0 for i in range(nz)]
-    count = 1 + 2 * m * sum(active) if nz else ca.SX(1)
-    sigma = ca.mmax(semi) if nz else ca.SX(0)
-    sigma = ca.if_else(sigma > 0, sigma, 1.0)
-    total_f, total_j = f0, j0
-    columns, points = [], [(ca.SX.ones(1), center, f0)]
-    for i in range(nz):
-        vals, jacs, moment = [], [], ca.SX.zeros(k)
-        for t in steps:
-            z = center + t * semi[i] * axes[i]
-            f, jac = evaluate(z)
-            vals.append(f)
-            jacs.append(jac)
-            moment += t * f
-            points.append((active[i], z, f))
-        total_f += active[i] * sum(vals[1:], vals[0])
-        total_j += active[i] * sum(jacs[1:], jacs[0])
-        columns.append((moment, i))
-    b = total_f / count
-    g_cols = []
-    for moment, i in columns:
-        value_num = semi[i] / sigma**2 * moment
-        value_den = semi[i] ** 2 * sum_t2 / sigma**2
-        if weight > 0.0:
-            w2 = weight**2
-            g = (value_num + w2 * ca.mtimes(total_j, axes[i])) / (value_den + w2 * count)
-        else:
-            safe = ca.if_else(active[i], value_den, 1.0)
-            g = ca.if_else(active[i], value_num / safe, ca.mtimes(j0, axes[i]))
-        g_cols.append(g)
-    jac = sum((ca.mtimes(g, axes[i].T) for g, (_, i) in zip(g_cols, columns, strict=True)),
-              ca.SX.zeros(k, nz))
-    resid = [mask * ca.norm_2(f - b - ca.mtimes(jac, z - center)) for mask, z, f in points]
-    return b, jac, ca.mmax(ca.vertcat(*resid))
+    try:
+        return measurement_sx(problem.model, name)
+    except NotSymbolic as err:
+        raise KernelUnavailable(err.reason) from err
 
 
 @dataclass
@@ -179,33 +109,20 @@ def predict_function(problem: PlanningProblem) -> tuple[ca.Function, str | None]
     ``problem.inputs`` are constants of the graph.
     """
     model = problem.model
-    n, nd = model.nx, model.nd
-    dyn = _dynamics(problem)
+    n, nd, nw = model.nx, model.nd, model.nw
+    try:
+        node_fun = prediction_node(model, problem.points_per_axis, float(problem.jacobian_weight))
+    except NotSymbolic as err:
+        raise KernelUnavailable(err.reason) from err
     c, xf, cf, vf, sx = _set_symbols(n)
     sd = ca.SX.sym("sd", nd)
-    x_mat, cov, vec = ca.reshape(xf, n, n), ca.reshape(cf, n, n), ca.reshape(vf, n, n)
-    nw = model.nw
     # The bias set and the noise covariance are shared inputs (not graph constants):
     # an estimator may move the bias bound every step without a new kernel.
     d_hat, dvf = ca.SX.sym("d_hat", nd), ca.SX.sym("D_axes", nd * nd)
     dsf, cwf = ca.SX.sym("D", nd * nd), ca.SX.sym("C_w", nw * nw)
-    d_vec, d_shape = ca.reshape(dvf, nd, nd), ca.reshape(dsf, nd, nd)
-    axes = [ca.vertcat(vec[:, i], ca.DM.zeros(nd)) for i in range(n)]
-    axes += [ca.vertcat(ca.DM.zeros(n), d_vec[:, j]) for j in range(nd)]
-    w0 = ca.DM.zeros(model.nw)
-    center = ca.vertcat(c, d_hat)
     u = ca.SX.sym("u", model.nu)
-
-    def evaluate(z: ca.SX) -> tuple[ca.SX, ca.SX]:
-        val, a_x, a_d, _ = dyn(z[:n], u, w0, z[n:])
-        return val, ca.horzcat(a_x, a_d)
-
-    b, jac, _ = _fit(evaluate, center, axes, ca.vertcat(sx, sd),
-                     problem.points_per_axis, float(problem.jacobian_weight), n)
-    a_mat, b_d = jac[:, :n], jac[:, n:]
-    b_w = dyn(c, u, w0, d_hat)[3]
-    cov_next = sandwich(a_mat, cov) + sandwich(b_w, ca.reshape(cwf, nw, nw))
-    shape_next = minkowski_trace(sandwich(a_mat, x_mat), sandwich(b_d, d_shape))
+    b, xn, cn = node_fun(c, xf, cf, vf, sx, sd, d_hat, dvf, dsf, cwf, u)[:3]
+    shape_next, cov_next = ca.reshape(xn, n, n), ca.reshape(cn, n, n)
     rewards = _rewards(problem, b, shape_next, cov_next)
     args = [c, xf, cf, vf, sx, sd, d_hat, dvf, dsf, cwf]
     node = ca.Function("node", [*args, u], _outputs(b, shape_next, cov_next, rewards))
@@ -229,8 +146,8 @@ def update_function(problem: PlanningProblem, index: int) -> ca.Function:
         val, jac = h(z)
         return val, jac
 
-    _, h_mat, _ = _fit(evaluate, c, [vec[:, i] for i in range(n)], sx,
-                              problem.points_per_axis, float(problem.jacobian_weight), k)
+    _, h_mat, _ = symbolic_fit(evaluate, c, [vec[:, i] for i in range(n)], sx,
+                               problem.points_per_axis, float(problem.jacobian_weight), k)
     r_cov = ca.DM(np.asarray(meas.noise_cov, dtype=float).reshape(k, k))
     r_bias = None if meas.bias_shape is None else \
         ca.DM(np.asarray(meas.bias_shape, dtype=float).reshape(k, k))

@@ -1,0 +1,284 @@
+r"""The nonlinear prediction of a set of densities as one CasADi function of the set.
+
+:func:`setnmpc.predict_batch` re-stated symbolically, for one set ``(E(c, X), C)``
+and input ``u``:
+
+1. the axis points ``ẑ + t sᵢ vᵢ`` of the joint ellipsoid ``E((c, d̂), blkdiag(X, D))``
+   (``t = ±k/m``); the principal axes ``vᵢ`` and lengths ``sᵢ`` are inputs, computed
+   in numpy (:func:`setnmpc._kernel_map.factor`) — CasADi has no symbolic
+   eigendecomposition;
+2. the dynamics and their exact Jacobians at every point (``w = 0``);
+3. the value-and-Jacobian least-squares fit of
+   :func:`setnmpc.linearization.fit_affine` (closed form in the axis coordinates,
+   points on zero-length axes masked out);
+4. ``C⁺ = A C Aᵀ + B_w C_w B_wᵀ`` and the trace-optimal outer sum
+   ``X⁺ = A X Aᵀ ⊕ B_d D B_dᵀ``.
+
+:func:`setnmpc.predict_batch` evaluates it (``inflate=False``) through
+:class:`~setnmpc._kernel_map.MappedKernel`; the planner's per-level kernel
+(``solvers.planning._level_kernel``) inlines it once per input and adds the
+rewards. ``tests/test_level_kernel.py`` checks it against the numpy path.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+
+import casadi as ca
+import numpy as np
+
+from ._kernel_map import MappedKernel
+from .ellipsoid import Ellipsoid
+from .model import Model
+
+
+class NotSymbolic(ValueError):
+    """Something has no exact symbolic form (a model, a reward, a wall).
+
+    Attributes
+    ----------
+    reason : str
+        What is missing (planners put it in ``Plan.stats["fallback_reason"]``).
+    """
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+def symmetric(mat: ca.SX) -> ca.SX:
+    """``(M + Mᵀ) / 2``."""
+    return 0.5 * (mat + mat.T)
+
+
+def sandwich(a: ca.SX, x: ca.SX | ca.DM) -> ca.SX:
+    """Symmetric ``A X Aᵀ`` (as :func:`setnmpc.linearization.sandwich`)."""
+    return symmetric(ca.mtimes([a, x, a.T]))
+
+
+def minkowski_trace(shape1: ca.SX, shape2: ca.SX) -> ca.SX:
+    """Trace-optimal outer Minkowski sum; exact ``X₁ + X₂`` when a summand is zero.
+
+    The same branches as :func:`setnmpc.linearization.minkowski_trace_batch`.
+    """
+    t1 = ca.sqrt(ca.trace(shape1))
+    t2 = ca.sqrt(ca.trace(shape2))
+    both = ca.logic_and(t1 > 0, t2 > 0)
+    p = t1 / ca.if_else(both, t2, 1.0)
+    f1 = ca.if_else(both, 1.0 + 1.0 / ca.if_else(both, p, 1.0), 1.0)
+    f2 = ca.if_else(both, 1.0 + p, 1.0)
+    return f1 * shape1 + f2 * shape2
+
+
+def _as_sx(fun: ca.Function, what: str) -> ca.Function:
+    if fun.is_a("SXFunction"):
+        return fun
+    try:
+        return fun.expand()
+    except RuntimeError as err:
+        raise NotSymbolic(f"the MX {what} cannot be expanded to SX: "
+                          f"{str(err).splitlines()[0]}") from err
+
+
+def dynamics_sx(model: Model) -> ca.Function:
+    """``(x, u, w, d) ↦ (a, ∂a/∂x, ∂a/∂d, ∂a/∂w)`` as an SX function.
+
+    Raises
+    ------
+    NotSymbolic
+        For an MX model that cannot be expanded to SX.
+    """
+    fun = _as_sx(model.dynamics_function, "model")
+    x, u = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu)
+    w, d = ca.SX.sym("w", model.nw), ca.SX.sym("d", model.nd)
+    a = fun(x, u, w, d)
+    return ca.Function("dyn", [x, u, w, d],
+                       [a, ca.jacobian(a, x), ca.jacobian(a, d), ca.jacobian(a, w)])
+
+
+def measurement_sx(model: Model, name: str) -> ca.Function:
+    """``x ↦ (h(x), ∂h/∂x)`` of measurement ``name`` as an SX function.
+
+    Raises
+    ------
+    NotSymbolic
+        For an MX measurement that cannot be expanded to SX.
+    """
+    fun = _as_sx(model.measurement_function(name), f"measurement {name!r}")
+    x = ca.SX.sym("x", model.nx)
+    h = fun(x)
+    return ca.Function("meas", [x], [h, ca.jacobian(h, x)])
+
+
+def symbolic_fit(evaluate: Callable[[ca.SX], tuple[ca.SX, ca.SX]], center: ca.SX,
+                 axes: list[ca.SX], semi: ca.SX, m: int, weight: float, k: int
+                 ) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """``b, J, residual`` of :func:`setnmpc.linearization.fit_affine`, symbolically.
+
+    Parameters
+    ----------
+    evaluate : callable
+        ``evaluate(z) -> (f (k,), ∂f/∂z (k, nz))``.
+    center : casadi.SX
+        ``ẑ``.
+    axes : list of casadi.SX
+        The unit directions ``vᵢ`` (columns of length ``nz``).
+    semi : casadi.SX
+        Their lengths ``sᵢ`` (exact zeros masked out).
+    m : int
+        Points per semi-axis.
+    weight : float
+        ``ω``, the weight of the Jacobians (0: values only, then the centre's
+        Jacobian on zero-length axes).
+    k : int
+        Output dimension of ``f``.
+
+    Returns
+    -------
+    b : casadi.SX, shape (k, 1)
+    J : casadi.SX, shape (k, nz)
+    residual : casadi.SX
+        ``max_j ‖f(z_j) − b − J (z_j − ẑ)‖`` over the kept points.
+    """
+    nz = center.size1()
+    frac = [j / m for j in range(1, m + 1)]
+    steps = frac + [-t for t in frac]
+    sum_t2 = float(sum(t * t for t in steps))
+    f0, j0 = evaluate(center)
+    active = [semi[i] > 0 for i in range(nz)]
+    count = 1 + 2 * m * sum(active) if nz else ca.SX(1)
+    sigma = ca.mmax(semi) if nz else ca.SX(0)
+    sigma = ca.if_else(sigma > 0, sigma, 1.0)
+    total_f, total_j = f0, j0
+    columns, points = [], [(ca.SX.ones(1), center, f0)]
+    for i in range(nz):
+        vals, jacs, moment = [], [], ca.SX.zeros(k)
+        for t in steps:
+            z = center + t * semi[i] * axes[i]
+            f, jac = evaluate(z)
+            vals.append(f)
+            jacs.append(jac)
+            moment += t * f
+            points.append((active[i], z, f))
+        total_f += active[i] * sum(vals[1:], vals[0])
+        total_j += active[i] * sum(jacs[1:], jacs[0])
+        columns.append((moment, i))
+    b = total_f / count
+    g_cols = []
+    for moment, i in columns:
+        value_num = semi[i] / sigma**2 * moment
+        value_den = semi[i] ** 2 * sum_t2 / sigma**2
+        if weight > 0.0:
+            w2 = weight**2
+            g = (value_num + w2 * ca.mtimes(total_j, axes[i])) / (value_den + w2 * count)
+        else:
+            safe = ca.if_else(active[i], value_den, 1.0)
+            g = ca.if_else(active[i], value_num / safe, ca.mtimes(j0, axes[i]))
+        g_cols.append(g)
+    jac = sum((ca.mtimes(g, axes[i].T) for g, (_, i) in zip(g_cols, columns, strict=True)),
+              ca.SX.zeros(k, nz))
+    resid = [mask * ca.norm_2(f - b - ca.mtimes(jac, z - center)) for mask, z, f in points]
+    return b, jac, ca.mmax(ca.vertcat(*resid))
+
+
+def prediction_node(model: Model, m: int, weight: float) -> ca.Function:
+    """The prediction of one set as a CasADi function (the module's steps 1–4).
+
+    Parameters
+    ----------
+    model : Model
+        ``x⁺ = a(x, u, w, d)``.
+    m : int
+        Points per semi-axis.
+    weight : float
+        ``ω``.
+
+    Returns
+    -------
+    casadi.Function
+        Inputs ``c, vec X, vec C, vec V, s, s_d, d̂, vec V_D, vec D, vec C_w, u``
+        (``V``, ``V_D`` the unit axes of ``X`` and ``D`` column by column, ``s``,
+        ``s_d`` their semi-axes); outputs ``c⁺, vec X⁺, vec C⁺, vec A, vec B_d,
+        vec B_w, residual`` (matrices column-major).
+
+    Raises
+    ------
+    NotSymbolic
+        For an MX model that cannot be expanded to SX.
+    """
+    n, nd, nw = model.nx, model.nd, model.nw
+    dyn = dynamics_sx(model)
+    c, xf, cf = ca.SX.sym("c", n), ca.SX.sym("X", n * n), ca.SX.sym("C", n * n)
+    vf, sx, sd = ca.SX.sym("V", n * n), ca.SX.sym("s", n), ca.SX.sym("sd", nd)
+    d_hat, dvf = ca.SX.sym("d_hat", nd), ca.SX.sym("D_axes", nd * nd)
+    dsf, cwf = ca.SX.sym("D", nd * nd), ca.SX.sym("C_w", nw * nw)
+    u = ca.SX.sym("u", model.nu)
+    x_mat, cov, vec = ca.reshape(xf, n, n), ca.reshape(cf, n, n), ca.reshape(vf, n, n)
+    d_vec, d_shape = ca.reshape(dvf, nd, nd), ca.reshape(dsf, nd, nd)
+    axes = [ca.vertcat(vec[:, i], ca.DM.zeros(nd)) for i in range(n)]
+    axes += [ca.vertcat(ca.DM.zeros(n), d_vec[:, j]) for j in range(nd)]
+    w0 = ca.DM.zeros(nw)
+
+    def evaluate(z: ca.SX) -> tuple[ca.SX, ca.SX]:
+        val, a_x, a_d, _ = dyn(z[:n], u, w0, z[n:])
+        return val, ca.horzcat(a_x, a_d)
+
+    b, jac, resid = symbolic_fit(evaluate, ca.vertcat(c, d_hat), axes, ca.vertcat(sx, sd),
+                                 m, float(weight), n)
+    a_mat, b_d = jac[:, :n], jac[:, n:]
+    b_w = dyn(c, u, w0, d_hat)[3]
+    cov_next = sandwich(a_mat, cov) + sandwich(b_w, ca.reshape(cwf, nw, nw))
+    shape_next = minkowski_trace(sandwich(a_mat, x_mat), sandwich(b_d, d_shape))
+    return ca.Function("setnmpc_predict", [c, xf, cf, vf, sx, sd, d_hat, dvf, dsf, cwf, u],
+                       [ca.densify(out) for out in
+                        (b, ca.vec(shape_next), ca.vec(cov_next), ca.vec(a_mat), ca.vec(b_d),
+                         ca.vec(b_w), resid)])
+
+
+#: Trailing inputs of :func:`prediction_node` that are the same for every set of a batch.
+SHARED_INPUTS = 4
+
+_NODES: dict[tuple[int, int, float], tuple[Model, MappedKernel | None]] = {}
+_NODES_LOCK = threading.Lock()
+#: How many models' prediction functions are kept (the oldest are dropped).
+NODE_CACHE_SIZE = 32
+
+
+def mapped_prediction(model: Model, m: int, weight: float) -> MappedKernel | None:
+    """:func:`prediction_node` of ``model``, mapped over sets and cached per process.
+
+    The input ``u`` is mapped with the sets; ``d̂, V_D, D, C_w`` are shared.
+    ``None`` when the model has no SX form (the numpy path then runs).
+    """
+    key = (id(model), int(m), float(weight))
+    with _NODES_LOCK:
+        hit = _NODES.get(key)
+    if hit is not None and hit[0] is model:
+        return hit[1]
+    try:
+        node = prediction_node(model, m, weight)
+    except NotSymbolic:
+        kernel = None
+    else:
+        # u last in the node; the map takes the shared inputs at the end
+        names = [node.name_in(i) for i in range(node.n_in())]
+        order = [*range(6), 10, 6, 7, 8, 9]
+        sym_in = [ca.SX.sym(names[i], node.size1_in(i)) for i in range(node.n_in())]
+        reordered = ca.Function("setnmpc_predict_rows", [sym_in[i] for i in order],
+                                node.call(sym_in))
+        kernel = MappedKernel(reordered, shared=SHARED_INPUTS)
+    with _NODES_LOCK:
+        _NODES[key] = (model, kernel)
+        if len(_NODES) > NODE_CACHE_SIZE:
+            _NODES.pop(next(iter(_NODES)))
+    return kernel
+
+
+def factor_bias(bias_set: Ellipsoid) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (rank-cut as :class:`Ellipsoid`) and unit axes, flattened column by
+    column, of the bias shape ``D`` (cached on the ellipsoid)."""
+    if bias_set.dim == 0:
+        return np.zeros(0), np.zeros(0)
+    val, vec = bias_set._eig
+    return val, vec.T.ravel()
