@@ -9,7 +9,7 @@ the whole set of means (:mod:`setnmpc.linearization`), then predicted the same w
 
 from __future__ import annotations
 
-from typing import NamedTuple, cast
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -385,6 +385,6 @@ def predict(state_set: GaussianSet, model: Model, u: ArrayLike, noise_cov: objec
                                           jacobian_weight, inflate)
     # a GaussianSet is valid by construction: no re-check of its shape and covariance
     out = predict_trusted(s.center[None], s.mean_set.shape[None], s.cov[None], u_vec[None],
-                          mdl, c_w, cast(Ellipsoid, bias_set), m, weight, infl)
+                          mdl, c_w, bias_set, m, weight, infl)
     # the results are checked finite and PSD by predict_trusted
     return GaussianSet._trusted(out.centers[0], out.shapes[0], out.covs[0])
