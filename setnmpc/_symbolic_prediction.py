@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable
+from typing import Any, NamedTuple, TypeVar, cast
 
 import casadi as ca
 import numpy as np
@@ -111,6 +112,34 @@ def measurement_sx(model: Model, name: str) -> ca.Function:
     return ca.Function("meas", [x], [h, ca.jacobian(h, x)])
 
 
+class AxisEvaluation(NamedTuple):
+    """``f`` and ``∂f/∂z`` at one axis point ``z = ẑ + t sᵢ vᵢ`` (``axis = -1``: the centre)."""
+
+    kept: ca.SX
+    """1 on a live axis (``sᵢ > 0``) and at the centre, else 0."""
+    axis: int
+    step: float
+    point: ca.SX
+    value: ca.SX
+    jacobian: ca.SX
+
+
+def axis_evaluations(evaluate: Callable[[ca.SX], tuple[ca.SX, ca.SX]], center: ca.SX,
+                     axes: list[ca.SX], semi: ca.SX, m: int) -> list[AxisEvaluation]:
+    """``f`` and its Jacobian at the centre and the ``2 m`` points of every semi-axis,
+    in the order of :class:`setnmpc.linearization.AxisPoints`."""
+    frac = [j / m for j in range(1, m + 1)]
+    steps = frac + [-t for t in frac]
+    f0, j0 = evaluate(center)
+    out = [AxisEvaluation(ca.SX.ones(1), -1, 0.0, center, f0, j0)]
+    for i in range(center.size1()):
+        for t in steps:
+            z = center + t * semi[i] * axes[i]
+            f, jac = evaluate(z)
+            out.append(AxisEvaluation(semi[i] > 0, i, t, z, f, jac))
+    return out
+
+
 def symbolic_fit(evaluate: Callable[[ca.SX], tuple[ca.SX, ca.SX]], center: ca.SX,
                  axes: list[ca.SX], semi: ca.SX, m: int, weight: float, k: int
                  ) -> tuple[ca.SX, ca.SX, ca.SX]:
@@ -141,32 +170,32 @@ def symbolic_fit(evaluate: Callable[[ca.SX], tuple[ca.SX, ca.SX]], center: ca.SX
     residual : casadi.SX
         ``max_j ‖f(z_j) − b − J (z_j − ẑ)‖`` over the kept points.
     """
+    evals = axis_evaluations(evaluate, center, axes, semi, m)
+    return fit_from_evaluations(evals, center, axes, semi, m, weight, k)
+
+
+def fit_from_evaluations(evals: list[AxisEvaluation], center: ca.SX, axes: list[ca.SX],
+                         semi: ca.SX, m: int, weight: float, k: int
+                         ) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """:func:`symbolic_fit` on the evaluations of :func:`axis_evaluations`."""
     nz = center.size1()
-    frac = [j / m for j in range(1, m + 1)]
-    steps = frac + [-t for t in frac]
-    sum_t2 = float(sum(t * t for t in steps))
-    f0, j0 = evaluate(center)
+    sum_t2 = float(2 * sum((j / m) ** 2 for j in range(1, m + 1)))
+    f0, j0 = evals[0].value, evals[0].jacobian
     active = [semi[i] > 0 for i in range(nz)]
     count = 1 + 2 * m * sum(active) if nz else ca.SX(1)
     sigma = ca.mmax(semi) if nz else ca.SX(0)
     sigma = ca.if_else(sigma > 0, sigma, 1.0)
     total_f, total_j = f0, j0
-    columns, points = [], [(ca.SX.ones(1), center, f0)]
-    for i in range(nz):
-        vals, jacs, moment = [], [], ca.SX.zeros(k)
-        for t in steps:
-            z = center + t * semi[i] * axes[i]
-            f, jac = evaluate(z)
-            vals.append(f)
-            jacs.append(jac)
-            moment += t * f
-            points.append((active[i], z, f))
-        total_f += active[i] * sum(vals[1:], vals[0])
-        total_j += active[i] * sum(jacs[1:], jacs[0])
-        columns.append((moment, i))
-    b = total_f / count
     g_cols = []
-    for moment, i in columns:
+    for i in range(nz):
+        on_axis = [e for e in evals if e.axis == i]
+        moment = sum((e.step * e.value for e in on_axis[1:]), on_axis[0].step * on_axis[0].value)
+        total_f += active[i] * sum((e.value for e in on_axis[1:]), on_axis[0].value)
+        total_j += active[i] * sum((e.jacobian for e in on_axis[1:]), on_axis[0].jacobian)
+        g_cols.append(moment)
+    b = total_f / count
+    cols = []
+    for i, moment in enumerate(g_cols):
         value_num = semi[i] / sigma**2 * moment
         value_den = semi[i] ** 2 * sum_t2 / sigma**2
         if weight > 0.0:
@@ -175,10 +204,9 @@ def symbolic_fit(evaluate: Callable[[ca.SX], tuple[ca.SX, ca.SX]], center: ca.SX
         else:
             safe = ca.if_else(active[i], value_den, 1.0)
             g = ca.if_else(active[i], value_num / safe, ca.mtimes(j0, axes[i]))
-        g_cols.append(g)
-    jac = sum((ca.mtimes(g, axes[i].T) for g, (_, i) in zip(g_cols, columns, strict=True)),
-              ca.SX.zeros(k, nz))
-    resid = [mask * ca.norm_2(f - b - ca.mtimes(jac, z - center)) for mask, z, f in points]
+        cols.append(g)
+    jac = sum((ca.mtimes(g, axes[i].T) for i, g in enumerate(cols)), ca.SX.zeros(k, nz))
+    resid = [e.kept * ca.norm_2(e.value - b - ca.mtimes(jac, e.point - center)) for e in evals]
     return b, jac, ca.mmax(ca.vertcat(*resid))
 
 
@@ -239,10 +267,33 @@ def prediction_node(model: Model, m: int, weight: float) -> ca.Function:
 #: Trailing inputs of :func:`prediction_node` that are the same for every set of a batch.
 SHARED_INPUTS = 4
 
-_NODES: dict[tuple[int, int, float], tuple[Model, MappedKernel | None]] = {}
+_NODES: dict[tuple[int, int, float], tuple[Model, Any]] = {}
 _NODES_LOCK = threading.Lock()
-#: How many models' prediction functions are kept (the oldest are dropped).
+#: How many models' functions are kept per cache (the oldest are dropped).
 NODE_CACHE_SIZE = 32
+
+T = TypeVar("T")
+
+
+def cached_for_model(cache: dict[tuple[int, int, float], tuple[Model, Any]],
+                     lock: threading.Lock, model: Model, m: int, weight: float,
+                     build: Callable[[], T]) -> T | None:
+    """``build()`` once per ``(model, m, weight)`` and process; ``None`` if it raises
+    :class:`NotSymbolic` (the model has no SX form: the numpy path then runs)."""
+    key = (id(model), int(m), float(weight))
+    with lock:
+        hit = cache.get(key)
+    if hit is not None and hit[0] is model:
+        return cast("T | None", hit[1])
+    try:
+        item: T | None = build()
+    except NotSymbolic:
+        item = None
+    with lock:
+        cache[key] = (model, item)
+        if len(cache) > NODE_CACHE_SIZE:
+            cache.pop(next(iter(cache)))
+    return item
 
 
 def mapped_prediction(model: Model, m: int, weight: float) -> MappedKernel | None:
@@ -251,28 +302,17 @@ def mapped_prediction(model: Model, m: int, weight: float) -> MappedKernel | Non
     The input ``u`` is mapped with the sets; ``d̂, V_D, D, C_w`` are shared.
     ``None`` when the model has no SX form (the numpy path then runs).
     """
-    key = (id(model), int(m), float(weight))
-    with _NODES_LOCK:
-        hit = _NODES.get(key)
-    if hit is not None and hit[0] is model:
-        return hit[1]
-    try:
+    def build() -> MappedKernel:
         node = prediction_node(model, m, weight)
-    except NotSymbolic:
-        kernel = None
-    else:
         # u last in the node; the map takes the shared inputs at the end
         names = [node.name_in(i) for i in range(node.n_in())]
         order = [*range(6), 10, 6, 7, 8, 9]
         sym_in = [ca.SX.sym(names[i], node.size1_in(i)) for i in range(node.n_in())]
         reordered = ca.Function("setnmpc_predict_rows", [sym_in[i] for i in order],
                                 node.call(sym_in))
-        kernel = MappedKernel(reordered, shared=SHARED_INPUTS)
-    with _NODES_LOCK:
-        _NODES[key] = (model, kernel)
-        if len(_NODES) > NODE_CACHE_SIZE:
-            _NODES.pop(next(iter(_NODES)))
-    return kernel
+        return MappedKernel(reordered, shared=SHARED_INPUTS)
+
+    return cached_for_model(_NODES, _NODES_LOCK, model, m, weight, build)
 
 
 def factor_bias(bias_set: Ellipsoid) -> tuple[np.ndarray, np.ndarray]:

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 
 from ._kernel_map import MappedKernel, factor
 from ._symbolic_prediction import factor_bias, mapped_prediction
+from ._symbolic_remainder import InflatedPrediction, mapped_inflated, probe_directions
 from ._validation import as_bool, as_float_array, as_matrix, as_psd, as_vector, check_finite
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
@@ -27,6 +28,7 @@ from .linearization import (
     check_fit_options,
     check_model,
     check_psd_batch,
+    eig_batch,
     fit_affine,
     minkowski_trace_batch,
     sandwich,
@@ -275,7 +277,38 @@ def predict_trusted(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, u: np.n
         kernel = mapped_prediction(mdl, m, weight)
         if kernel is not None:
             return _predict_symbolic(kernel, c, x_shape, cov, u, mdl, c_w, bias_set)
+    else:
+        parts = mapped_inflated(mdl, m, weight)
+        if parts is not None:
+            return _predict_inflated(parts, c, x_shape, cov, u, mdl, c_w, bias_set)
     return _predict_numpy(c, x_shape, cov, u, mdl, c_w, bias_set, m, weight, inflate)
+
+
+def _predict_inflated(parts: InflatedPrediction, c: np.ndarray, x_shape: np.ndarray,
+                      cov: np.ndarray, u: np.ndarray, mdl: Model, c_w: np.ndarray,
+                      bias_set: Ellipsoid) -> BatchPrediction:
+    """:func:`predict_trusted` with ``inflate=True`` through ``setnmpc._symbolic_remainder``."""
+    bsz = c.shape[0]
+    n, nd = mdl.nx, mdl.nd
+    nz = n + nd
+    joint = np.zeros((bsz, nz, nz))
+    joint[:, :n, :n] = x_shape
+    joint[:, n:, n:] = bias_set.shape
+    val, vec = eig_batch(joint)                 # the numpy path's basis (axis_points_batch)
+    axes = np.swapaxes(vec, 1, 2).reshape(bsz, nz * nz)
+    semi = np.sqrt(val)
+    u_rows = np.broadcast_to(u, (bsz, mdl.nu))
+    outs = parts.first([c, x_shape.reshape(bsz, n * n), cov.reshape(bsz, n * n), axes, semi,
+                        u_rows], (bias_set.center, bias_set.shape.ravel(), c_w.ravel()))
+    b, cn, a_mat, b_d, b_w, resid = outs[:6]
+    if parts.probes is None:
+        xn, bounds = outs[6:8]
+    else:
+        pre, q, sampled, higher, jac, f0, slope = outs[6:]
+        directions, lam = probe_directions(q.reshape(bsz, n, nz, nz))
+        xn, bounds = parts.probes([c, axes, semi, u_rows, directions, b, jac, f0, slope, q, lam,
+                                   sampled, higher, pre], (bias_set.center,))
+    return _from_rows(mdl, b, xn, cn, a_mat, b_d, b_w, resid, bounds)
 
 
 def _predict_symbolic(kernel: MappedKernel, c: np.ndarray, x_shape: np.ndarray,
@@ -283,23 +316,34 @@ def _predict_symbolic(kernel: MappedKernel, c: np.ndarray, x_shape: np.ndarray,
                       bias_set: Ellipsoid) -> BatchPrediction:
     """:func:`predict_trusted` through the CasADi function of ``setnmpc._symbolic_prediction``."""
     bsz = c.shape[0]
-    n, nd, nw = mdl.nx, mdl.nd, mdl.nw
+    n = mdl.nx
     d_val, d_axes = factor_bias(bias_set)
     axes, semi, semi_d = factor(x_shape, d_val)
     rows = [c, x_shape.reshape(bsz, n * n), cov.reshape(bsz, n * n), axes, semi, semi_d,
             np.broadcast_to(u, (bsz, mdl.nu))]
     shared = (bias_set.center, d_axes, bias_set.shape.ravel(), c_w.ravel())
     b, xn, cn, a_mat, b_d, b_w, resid = kernel(rows, shared)
+    return _from_rows(mdl, b, xn, cn, a_mat, b_d, b_w, resid, None)
+
+
+def _from_rows(mdl: Model, b: np.ndarray, xn: np.ndarray, cn: np.ndarray, a_mat: np.ndarray,
+               b_d: np.ndarray, b_w: np.ndarray, resid: np.ndarray,
+               bounds: np.ndarray | None) -> BatchPrediction:
+    """A :class:`BatchPrediction` from the rows of a symbolic path, checked finite.
+
+    ``A X Aᵀ``, ``B C Bᵀ`` (symmetrized) and their positively weighted sums are PSD
+    by construction for PSD ``X, C, D, C_w``: only non-finite numbers can go wrong.
+    The column-major ``vec`` of an ``(r, q)`` matrix, read row-major, is its transpose.
+    """
+    bsz = b.shape[0]
+    n, nd, nw = mdl.nx, mdl.nd, mdl.nw
     check_finite_batch(b, "predicted centre")
-    # A X Aᵀ, B C Bᵀ (symmetrized) and their positively weighted sums are PSD by
-    # construction for PSD X, C, D, C_w: only non-finite numbers can go wrong here.
-    # Column-major vec of an (r, q) matrix, read row-major, is its transpose.
     return BatchPrediction(b, check_finite_batch(xn.reshape(bsz, n, n),
                                                  "predicted mean-set shape"),
                            check_finite_batch(cn.reshape(bsz, n, n), "predicted covariance"),
                            resid[:, 0], a_mat.reshape(bsz, n, n).transpose(0, 2, 1),
                            b_d.reshape(bsz, nd, n).transpose(0, 2, 1),
-                           b_w.reshape(bsz, nw, n).transpose(0, 2, 1), None)
+                           b_w.reshape(bsz, nw, n).transpose(0, 2, 1), bounds)
 
 
 def _predict_numpy(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, u: np.ndarray,

@@ -14,6 +14,7 @@ import pytest
 import setnmpc as sn
 from formulations.scenarios import paper_scenario
 from setnmpc import _symbolic_prediction as symbolic
+from setnmpc import _symbolic_remainder as remainder
 from setnmpc import prediction
 from setnmpc._symbolic_prediction import NotSymbolic, mapped_prediction
 from tests.test_level_kernel import _Square
@@ -32,22 +33,29 @@ def _sets(rng, count=40):
     return c, x, g @ np.swapaxes(g, 1, 2), rng.uniform(-0.07, 0.07, (count, 1))
 
 
+@pytest.mark.parametrize("inflate", [False, True])
 @pytest.mark.parametrize(("m", "weight"), [(1, 1.0), (2, 1.0), (3, 0.5), (1, 0.0)])
-def test_symbolic_prediction_equals_the_numpy_path(m, weight):
+def test_symbolic_prediction_equals_the_numpy_path(m, weight, inflate):
     sc = paper_scenario()
     c, x, cov, u = _sets(np.random.default_rng(m + int(10 * weight)))
     got = sn.predict_batch(c, x, cov, u, sc.model, sc.noise_cov, sc.bias_set,
-                           points_per_axis=m, jacobian_weight=weight, inflate=False)
+                           points_per_axis=m, jacobian_weight=weight, inflate=inflate)
     want = prediction._predict_numpy(c, x, cov, u, sc.model, np.asarray(sc.noise_cov),
-                                     sc.bias_set, m, weight, False)
+                                     sc.bias_set, m, weight, inflate)
     for name in FIELDS:
         ref = getattr(want, name)
         np.testing.assert_allclose(getattr(got, name), ref, rtol=1e-12,
                                    atol=1e-14 * np.max(np.abs(ref)), err_msg=name)
-    # the residual is a difference of nearly equal numbers: relative to the values
-    np.testing.assert_allclose(got.residuals, want.residuals, rtol=0,
-                               atol=1e-12 * np.max(np.abs(c)))
-    assert got.remainders is None
+    # residuals and remainder bounds are differences of nearly equal numbers:
+    # their round-off is relative to the values, not to themselves
+    scale = np.max(np.abs(c))
+    np.testing.assert_allclose(got.residuals, want.residuals, rtol=0, atol=1e-12 * scale)
+    if inflate:
+        assert np.any(want.remainders > 1e-7)             # the bounds are exercised
+        np.testing.assert_allclose(got.remainders, want.remainders, rtol=0,
+                                   atol=1e-12 * scale)
+    else:
+        assert got.remainders is None
 
 
 def test_predict_uses_the_same_function_and_checks_its_arguments():
@@ -87,8 +95,14 @@ def test_a_model_without_an_sx_form_takes_the_numpy_path(monkeypatch):
 
     monkeypatch.setattr(symbolic, "prediction_node", no_sx)
     monkeypatch.setattr(symbolic, "_NODES", {})
+    monkeypatch.setattr(remainder, "dynamics_sx", no_sx)
+    monkeypatch.setattr(remainder, "_CACHE", {})
     assert mapped_prediction(model, 2, 1.0) is None
+    assert remainder.mapped_inflated(model, 2, 1.0) is None
     c, x, cov, u = _sets(np.random.default_rng(0), 5)
-    out = sn.predict_batch(c, x, cov, u, model, sc.noise_cov, sc.bias_set, points_per_axis=2,
-                           inflate=False)
-    assert out.remainders is None and np.all(np.isfinite(out.shapes))
+    for inflate in (False, True):
+        out = sn.predict_batch(c, x, cov, u, model, sc.noise_cov, sc.bias_set,
+                               points_per_axis=2, inflate=inflate)
+        want = prediction._predict_numpy(c, x, cov, u, model, np.asarray(sc.noise_cov),
+                                         sc.bias_set, 2, 1.0, inflate)
+        np.testing.assert_array_equal(out.shapes, want.shapes)
