@@ -7,6 +7,8 @@ interleaved round by round, medians reported:
 * ``compiled`` / ``interpreted`` — :class:`solvers.DiscreteMaxMinPlanner` with the
   per-level kernel compiled to C or run by CasADi's interpreter;
 * ``batched`` — the same planner on the numpy path (``kernel="batched"``);
+* ``socp`` — the same planner with the batched SOCP distance (``distance="socp"``,
+  one Clarabel solve per tree level), which the exact closed form replaces;
 * ``numpy`` — a straightforward numpy implementation of the same tree search,
   written for this robot: one vectorised step per level, the dynamics linearized by
   their Jacobian at the centre (EKF style, not the axis-point fit), the half-plane
@@ -42,7 +44,7 @@ import numpy as np
 
 RESULTS = Path(__file__).resolve().parent / "results" / "planner.json"
 ROOT = Path(__file__).resolve().parents[1]
-METHODS = ("compiled", "interpreted", "batched", "numpy", "do-mpc")
+METHODS = ("compiled", "interpreted", "batched", "socp", "numpy", "do-mpc")
 
 
 def start_state():
@@ -201,6 +203,7 @@ def bench_horizon(sc, horizon: int, steps: int, rounds: int) -> dict:
 
     problem, states = loop_states(sc, horizon, steps)
     planners = {m: DiscreteMaxMinPlanner(kernel=m) for m in ("compiled", "interpreted", "batched")}
+    planners["socp"] = DiscreteMaxMinPlanner(distance="socp")
     mpc = do_mpc_controller(sc, horizon)
     per: dict[str, list[float]] = {m: [] for m in METHODS}
     for planner in planners.values():  # warm-up: maps and caches
@@ -211,7 +214,7 @@ def bench_horizon(sc, horizon: int, steps: int, rounds: int) -> dict:
     for _ in range(rounds):
         for name, planner in planners.items():
             planner.reset()
-            todo = batched_states if name == "batched" else states
+            todo = batched_states if name in ("batched", "socp") else states
             t0 = time.perf_counter()
             plans = [planner.solve(problem, s) for s in todo]
             per[name].append((time.perf_counter() - t0) / len(todo))
@@ -229,6 +232,7 @@ def bench_horizon(sc, horizon: int, steps: int, rounds: int) -> dict:
            "numpy_same_sequences": bool(same)}
     for name in METHODS:
         row[f"{name}_ms"] = 1e3 * float(np.median(per[name])) if per[name] else None
+    row["socp_path"] = planners["socp"].solve(problem, states[0]).stats["path"]
     fixed = DiscreteMaxMinPlanner(kernel="compiled", warm_start=False)
     times = []
     for _ in range(rounds * 5):
@@ -256,12 +260,13 @@ def readme_table(results: dict) -> str:
     labels = {"compiled": "setnmpc, compiled kernel, closed loop",
               "interpreted": "setnmpc, interpreted kernel, closed loop",
               "batched": "setnmpc, numpy path (`kernel=\"batched\"`), closed loop",
+              "socp": "setnmpc, batched SOCP distance (`distance=\"socp\"`), closed loop",
               "numpy": "straightforward numpy implementation (centre Jacobian)",
               "do-mpc": "do-mpc robust multi-stage NMPC, per step"}
     for name, label in labels.items():
         base = None if name == "compiled" else "compiled_ms"
         lines.append(f"| {label} | " + " | ".join(
-            cell(r[f"{name}_ms"], r[base] if base else None) for r in rows) + " |")
+            cell(r.get(f"{name}_ms"), r[base] if base else None) for r in rows) + " |")
     lines.append("| setnmpc, compiled, fixed state, no warm start | " + " | ".join(
         cell(r["compiled_fixed_state_ms"]) for r in rows) + " |")
     cold = results["cold_start"]

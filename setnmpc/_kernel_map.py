@@ -95,7 +95,7 @@ def factor(shapes: np.ndarray, extra: np.ndarray | None = None
     """
     # the shapes are symmetric (the kernel symmetrizes; Ellipsoid validated the root)
     val, vec = np.linalg.eigh(shapes)
-    val = np.clip(val, 0.0, None)
+    val = np.maximum(val, 0.0)
     top = val[:, -1]
     if extra is not None and extra.size:
         top = np.maximum(top, extra.max())
@@ -107,3 +107,41 @@ def factor(shapes: np.ndarray, extra: np.ndarray | None = None
         semi_extra = np.sqrt(np.where(extra[None, :] > cut, extra[None, :], 0.0))
     bsz, n = semi.shape
     return np.swapaxes(vec, 1, 2).reshape(bsz, n * n), semi, semi_extra
+
+
+class PackedKernel:
+    """A kernel function with its mapped inputs, shared inputs and outputs each packed
+    into one vector: one copy in and one buffer out per call (for small batches the
+    per-argument bookkeeping of :class:`MappedKernel` costs more than the C work).
+
+    Parameters
+    ----------
+    function : casadi.Function
+        An SX function of column-vector inputs; its last ``shared`` inputs are the
+        same for every row.
+    shared : int
+        How many trailing inputs are shared.
+    """
+
+    def __init__(self, function: ca.Function, shared: int = 0) -> None:
+        n_in = function.n_in()
+        syms = [ca.SX.sym(function.name_in(i), function.numel_in(i)) for i in range(n_in)]
+        outs = function.call(syms)
+        ins = [ca.vertcat(*syms[:n_in - shared])]
+        if shared:
+            ins.append(ca.vertcat(*syms[n_in - shared:]))
+        packed = ca.Function(f"{function.name()}_packed", ins,
+                             [ca.densify(ca.vertcat(*(ca.vec(o) for o in outs)))])
+        self.kernel = MappedKernel(packed, shared=1 if shared else 0)
+        self.shared = bool(shared)
+        ends = np.cumsum([function.numel_out(i) for i in range(function.n_out())]).tolist()
+        self.slices = [slice(a, b) for a, b in zip([0, *ends[:-1]], ends, strict=True)]
+
+    def __call__(self, rows: list[np.ndarray], shared: tuple[np.ndarray, ...] = ()
+                 ) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The packed output rows ``(B, Σ numel_out)`` and their per-output views."""
+        bsz = rows[0].shape[0]
+        packed = np.concatenate([r.reshape(bsz, -1) for r in rows], axis=1)
+        extra = (np.concatenate([np.ravel(s) for s in shared]),) if self.shared else ()
+        out = self.kernel([packed], extra)[0]
+        return out, [out[:, part] for part in self.slices]

@@ -29,7 +29,7 @@ from typing import Any, NamedTuple, TypeVar, cast
 import casadi as ca
 import numpy as np
 
-from ._kernel_map import MappedKernel
+from ._kernel_map import PackedKernel
 from .ellipsoid import Ellipsoid
 from .model import Model
 
@@ -296,13 +296,13 @@ def cached_for_model(cache: dict[tuple[int, int, float], tuple[Model, Any]],
     return item
 
 
-def mapped_prediction(model: Model, m: int, weight: float) -> MappedKernel | None:
+def mapped_prediction(model: Model, m: int, weight: float) -> PackedKernel | None:
     """:func:`prediction_node` of ``model``, mapped over sets and cached per process.
 
     The input ``u`` is mapped with the sets; ``d̂, V_D, D, C_w`` are shared.
     ``None`` when the model has no SX form (the numpy path then runs).
     """
-    def build() -> MappedKernel:
+    def build() -> PackedKernel:
         node = prediction_node(model, m, weight)
         # u last in the node; the map takes the shared inputs at the end
         names = [node.name_in(i) for i in range(node.n_in())]
@@ -310,7 +310,7 @@ def mapped_prediction(model: Model, m: int, weight: float) -> MappedKernel | Non
         sym_in = [ca.SX.sym(names[i], node.size1_in(i)) for i in range(node.n_in())]
         reordered = ca.Function("setnmpc_predict_rows", [sym_in[i] for i in order],
                                 node.call(sym_in))
-        return MappedKernel(reordered, shared=SHARED_INPUTS)
+        return PackedKernel(reordered, shared=SHARED_INPUTS)
 
     return cached_for_model(_NODES, _NODES_LOCK, model, m, weight, build)
 

@@ -28,7 +28,7 @@ from typing import Any, NamedTuple
 import casadi as ca
 import numpy as np
 
-from ._kernel_map import MappedKernel
+from ._kernel_map import PackedKernel
 from ._symbolic_prediction import (
     AxisEvaluation,
     axis_evaluations,
@@ -47,8 +47,8 @@ SHARED_A = 3
 class InflatedPrediction(NamedTuple):
     """Parts A and C of the module docstring, mapped over sets (C is ``None`` for ``ω = 0``)."""
 
-    first: MappedKernel
-    probes: MappedKernel | None
+    first: PackedKernel
+    probes: PackedKernel | None
 
 
 def _box_sum(shape: ca.SX, bounds: ca.SX) -> ca.SX:
@@ -167,8 +167,8 @@ def mapped_inflated(model: Model, m: int, weight: float) -> InflatedPrediction |
     """
     def build() -> InflatedPrediction:
         first, probes = _parts(model, m, weight)
-        return InflatedPrediction(MappedKernel(first, shared=SHARED_A),
-                                  None if probes is None else MappedKernel(probes, shared=1))
+        return InflatedPrediction(PackedKernel(first, shared=SHARED_A),
+                                  None if probes is None else PackedKernel(probes, shared=1))
 
     return cached_for_model(_CACHE, _LOCK, model, m, weight, build)
 

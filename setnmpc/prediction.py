@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._kernel_map import MappedKernel, factor
+from ._kernel_map import PackedKernel, factor
 from ._symbolic_prediction import factor_bias, mapped_prediction
 from ._symbolic_remainder import InflatedPrediction, mapped_inflated, probe_directions
 from ._validation import as_bool, as_float_array, as_matrix, as_psd, as_vector, check_finite
@@ -298,20 +298,24 @@ def _predict_inflated(parts: InflatedPrediction, c: np.ndarray, x_shape: np.ndar
     axes = np.swapaxes(vec, 1, 2).reshape(bsz, nz * nz)
     semi = np.sqrt(val)
     u_rows = np.broadcast_to(u, (bsz, mdl.nu))
-    outs = parts.first([c, x_shape.reshape(bsz, n * n), cov.reshape(bsz, n * n), axes, semi,
-                        u_rows], (bias_set.center, bias_set.shape.ravel(), c_w.ravel()))
+    packed, outs = parts.first([c, x_shape.reshape(bsz, n * n), cov.reshape(bsz, n * n), axes,
+                                semi, u_rows],
+                               (bias_set.center, bias_set.shape.ravel(), c_w.ravel()))
+    check_finite_batch(packed, "predicted set")
     b, cn, a_mat, b_d, b_w, resid = outs[:6]
     if parts.probes is None:
         xn, bounds = outs[6:8]
     else:
         pre, q, sampled, higher, jac, f0, slope = outs[6:]
         directions, lam = probe_directions(q.reshape(bsz, n, nz, nz))
-        xn, bounds = parts.probes([c, axes, semi, u_rows, directions, b, jac, f0, slope, q, lam,
-                                   sampled, higher, pre], (bias_set.center,))
+        packed, (xn, bounds) = parts.probes([c, axes, semi, u_rows, directions, b, jac, f0,
+                                             slope, q, lam, sampled, higher, pre],
+                                            (bias_set.center,))
+        check_finite_batch(packed, "predicted set")
     return _from_rows(mdl, b, xn, cn, a_mat, b_d, b_w, resid, bounds)
 
 
-def _predict_symbolic(kernel: MappedKernel, c: np.ndarray, x_shape: np.ndarray,
+def _predict_symbolic(kernel: PackedKernel, c: np.ndarray, x_shape: np.ndarray,
                       cov: np.ndarray, u: np.ndarray, mdl: Model, c_w: np.ndarray,
                       bias_set: Ellipsoid) -> BatchPrediction:
     """:func:`predict_trusted` through the CasADi function of ``setnmpc._symbolic_prediction``."""
@@ -320,28 +324,27 @@ def _predict_symbolic(kernel: MappedKernel, c: np.ndarray, x_shape: np.ndarray,
     d_val, d_axes = factor_bias(bias_set)
     axes, semi, semi_d = factor(x_shape, d_val)
     rows = [c, x_shape.reshape(bsz, n * n), cov.reshape(bsz, n * n), axes, semi, semi_d,
-            np.broadcast_to(u, (bsz, mdl.nu))]
+            u if u.shape[0] == bsz else np.broadcast_to(u, (bsz, mdl.nu))]
     shared = (bias_set.center, d_axes, bias_set.shape.ravel(), c_w.ravel())
-    b, xn, cn, a_mat, b_d, b_w, resid = kernel(rows, shared)
+    packed, (b, xn, cn, a_mat, b_d, b_w, resid) = kernel(rows, shared)
+    check_finite_batch(packed, "predicted set")
     return _from_rows(mdl, b, xn, cn, a_mat, b_d, b_w, resid, None)
 
 
 def _from_rows(mdl: Model, b: np.ndarray, xn: np.ndarray, cn: np.ndarray, a_mat: np.ndarray,
                b_d: np.ndarray, b_w: np.ndarray, resid: np.ndarray,
                bounds: np.ndarray | None) -> BatchPrediction:
-    """A :class:`BatchPrediction` from the rows of a symbolic path, checked finite.
+    """A :class:`BatchPrediction` from the rows of a symbolic path (checked finite).
 
     ``A X Aᵀ``, ``B C Bᵀ`` (symmetrized) and their positively weighted sums are PSD
-    by construction for PSD ``X, C, D, C_w``: only non-finite numbers can go wrong.
+    by construction for PSD ``X, C, D, C_w``: only non-finite numbers can go wrong,
+    and the callers check those on the packed output.
     The column-major ``vec`` of an ``(r, q)`` matrix, read row-major, is its transpose.
     """
     bsz = b.shape[0]
     n, nd, nw = mdl.nx, mdl.nd, mdl.nw
-    check_finite_batch(b, "predicted centre")
-    return BatchPrediction(b, check_finite_batch(xn.reshape(bsz, n, n),
-                                                 "predicted mean-set shape"),
-                           check_finite_batch(cn.reshape(bsz, n, n), "predicted covariance"),
-                           resid[:, 0], a_mat.reshape(bsz, n, n).transpose(0, 2, 1),
+    return BatchPrediction(b, xn.reshape(bsz, n, n), cn.reshape(bsz, n, n), resid[:, 0],
+                           a_mat.reshape(bsz, n, n).transpose(0, 2, 1),
                            b_d.reshape(bsz, nd, n).transpose(0, 2, 1),
                            b_w.reshape(bsz, nw, n).transpose(0, 2, 1), bounds)
 
