@@ -26,3 +26,23 @@ def test_readme_planner_table_matches_the_json():
         assert row["numpy_same_sequences"] in (True, False)
         assert row["compiled_ms"] > 0 and row["tree_size"] == sum(5**d for d in
                                                                   range(1, row["horizon"] + 1))
+
+
+def test_readme_speed_tables_match_the_json():
+    spec = importlib.util.spec_from_file_location("readme_tables",
+                                                  ROOT / "benchmarks" / "readme_tables.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    for name, table in module.tables().items():
+        assert module.replace_between(readme, name, table) == readme, name
+    calls = json.loads((ROOT / "benchmarks" / "results" / "calls.json").read_text())["calls"]
+    for name in ("Ellipsoid 3-D", "exact_distance(E, HalfPlane)", "predict, inflate=False"):
+        assert calls[name]["us"] > 0
+
+
+def test_readme_campaign_timing_matches_its_file():
+    timing = json.loads((ROOT / "docs" / "results" / "compare-100-timing.json").read_text())
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert f"took {timing['wall_seconds']:.1f} s on this machine" in readme
+    assert timing["rows_identical_to_docs_campaign_paper"] is True
