@@ -119,3 +119,16 @@ def test_long_halt_step_matches_its_campaign():
     steps = statistics.median(int(r["steps"]) for r in rows)
     assert f"median step of\n  {steps:g}" in README or \
         f"median step of {steps:g}" in " ".join(README.split())
+
+
+def test_long_seed_35_sentence_matches_its_campaign():
+    import csv
+
+    path = ROOT / "docs" / "results" / "campaign-long" / "runs.csv"
+    with path.open(encoding="utf-8") as handle:
+        row = next(r for r in csv.DictReader(handle)
+                   if r["controller"] == "sets-of-densities" and r["seed"] == "35")
+    assert row["crash"] == "False" and row["violation"] == "False"
+    text = " ".join(README.split())
+    assert (f"halts at step {row['steps']} without having gone below the safety distance "
+            f"(its minimum {100 * float(row['min_distance [m]']):.2f} cm") in text
