@@ -35,3 +35,4 @@ from .polygon import planar_view as planar_view
 from .rewards import SetReward as SetReward
 from .rewards import WallFollowingReward as WallFollowingReward
 from .rewards import WorstMemberReward as WorstMemberReward
+from .rewards import wall_depths as wall_depths
