@@ -164,3 +164,24 @@ def test_readme_long_crash_counts():
     crashes = [p["crash"]["count"] for p in points if p["controller"] != "sets-of-densities"]
     text = " ".join(README.split())
     assert f"in {min(crashes)} to {max(crashes)} of 50 runs" in text
+
+
+def test_readme_landmark_bias_sentences_match_the_runs():
+    import csv
+
+    record = _record("landmark-bias")
+    folder = ROOT / "docs" / "results" / "frontier-landmark-bias"
+    lost = []
+    for p in record["points"]:
+        if p["controller"] != "sets-of-densities":
+            continue
+        with (folder / p["folder"] / "runs.csv").open(encoding="utf-8") as handle:
+            lost += [int(r["estimate_lost_step"]) for r in csv.DictReader(handle)]
+    assert min(lost) >= 0                              # every run halts
+    text = " ".join(README.split())
+    assert (f"Every one of the {len(lost):,} runs of the twelve set points halts with its "
+            f"estimate lost, between steps {min(lost)} and {max(lost)}") in text
+    ekf = next(p for p in record["points"] if p["curve"] == "ekf-margin"
+               and p["knobs"]["margin_kappa"] == 3.0)
+    assert (f"ekf-margin reaches {100 * ekf['below_s']['value']:.0f} % below `s` at "
+            f"{100 * ekf['mean_distance']['value']:.2f} cm (κ = 3)") in text
