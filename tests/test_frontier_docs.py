@@ -23,7 +23,7 @@ FRONTIERS = ("paper", "landmark-bias", "switching", "adversarial")
 #: Further frontiers of docs/frontiers.md: `long`, and `switching` with another EKF
 #: random walk (their baselines are compared with the set curves of `switching`).
 EXTRA = ("long", "switching-walk003", "switching-walk01", "switching-walk10",
-         "adversarial-walk003", "adversarial-walk032", "paper-walk003")
+         "adversarial-walk003", "adversarial-walk032", "paper-walk003", "switching-heldout")
 SET_CURVES = ("sets-of-densities (filter_gain=combined)", "sets-of-densities (filter_gain=kalman)")
 BASELINES = ("ekf-margin", "multi-stage")
 
@@ -141,6 +141,7 @@ def _pct(stat, interval=True):
     ("adversarial-walk003", "kalman", 2.0, False, True),
     ("adversarial-walk032", "kalman", 2.5, False, False),
     ("paper", "kalman", 0.0, True, False),
+    ("switching-heldout", "combined", 2.0, True, True),
 ])
 def test_readme_prose_quotes_the_comparisons(name, curve, kappa, own, other):
     """The figures the README's verdicts quote are the comparison tables' figures."""
