@@ -30,7 +30,8 @@ SCENARIOS = ("paper", "landmark-bias", "switching", "adversarial")
 EXTRA_SECTIONS = {"long": "long", "switching-walk003": "switching",
                   "switching-walk01": "switching", "switching-walk10": "switching",
                   "adversarial-walk003": "adversarial", "adversarial-walk032": "adversarial",
-                  "paper-walk003": "paper", "switching-heldout": "switching-heldout"}
+                  "paper-walk003": "paper", "switching-heldout": "switching-heldout",
+                  "long-walk003": "long", "long-walk032": "long"}
 #: The set curves compared with each baseline curve at equal mean distance.
 SET_CURVES = ("sets-of-densities (filter_gain=combined)", "sets-of-densities (filter_gain=kalman)")
 BASELINES = ("ekf-margin", "multi-stage")

@@ -23,7 +23,8 @@ FRONTIERS = ("paper", "landmark-bias", "switching", "adversarial")
 #: Further frontiers of docs/frontiers.md: `long`, and `switching` with another EKF
 #: random walk (their baselines are compared with the set curves of `switching`).
 EXTRA = ("long", "switching-walk003", "switching-walk01", "switching-walk10",
-         "adversarial-walk003", "adversarial-walk032", "paper-walk003", "switching-heldout")
+         "adversarial-walk003", "adversarial-walk032", "paper-walk003", "switching-heldout",
+         "long-walk003", "long-walk032")
 SET_CURVES = ("sets-of-densities (filter_gain=combined)", "sets-of-densities (filter_gain=kalman)")
 BASELINES = ("ekf-margin", "multi-stage")
 
@@ -165,6 +166,9 @@ def test_readme_long_crash_counts():
     crashes = [p["crash"]["count"] for p in points if p["controller"] != "sets-of-densities"]
     text = " ".join(README.split())
     assert f"in {min(crashes)} to {max(crashes)} of 50 runs" in text
+    for name, walk in (("long-walk003", "0.03"), ("long-walk032", "0.32")):
+        counts = [p["crash"]["count"] for p in _record(name)["points"]]
+        assert f"σ_b = {walk}·d_max: {min(counts)} to {max(counts)} of 50" in text
 
 
 def test_readme_landmark_bias_sentences_match_the_runs():
