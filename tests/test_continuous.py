@@ -122,7 +122,7 @@ def test_polygon_wall_matches_the_half_plane():
         plan = planner.solve(make_problem(2, wall=block), STARTS[name])
         assert plan.status == "locally_optimal"
         # the dual's regularised root √(aᵀPa + ε²) is at most ε more conservative
-        assert plan.value == pytest.approx(ref.value, abs=2 * 2 * 0.3 * planner.smoothing)
+        assert plan.value == pytest.approx(ref.value, abs=2 * 2 * 0.3 * planner.root_smoothing)
 
 
 def test_union_and_line_walls_are_safe_and_beat_the_discrete_plan():
@@ -271,3 +271,15 @@ def test_any_symbolic_reward_is_maximised_over_the_box():
     grid = np.array([[a, b] for a in axis for b in axis])
     best = max(problem.evaluate(state, g) for g in grid[::7])
     assert plan.value >= best - 1e-9
+
+
+@pytest.mark.parametrize("wall", [WALL, Polygon([[-5.0, 0.0], [5.0, 0.0], [5.0, -1.0],
+                                                 [-5.0, -1.0]])])
+def test_converges_where_the_safety_distance_binds(wall):
+    """Starts 6.5-8 cm from the wall: with the heading kink smoothed at 1e-4 rad IPOPT
+    needed up to 320 iterations there and stopped at max_iter once."""
+    planner = ContinuousPlanner()
+    for y in (0.065, 0.07, 0.075, 0.08):
+        plan = planner.solve(make_problem(2, wall=wall), start(y, 0.0))
+        assert plan.status == "locally_optimal", (y, plan.status)
+        assert plan.stats["ipopt_iterations"] < 150, (y, plan.stats["ipopt_iterations"])

@@ -263,12 +263,9 @@ def test_the_continuous_planner_takes_a_user_wall_by_its_inequalities():
     box = Box([-5.0, -1.0], [5.0, 0.0])
     block = Polygon([[-5.0, -1.0], [5.0, -1.0], [5.0, 0.0], [-5.0, 0.0]])
     planner = ContinuousPlanner()
-    # 10 cm from the wall: from 7-8 cm the NLP is degenerate (IPOPT needs 200-320
-    # iterations and whether it meets tol=1e-10 within max_iter flips with 1e-17
-    # changes of the frozen shapes), which is not what this test is about
-    ref = planner.solve(problem(block), start(0.10))
-    plan = planner.solve(problem(box), start(0.10))
+    ref = planner.solve(problem(block), start(0.07))
+    plan = planner.solve(problem(box), start(0.07))
     assert plan.status == ref.status == "locally_optimal"
     assert plan.value == pytest.approx(ref.value, rel=1e-6)
     with pytest.raises(ValueError, match=r"closed form .* or vertices"):
-        planner.solve(problem(Disc([1.0, -0.6], 0.6)), start(0.10))
+        planner.solve(problem(Disc([1.0, -0.6], 0.6)), start(0.07))

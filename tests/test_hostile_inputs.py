@@ -529,6 +529,7 @@ case("Continuous(max_iterations=0)", lambda: pl.ContinuousPlanner(max_iterations
 case("Continuous(max_iterations=1.5)", lambda: pl.ContinuousPlanner(max_iterations=1.5))
 case("Continuous(tol=nan)", lambda: pl.ContinuousPlanner(tol=NAN))
 case("Continuous(smoothing=-1)", lambda: pl.ContinuousPlanner(smoothing=-1.0))
+case("Continuous(root_smoothing=0)", lambda: pl.ContinuousPlanner(root_smoothing=0.0))
 case("Continuous(ipopt_options=list)", lambda: pl.ContinuousPlanner(ipopt_options=["a"]))
 case("Continuous(distance=bogus)", lambda: pl.ContinuousPlanner(distance="bogus"))
 case("Continuous.solve(no bounds)", lambda: pl.ContinuousPlanner().solve(problem(), S0))

@@ -82,8 +82,10 @@ class ContinuousPlanner:
     max_relinearizations : int
         Most NLP solves per plan.
     smoothing : float
-        ``ε`` of ``|x| ≈ √(x² + ε²)`` (radians for the heading term; also the
-        regularisation of ``√(aᵀPa)`` in the polygon constraint, in the wall's units).
+        ``ε`` of ``|x| ≈ √(x² + ε²)`` in the heading term (radians). It costs at most
+        ``α ε`` per stage; much below the default 1e-3 the kink at ``φ̂ = φ_wall``
+        leaves IPOPT zig-zagging (at 1e-4, 50–320 iterations and an occasional
+        ``max_iter`` with the start 6.5–8 cm from the wall, against 38–78 at 1e-3).
     ipopt_options : dict, optional
         Extra ``nlpsol`` options (``"ipopt.*"`` keys; a key without a prefix is
         taken as an IPOPT option).
@@ -101,12 +103,16 @@ class ContinuousPlanner:
     distance : str or callable
         Distance method of the true evaluation and of the discrete warm start
         (see :class:`~solvers.planning.DiscreteMaxMinPlanner`); ``"auto"`` by default.
+    root_smoothing : float
+        ``ε`` of the polygon constraint's ``√(aᵀPa + ε²)`` (the wall's units): the
+        constraint is at most ``ε`` more conservative than the exact distance.
 
     Raises
     ------
     ValueError
         If ``max_iterations`` or ``max_relinearizations`` is not an integer ``> 0``,
-        ``tol``, ``smoothing``, ``input_tol`` or ``violation_weight`` is not a finite
+        ``tol``, ``smoothing``, ``root_smoothing``, ``input_tol`` or
+        ``violation_weight`` is not a finite
         number ``> 0``, ``margin`` is negative, or ``distance`` names no method.
     TypeError
         If ``ipopt_options`` is not a dict.
@@ -123,14 +129,16 @@ class ContinuousPlanner:
     """
 
     def __init__(self, max_iterations: int = 200, tol: float = 1e-10, relinearize: bool = True,
-                 max_relinearizations: int = 5, smoothing: float = 1e-4,
+                 max_relinearizations: int = 5, smoothing: float = 1e-3,
                  ipopt_options: dict | None = None, input_tol: float = 1e-6,
                  violation_weight: float = 10.0, margin: float = 1e-6,
-                 distance: str | DistanceFunction = "auto") -> None:
+                 distance: str | DistanceFunction = "auto",
+                 root_smoothing: float = 1e-4) -> None:
         _positive(max_iterations, "max_iterations", integer=True)
         _positive(max_relinearizations, "max_relinearizations", integer=True)
         for name, val in (("tol", tol), ("smoothing", smoothing), ("input_tol", input_tol),
-                          ("violation_weight", violation_weight)):
+                          ("violation_weight", violation_weight),
+                          ("root_smoothing", root_smoothing)):
             _positive(val, name)
         _positive(margin, "margin", allow_zero=True)
         if ipopt_options is not None and not isinstance(ipopt_options, dict):
@@ -141,6 +149,7 @@ class ContinuousPlanner:
         self.relinearize = bool(relinearize)
         self.max_relinearizations = int(max_relinearizations)
         self.smoothing, self.input_tol = float(smoothing), float(input_tol)
+        self.root_smoothing = float(root_smoothing)
         self.violation_weight, self.margin = float(violation_weight), float(margin)
         self.distance = distance
         self._distance = distance_function(distance)
@@ -298,6 +307,7 @@ class ContinuousPlanner:
                         predicted=prob.predict_sequence(state_set, best_u),
                         status=plan_status)
         build = partial(build_nlp, smoothing=self.smoothing,
+                        root_smoothing=self.root_smoothing,
                         violation_weight=self.violation_weight, margin=self.margin,
                         options=self._options)
         built, cached = self._cache.get(prob, build)

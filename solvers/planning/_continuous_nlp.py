@@ -187,8 +187,12 @@ def expanded_dynamics(model: Model) -> tuple[ca.Function, Any]:
 
 
 def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: float,
-              margin: float, options: dict) -> BuiltNLP:
-    """Build the NLP described in the module docstring for ``problem``."""
+              margin: float, options: dict, root_smoothing: float = 1e-4) -> BuiltNLP:
+    """Build the NLP described in the module docstring for ``problem``.
+
+    ``smoothing`` is the ``ε`` of the heading term's ``√(x² + ε²)`` (radians),
+    ``root_smoothing`` that of the polygon constraint's ``√(aᵀPa + ε²)`` (wall units).
+    """
     model = problem.model
     n, nu, horizon = model.nx, model.nu, problem.horizon
     dyn, sym = expanded_dynamics(model)
@@ -199,7 +203,7 @@ def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: floa
     c0, _ = p.add("c0", n)
     d_hat, _ = p.add("d_hat", model.nd)
     offsets, _ = p.add("offsets", horizon * n)
-    eps2 = smoothing**2
+    eps2, root_eps2 = smoothing**2, root_smoothing**2
     lower_b: list[float] = []
     upper_b: list[float] = []
     g: list[Symbolic] = []
@@ -240,7 +244,7 @@ def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: floa
                 a, sa = z.add(f"a_{i}_{j}", k)
                 v, _ = z.add(f"v_{i}_{j}", k)
                 lam, sl_lam = z.add(f"lam_{i}_{j}", len(verts))
-                root = ca.sqrt(ca.sumsqr(ca.mtimes(chol.T, a)) + eps2)
+                root = ca.sqrt(ca.sumsqr(ca.mtimes(chol.T, a)) + root_eps2)
                 gaps = ca.mtimes(ca.DM(verts), a) - ca.dot(a, pos) - root
                 constrain(gaps + xi[i], s_min, ca.inf)
                 constrain(ca.sumsqr(a), -ca.inf, 1.0)
