@@ -132,3 +132,14 @@ def test_long_seed_35_sentence_matches_its_campaign():
     text = " ".join(README.split())
     assert (f"halts at step {row['steps']} without having gone below the safety distance "
             f"(its minimum {100 * float(row['min_distance [m]']):.2f} cm") in text
+
+
+def test_rerun_sentence_matches_its_check():
+    import json
+
+    check = json.loads((ROOT / "docs" / "results" / "rerun-check.json").read_text())
+    total = check["total"]
+    assert total["identical"] == total["compared"] > 0
+    assert all(f["identical"] == f["compared"] for f in check["folders"].values())
+    text = " ".join(README.split())
+    assert f"{total['identical']:,} of {total['compared']:,} rows identical" in text
