@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 
-from setnmpc._validation import as_indices, as_int, as_real
+from setnmpc._validation import as_float_array, as_indices, as_int, as_real, check_finite
 from setnmpc.errors import DimensionError, InvalidInputError, InvalidTypeError
 from setnmpc.linearization import axis_points_batch, minkowski_trace_batch
 
@@ -199,7 +199,32 @@ def wall_depths(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarr
     -------
     numpy.ndarray, shape (B,)
         ``δᵦ`` (0 where the ellipsoid is apart from every half-space member).
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``wall`` is not a formulations wall or an array holds no numbers.
+    DimensionError
+        If ``centers`` is not ``(B, k)`` and ``shapes`` ``(B, k, k)`` with ``k`` the
+        wall's dimension.
+    InvalidInputError
+        If an array holds NaN or inf.
     """
+    if not isinstance(wall, Wall):
+        raise InvalidTypeError(f"wall must be a formulations Wall, got {type(wall).__name__}",
+                               argument="wall")
+    c = check_finite(as_float_array(centers, "centers"), "centers")
+    x = check_finite(as_float_array(shapes, "shapes"), "shapes")
+    k = wall.dim
+    if c.ndim != 2 or c.shape[1] != k or x.shape != (c.shape[0], k, k):
+        raise DimensionError(f"centers must have shape (B, {k}) and shapes (B, {k}, {k}) for a "
+                             f"{k}-D wall, got {np.shape(centers)} and {np.shape(shapes)}",
+                             argument="centers")
+    return _depths(c, x, wall)
+
+
+def _depths(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
+    """:func:`wall_depths` on arrays the reward has checked (its hot path)."""
     out = np.zeros(len(centers))
     for member in wall.members:
         caps = member.capabilities
@@ -230,8 +255,8 @@ class WallFollowingReward(SetReward):
       penetration depth into the wall (:func:`wall_depths`; 0 while it is apart),
       so the grading goes on once the set overlaps the wall, where ``d = 0``
       for every candidate: the planner still prefers the sequence that overlaps
-      least. Walls without a closed-form depth (segments, polygons) grade only
-      down to contact.
+      least. Walls without a closed-form depth (segments, polygons) grade only down to
+      contact.
 
     ``heading_cap`` (radians, optional) scores a centre heading with
     ``|φ̂ − φ_wall| > φ_max`` like a violation, ``d̃ = C + (|φ̂ − φ_wall| − φ_max)``
@@ -411,7 +436,9 @@ class WallFollowingReward(SetReward):
             Centres of the mean sets (their heading coordinate gives ``φ̂``).
         depths : array_like, shape (B,), optional
             Penetration depths ``δ`` of the measured ellipsoids (:func:`wall_depths`),
-            added to the graded penalty; ``None`` for 0.
+            added to the graded penalty (with the exact distance ``δ > 0`` exactly
+            where ``d = 0``; an exact method's round-off above 0 does not hide it);
+            ``None`` for 0.
 
         Returns
         -------
@@ -499,7 +526,7 @@ class WallFollowingReward(SetReward):
         """
         pos_c, pos_x = self.measured_ellipsoids(centers, shapes, covs)
         return self.from_distances(distance(pos_c, pos_x, self.wall), centers,
-                                   wall_depths(pos_c, pos_x, self.wall))
+                                   _depths(pos_c, pos_x, self.wall))
 
     def state_bounds(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
                      lower: DistanceFunction, upper: DistanceFunction
@@ -531,7 +558,7 @@ class WallFollowingReward(SetReward):
         d_lo = np.maximum(lower(pos_c, pos_x, self.wall), 0.0)
         d_hi = np.maximum(upper(pos_c, pos_x, self.wall), d_lo)
         # a positive depth means the exact distance, and so d_lo, is 0
-        r_lo_end = self.from_distances(d_lo, centers, wall_depths(pos_c, pos_x, self.wall))
+        r_lo_end = self.from_distances(d_lo, centers, _depths(pos_c, pos_x, self.wall))
         r_hi_end = self.from_distances(d_hi, centers)
         s = float(self.safety_distance)
         peak = self.from_distances(np.clip(np.full_like(d_lo, s), d_lo, d_hi), centers)

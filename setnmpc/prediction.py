@@ -241,8 +241,14 @@ def predict_trusted(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, u: np.n
     For callers whose data the library validated once where it entered (the
     planner's batched path, the filter): ``c (B, n)``; ``x_shape``, ``cov``
     ``(B, n, n)`` symmetric PSD; ``u (1 or B, nu)`` finite; ``c_w`` the checked noise
-    covariance; ``m ≥ 1``, ``weight ≥ 0``. The results are checked as in
-    :func:`predict_batch`.
+    covariance; ``m ≥ 1``, ``weight ≥ 0``.
+
+    Models with an SX form run the CasADi functions of
+    ``setnmpc._symbolic_prediction`` (``inflate=False``) and
+    ``setnmpc._symbolic_remainder`` (``inflate=True``), whose results are checked
+    finite (their shapes are PSD by construction: sandwiches and positively weighted
+    sums of PSD matrices); other models run the numpy path, which checks finite and
+    PSD. Both compute the same numbers (``tests/test_symbolic_prediction.py``).
 
     Parameters
     ----------
@@ -271,7 +277,8 @@ def predict_trusted(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, u: np.n
     Raises
     ------
     BatchError
-        Naming the batch index of a predicted set that is not finite or not PSD.
+        Naming the batch index of a predicted set that is not finite (or, on the
+        numpy path, not PSD).
     """
     if not inflate:
         kernel = mapped_prediction(mdl, m, weight)
@@ -352,7 +359,8 @@ def _from_rows(mdl: Model, b: np.ndarray, xn: np.ndarray, cn: np.ndarray, a_mat:
 def _predict_numpy(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, u: np.ndarray,
                    mdl: Model, c_w: np.ndarray, bias_set: Ellipsoid, m: int, weight: float,
                    inflate: bool) -> BatchPrediction:
-    """:func:`predict_trusted` in numpy (the path of ``inflate=True`` and of MX models)."""
+    """:func:`predict_trusted` in numpy: the oracle of the symbolic paths, and the path
+    of models without an SX form."""
     bsz = c.shape[0]
     n, nd, nw = mdl.nx, mdl.nd, mdl.nw
     joint_c = np.concatenate([c, np.broadcast_to(bias_set.center, (bsz, nd))], axis=1)
@@ -433,5 +441,5 @@ def predict(state_set: GaussianSet, model: Model, u: ArrayLike, noise_cov: objec
     # a GaussianSet is valid by construction: no re-check of its shape and covariance
     out = predict_trusted(s.center[None], s.mean_set.shape[None], s.cov[None], u_vec[None],
                           mdl, c_w, bias_set, m, weight, infl)
-    # the results are checked finite and PSD by predict_trusted
+    # predict_trusted checked the results (finite; PSD by construction or checked)
     return GaussianSet._trusted(out.centers[0], out.shapes[0], out.covs[0])

@@ -84,17 +84,33 @@ def test_validity_limits_are_checked():
         sc.set_filter(validity_limits=[0.5])
 
 
+def _long_run(seed, steps, lost="error"):
+    """The set controller on the ``long`` preset, shortened to ``steps``."""
+    scenario = load_scenario("long").with_steps(steps)
+    with warnings.catch_warnings():
+        warnings.simplefilter(lost, EstimateLostWarning)
+        return simulate(scenario.build(), "sets-of-densities", seed, scenario.settings)
+
+
 def test_long_closed_loop_past_the_last_landmark():
     """Three metres past the last landmark (the ``long`` preset, shortened for CI)."""
-    scenario = load_scenario("long").with_steps(600)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", EstimateLostWarning)
-        log = simulate(scenario.build(), "sets-of-densities", 3, scenario.settings)
+    log = _long_run(3, 600)
     metrics = log.metrics()
     assert not metrics["crash"]
     assert metrics["steps"] == 600 and log.estimate_lost is None
     assert metrics["containment_rate"] >= 0.999
     assert np.asarray(log.true_states)[-1, 0] > 5.5
+
+
+def test_long_seed_35_backs_away_instead_of_crashing():
+    """The run that crashed while the graded penalty stopped grading at contact
+    (every candidate's set overlapped the wall; ``tests/test_overlap_penalty.py``)."""
+    log = _long_run(35, 760, lost="ignore")
+    metrics = log.metrics()
+    assert not metrics["crash"]
+    assert metrics["min_distance"] > 0.0
+    assert metrics["containment_rate"] >= 0.999
+    assert log.estimate_lost is not None                 # it stops, having said why
 
 
 def test_closed_loop_halts_when_the_estimate_is_lost():

@@ -442,6 +442,15 @@ case("Reward(position_indices dup)", lambda: rw(position_indices=(0, 0)))
 case("Reward(position_indices 3 for 2d wall)", lambda: rw(position_indices=(0, 1, 2)))
 case("Reward(heading_index=1.5)", lambda: rw(heading_index=1.5))
 case("Reward(penalty=bogus)", lambda: rw(penalty="bogus"))
+case("wall_depths(wall=str)", lambda: fm.wall_depths(np.zeros((1, 2)), np.zeros((1, 2, 2)), "w"))
+case("wall_depths(3-D centres, 2-D wall)",
+     lambda: fm.wall_depths(np.zeros((1, 3)), np.zeros((1, 3, 3)), HalfPlane([0, 1], 0)))
+case("wall_depths(shapes (1, 2))",
+     lambda: fm.wall_depths(np.zeros((1, 2)), np.zeros((1, 2)), HalfPlane([0, 1], 0)))
+case("wall_depths(nan centre)",
+     lambda: fm.wall_depths(np.full((1, 2), NAN), np.zeros((1, 2, 2)), HalfPlane([0, 1], 0)))
+case("wall_depths(str shapes)",
+     lambda: fm.wall_depths(np.zeros((1, 2)), "x", HalfPlane([0, 1], 0)))
 case("Reward(use=bogus)", lambda: rw(use="bogus"))
 case("Reward(heading_cap=-1)", lambda: rw(heading_cap=-1.0))
 case("Reward(heading_cap=nan)", lambda: rw(heading_cap=NAN))

@@ -4,21 +4,16 @@ Before, ``d̃ = C + (s − d)`` stopped at ``d = 0``: every candidate whose set
 overlapped the wall scored the same, and on ``long`` seed 35 the planner turned
 towards the wall with its truth 9 mm from it. The depth ``δ`` of
 :func:`formulations.rewards.wall_depths` is checked here against dense sampling
-of the ellipse boundary, the symbolic reward against the numpy one on overlapping
-sets, and the closed loop on that seed.
+of the ellipse boundary and the symbolic reward against the numpy one on overlapping
+sets; the closed loop on that seed is in ``tests/test_filter_long.py``.
 """
-
-import warnings
 
 import numpy as np
 import pytest
 
 from formulations import HalfPlane, Line, Segment, Walls
 from formulations.rewards import WallFollowingReward, wall_depths
-from setnmpc import EstimateLostWarning
 from solvers.distance import distance_function
-from solvers.experiments import simulate
-from solvers.experiments._presets import load_scenario
 from solvers.planning._level_kernel import level_kernel
 from tests.planning_cases import robot_problem
 
@@ -105,14 +100,13 @@ def test_deeper_overlap_scores_worse_only_when_graded():
     assert np.all(lo <= r + 1e-12) and np.all(r <= hi + 1e-12)
 
 
-def test_long_seed_35_backs_away_instead_of_crashing():
-    """The run that crashed with the penalty that stopped at contact."""
-    scenario = load_scenario("long").with_steps(760)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", EstimateLostWarning)
-        log = simulate(scenario.build(), "sets-of-densities", 35, scenario.settings)
-    metrics = log.metrics()
-    assert not metrics["crash"]
-    assert metrics["min_distance"] > 0.0
-    assert metrics["containment_rate"] >= 0.999
-    assert log.estimate_lost is not None                 # it stops, having said why
+def test_the_socp_distance_grades_overlaps_as_the_closed_form_does():
+    """The SOCP's distance of an overlapping set is 0 only up to its tolerance; the
+    penalty's depth must not depend on that."""
+    _, problem = robot_problem(2, kappa=2.0)
+    c, x, cov = _overlapping_level()
+    reward = problem.stage_reward
+    exact = reward.state_values(c, x, cov, distance_function("auto"))
+    socp = reward.state_values(c, x, cov, distance_function("socp"))
+    np.testing.assert_allclose(socp, exact, rtol=1e-7)
+    assert len(set(np.round(exact, 9))) == len(exact)        # every overlap scored apart
