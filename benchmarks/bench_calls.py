@@ -21,9 +21,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
-import subprocess
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -132,20 +129,14 @@ def main() -> None:
         print(readme_table(json.loads(RESULTS.read_text())))
         return
     calls, rounds = (200, 3) if args.quick else (CALLS, ROUNDS)
-    results = {"machine": platform.platform(), "cpus": os.cpu_count(),
-               "load_average": os.getloadavg()[0], "commit": _commit(),
+    from _machine import machine_record  # benchmarks/ is on the path of its scripts
+
+    results = {**machine_record(),
                "calls": measure(calls, rounds)}
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print(readme_table(results))
     print(f"written {RESULTS}")
-
-
-def _commit() -> str | None:
-    """The checked-out commit the numbers belong to (``None`` outside a git checkout)."""
-    done = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
-                          capture_output=True, text=True, check=False)
-    return done.stdout.strip() or None
 
 
 if __name__ == "__main__":

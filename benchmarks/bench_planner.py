@@ -34,7 +34,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 import time
@@ -293,20 +292,14 @@ def main() -> None:
     for horizon in (3, 4, 5):
         rows.append(bench_horizon(sc, horizon, steps, rounds))
         print(json.dumps(rows[-1]))
-    results = {"machine": platform.platform(), "cpus": os.cpu_count(),
-               "load_average": os.getloadavg()[0], "commit": _commit(),
+    from _machine import machine_record  # benchmarks/ is on the path of its scripts
+
+    results = {**machine_record(),
                "do_mpc": _do_mpc_version(), "rows": rows, "cold_start": cold_start(3)}
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print(readme_table(results))
     print(f"written {RESULTS}")
-
-
-def _commit() -> str | None:
-    """The checked-out commit the numbers belong to (``None`` outside a git checkout)."""
-    done = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
-                          capture_output=True, text=True, check=False)
-    return done.stdout.strip() or None
 
 
 def _do_mpc_version() -> str | None:
