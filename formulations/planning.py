@@ -40,6 +40,13 @@ from .distance import batch_sqrt, distance_socp
 from .geometry import Wall
 from .rewards import DistanceFunction, SetReward
 
+#: ``μ`` of :meth:`PlanningProblem.planning_set`: 0 is tight along the direction
+#: and inflates the others most, large values give the trace-optimal ellipsoid.
+#: At 0.2 the walking robot's landmark-bias set is 8 % wider than exact along the
+#: wall normal with a heading half-width of 13° (trace-optimal: 40 % and 11°,
+#: exact 10.6°).
+PLANNING_TIGHTNESS_MIX = 0.2
+
 
 @dataclass(frozen=True)
 class ScheduledMeasurement:
@@ -304,6 +311,33 @@ class PlanningProblem:
                 c, x, cov = upd.centers, upd.shapes, upd.covs
         return c, x, cov
 
+    def planning_set(self, state_set: GaussianSet) -> GaussianSet:
+        """The ellipsoidal set the planners predict from (``state_set`` when it is one).
+
+        A structured mean set (:class:`setnmpc.Ellipsotope`) is replaced by an
+        ellipsoid that contains it, tight along the stage reward's direction of
+        interest (``SetReward.tight_direction``, e.g. the wall normal) up to the
+        mix :data:`PLANNING_TIGHTNESS_MIX` (weights ``√(ℓᵀX_jℓ) + μ √tr X_j``), so
+        the worst member of the planned sets is scored conservatively: the
+        planner's predictions enclose the exact structured ones up to the fit.
+
+        Parameters
+        ----------
+        state_set : GaussianSet
+            The estimate.
+
+        Returns
+        -------
+        GaussianSet
+            ``state_set`` or ``(E(c, X_b), C)``.
+        """
+        if not state_set.is_structured:
+            return state_set
+        ms = state_set.mean_set
+        direction = self.stage_reward.tight_direction(state_set.center)
+        shape = ms._bounding_shape(direction, PLANNING_TIGHTNESS_MIX)  # type: ignore[attr-defined]
+        return GaussianSet._trusted(state_set.center, shape, state_set.cov)
+
     def predict_sequence(self, state_set: GaussianSet, inputs: ArrayLike) -> list[GaussianSet]:
         """``[S_0, S_1, …, S_N]`` along one input sequence of length ``N``.
 
@@ -325,6 +359,7 @@ class PlanningProblem:
             If ``inputs`` does not have shape ``(N, nu)``.
         """
         seq = self._sequence(inputs)
+        state_set = self.planning_set(state_set)
         c = state_set.center[None]
         x = state_set.mean_set.shape[None]
         cov = state_set.cov[None]

@@ -152,6 +152,26 @@ class SetReward(ABC):
         raise NotSymbolic(f"{type(self).__name__} does not state itself symbolically "
                           "(no symbolic() method)")
 
+    def tight_direction(self, center: np.ndarray) -> np.ndarray | None:
+        """The state direction along which a structured set should be bounded tightly.
+
+        Planners bound a structured mean set by one ellipsoid
+        (``PlanningProblem.planning_set``); a reward that depends mostly on one
+        direction (a wall's normal) names it here. The base class names none
+        (the trace-optimal ellipsoid is used).
+
+        Parameters
+        ----------
+        center : numpy.ndarray, shape (n,)
+            The set's centre.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,), or None
+            A direction, or ``None``.
+        """
+        return None
+
     def symbolic_input(self, u: ca.SX) -> ca.SX | float:
         """``q(u)`` as a CasADi expression: zero unless overridden.
 
@@ -377,6 +397,26 @@ class WallFollowingReward(SetReward):
         if self.heading_index is not None:
             idx.append(self.heading_index)
         return max(idx) + 1
+
+    def tight_direction(self, center: np.ndarray) -> np.ndarray | None:
+        """The wall's normal in state coordinates for half-plane and line walls.
+
+        Parameters
+        ----------
+        center : numpy.ndarray, shape (n,)
+            The set's centre.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,), or None
+            ``n`` at ``position_indices`` (zero elsewhere); ``None`` for other walls.
+        """
+        normal = getattr(self.wall, "normal", None)
+        if normal is None:
+            return None
+        out = np.zeros(np.shape(center)[0])
+        out[list(self.position_indices)] = normal
+        return out
 
     def measured_ellipsoids(self, centers: np.ndarray, shapes: np.ndarray,
                             covs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

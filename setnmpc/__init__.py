@@ -21,6 +21,7 @@ References
 
 from .densities import GaussianSet as GaussianSet
 from .ellipsoid import Ellipsoid as Ellipsoid
+from .ellipsotope import Ellipsotope as Ellipsotope
 from .errors import BatchError as BatchError
 from .errors import DimensionError as DimensionError
 from .errors import InvalidInputError as InvalidInputError
@@ -38,6 +39,11 @@ from .prediction import BatchPrediction as BatchPrediction
 from .prediction import predict as predict
 from .prediction import predict_batch as predict_batch
 from .prediction import predict_linear as predict_linear
+from .structured_filter import StructuredSetFilter as StructuredSetFilter
+from .systematic import Box as Box
+from .systematic import Constant as Constant
+from .systematic import Drift as Drift
+from .systematic import PerStep as PerStep
 from .update import BatchUpdate as BatchUpdate
 from .update import update as update
 from .update import update_batch as update_batch
@@ -49,18 +55,24 @@ __all__ = [
     "BatchPrediction",
     "BatchUpdate",
     "BiasAugmentedEKF",
+    "Box",
+    "Constant",
     "DimensionError",
+    "Drift",
     "Ellipsoid",
+    "Ellipsotope",
     "EstimateLost",
     "EstimateLostWarning",
     "GaussianSet",
     "InvalidInputError",
     "InvalidTypeError",
     "Model",
+    "PerStep",
     "PlanningError",
     "SetOfDensitiesFilter",
     "SetnmpcError",
     "SolverError",
+    "StructuredSetFilter",
     "minkowski_sum",
     "predict",
     "predict_batch",

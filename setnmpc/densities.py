@@ -6,6 +6,7 @@ import numpy as np
 
 from ._validation import as_int, as_psd, as_rng, as_vector
 from .ellipsoid import Ellipsoid
+from .ellipsotope import Ellipsotope
 from .errors import InvalidInputError, InvalidTypeError
 from .minkowski import Method, minkowski_sum
 
@@ -15,25 +16,27 @@ class GaussianSet:
 
     Parameters
     ----------
-    mean_set : Ellipsoid
-        The ellipsoid of means ``E(c, X)`` (set-valued, systematic uncertainty).
+    mean_set : Ellipsoid or Ellipsotope
+        The set of means (set-valued, systematic uncertainty): the paper's
+        ellipsoid ``E(c, X)`` or a structured set ``c + G ξ ⊕ Σ_j E(0, L_j L_jᵀ)``
+        (:class:`~setnmpc.Ellipsotope`) that carries constant errors exactly.
     cov : array_like, shape (n, n)
         The common covariance ``C`` (stochastic uncertainty), symmetric PSD.
 
     Raises
     ------
     TypeError
-        If ``mean_set`` is not an :class:`Ellipsoid`.
+        If ``mean_set`` is neither an :class:`Ellipsoid` nor an :class:`Ellipsotope`.
     ValueError
         If ``cov`` is not symmetric PSD or does not match the dimension.
     """
 
     __slots__ = ("_cov", "_mean_set")
 
-    def __init__(self, mean_set: Ellipsoid, cov: object) -> None:
-        if not isinstance(mean_set, Ellipsoid):
-            raise InvalidTypeError(f"mean_set must be an Ellipsoid, got {type(mean_set).__name__}",
-                                   argument='mean_set')
+    def __init__(self, mean_set: Ellipsoid | Ellipsotope, cov: object) -> None:
+        if not isinstance(mean_set, (Ellipsoid, Ellipsotope)):
+            raise InvalidTypeError("mean_set must be an Ellipsoid or an Ellipsotope, got "
+                                   f"{type(mean_set).__name__}", argument='mean_set')
         self._mean_set = mean_set
         self._cov = as_psd(cov, "cov", dim=mean_set.dim)
         self._cov.setflags(write=False)
@@ -49,10 +52,25 @@ class GaussianSet:
         out._cov.setflags(write=False)
         return out
 
+    @classmethod
+    def _trusted_structured(cls, mean_set: Ellipsotope, cov: np.ndarray) -> GaussianSet:
+        """A structured set from the library's own arrays (no checks; hot paths)."""
+        out = cls.__new__(cls)
+        out._mean_set = mean_set
+        out._cov = np.array(0.5 * (cov + cov.T), dtype=float)
+        out._cov.setflags(write=False)
+        return out
+
     @property
     def mean_set(self) -> Ellipsoid:
-        """The ellipsoid of means ``E(c, X)``."""
-        return self._mean_set
+        """The set of means: ``E(c, X)`` for an ellipsoidal set, else the
+        :class:`~setnmpc.Ellipsotope` (see :attr:`is_structured`)."""
+        return self._mean_set  # type: ignore[return-value]
+
+    @property
+    def is_structured(self) -> bool:
+        """Whether the mean set is an :class:`~setnmpc.Ellipsotope`."""
+        return isinstance(self._mean_set, Ellipsotope)
 
     @property
     def cov(self) -> np.ndarray:
@@ -153,7 +171,8 @@ class GaussianSet:
         root = vec * np.sqrt(np.clip(val, 0.0, None))
         return means + gen.standard_normal((n, self.dim)) @ root.T
 
-    def confidence_set(self, kappa: float = 3.0, method: Method = "trace") -> Ellipsoid:
+    def confidence_set(self, kappa: float = 3.0, method: Method = "trace"
+                       ) -> Ellipsoid:
         """Outer ellipsoid of ``E(c, X) ⊕ E(0, κ² C)``: mean set plus a κ-σ ellipse.
 
         Parameters
@@ -179,4 +198,7 @@ class GaussianSet:
             raise InvalidInputError(f"kappa must be finite and >= 0, got {kappa!r}",
                                     argument='kappa')
         sigma = Ellipsoid(np.zeros(self.dim), kappa**2 * self._cov)
+        if isinstance(self._mean_set, Ellipsotope):
+            # exact: the κσ ellipse is one more term (an Ellipsotope, not an Ellipsoid)
+            return self._mean_set.plus(sigma)  # type: ignore[return-value]
         return minkowski_sum(self._mean_set, sigma, method=method)

@@ -179,6 +179,13 @@ class Model:
         ``"z0", "z1", ...``.
     name : str
         A label for the model.
+    p : casadi.SX or casadi.MX, optional
+        Constant parameters of the measurements (a landmark's position error, a
+        sensor offset), as deviations from their nominal value 0. Measurements may
+        depend on ``x`` and ``p``; everything that does not carry parameters sees
+        ``h(x, 0)``, and :class:`setnmpc.StructuredSetFilter` carries ``p`` with a
+        :class:`setnmpc.Constant` bound. Constant errors of the dynamics are written
+        as part of ``d`` with a :class:`setnmpc.Constant` error model.
 
     Raises
     ------
@@ -198,7 +205,7 @@ class Model:
 
     def __init__(self, x: ca.SX | ca.MX, u: ca.SX | ca.MX, w: ca.SX | ca.MX | None,
                  d: ca.SX | ca.MX | None, dynamics: object, measurements: object = None,
-                 name: str = "") -> None:
+                 name: str = "", *, p: ca.SX | ca.MX | None = None) -> None:
         if not isinstance(name, str):
             raise InvalidTypeError(f"name must be a str, got {type(name).__name__}",
                                    argument='name')
@@ -212,14 +219,23 @@ class Model:
         dyn = _function("dynamics", syms, dense[:1], "dynamics")
         dyn_jac = _function("dynamics_jacobians", syms, dense, "dynamics")
         meas: dict[str, tuple[ca.Function, ca.Function]] = {}
+        meas_p: dict[str, ca.Function] = {}
+        par = None if p is None else _check_symbol(p, "p", kind)
         # CasADi function names must be identifiers; the user's names stay the keys
         for i, (key, expr) in enumerate(self._named_measurements(measurements).items()):
             label = f"measurements[{key!r}]"
             h = _check_expression(expr, label, kind, None)
+            if par is not None and par.numel():
+                # h(x, p) for the structured filter; h(x, 0) for everything else
+                outs_p = [ca.densify(h), ca.densify(ca.jacobian(h, syms[0])),
+                          ca.densify(ca.jacobian(h, par))]
+                meas_p[key] = _function(f"h{i}_parametric", [syms[0], par], outs_p, label,
+                                        ("x", "p"))
+                h = ca.substitute(h, par, kind.zeros(par.size1()))
             outs = [ca.densify(h), ca.densify(ca.jacobian(h, syms[0]))]
             meas[key] = (_function(f"h{i}", [syms[0]], outs[:1], label, ("x",)),
                          _function(f"h{i}_jacobian", [syms[0]], outs, label, ("x",)))
-        self._setup(name, dyn, dyn_jac, meas)
+        self._setup(name, dyn, dyn_jac, meas, meas_p, 0 if par is None else par.numel())
 
     @staticmethod
     def _named_measurements(measurements: object) -> dict[str, object]:
@@ -241,8 +257,11 @@ class Model:
                                argument='measurements')
 
     def _setup(self, name: str, dyn: ca.Function, dyn_jac: ca.Function,
-               meas: dict[str, tuple[ca.Function, ca.Function]]) -> None:
+               meas: dict[str, tuple[ca.Function, ca.Function]],
+               meas_p: dict[str, ca.Function] | None = None, n_par: int = 0) -> None:
         self.name = name
+        self._meas_p = {k: _Mapped(f) for k, f in (meas_p or {}).items()}
+        self._n_par = n_par
         self._dyn = _Mapped(dyn)
         self._dyn_jac = _Mapped(dyn_jac)
         self._meas = {k: (_Mapped(h), _Mapped(hj)) for k, (h, hj) in meas.items()}
@@ -252,8 +271,9 @@ class Model:
     def __reduce__(self) -> tuple:
         meas = {k: (h.function.serialize(), hj.function.serialize())
                 for k, (h, hj) in self._meas.items()}
+        meas_p = {k: f.function.serialize() for k, f in self._meas_p.items()}
         return (_rebuild, (self.name, self._dyn.function.serialize(),
-                           self._dyn_jac.function.serialize(), meas))
+                           self._dyn_jac.function.serialize(), meas, meas_p, self._n_par))
 
     # --- description ----------------------------------------------------------
     @property
@@ -275,6 +295,38 @@ class Model:
     def nd(self) -> int:
         """Systematic-error dimension."""
         return self._dims[3]
+
+    @property
+    def n_parameters(self) -> int:
+        """Number of constant measurement parameters ``p`` (0 for a model without)."""
+        return self._n_par
+
+    def measure_parametric_batch(self, x: np.ndarray, p: np.ndarray, name: str
+                                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``h_name(x, p)``, ``∂h/∂x`` and ``∂h/∂p`` at ``M`` checked rows ``(x, p)``.
+
+        Parameters
+        ----------
+        x : numpy.ndarray, shape (M, n)
+            States (finite; not checked: the structured filter's kernel).
+        p : numpy.ndarray, shape (M, n_parameters)
+            Parameter values.
+        name : str
+            The measurement.
+
+        Returns
+        -------
+        values : numpy.ndarray, shape (M, k)
+        jac_x : numpy.ndarray, shape (M, k, n)
+        jac_p : numpy.ndarray, shape (M, k, n_parameters)
+            A measurement that does not use ``p`` has ``jac_p = 0``.
+        """
+        key = self._check_name(name)
+        if key not in self._meas_p:
+            values, jac = self._meas[key][1]([x])
+            return values[:, :, 0], jac, np.zeros((x.shape[0], values.shape[1], self._n_par))
+        values, jac_x, jac_p = self._meas_p[key]([x, p])
+        return values[:, :, 0], jac_x, jac_p
 
     @property
     def is_sx(self) -> bool:
@@ -575,11 +627,12 @@ class Model:
         return values[:, :, 0], jac
 
 
-def _rebuild(name: str, dyn: str, dyn_jac: str,
-             meas: dict[str, tuple[str, str]]) -> Model:
+def _rebuild(name: str, dyn: str, dyn_jac: str, meas: dict[str, tuple[str, str]],
+             meas_p: dict[str, str] | None = None, n_par: int = 0) -> Model:
     """Unpickle a :class:`Model` from serialized CasADi functions."""
     model = Model.__new__(Model)
     load = ca.Function.deserialize
     model._setup(name, load(dyn), load(dyn_jac),
-                 {k: (load(h), load(hj)) for k, (h, hj) in meas.items()})
+                 {k: (load(h), load(hj)) for k, (h, hj) in meas.items()},
+                 {k: load(f) for k, f in (meas_p or {}).items()}, n_par)
     return model

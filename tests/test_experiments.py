@@ -95,7 +95,8 @@ def test_user_controller_object_and_factory_run_without_editing_the_package():
 def test_unknown_names_list_the_known_ones(tmp_path):
     with pytest.raises(ValueError, match=r"unknown controller 'lqr'.*ekf-margin"):
         simulate(paper_scenario(), "lqr", 0, ClosedLoopSettings(steps=1))
-    known = "paper, harsh, landmark-bias, switching, adversarial, long, long-mapped, corridor"
+    known = ("paper, harsh, landmark-bias, switching, adversarial, drift, long, long-mapped, "
+             "corridor")
     with pytest.raises(ValueError, match=rf"unknown scenario 'hallway'.*{known}"):
         simulate("hallway", "ekf", 0)
     out = tmp_path / "c"

@@ -104,7 +104,8 @@ def test_invalid_file_names_the_key(tmp_path, body, names):
 
 
 def test_unknown_preset_or_missing_file(tmp_path):
-    known = "paper, harsh, landmark-bias, switching, adversarial, long, long-mapped, corridor"
+    known = ("paper, harsh, landmark-bias, switching, adversarial, drift, long, long-mapped, "
+             "corridor")
     with pytest.raises(ValueError, match=rf"neither registered.*known: {known}"):
         load_scenario("hardest")
     with pytest.raises(ValueError, match="neither registered"):

@@ -27,12 +27,24 @@ from typing import Any, ClassVar
 import casadi as ca
 import numpy as np
 
-from setnmpc import Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
+from setnmpc import (
+    Box,
+    Constant,
+    Drift,
+    Ellipsoid,
+    GaussianSet,
+    Model,
+    PerStep,
+    SetOfDensitiesFilter,
+    StructuredSetFilter,
+)
 from setnmpc.errors import InvalidInputError
+from setnmpc.systematic import ErrorModel
 
 from ..geometry import HalfPlane
 from ..planning import PlanningProblem
 from ..rewards import WallFollowingReward
+from .drift_bias import DriftPlant
 from .plant import FigureStyle, RangeSensingExperiment, SimulatedPlant, planar_pose_set
 from .preset import ScenarioPreset, parameters_from
 from .survey_error import SurveyErrorPlant
@@ -113,8 +125,24 @@ class WalkingRobotParameters:
     0: the map is exact."""
     bias_profile: str = "jumping"
     """The true steering bias: ``"jumping"`` (piecewise constant, a uniform value in
-    the bound per piece, the paper's) or ``"toward-wall"`` (``−d_max`` at every
-    step: the end of the bound that turns the robot towards the wall)."""
+    the bound per piece, the paper's), ``"toward-wall"`` (``−d_max`` at every
+    step: the end of the bound that turns the robot towards the wall) or
+    ``"drift"`` (a triangle wave between ``±d_max`` of period ``drift_period``
+    steps with a random phase: it moves by ``4 d_max / drift_period`` per step)."""
+    drift_period: int = 240
+    """Steps of one period of the ``"drift"`` bias profile."""
+    bias_model: str = "per-step"
+    """What the set filter assumes of the steering bias: ``"per-step"`` (a new value
+    in ``±d_max`` every step, the paper's), ``"constant"`` (one unknown value in
+    ``±d_max`` for the run: :class:`setnmpc.Constant`) or ``"drift"`` (moving by at
+    most ``4 d_max / drift_period`` per step inside ``±d_max``:
+    :class:`setnmpc.Drift`). Anything but ``"per-step"`` runs
+    :class:`setnmpc.StructuredSetFilter`."""
+    landmark_model: str = "per-update"
+    """How the set filter carries a survey error ``b > 0``: ``"per-update"`` (a
+    bounded range bias new at every update, in ``E(0, L b² I)``) or ``"constant"``
+    (each landmark's offset a constant measurement parameter in the disc of radius
+    ``b``: :class:`setnmpc.StructuredSetFilter` with :class:`setnmpc.Constant`)."""
     heading_validity_deg: float | None = 30.0
     """The set-of-densities filter reports :class:`setnmpc.EstimateLost` once the
     heading half-width of its mean set ⊕ 3σ exceeds this many degrees: the fits then
@@ -157,9 +185,18 @@ class WalkingRobotParameters:
         if not isinstance(self.horizon, int) or self.horizon < 1:
             raise InvalidInputError(f"horizon must be an integer >= 1, got {self.horizon!r}",
                                     argument='horizon')
-        if self.bias_profile not in ("jumping", "toward-wall"):
-            raise InvalidInputError("bias_profile must be 'jumping' or 'toward-wall', "
+        if self.bias_profile not in ("jumping", "toward-wall", "drift"):
+            raise InvalidInputError("bias_profile must be 'jumping', 'toward-wall' or 'drift', "
                                     f"got {self.bias_profile!r}", argument='bias_profile')
+        if self.bias_model not in ("per-step", "constant", "drift"):
+            raise InvalidInputError("bias_model must be 'per-step', 'constant' or 'drift', "
+                                    f"got {self.bias_model!r}", argument='bias_model')
+        if self.landmark_model not in ("per-update", "constant"):
+            raise InvalidInputError("landmark_model must be 'per-update' or 'constant', "
+                                    f"got {self.landmark_model!r}", argument='landmark_model')
+        if not isinstance(self.drift_period, int) or self.drift_period < 2:
+            raise InvalidInputError("drift_period must be an integer >= 2, "
+                                    f"got {self.drift_period!r}", argument='drift_period')
         if self.penalty not in ("graded", "flat"):
             raise InvalidInputError(f"penalty must be 'graded' or 'flat', got {self.penalty!r}",
                                     argument='penalty')
@@ -178,7 +215,8 @@ class WalkingRobotParameters:
                                         argument=name)
 
 
-def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX") -> Model:
+def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX",
+                        landmark_parameters: bool = False) -> Model:
     """The robot's :class:`setnmpc.Model` with measurement ``"ranges"`` to ``landmarks``.
 
     Parameters
@@ -190,12 +228,16 @@ def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX
     symbolic : str, optional
         ``"SX"`` builds the model from ``casadi.SX`` symbols, anything else from
         ``casadi.MX``.
+    landmark_parameters : bool, optional
+        Give the model the measurement parameters ``p = (δ_1, …, δ_L)``, each
+        landmark's offset from its surveyed position, so that
+        ``"ranges"`` is ``‖(x, y) − ℓ_i − δ_i‖`` (``δ = 0``: the surveyed map).
 
     Returns
     -------
     Model
         States ``(x, y, φ)``, one input, three noise components and a scalar
-        steering error.
+        steering error (and ``2 L`` parameters with ``landmark_parameters``).
     """
     sym: Any = ca.SX if symbolic == "SX" else ca.MX  # SX or MX: setnmpc.model.Symbolic
     x, u, w, d = sym.sym("x", 3), sym.sym("u"), sym.sym("w", 3), sym.sym("d")
@@ -204,8 +246,13 @@ def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX
                           x[1] + step_size * ca.sin(heading) + w[1],
                           heading + w[2])
     marks = np.asarray(landmarks, dtype=float)
-    ranges = ca.vertcat(*[ca.sqrt((x[0] - lx) ** 2 + (x[1] - ly) ** 2) for lx, ly in marks])
-    return Model(x, u, w, d, dynamics, {"ranges": ranges}, name="walking robot")
+    if not landmark_parameters:
+        ranges = ca.vertcat(*[ca.sqrt((x[0] - lx) ** 2 + (x[1] - ly) ** 2) for lx, ly in marks])
+        return Model(x, u, w, d, dynamics, {"ranges": ranges}, name="walking robot")
+    p = sym.sym("p", 2 * len(marks))
+    ranges = ca.vertcat(*[ca.sqrt((x[0] - lx - p[2 * i]) ** 2 + (x[1] - ly - p[2 * i + 1]) ** 2)
+                          for i, (lx, ly) in enumerate(marks)])
+    return Model(x, u, w, d, dynamics, {"ranges": ranges}, name="walking robot", p=p)
 
 
 @dataclass(frozen=True)
@@ -367,6 +414,10 @@ class Scenario(RangeSensingExperiment):
             :meth:`RangeSensingExperiment.plant`.
         """
         b = self.parameters.landmark_offset_bound
+        if self.parameters.bias_profile == "drift":
+            return DriftPlant(self.model, self.initial_set, self.noise_cov, self.bias_set,
+                              self.sensors, self.bias_jump(settings),
+                              period=self.parameters.drift_period)
         if b == 0:
             return super().plant(settings)
         return SurveyErrorPlant(self.model, self.initial_set, self.noise_cov, self.bias_set,
@@ -374,7 +425,31 @@ class Scenario(RangeSensingExperiment):
                                 self.sensor_name, self.position_indices,
                                 fixed_bias=self.plant_fixed_bias)
 
-    def set_filter(self, **options: Any) -> SetOfDensitiesFilter:
+    @property
+    def structured(self) -> bool:
+        """Whether the set filter carries constant or drifting errors (structured sets)."""
+        par = self.parameters
+        return par.bias_model != "per-step" or (par.landmark_model == "constant"
+                                                and par.landmark_offset_bound > 0)
+
+    def error_models(self) -> ErrorModel:
+        """The steering bias's error model for :class:`setnmpc.StructuredSetFilter`.
+
+        Returns
+        -------
+        PerStep, Constant or Drift
+            ``PerStep(E(0, d_max²))``, ``Constant(Box(0, d_max))`` or
+            ``Drift(Box(0, d_max), 4 d_max / drift_period)`` by ``bias_model``.
+        """
+        par = self.parameters
+        box = Box([0.0], [par.bias_bound])
+        if par.bias_model == "constant":
+            return Constant(box)
+        if par.bias_model == "drift":
+            return Drift(box, [4.0 * par.bias_bound / par.drift_period])
+        return PerStep(self.bias_set)
+
+    def set_filter(self, **options: Any) -> SetOfDensitiesFilter | StructuredSetFilter:
         """The set-of-densities filter started at :attr:`initial_set`.
 
         Parameters
@@ -387,13 +462,30 @@ class Scenario(RangeSensingExperiment):
 
         Returns
         -------
-        SetOfDensitiesFilter
-            The filter with the scenario's model, noise, bias set and sensor.
+        SetOfDensitiesFilter or StructuredSetFilter
+            The filter with the scenario's model, noise, bias set and sensor; a
+            :class:`setnmpc.StructuredSetFilter` when :attr:`structured` (the
+            survey error then carried as constant landmark offsets in discs of
+            radius ``b`` when ``landmark_model="constant"``).
         """
         limit = self.parameters.heading_validity_deg
         options.setdefault("validity_limits",
                            None if limit is None else {self.heading_index: limit * _DEG})
-        return super().set_filter(**options)
+        if not self.structured:
+            return super().set_filter(**options)
+        par = self.parameters
+        b = par.landmark_offset_bound
+        model, parameters = self.model, None
+        if par.landmark_model == "constant" and b > 0:
+            model = walking_robot_model(par.step_size, self.landmarks, par.symbolic,
+                                        landmark_parameters=True)
+            disc = Ellipsoid(np.zeros(2), b * b * np.eye(2))
+            parameters = [Constant(disc) for _ in range(len(self.landmarks))]
+        elif b > 0:
+            options.setdefault("measurement_bias", {self.sensor_name: self.measurement_bias_shape})
+        return StructuredSetFilter(model, self.initial_set, self.noise_cov, self.error_models(),
+                                   {self.sensor_name: self.measurement_noise_cov},
+                                   parameters=parameters, **options)
 
 
 def paper_scenario(**overrides: object) -> Scenario:
@@ -446,12 +538,17 @@ _PAPER = {"bias_bound": 0.2 * _DEG, "range_sigma": 0.01,
 #:   steering bias jumps to a uniform value in its bound every 40–120 steps;
 #: * ``harsh`` — as ``paper`` with d_max 0.3°/step and σ_v 2 cm;
 #: * ``landmark-bias`` — as ``paper``, and each landmark's true position is off
-#:   its surveyed one by a constant unknown offset of at most b = 3 cm;
+#:   its surveyed one by a constant unknown offset of at most b = 3 cm; the set
+#:   filter knows the offsets are constant (``landmark_model="constant"``);
 #: * ``switching`` — as ``paper``, the steering bias takes a new value every 3–10
 #:   steps; the EKF's bias random walk is matched to that (σ_b = 0.32 d_max per
 #:   step: a jump's variance 2 d_max²/3 spread over 6.5 steps);
 #: * ``adversarial`` — as ``paper``, the steering bias is −d_max at every step,
-#:   the end of its bound that turns the robot towards the wall;
+#:   the end of its bound that turns the robot towards the wall; the set filter
+#:   knows it is constant (``bias_model="constant"``);
+#: * ``drift`` — as ``paper``, the steering bias is a triangle wave between ±d_max
+#:   of period 240 steps with a random phase; the set filter knows its rate
+#:   (``bias_model="drift"``);
 #: * ``long`` — as ``paper`` for 1,500 steps: the robot walks 12 m past the last
 #:   landmark, so the ranges (still measured, from behind) carry less and less;
 #: * ``long-mapped`` — as ``paper`` with landmarks every 3 m along 30 m of wall
@@ -461,12 +558,17 @@ PRESETS = {
     "harsh": ScenarioPreset(paper_scenario,
                             {**_PAPER, "bias_bound": 0.3 * _DEG, "range_sigma": 0.02},
                             {"steps": 300}),
-    "landmark-bias": ScenarioPreset(paper_scenario, {**_PAPER, "landmark_offset_bound": 0.03},
+    "landmark-bias": ScenarioPreset(paper_scenario, {**_PAPER, "landmark_offset_bound": 0.03,
+                                                     "landmark_model": "constant"},
                                     {"steps": 300}),
     "switching": ScenarioPreset(paper_scenario, {**_PAPER, "ekf_bias_walk_factor": 0.32},
                                 {"steps": 300, "bias_jump_min": 3, "bias_jump_max": 10}),
-    "adversarial": ScenarioPreset(paper_scenario, {**_PAPER, "bias_profile": "toward-wall"},
+    "adversarial": ScenarioPreset(paper_scenario, {**_PAPER, "bias_profile": "toward-wall",
+                                                   "bias_model": "constant"},
                                   {"steps": 300}),
+    "drift": ScenarioPreset(paper_scenario, {**_PAPER, "bias_profile": "drift",
+                                             "bias_model": "drift"},
+                            {"steps": 300}),
     "long": ScenarioPreset(paper_scenario, _PAPER, {"steps": 1500}),
     "long-mapped": ScenarioPreset(
         paper_scenario, {**_PAPER, "landmarks": tuple((3.0 * i, 1.0) for i in range(11))},

@@ -24,8 +24,10 @@ import numpy as np
 
 from formulations.distance import batch_sqrt
 from formulations.geometry import HalfPlane, Line, Wall
+from formulations.structured_distance import structured_closed_form, structured_socp
 from setnmpc._validation import as_bool
 from setnmpc.ellipsoid import Ellipsoid
+from setnmpc.ellipsotope import Ellipsotope
 from setnmpc.errors import (
     BatchError,
     DimensionError,
@@ -405,6 +407,57 @@ def _closed_form_single(ellipsoid: object, wall: object) -> float | None:
     return best
 
 
+def structured_distance(mean_set: Ellipsotope, wall: Wall, method: Method = "auto") -> float:
+    """:func:`exact_distance` of a structured mean set (:class:`setnmpc.Ellipsotope`).
+
+    Half-planes and lines in closed form from the support function (``"auto"`` or
+    ``"closed_form"``), everything else (and ``"socp"``) by the SOCP with the
+    generators' ``ξ`` and every term's ``v_j`` as variables
+    (``formulations.structured_distance``); a union takes the minimum over its
+    members.
+
+    Parameters
+    ----------
+    mean_set : Ellipsotope
+        The set, of the wall's dimension.
+    wall : Wall
+        The wall or union of walls.
+    method : {"auto", "closed_form", "socp"}
+        As for :func:`exact_distance`.
+
+    Returns
+    -------
+    float
+        The exact distance (0 when they touch).
+
+    Raises
+    ------
+    DimensionError
+        If the dimensions differ.
+    ValueError
+        If ``method`` is none of the above or ``"closed_form"`` for a wall without one.
+    """
+    if not isinstance(wall, Wall):
+        raise InvalidTypeError(f"wall must be a Wall, got {type(wall).__name__}",
+                               argument="wall")
+    if mean_set.dim != wall.dim:
+        raise DimensionError(f"mean_set has dimension {mean_set.dim}, the wall {wall.dim}",
+                             argument="mean_set")
+    if method not in ("auto", "closed_form", "socp"):
+        raise InvalidInputError("method must be 'auto', 'closed_form' or 'socp' for a "
+                                f"structured set, got {method!r}", argument="method")
+    best = np.inf
+    for member in wall.members:
+        value = None if method == "socp" else structured_closed_form(mean_set, member)
+        if value is None:
+            if method == "closed_form":
+                raise InvalidInputError(f"{type(member).__name__} has no closed-form distance",
+                                        argument="method")
+            value = structured_socp(mean_set, member)[0]
+        best = min(best, value)
+    return float(best)
+
+
 def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: Method = "auto",
                    full_output: bool = False) -> float | DistanceBatch:
     """Exact ``d(E, W)`` for one ellipsoid: :func:`exact_distance_batch` on a batch of one.
@@ -436,6 +489,8 @@ def exact_distance(ellipsoid: Ellipsoid, wall: Wall, method: Method = "auto",
         :class:`DistanceAccuracyWarning`.
     """
     full_output = as_bool(full_output, "full_output")
+    if isinstance(ellipsoid, Ellipsotope):
+        return structured_distance(ellipsoid, wall, method)
     if not full_output and (method == "closed_form"
                             or (method == "auto" and closed_form_ranks_first())):
         fast = _closed_form_single(ellipsoid, wall)

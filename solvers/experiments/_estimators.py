@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from setnmpc import BiasAugmentedEKF, Ellipsoid, EstimateLost, GaussianSet, SetOfDensitiesFilter
+from setnmpc import (
+    BiasAugmentedEKF,
+    Ellipsoid,
+    EstimateLost,
+    GaussianSet,
+    SetOfDensitiesFilter,
+    StructuredSetFilter,
+)
 from setnmpc.errors import InvalidTypeError
 
 from ._protocols import Estimator
@@ -19,7 +26,7 @@ class SetFilterEstimator:
 
     Parameters
     ----------
-    filter : SetOfDensitiesFilter
+    filter : SetOfDensitiesFilter or StructuredSetFilter
         The filter wrapped (stepped in place).
 
     Raises
@@ -28,9 +35,10 @@ class SetFilterEstimator:
         When ``filter`` is not a :class:`setnmpc.SetOfDensitiesFilter`.
     """
 
-    def __init__(self, filter: SetOfDensitiesFilter) -> None:
-        if not isinstance(filter, SetOfDensitiesFilter):
-            raise InvalidTypeError("filter must be a SetOfDensitiesFilter, got "
+    def __init__(self, filter: SetOfDensitiesFilter | StructuredSetFilter) -> None:
+        if not isinstance(filter, (SetOfDensitiesFilter, StructuredSetFilter)):
+            raise InvalidTypeError("filter must be a SetOfDensitiesFilter or a "
+                                   "StructuredSetFilter, got "
                                    f"{type(filter).__name__}",
                                    argument='filter')
         self.filter = filter
@@ -222,7 +230,7 @@ def as_estimator(obj: object) -> Estimator:
     TypeError
         When ``obj`` is neither a setnmpc filter nor has the Estimator methods.
     """
-    if isinstance(obj, SetOfDensitiesFilter):
+    if isinstance(obj, (SetOfDensitiesFilter, StructuredSetFilter)):
         return SetFilterEstimator(obj)
     if isinstance(obj, BiasAugmentedEKF):
         return EKFEstimator(obj)

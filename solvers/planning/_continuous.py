@@ -291,6 +291,7 @@ class ContinuousPlanner:
         """
         t0 = time.perf_counter()
         prob = self._check(problem, state_set)
+        state_set = prob.planning_set(state_set)
         dist = CountingDistance(self._distance)
         stats: dict[str, Any] = dict.fromkeys(_SEARCH_COUNTS, 0)
         start = self._start(prob, state_set, warm_start, stats)

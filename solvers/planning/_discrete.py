@@ -372,6 +372,7 @@ class DiscreteMaxMinPlanner:
         """
         t0 = time.perf_counter()
         check_tree_arguments(problem, state_set, "DiscreteMaxMinPlanner")
+        state_set = problem.planning_set(state_set)
         n, k = problem.horizon, len(input_set(problem))
         tree = int(sum(k**d for d in range(1, n + 1)))
         stats: dict[str, Any] = {"nodes_evaluated": 0, "nodes_pruned": 0, "nodes_skipped": 0,

@@ -1,0 +1,634 @@
+"""Structured mean sets: exact Minkowski sums of a zonotope and ellipsoids.
+
+An (unconstrained) *ellipsotope* (Kousik, Dai and Gao [1]_) is
+
+    M = { c + G ξ + Σ_j L_j v_j : ‖ξ‖_∞ ≤ 1, ‖v_j‖₂ ≤ 1 },
+
+the exact Minkowski sum of the zonotope ``c + G ξ`` (its columns are *generators*,
+one per constant unknown error such as a landmark offset) and the ellipsoids
+``E(0, L_j L_jᵀ)`` (*terms*: the per-step bias of a prediction, a folded history,
+a disc-shaped constant error). The paper's ellipsoid ``E(c, X)`` is the case of one
+term ``L Lᵀ = X`` and no generators. Every linear operation is exact on this form:
+
+- affine map: ``A M + b = { (A c + b) + (A G) ξ + Σ_j (A L_j) v_j }``;
+- Minkowski sum: append the generators and terms;
+- support: ``h(n) = nᵀ c + ‖Gᵀ n‖₁ + Σ_j ‖L_jᵀ n‖``, attained at
+  ``c + G sign(Gᵀ n) + Σ_j L_j L_jᵀ n / ‖L_jᵀ n‖``;
+- projection onto coordinates: the rows of ``c``, ``G`` and every ``L_j``.
+
+Only :meth:`Ellipsotope.fold` (and :meth:`Ellipsotope.bounding_ellipsoid`)
+approximate: they replace terms by an outer ellipsoid with the trace-optimal
+multi-term sum ``(Σ_j √tr X_j) (Σ_j X_j / √tr X_j)``.
+
+References
+----------
+.. [1] S. Kousik, A. Dai and G. X. Gao, "Ellipsotopes: uniting ellipsoids and
+   zonotopes for reachability analysis and fault detection", IEEE Transactions on
+   Automatic Control, 2022 (arXiv:2108.01750).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ._validation import as_float_array, as_indices, as_int, as_real, as_rng, as_vector
+from .ellipsoid import Ellipsoid
+from .errors import DimensionError, InvalidInputError, InvalidTypeError
+
+#: Directions of the containment test of sets of dimension 2.
+CONTAIN_DIRECTIONS = 4096
+
+#: Iterations of the projected-gradient distance of :meth:`Ellipsotope.distance_to`.
+DISTANCE_ITERATIONS = 500
+
+
+def outer_sum_shape(shapes: Sequence[np.ndarray], weights: np.ndarray | None = None
+                    ) -> np.ndarray:
+    """Outer ellipsoid of the Minkowski sum of ``E(0, X_j)``: ``(Σ p_j) (Σ X_j / p_j)``.
+
+    Parameters
+    ----------
+    shapes : sequence of numpy.ndarray, each (n, n)
+        The PSD shapes ``X_j``.
+    weights : numpy.ndarray, shape (len(shapes),), optional
+        ``p_j > 0``; default ``√tr X_j`` (the trace-optimal choice). Zero shapes
+        are skipped (an exact sum).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n, n)
+        ``(Σ_j p_j) Σ_j X_j / p_j`` over the nonzero ``X_j``: for every ``p_j > 0`` it
+        contains the sum (Cauchy–Schwarz on the support ``Σ_j √(aᵀX_j a)``).
+    """
+    n = shapes[0].shape[0] if shapes else 0
+    p = (np.array([np.sqrt(max(np.trace(s), 0.0)) for s in shapes]) if weights is None
+         else np.asarray(weights, dtype=float))
+    out = np.zeros((n, n))
+    keep = [j for j, s in enumerate(shapes) if np.trace(s) > 0.0 and p[j] > 0.0]
+    if not keep:
+        return out
+    total = float(sum(p[j] for j in keep))
+    for j in keep:
+        out += shapes[j] / p[j]
+    out *= total
+    return 0.5 * (out + out.T)
+
+
+class Ellipsotope:
+    """The set ``M = { c + G ξ + Σ_j L_j v_j : ‖ξ‖_∞ ≤ 1, ‖v_j‖ ≤ 1 }``.
+
+    Parameters
+    ----------
+    center : array_like, shape (n,)
+        The centre ``c``.
+    generators : array_like, shape (n, k), optional
+        ``G``: one column per constant bounded error ``ξ_i ∈ [−1, 1]`` (default none).
+    terms : sequence of array_like, each shape (n, r_j), optional
+        The roots ``L_j`` of the ellipsoidal terms ``E(0, L_j L_jᵀ)`` (default none).
+
+    Raises
+    ------
+    TypeError
+        If an argument is not an array of numbers or ``terms`` is not a sequence.
+    ValueError
+        If a matrix does not have ``n`` rows, is not 2-D or holds NaN/inf.
+
+    Notes
+    -----
+    :meth:`from_ellipsoid` gives the paper's ``E(c, X)`` as the case of one term.
+    """
+
+    __slots__ = ("_center", "_generators", "_terms")
+
+    def __init__(self, center: object, generators: object = None,
+                 terms: Sequence[object] = ()) -> None:
+        c = as_vector(center, "center")
+        n = c.size
+        g = np.zeros((n, 0)) if generators is None else _columns(generators, "generators", n)
+        if isinstance(terms, (str, bytes)) or not isinstance(terms, Sequence):
+            raise InvalidTypeError("terms must be a sequence of (n, r) matrices, got "
+                                   f"{type(terms).__name__}", argument="terms")
+        roots = tuple(_columns(t, f"terms[{j}]", n) for j, t in enumerate(terms))
+        self._set(c, g, roots)
+
+    def _set(self, c: np.ndarray, g: np.ndarray, roots: tuple[np.ndarray, ...]) -> None:
+        for arr in (c, g, *roots):
+            arr.setflags(write=False)
+        self._center, self._generators, self._terms = c, g, roots
+
+    @classmethod
+    def _trusted(cls, center: np.ndarray, generators: np.ndarray,
+                 terms: Sequence[np.ndarray]) -> Ellipsotope:
+        """A set from arrays the library computed (finite, matching sizes): no checks."""
+        out = cls.__new__(cls)
+        out._set(np.asarray(center, dtype=float), np.asarray(generators, dtype=float),
+                 tuple(np.asarray(t, dtype=float) for t in terms))
+        return out
+
+    @classmethod
+    def from_ellipsoid(cls, ellipsoid: Ellipsoid) -> Ellipsotope:
+        """The ellipsoid ``E(c, X)`` as the ellipsotope with the one term ``L = √X``.
+
+        Parameters
+        ----------
+        ellipsoid : Ellipsoid
+            ``E(c, X)``.
+
+        Returns
+        -------
+        Ellipsotope
+            ``{c + L v : ‖v‖ ≤ 1}`` with ``L Lᵀ = X`` (no term when ``X = 0``).
+        """
+        if not isinstance(ellipsoid, Ellipsoid):
+            raise InvalidTypeError("ellipsoid must be an Ellipsoid, got "
+                                   f"{type(ellipsoid).__name__}", argument="ellipsoid")
+        root = ellipsoid.sqrt
+        terms = (root,) if root.shape[1] and np.any(root) else ()
+        return cls._trusted(ellipsoid.center, np.zeros((ellipsoid.dim, 0)), terms)
+
+    @property
+    def center(self) -> np.ndarray:
+        """The centre ``c`` (read-only)."""
+        return self._center
+
+    @property
+    def generators(self) -> np.ndarray:
+        """``G``, shape ``(n, k)`` (read-only)."""
+        return self._generators
+
+    @property
+    def terms(self) -> tuple[np.ndarray, ...]:
+        """The roots ``L_j`` of the ellipsoidal terms (read-only arrays)."""
+        return self._terms
+
+    @property
+    def dim(self) -> int:
+        """The dimension ``n``."""
+        return int(self._center.size)
+
+    @property
+    def spread(self) -> np.ndarray:
+        """``G Gᵀ + Σ_j L_j L_jᵀ``: the second-moment size the combined gain weighs."""
+        out = self._generators @ self._generators.T
+        for t in self._terms:
+            out = out + t @ t.T
+        return 0.5 * (out + out.T)
+
+    @property
+    def shape(self) -> np.ndarray:
+        """The shape of :meth:`bounding_ellipsoid` (what ellipsoid-only code reads)."""
+        return self._bounding_shape()
+
+    def __repr__(self) -> str:
+        return (f"Ellipsotope(dim={self.dim}, generators={self._generators.shape[1]}, "
+                f"terms={[t.shape[1] for t in self._terms]})")
+
+    # --- exact operations -------------------------------------------------------------
+
+    def affine(self, A: object, b: object | None = None) -> Ellipsotope:
+        """The exact image ``A M + b``.
+
+        Parameters
+        ----------
+        A : array_like, shape (q, n)
+            The linear map.
+        b : array_like, shape (q,), optional
+            The offset (default zero).
+
+        Returns
+        -------
+        Ellipsotope
+            ``{(A c + b) + (A G) ξ + Σ_j (A L_j) v_j}``.
+        """
+        a = _columns(A, "A", None)
+        if a.shape[1] != self.dim:
+            raise DimensionError(f"A must have {self.dim} columns, got shape {a.shape}",
+                                 argument="A")
+        off = np.zeros(a.shape[0]) if b is None else as_vector(b, "b", a.shape[0])
+        return Ellipsotope._trusted(a @ self._center + off, a @ self._generators,
+                                    [a @ t for t in self._terms])
+
+    def plus(self, other: Ellipsotope | Ellipsoid) -> Ellipsotope:
+        """The exact Minkowski sum ``M ⊕ other`` (generators and terms appended).
+
+        Parameters
+        ----------
+        other : Ellipsotope or Ellipsoid
+            The second summand, of the same dimension.
+
+        Returns
+        -------
+        Ellipsotope
+            ``c + c'``, ``[G, G']`` and the terms of both.
+        """
+        o = other if isinstance(other, Ellipsotope) else None
+        if isinstance(other, Ellipsoid):
+            o = Ellipsotope.from_ellipsoid(other)
+        if o is None:
+            raise InvalidTypeError("other must be an Ellipsotope or an Ellipsoid, got "
+                                   f"{type(other).__name__}", argument="other")
+        if o.dim != self.dim:
+            raise DimensionError(f"other must have dimension {self.dim}, got {o.dim}",
+                                 argument="other")
+        return Ellipsotope._trusted(self._center + o._center,
+                                    np.hstack([self._generators, o._generators]),
+                                    [*self._terms, *o._terms])
+
+    def project(self, indices: object) -> Ellipsotope:
+        """The exact projection onto the coordinates ``indices``.
+
+        Parameters
+        ----------
+        indices : sequence of int
+            Coordinates to keep, in order.
+
+        Returns
+        -------
+        Ellipsotope
+            The rows ``indices`` of ``c``, ``G`` and every ``L_j``.
+        """
+        idx = list(as_indices(list(indices) if isinstance(indices, range) else indices,
+                              "indices", self.dim))
+        return self._project(np.asarray(idx))
+
+    def _project(self, idx: np.ndarray) -> Ellipsotope:
+        """:meth:`project` onto checked row indices."""
+        return Ellipsotope._trusted(self._center[idx], self._generators[idx],
+                                    [t[idx] for t in self._terms])
+
+    def support(self, direction: ArrayLike) -> np.ndarray | float:
+        """The support function ``h(n) = nᵀc + ‖Gᵀn‖₁ + Σ_j ‖L_jᵀn‖`` (exact).
+
+        Parameters
+        ----------
+        direction : array_like, shape (n,) or (k, n)
+            One direction or one per row (need not be unit vectors).
+
+        Returns
+        -------
+        float or numpy.ndarray, shape (k,)
+            ``max_{x ∈ M} nᵀx`` for each direction.
+        """
+        d = as_float_array(direction, "direction")
+        single = d.ndim == 1
+        rows = d.reshape(1, -1) if single else d
+        if rows.ndim != 2 or rows.shape[1] != self.dim:
+            raise DimensionError(f"direction must have {self.dim} entries per row, got shape "
+                                 f"{np.shape(direction)}", argument="direction")
+        out = self._support_rows(rows)
+        return float(out[0]) if single else out
+
+    def _support_rows(self, rows: np.ndarray) -> np.ndarray:
+        """:meth:`support` of checked ``(k, n)`` rows."""
+        out = rows @ self._center + np.abs(rows @ self._generators).sum(axis=1)
+        for t in self._terms:
+            out = out + np.linalg.norm(rows @ t, axis=1)
+        return out
+
+    def half_widths(self) -> np.ndarray:
+        """``h(e_i)`` minus ``c_i`` for every coordinate: ``‖G_i‖₁ + Σ_j ‖L_j[i]‖``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            The exact half-width of ``M`` along each coordinate axis.
+        """
+        out = np.abs(self._generators).sum(axis=1)
+        for t in self._terms:
+            out = out + np.sqrt(np.sum(t * t, axis=1))
+        return out
+
+    def support_point(self, direction: ArrayLike) -> np.ndarray:
+        """A point of ``M`` where ``nᵀx`` is largest.
+
+        Parameters
+        ----------
+        direction : array_like, shape (n,)
+            The direction ``n``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n,)
+            ``c + G sign(Gᵀn) + Σ_j L_j L_jᵀn / ‖L_jᵀn‖`` (terms orthogonal to ``n``
+            contribute nothing).
+        """
+        nvec = as_vector(direction, "direction", self.dim)
+        return self._support_points(nvec[None])[0]
+
+    def _support_points(self, rows: np.ndarray) -> np.ndarray:
+        pts = self._center + np.sign(rows @ self._generators) @ self._generators.T
+        for t in self._terms:
+            proj = rows @ t
+            norm = np.linalg.norm(proj, axis=1, keepdims=True)
+            safe = np.where(norm > 0.0, norm, 1.0)
+            pts = pts + (proj / safe) @ t.T
+        return pts
+
+    # --- approximations ---------------------------------------------------------------
+
+    def _blocks(self) -> list[np.ndarray]:
+        """The summands as roots: one column per generator (a segment), then the terms."""
+        return [*(self._generators[:, [i]] for i in range(self._generators.shape[1])),
+                *self._terms]
+
+    def bounding_ellipsoid(self, direction: ArrayLike | None = None) -> Ellipsoid:
+        """An ellipsoid that contains ``M`` (each generator counted as a segment).
+
+        Parameters
+        ----------
+        direction : array_like, shape (n,), optional
+            With a direction ``ℓ`` the weights are ``p_j = √(ℓᵀ X_j ℓ)`` (floored at
+            ``1e-9 √tr X_j``), which makes the ellipsoid's support along ``ℓ`` equal
+            to ``h(ℓ)`` of ``M`` (tight); default the trace-optimal ``p_j = √tr X_j``.
+
+        Returns
+        -------
+        Ellipsoid
+            ``E(c, (Σ_j p_j) Σ_j X_j / p_j)`` over the segments ``g gᵀ`` and the terms
+            ``X_j = L_j L_jᵀ`` (Cauchy–Schwarz on the support ``Σ_j √(aᵀX_j a)``).
+        """
+        ell = None if direction is None else as_vector(direction, "direction", self.dim)
+        return Ellipsoid._trusted(self._center, self._bounding_shape(ell))
+
+    def _bounding_shape(self, ell: np.ndarray | None = None, mix: float = 0.0) -> np.ndarray:
+        """:meth:`bounding_ellipsoid`'s shape: ``(Σ p_j) M Mᵀ`` with ``M = [L_j / √p_j]``.
+
+        With ``ell``, ``p_j = ‖ℓᵀ L_j‖ + μ ‖L_j‖_F`` for ``mix = μ > 0`` (between the
+        direction-tight and the trace-optimal weights), ``max(‖ℓᵀL_j‖, 1e-9 ‖L_j‖_F)``
+        for ``μ = 0``.
+        """
+        blocks = self._blocks()
+        if not blocks:
+            return np.zeros((self.dim, self.dim))
+        p = np.array([np.sqrt(np.sum(b * b)) for b in blocks])
+        if ell is not None:
+            along = np.array([np.sqrt(np.sum((ell @ b) ** 2)) for b in blocks])
+            p = along + mix * p if mix > 0 else np.maximum(along, 1e-9 * p)
+        keep = p > 0.0
+        if not np.any(keep):
+            return np.zeros((self.dim, self.dim))
+        mat = np.hstack([b / np.sqrt(w) for b, w, k in zip(blocks, p, keep, strict=True) if k])
+        out = float(np.sum(p[keep])) * (mat @ mat.T)
+        return 0.5 * (out + out.T)
+
+    def fold(self, window: int, keep: int = 0) -> Ellipsotope:
+        """Keep at most ``window`` terms: fold the smallest into one outer ellipsoid.
+
+        Parameters
+        ----------
+        window : int
+            The most terms kept exactly, ``>= 1``.
+        keep : int, optional
+            The first ``keep`` terms are never folded (persistent errors, e.g. a
+            disc-shaped constant offset); default 0.
+
+        Returns
+        -------
+        Ellipsotope
+            The same set when it has at most ``window + keep`` terms; otherwise the
+            foldable terms with the smallest Frobenius norms, enough of them to
+            leave ``window`` terms, replaced by one term whose shape is their
+            trace-optimal outer sum (a superset). Generators are never folded.
+        """
+        window = as_int(window, "window", minimum=1)
+        keep = as_int(keep, "keep", minimum=0, maximum=len(self._terms))
+        foldable = list(self._terms[keep:])
+        if len(foldable) <= window:
+            return self
+        norms = np.array([np.sqrt(np.sum(t * t)) for t in foldable])
+        order = np.argsort(norms, kind="stable")
+        count = len(foldable) - window + 1
+        fold_idx = {int(i) for i in order[:count]}
+        chosen = sorted(i for i in fold_idx if norms[i] > 0.0)
+        mat = (np.hstack([foldable[i] / np.sqrt(norms[i]) for i in chosen]) if chosen
+               else np.zeros((self.dim, 1)))
+        # the trace-optimal sum (Σ ‖L_i‖_F)(Σ L_i L_iᵀ / ‖L_i‖_F) has the root
+        # √(Σ ‖L_i‖_F) [L_i / √‖L_i‖_F]; reduce it to at most n columns (an exact
+        # change of root: same L Lᵀ)
+        root = np.sqrt(float(norms[chosen].sum()) if chosen else 0.0) * mat
+        if root.shape[1] > self.dim:
+            u, sv, _ = np.linalg.svd(root, full_matrices=False)
+            root = u * sv
+        rest = [t for i, t in enumerate(foldable) if i not in fold_idx]
+        folded = [root] if np.any(root) else []
+        return Ellipsotope._trusted(self._center, self._generators,
+                                    [*self._terms[:keep], *folded, *rest])
+
+    # --- points -----------------------------------------------------------------------
+
+    def sample(self, n: int, rng: object = None) -> np.ndarray:
+        """``n`` points of ``M``: ``ξ`` uniform in the box, each ``v_j`` uniform in its ball.
+
+        Parameters
+        ----------
+        n : int
+            Number of points, ``>= 0``.
+        rng : numpy.random.Generator, int or None, optional
+            The generator or a seed.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, dim)
+            Members of ``M`` (not uniformly distributed over ``M``).
+        """
+        n = as_int(n, "n", minimum=0)
+        gen = as_rng(rng)
+        pts = (self._center
+               + gen.uniform(-1.0, 1.0, (n, self._generators.shape[1])) @ self._generators.T)
+        for t in self._terms:
+            r = t.shape[1]
+            v = gen.standard_normal((n, r))
+            v /= np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-300)
+            v *= gen.uniform(0.0, 1.0, (n, 1)) ** (1.0 / r)
+            pts = pts + v @ t.T
+        return pts
+
+    def vertices(self, n: int, rng: object = None) -> np.ndarray:
+        """``n`` extreme points: ``ξ ∈ {−1, 1}^k`` and every ``v_j`` on its sphere.
+
+        Parameters
+        ----------
+        n : int
+            Number of points, ``>= 0``.
+        rng : numpy.random.Generator, int or None, optional
+            The generator or a seed.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, dim)
+            Random points of ``M`` from its corner combinations (the points a
+            worst case is made of).
+        """
+        n = as_int(n, "n", minimum=0)
+        gen = as_rng(rng)
+        signs = gen.choice([-1.0, 1.0], (n, self._generators.shape[1]))
+        pts = self._center + signs @ self._generators.T
+        for t in self._terms:
+            v = gen.standard_normal((n, t.shape[1]))
+            v /= np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-300)
+            pts = pts + v @ t.T
+        return pts
+
+    def boundary(self, num: int = 200) -> np.ndarray:
+        """The exact boundary of a 2-D ellipsotope, traced by its support points.
+
+        Parameters
+        ----------
+        num : int
+            Number of directions ``n(θ) = (cos θ, sin θ)`` over ``[0, 2π)``, ``>= 3``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (num + 1, 2)
+            The support points in angular order, closed (last = first): every point
+            lies on the boundary of ``M`` and, as ``num`` grows, they trace it.
+        """
+        if self.dim != 2:
+            raise DimensionError(f"boundary needs a 2-D set, got dimension {self.dim}; "
+                                 "project() it first", argument="self")
+        num = as_int(num, "num", minimum=3)
+        theta = np.linspace(0.0, 2.0 * np.pi, num, endpoint=False)
+        pts = self._support_points(np.column_stack([np.cos(theta), np.sin(theta)]))
+        return np.vstack([pts, pts[:1]])
+
+    def distance_to(self, points: ArrayLike, iterations: int = DISTANCE_ITERATIONS
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """Euclidean distance from points to ``M``, with a certified lower bound.
+
+        Minimizes ``‖c + G ξ + Σ_j L_j v_j − x‖`` over the box and balls by
+        accelerated projected gradient (FISTA, step ``1/‖[G, L_1, …]‖₂²``); the
+        separating direction ``a = (x − y)/‖x − y‖`` of the last iterate ``y`` gives
+        the lower bound ``aᵀx − h(a)`` (weak duality), so ``lower ≤ dist ≤ upper``.
+
+        Parameters
+        ----------
+        points : array_like, shape (k, n) or (n,)
+            The points.
+        iterations : int
+            Iterations (default :data:`DISTANCE_ITERATIONS`).
+
+        Returns
+        -------
+        upper, lower : numpy.ndarray, shape (k,)
+            ``‖x − y‖`` at the final iterate ``y ∈ M`` and the dual bound (``≥ 0``).
+        """
+        x = np.atleast_2d(as_float_array(points, "points"))
+        if x.ndim != 2 or x.shape[1] != self.dim:
+            raise DimensionError(f"points must have {self.dim} columns, got shape "
+                                 f"{np.shape(points)}", argument="points")
+        iterations = as_int(iterations, "iterations", minimum=1)
+        blocks = [self._generators, *self._terms]
+        mat = np.hstack(blocks) if blocks else np.zeros((self.dim, 0))
+        if mat.shape[1] == 0:
+            gap = np.linalg.norm(x - self._center, axis=1)
+            return gap, gap
+        lip = max(float(np.linalg.norm(mat, 2)) ** 2, 1e-300)
+        sizes = [b.shape[1] for b in blocks]
+        z = np.zeros((x.shape[0], mat.shape[1]))
+        yk, t = z.copy(), 1.0
+        target = x - self._center
+        for _ in range(iterations):
+            grad = (yk @ mat.T - target) @ mat
+            z_new = _project_blocks(yk - grad / lip, sizes)
+            t_new = 0.5 * (1.0 + np.sqrt(1.0 + 4.0 * t * t))
+            yk = z_new + ((t - 1.0) / t_new) * (z_new - z)
+            z, t = z_new, t_new
+        resid = target - z @ mat.T
+        upper = np.linalg.norm(resid, axis=1)
+        safe = np.where(upper > 0, upper, 1.0)
+        a = resid / safe[:, None]
+        lower = np.where(upper > 0, np.einsum("kn,kn->k", a, x) - self._support_rows(a), 0.0)
+        return upper, np.maximum(lower, 0.0)
+
+    def contains(self, points: ArrayLike, tol: float = 1e-9) -> np.ndarray | bool:
+        """Whether points lie in ``M`` (within ``tol``), from :meth:`distance_to`.
+
+        Parameters
+        ----------
+        points : array_like, shape (k, n) or (n,)
+            The points.
+        tol : float
+            Accepted distance, ``>= 0``.
+
+        Returns
+        -------
+        bool or numpy.ndarray of bool
+            ``True`` unless the point is provably farther than ``tol`` from ``M``
+            (its certified lower bound ``aᵀx − h(a)`` exceeds ``tol``). A member is
+            never rejected: ``aᵀx ≤ h(a)`` for every ``x ∈ M`` and every ``a``.
+        """
+        tol = as_real(tol, "tol", minimum=0.0)
+        single = np.ndim(points) == 1
+        if self.dim <= 2:
+            out = self._gap_2d(np.atleast_2d(as_float_array(points, "points"))) <= tol
+        else:
+            _, lower = self.distance_to(points)
+            out = lower <= tol
+        return bool(out[0]) if single else out
+
+
+    def _gap_2d(self, pts: np.ndarray) -> np.ndarray:
+        """``max_{‖n‖=1} nᵀ(x − c) − h₀(n)`` for sets of dimension 1 or 2 (``h₀``: support
+        of ``M − c``).
+
+        The largest gap over :data:`CONTAIN_DIRECTIONS` angles is refined by a
+        ternary search over the neighbouring angles (the gap is a smooth function of
+        the angle near its maximum for a point outside). It is a lower bound of the
+        distance of ``x`` to ``M`` (weak duality) and equals it at the maximizing
+        angle; for a point of ``M`` it is ``≤ 0``.
+        """
+        if pts.ndim != 2 or pts.shape[1] != self.dim:
+            raise DimensionError(f"points must have {self.dim} columns, got shape {pts.shape}",
+                                 argument="points")
+        rel = pts - self._center
+        if self.dim == 1:
+            dirs = np.array([[1.0], [-1.0]])
+            return np.max(rel @ dirs.T - self._support_rows(dirs) + dirs @ self._center, axis=1)
+        zero = Ellipsotope._trusted(np.zeros(2), self._generators, self._terms)
+
+        def gap(theta: np.ndarray) -> np.ndarray:
+            n = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+            return np.einsum("kn,kn->k", n, rel) - zero._support_rows(n)
+
+        step = 2.0 * np.pi / CONTAIN_DIRECTIONS
+        grid = np.arange(CONTAIN_DIRECTIONS) * step
+        dirs = np.column_stack([np.cos(grid), np.sin(grid)])
+        values = rel @ dirs.T - zero._support_rows(dirs)
+        lo = grid[np.argmax(values, axis=1)] - step
+        hi = lo + 2.0 * step
+        for _ in range(60):
+            a, b = lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0
+            left = gap(a) < gap(b)
+            lo, hi = np.where(left, a, lo), np.where(left, hi, b)
+        return np.maximum(np.max(values, axis=1), gap(0.5 * (lo + hi)))
+
+
+def _columns(value: object, name: str, rows: int | None) -> np.ndarray:
+    """A finite 2-D float matrix with ``rows`` rows (any when ``None``)."""
+    arr = as_float_array(value, name)
+    if arr.ndim == 1 and rows is not None and arr.size == rows:
+        arr = arr.reshape(rows, 1)
+    if arr.ndim != 2 or (rows is not None and arr.shape[0] != rows):
+        want = f"({rows}, k)" if rows is not None else "2-D"
+        raise DimensionError(f"{name} must have shape {want}, got {arr.shape}", argument=name)
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{name} must be finite (no NaN/inf)", argument=name)
+    return arr.copy()
+
+
+def _project_blocks(z: np.ndarray, sizes: list[int]) -> np.ndarray:
+    """Project each row: the first block onto the box ``[−1, 1]``, the others onto balls."""
+    out = np.empty_like(z)
+    start = 0
+    for j, size in enumerate(sizes):
+        part = z[:, start:start + size]
+        if j == 0:
+            out[:, start:start + size] = np.clip(part, -1.0, 1.0)
+        else:
+            norm = np.linalg.norm(part, axis=1, keepdims=True)
+            out[:, start:start + size] = part / np.maximum(norm, 1.0)
+        start += size
+    return out

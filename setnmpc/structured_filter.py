@@ -1,0 +1,268 @@
+"""The set-of-densities filter on structured mean sets (constant and drifting errors)."""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping, Sequence
+from typing import cast
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ._validation import as_bool, as_choice, as_int, as_psd, as_real, as_vector
+from .densities import GaussianSet
+from .ellipsoid import Ellipsoid
+from .ellipsotope import Ellipsotope
+from .errors import DimensionError, InvalidInputError, InvalidTypeError
+from .estimation import (
+    EstimateLost,
+    EstimateLostWarning,
+    _noise_by_name,
+    _stacked_noise,
+    _validity_limits,
+)
+from .linearization import check_fit_options, check_model
+from .model import Model
+from .structured_models import Layout, dynamics_model, layout, measurement_model
+from .structured_prediction import (
+    Gain,
+    StructuredState,
+    predict_structured,
+    update_structured,
+)
+from .systematic import Constant, ErrorModel, PerStep, as_error_models
+from .update import measurement_names
+
+#: Default number of exactly kept (foldable) terms of the mean set.
+DEFAULT_WINDOW = 10
+
+
+def initial_structured_state(initial_set: GaussianSet, lay: Layout) -> StructuredState:
+    """Embed the prior over ``x`` and the error bounds into ``z``.
+
+    Box-bounded constants and drifts become generators ``Π`` at their rows,
+    ellipsoid-bounded constants persistent terms; the prior's own generators and
+    terms keep their ``x`` rows. ``C = blkdiag(C₀, 0)``.
+    """
+    size, n = lay.size, lay.n
+    ms = initial_set.mean_set
+    prior = ms if isinstance(ms, Ellipsotope) else Ellipsotope.from_ellipsoid(ms)
+    center = np.zeros(size)
+    center[:n] = prior.center
+    gens = [np.vstack([prior.generators, np.zeros((size - n, prior.generators.shape[1]))])]
+    persistent: list[np.ndarray] = []
+    for block in lay.constants:
+        center[block.rows] = block.center
+        col = np.zeros((size, block.root.shape[1]))
+        col[block.rows] = block.root
+        (gens if block.box else persistent).append(col)
+    for rows, _, drift in lay.drifts:
+        center[rows] = drift.center
+        col = np.zeros((size, rows.size))
+        col[rows] = np.diag(drift.bound.half_widths)
+        gens.append(col)
+    terms = [np.vstack([t, np.zeros((size - n, t.shape[1]))]) for t in prior.terms]
+    cov = np.zeros((size, size))
+    cov[:n, :n] = initial_set.cov
+    return StructuredState(Ellipsotope._trusted(center, np.hstack(gens), [*persistent, *terms]),
+                           cov, len(persistent))
+
+
+class StructuredSetFilter:
+    """Recursive set-of-densities estimator with constant and drifting errors carried exactly.
+
+    Parameters
+    ----------
+    model : Model
+        Dynamics ``a(x, u, w, d)`` and measurements ``h(x, p)``.
+    initial_set : GaussianSet
+        The prior over ``x`` (an :class:`Ellipsoid` or :class:`Ellipsotope` mean set).
+    noise_cov : array_like, shape (nw, nw)
+        ``C_w`` of the process noise.
+    errors : PerStep, Constant, Drift or a sequence of them
+        The systematic error ``d``: one model for all of it or one per consecutive
+        block of components (their dimensions add up to ``model.nd``).
+    measurement_noise : array_like or mapping
+        ``R`` per measurement name (one matrix for a one-sensor model).
+    parameters : Constant or sequence of Constant, optional
+        Bounds of the model's measurement parameters ``p`` (required when
+        ``model.n_parameters > 0``).
+    measurement_bias : mapping, optional
+        ``R_s`` per measurement name: a bounded bias ``e ∈ E(0, R_s)`` new at every
+        measurement (a term ``K R_s^{1/2}``).
+    gain : {"kalman", "combined"}
+        The update gain (see :func:`setnmpc.structured_prediction.update_structured`).
+    lam : float
+        ``λ ≥ 0`` of the combined gain.
+    window : int
+        The most foldable terms kept exactly (``>= 1``; default
+        :data:`DEFAULT_WINDOW`); constant errors are never folded.
+    points_per_axis, jacobian_weight, inflate
+        The fit options, as for :class:`setnmpc.SetOfDensitiesFilter`.
+    validity_limits : mapping of int to float, optional
+        Largest meaningful half-width of mean set ⊕ κσ per state index; when one is
+        exceeded an :class:`EstimateLost` is recorded (``lost``) and a warning given.
+    validity_kappa : float
+        ``κ`` of the validity check.
+
+    Raises
+    ------
+    TypeError, ValueError
+        For arguments of the wrong type, dimension or value, each naming the
+        argument: a model with parameters but no ``parameters`` bound, error
+        models that do not cover ``model.nd``, a window below 1, ...
+
+    Notes
+    -----
+    With only :class:`PerStep` errors this is the paper's filter on an exact sum
+    instead of an outer one: the window keeps the last terms exact and folds the
+    older ones. The state it reports (:attr:`state`) is the exact projection of
+    the augmented set onto ``x``.
+    """
+
+    def __init__(self, model: Model, initial_set: GaussianSet, noise_cov: object,
+                 errors: ErrorModel | Sequence[ErrorModel], measurement_noise: object, *,
+                 parameters: Constant | Sequence[Constant] | None = None,
+                 measurement_bias: Mapping[str, object] | None = None,
+                 gain: Gain = "combined", lam: float = 1.0, window: int = DEFAULT_WINDOW,
+                 points_per_axis: int = 1, jacobian_weight: float = 1.0, inflate: bool = True,
+                 validity_limits: Mapping[int, float] | None = None,
+                 validity_kappa: float = 3.0) -> None:
+        self.model = check_model(model)
+        if not isinstance(initial_set, GaussianSet):
+            raise InvalidTypeError("initial_set must be a GaussianSet, got "
+                                   f"{type(initial_set).__name__}", argument="initial_set")
+        if initial_set.dim != model.nx:
+            raise DimensionError(f"initial_set must have dimension {model.nx}, got "
+                                 f"{initial_set.dim}", argument="initial_set")
+        self.noise_cov = as_psd(noise_cov, "noise_cov", model.nw)
+        self.errors = as_error_models(errors, model.nd, "errors")
+        if model.n_parameters and parameters is None:
+            raise InvalidInputError(f"the model has {model.n_parameters} measurement "
+                                    "parameters p; give their bound as parameters=Constant(...)",
+                                    argument="parameters")
+        self.parameters = (() if parameters is None
+                           else as_error_models(parameters, model.n_parameters, "parameters"))
+        self._noise = _noise_by_name(model, measurement_noise)
+        self._bias = ({} if measurement_bias is None
+                      else _noise_by_name(model, dict(measurement_bias)))
+        self.gain: Gain = cast(Gain, as_choice(gain, "gain", ("kalman", "combined")))
+        self.lam = as_real(lam, "lam", minimum=0.0)
+        self.window = as_int(window, "window", minimum=1)
+        self._m, self._weight = check_fit_options(points_per_axis, jacobian_weight)
+        self._inflate = as_bool(inflate, "inflate")
+        self.layout = layout(model, self.errors, self.parameters)
+        self._dyn = dynamics_model(model, self.errors, self.layout)
+        self._meas = measurement_model(model, self.layout)
+        self._state = initial_structured_state(initial_set, self.layout)
+        self.validity_limits = _validity_limits(validity_limits, model.nx)
+        self.validity_kappa = as_real(validity_kappa, "validity_kappa", minimum=0.0)
+        self.last_residual = 0.0
+        self.steps = 0
+        self.lost: EstimateLost | None = None
+        self._check_validity()
+
+    @property
+    def bias_set(self) -> Ellipsoid:
+        """An ellipsoid around every value ``d`` may take (for planners and logs)."""
+        shape = np.zeros((self.model.nd, self.model.nd))
+        center = np.zeros(self.model.nd)
+        start = 0
+        for m in self.errors:
+            sl = slice(start, start + m.dim)
+            center[sl] = m.bound.center
+            if isinstance(m, PerStep):
+                shape[sl, sl] = m.bound.shape
+            elif isinstance(m, Constant):
+                shape[sl, sl] = m.bounding_shape()
+            else:
+                shape[sl, sl] = m.bound.bounding_shape()
+            start += m.dim
+        return Ellipsoid._trusted(center, shape)
+
+    @property
+    def augmented_state(self) -> GaussianSet:
+        """The set over ``z = (x, e_c, e_r, p)`` the filter carries."""
+        s = self._state
+        return GaussianSet._trusted_structured(s.mean_set, s.cov)
+
+    @property
+    def state(self) -> GaussianSet:
+        """The exact projection onto ``x``: ``(proj_x M, C_xx)``."""
+        n = self.model.nx
+        s = self._state
+        return GaussianSet._trusted_structured(s.mean_set._project(np.arange(n)), s.cov[:n, :n])
+
+    def half_widths(self) -> np.ndarray:
+        """Half-widths of the mean set along every state coordinate (exact supports)."""
+        return self._state.mean_set.half_widths()[:self.model.nx]
+
+    def _check_validity(self) -> None:
+        if self.lost is not None:
+            return
+        n = self.model.nx
+        sig = np.sqrt(np.clip(np.diagonal(self._state.cov)[:n], 0.0, None))
+        half = self.half_widths() + self.validity_kappa * sig
+        over = np.flatnonzero(half > self.validity_limits)
+        if over.size:
+            i = int(over[0])
+            self.lost = EstimateLost(self.steps, i, float(half[i]),
+                                     float(self.validity_limits[i]))
+            warnings.warn(f"structured set-of-densities estimate lost at step {self.steps}: "
+                          f"half-width {half[i]:.3g} of state {i} exceeds its validity "
+                          f"limit {self.validity_limits[i]:.3g}", EstimateLostWarning,
+                          stacklevel=3)
+
+    def predict(self, u: ArrayLike) -> GaussianSet:
+        """Predict with input ``u`` (:func:`~setnmpc.structured_prediction.predict_structured`).
+
+        Parameters
+        ----------
+        u : array_like, shape (nu,)
+            The input.
+
+        Returns
+        -------
+        GaussianSet
+            The new :attr:`state`.
+        """
+        u_vec = as_vector(u, "u", self.model.nu)
+        self._state, self.last_residual = predict_structured(
+            self._state, u_vec, self._dyn, self.layout, self.noise_cov, self._m,
+            self._weight, self._inflate, self.window)
+        self.steps += 1
+        self._check_validity()
+        return self.state
+
+    def update(self, z: ArrayLike, measurement: str | Sequence[str] | None = None
+               ) -> GaussianSet:
+        """Update with ``z`` of ``measurement`` (names stacked, as the ellipsoidal filter).
+
+        Parameters
+        ----------
+        z : array_like, shape (k,)
+            The measured values.
+        measurement : str or sequence of str, optional
+            The measurement name(s); ``None`` for the model's only one.
+
+        Returns
+        -------
+        GaussianSet
+            The new :attr:`state`.
+        """
+        names = measurement_names(self.model, measurement)
+        for name in names:
+            if name not in self._noise:
+                raise InvalidInputError(f"measurement {name!r} has no measurement_noise",
+                                        argument="measurement")
+        r_cov = _stacked_noise(self._noise, names)
+        z_vec = as_vector(z, "z", r_cov.shape[0])
+        r_bias = None
+        if any(name in self._bias for name in names):
+            zero = {name: np.zeros_like(r) for name, r in self._noise.items()}
+            r_bias = _stacked_noise({**zero, **self._bias}, names)
+        self._state = update_structured(self._state, z_vec, names, self._meas, self.layout,
+                                        r_cov, r_bias, self.gain, self.lam, self._m,
+                                        self._weight, self._inflate, self.window)
+        self._check_validity()
+        return self.state
