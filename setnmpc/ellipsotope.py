@@ -39,7 +39,7 @@ from .ellipsoid import Ellipsoid
 from .errors import DimensionError, InvalidInputError, InvalidTypeError
 
 #: Directions of the containment test of sets of dimension 2.
-CONTAIN_DIRECTIONS = 4096
+CONTAIN_DIRECTIONS = 1024
 
 #: Iterations of the projected-gradient distance of :meth:`Ellipsotope.distance_to`.
 DISTANCE_ITERATIONS = 500
@@ -101,7 +101,7 @@ class Ellipsotope:
     :meth:`from_ellipsoid` gives the paper's ``E(c, X)`` as the case of one term.
     """
 
-    __slots__ = ("_center", "_generators", "_terms")
+    __slots__ = ("_center", "_generators", "_stack", "_terms")
 
     def __init__(self, center: object, generators: object = None,
                  terms: Sequence[object] = ()) -> None:
@@ -118,6 +118,7 @@ class Ellipsotope:
         for arr in (c, g, *roots):
             arr.setflags(write=False)
         self._center, self._generators, self._terms = c, g, roots
+        self._stack: tuple[np.ndarray, np.ndarray] | None = None
 
     @classmethod
     def _trusted(cls, center: np.ndarray, generators: np.ndarray,
@@ -281,11 +282,25 @@ class Ellipsotope:
         out = self._support_rows(rows)
         return float(out[0]) if single else out
 
+    def _stacked(self) -> tuple[np.ndarray, np.ndarray]:
+        """The term roots padded to one rank, ``(n, m, r)``, and a mask of real columns."""
+        cached = self._stack
+        if cached is None:
+            rank = max((t.shape[1] for t in self._terms), default=0)
+            pad = np.zeros((self.dim, len(self._terms), rank))
+            for j, t in enumerate(self._terms):
+                pad[:, j, :t.shape[1]] = t
+            cached = (pad, np.array([t.shape[1] for t in self._terms]))
+            self._stack = cached
+        return cached
+
     def _support_rows(self, rows: np.ndarray) -> np.ndarray:
-        """:meth:`support` of checked ``(k, n)`` rows."""
+        """:meth:`support` of checked ``(k, n)`` rows: ``nᵀc + ‖Gᵀn‖₁ + Σ_j ‖L_jᵀn‖``."""
         out = rows @ self._center + np.abs(rows @ self._generators).sum(axis=1)
-        for t in self._terms:
-            out = out + np.linalg.norm(rows @ t, axis=1)
+        pad, _ = self._stacked()
+        if pad.shape[1]:
+            proj = np.tensordot(rows, pad, axes=(1, 0))          # (k, m, r)
+            out = out + np.sqrt(np.einsum("kmr,kmr->km", proj, proj)).sum(axis=1)
         return out
 
     def half_widths(self) -> np.ndarray:
@@ -589,21 +604,34 @@ class Ellipsotope:
             return np.max(rel @ dirs.T - self._support_rows(dirs) + dirs @ self._center, axis=1)
         zero = Ellipsotope._trusted(np.zeros(2), self._generators, self._terms)
 
-        def gap(theta: np.ndarray) -> np.ndarray:
+        def gap(theta: np.ndarray, at: np.ndarray) -> np.ndarray:
             n = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
-            return np.einsum("kn,kn->k", n, rel) - zero._support_rows(n)
+            return np.einsum("kn,kn->k", n, at) - zero._support_rows(n)
 
         step = 2.0 * np.pi / CONTAIN_DIRECTIONS
         grid = np.arange(CONTAIN_DIRECTIONS) * step
         dirs = np.column_stack([np.cos(grid), np.sin(grid)])
         values = rel @ dirs.T - zero._support_rows(dirs)
-        lo = grid[np.argmax(values, axis=1)] - step
-        hi = lo + 2.0 * step
-        for _ in range(60):
-            a, b = lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0
-            left = gap(a) < gap(b)
-            lo, hi = np.where(left, a, lo), np.where(left, hi, b)
-        return np.maximum(np.max(values, axis=1), gap(0.5 * (lo + hi)))
+        best = np.max(values, axis=1)
+        # near its maximum the gap is smooth, so the grid is within ~R (π/K)²/2 of it;
+        # refine the points whose sign that could change (ternary search, 40 steps)
+        scale = float(np.abs(self._generators).sum() + pad_norm(self._terms)) + 1e-300
+        unsure = np.flatnonzero(best > -4.0 * scale * step * step)
+        if unsure.size:
+            at = rel[unsure]
+            lo = grid[np.argmax(values[unsure], axis=1)] - step
+            hi = lo + 2.0 * step
+            for _ in range(40):                  # (2/3)^40 · 2π/K ≈ 6e-10 rad
+                a, b = lo + (hi - lo) / 3.0, hi - (hi - lo) / 3.0
+                left = gap(a, at) < gap(b, at)
+                lo, hi = np.where(left, a, lo), np.where(left, hi, b)
+            best[unsure] = np.maximum(best[unsure], gap(0.5 * (lo + hi), at))
+        return best
+
+
+def pad_norm(terms: Sequence[np.ndarray]) -> float:
+    """``Σ_j ‖L_j‖_F``: the scale of the terms."""
+    return float(sum(np.sqrt(np.sum(t * t)) for t in terms))
 
 
 def _columns(value: object, name: str, rows: int | None) -> np.ndarray:

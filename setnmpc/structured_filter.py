@@ -158,6 +158,7 @@ class StructuredSetFilter:
         self.validity_limits = _validity_limits(validity_limits, model.nx)
         self.validity_kappa = as_real(validity_kappa, "validity_kappa", minimum=0.0)
         self.last_residual = 0.0
+        self.last_gain: np.ndarray | None = None
         self.steps = 0
         self.lost: EstimateLost | None = None
         self._check_validity()
@@ -261,8 +262,8 @@ class StructuredSetFilter:
         if any(name in self._bias for name in names):
             zero = {name: np.zeros_like(r) for name, r in self._noise.items()}
             r_bias = _stacked_noise({**zero, **self._bias}, names)
-        self._state = update_structured(self._state, z_vec, names, self._meas, self.layout,
-                                        r_cov, r_bias, self.gain, self.lam, self._m,
-                                        self._weight, self._inflate, self.window)
+        self._state, self.last_gain = update_structured(
+            self._state, z_vec, names, self._meas, self.layout, r_cov, r_bias, self.gain,
+            self.lam, self._m, self._weight, self._inflate, self.window)
         self._check_validity()
         return self.state

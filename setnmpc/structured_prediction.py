@@ -144,7 +144,7 @@ def clamp_drift(ms: Ellipsotope, lay: Layout) -> Ellipsotope:
 def update_structured(state: StructuredState, z: np.ndarray, names: list[str], meas: Model,
                       lay: Layout, r_cov: np.ndarray, r_bias: np.ndarray | None, gain: Gain,
                       lam: float, m: int, weight: float, inflate: bool,
-                      window: int) -> StructuredState:
+                      window: int) -> tuple[StructuredState, np.ndarray]:
     """One measurement update of a structured set (checked arguments; module notes).
 
     The combined gain minimizes ``tr C'_xx + λ tr S'_xx`` with the spread
@@ -157,6 +157,8 @@ def update_structured(state: StructuredState, z: np.ndarray, names: list[str], m
     -------
     StructuredState
         The posterior set, folded to ``window`` terms.
+    numpy.ndarray, shape (size, k)
+        The gain ``K`` (zero error-state rows).
     """
     ms = state.mean_set
     rows = lay.measured_rows
@@ -188,5 +190,5 @@ def update_structured(state: StructuredState, z: np.ndarray, names: list[str], m
         terms += _segments(K, remainder)           # the box |ε_k| ≤ r_k, one segment each
     cov = joseph(state.cov[None], K[None], H[None], r_cov[None])[0]
     new = Ellipsotope._trusted(center, ikh @ ms.generators, terms)
-    return StructuredState(new.fold(window, keep=state.persistent), 0.5 * (cov + cov.T),
-                           state.persistent)
+    return (StructuredState(new.fold(window, keep=state.persistent), 0.5 * (cov + cov.T),
+                            state.persistent), K)
