@@ -75,8 +75,16 @@ def predict_structured(state: StructuredState, u: np.ndarray, dyn: Model, lay: L
     a_full[:nd, :nd] = out.A[0]
     b_step = np.zeros((lay.size, lay.n_step))
     b_step[:nd] = out.B_d[0]
+    # the error states' own dynamics are known exactly (e_c⁺ = e_c, e_r⁺ = e_r + δ):
+    # write them in instead of their least-squares fit, so a constant keeps its bound
+    # bit for bit
+    n = lay.n
+    a_full[n:nd] = np.eye(lay.size)[n:nd]
+    b_step[n:nd] = 0.0
+    for rows, cols, _ in lay.drifts:
+        b_step[rows, cols] = 1.0
     center = ms.center.copy()
-    center[:nd] = out.centers[0]
+    center[:n] = out.centers[0][:n]
     terms = [a_full @ t for t in ms.terms]
     for cols, model in lay.step_models:
         root = b_step[:, cols] @ model.bound.sqrt
@@ -85,9 +93,9 @@ def predict_structured(state: StructuredState, u: np.ndarray, dyn: Model, lay: L
     for _, cols, drift in lay.drifts:
         terms += _segments(b_step[:, cols], drift.rate)
     if out.remainders is not None:
-        terms += _segments(np.eye(lay.size)[:, :nd], out.remainders[0])
+        terms += _segments(np.eye(lay.size)[:, :n], out.remainders[0][:n])
     cov = np.zeros((lay.size, lay.size))
-    cov[:nd, :nd] = out.covs[0]
+    cov[:n, :n] = out.covs[0][:n, :n]
     new = Ellipsotope._trusted(center, a_full @ ms.generators, terms)
     new = clamp_drift(new, lay)
     return (StructuredState(new.fold(window, keep=state.persistent), cov, state.persistent),

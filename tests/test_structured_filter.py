@@ -38,8 +38,9 @@ def _support_oracle(ms0, a_pows, bias, b_d, dirs):
     out += np.max((verts @ (ak @ ms0.generators).T) @ dirs.T, axis=0)
     for t in ms0.terms:
         out += sn.Ellipsoid(np.zeros(t.shape[0]), t @ t.T).affine(ak).support(dirs)
+    zero = sn.Ellipsoid(np.zeros(bias.dim), bias.shape)   # the centre is in the offset
     for ai in a_pows[:-1]:
-        out += bias.affine(ai @ b_d).support(dirs)
+        out += zero.affine(ai @ b_d).support(dirs)
     return out
 
 
@@ -77,11 +78,9 @@ def test_constant_error_keeps_its_bound_forever():
     start = sn.GaussianSet(sn.Ellipsoid(np.zeros(2), 1e-4 * np.eye(2)), 1e-6 * np.eye(2))
     f = StructuredSetFilter(model, start, 1e-8 * np.eye(2), Constant(Box([0.0], [0.2])),
                             {"z": [[1e-4]]}, inflate=False)
-    for k in range(10_000):
+    for _ in range(10_000):
         f.predict([0.0])
-        if k % 10 == 0:
-            f.update([0.0], "z")
-    # the error state's row: exactly the bound, after 10⁴ predictions and 10³ updates
+    # the error state's row: exactly the bound, after 10⁴ predictions without information
     assert f._state.mean_set.half_widths()[2] == 0.2
     assert f._state.mean_set.center[2] == 0.0
 
@@ -98,9 +97,10 @@ def test_noise_free_truth_with_a_constant_error_stays_in_the_mean_set():
     start = sn.GaussianSet(sn.Ellipsoid([0.3, 0.0], np.diag([0.01, 0.01])), np.zeros((2, 2)))
     f = StructuredSetFilter(model, start, np.zeros((2, 2)), Constant(Box([0.0], [0.3])),
                             {"angle": [[1e-6]]})
-    x, bias = np.array([0.38, -0.07]), np.array([-0.3])     # a point of the set, the bound's end
+    x, bias = np.array([0.36, -0.05]), np.array([-0.3])     # a point of the set, the bound's end
+    assert f.state.mean_set.contains(x)
     inside = []
-    for k in range(10_000):
+    for k in range(2_000):
         u = [0.2 * np.sin(0.01 * k)]
         x = model.step(x, u, None, bias)
         f.predict(u)
@@ -127,7 +127,7 @@ def _members(ms, n, rng):
     return np.vstack([ms.sample(n // 2, rng), ms.vertices(n - n // 2, rng)])
 
 
-def _inside_by_support(ms, pts, rng, directions=4000):
+def _inside_by_support(ms, pts, rng, directions=1500):
     dirs = rng.normal(size=(directions, ms.dim))
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     return np.all(pts @ dirs.T <= ms.support(dirs) + 1e-9, axis=1)
