@@ -4,13 +4,14 @@ What one call of a public function costs when a user calls it once (not batched)
 
 * ``Ellipsoid(c, X)`` in 2-D and 3-D, and ``GaussianSet(E, C)`` — validation
   included; the straightforward check is an eigendecomposition
-  (``setnmpc._validation.as_psd``'s general path), timed the same way;
+  (``setnmpc.validation.as_psd``'s general path), timed the same way;
 * ``exact_distance(E, HalfPlane)`` and ``exact_distance(E, Segment)`` with
   ``method="auto"`` (closed form; edge method);
 * ``sn.predict`` of the walking robot's set, ``inflate=False`` and the default
-  ``inflate=True`` — the CasADi functions of ``setnmpc._symbolic_prediction`` and
-  ``setnmpc._symbolic_remainder``, against the numpy path that computes the same
-  numbers (``setnmpc.prediction._predict_numpy`` behind the same argument checks).
+  ``inflate=True`` — the CasADi functions of ``setnmpc.prediction.symbolic`` and
+  ``setnmpc.prediction.compiled``, against the numpy path that computes the same
+  numbers (``setnmpc.prediction.reference.predict_reference``, behind the same
+  argument checks).
 
 Each number is the median over ``ROUNDS`` rounds of the mean over ``CALLS`` calls,
 interleaved round by round. Run: ``python benchmarks/bench_calls.py``; writes
@@ -38,8 +39,8 @@ def _cases() -> dict[str, tuple[Callable[[], object], Callable[[], object] | Non
     import setnmpc as sn
     from formulations import HalfPlane, Segment
     from formulations.scenarios import paper_scenario
-    from setnmpc import prediction
-    from setnmpc._validation import as_psd, as_vector
+    from setnmpc.prediction.reference import predict_reference
+    from setnmpc.validation import as_psd, as_vector
     from solvers import exact_distance
 
     sc = paper_scenario()
@@ -58,9 +59,9 @@ def _cases() -> dict[str, tuple[Callable[[], object], Callable[[], object] | Non
     def numpy_predict(inflate: bool) -> Callable[[], object]:
         def run() -> object:
             c_w = as_psd(noise, "noise_cov", dim=None)
-            out = prediction._predict_numpy(state.center[None], state.mean_set.shape[None],
-                                            state.cov[None], u[None], model, c_w, bias, 1,
-                                            1.0, inflate)
+            out = predict_reference(state.center[None], state.mean_set.shape[None],
+                                    state.cov[None], u[None], model, c_w, bias, 1, 1.0,
+                                    inflate)
             return sn.GaussianSet(sn.Ellipsoid(out.centers[0], out.shapes[0]), out.covs[0])
         return run
 

@@ -34,9 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from setnmpc._validation import as_int
 from setnmpc.ellipsoid import RANK_RTOL
 from setnmpc.errors import InvalidTypeError
+from setnmpc.validation import as_int
 
 from .geometry import Wall
 

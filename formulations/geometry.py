@@ -18,8 +18,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from setnmpc._validation import as_vector
 from setnmpc.errors import InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_vector
 
 from .polygon import Polygon
 from .wall_base import (

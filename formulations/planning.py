@@ -30,11 +30,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from setnmpc import Ellipsoid, GaussianSet, Model
-from setnmpc._validation import as_bool, as_choice, as_float_array, as_int, as_psd, as_real
 from setnmpc.errors import DimensionError, InvalidInputError, InvalidTypeError, SolverError
 from setnmpc.linearization import check_batch_sets, check_fit_options
-from setnmpc.prediction import predict_trusted
-from setnmpc.update import Gain, measurement_rows, update_trusted
+from setnmpc.prediction import _predict_batch
+from setnmpc.update import Gain, _update_batch, measurement_rows
+from setnmpc.validation import as_bool, as_choice, as_float_array, as_int, as_psd, as_real
 
 from .distance import batch_sqrt, distance_socp
 from .geometry import Wall
@@ -265,12 +265,12 @@ class PlanningProblem:
                 or not np.all(np.isfinite(u)):
             raise DimensionError(f"inputs must be finite rows ({len(c)}, {self.model.nu}), "
                                  f"got shape {u.shape}", argument="inputs")
-        return self.predict_step_trusted(c, x, cov, u, as_int(step, "step", minimum=1))
+        return self._predict_step(c, x, cov, u, as_int(step, "step", minimum=1))
 
-    def predict_step_trusted(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
-                             inputs: np.ndarray, step: int
-                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`predict_step` without checking its arguments: the planners' hot path.
+    def _predict_step(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+                      inputs: np.ndarray, step: int
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The kernel of :meth:`predict_step`: it trusts its arguments (the planners' hot path).
 
         For sets this problem's own steps produced (finite, symmetric PSD, checked
         when they were computed) and inputs from its checked input set; the
@@ -292,17 +292,21 @@ class PlanningProblem:
             ``(centers, shapes, covs)`` of ``S_step``, as :meth:`predict_step`.
         """
         m, weight = self.points_per_axis, float(self.jacobian_weight)
-        pred = predict_trusted(centers, shapes, covs, inputs, self.model, self.noise_cov,
-                               self.bias_set, m, weight, self.inflate)
+        pred = _predict_batch(centers, shapes, covs, inputs, self.model, self.noise_cov,
+                              self.bias_set, m, weight, self.inflate)
         c, x, cov = pred.centers, pred.shapes, pred.covs
         for meas in self.measurements:
             if meas.step == step:
                 names, rows, _ = measurement_rows(self.model, meas.name)
-                upd = update_trusted(c, x, cov, self.model, names, rows, meas.noise_cov,
-                                     meas.bias_shape, None, self.gain, self.gain_weight, m,
-                                     weight, self.inflate)
+                upd = _update_batch(c, x, cov, self.model, names, rows, meas.noise_cov,
+                                    meas.bias_shape, None, self.gain, self.gain_weight, m,
+                                    weight, self.inflate)
                 c, x, cov = upd.centers, upd.shapes, upd.covs
         return c, x, cov
+
+    #: Temporary old name of :meth:`_predict_step`: the planners in ``solvers.planning``
+    #: (``_discrete``, ``_multistage``, restructured on another branch) still call it.
+    predict_step_trusted = _predict_step
 
     def predict_sequence(self, state_set: GaussianSet, inputs: ArrayLike) -> list[GaussianSet]:
         """``[S_0, S_1, …, S_N]`` along one input sequence of length ``N``.

@@ -11,8 +11,8 @@ from weakref import WeakKeyDictionary
 import numpy as np
 from numpy.typing import ArrayLike
 
-from setnmpc._validation import as_matrix, as_vector
 from setnmpc.errors import InvalidInputError
+from setnmpc.validation import as_matrix, as_vector
 
 from .wall_base import GEOMETRY_RTOL, INEQUALITIES, VERTICES, Wall, _as_points
 

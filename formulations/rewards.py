@@ -28,9 +28,9 @@ from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
 
-from setnmpc._validation import as_float_array, as_indices, as_int, as_real, check_finite
 from setnmpc.errors import DimensionError, InvalidInputError, InvalidTypeError
 from setnmpc.linearization import axis_points_batch, minkowski_trace_batch
+from setnmpc.validation import as_float_array, as_indices, as_int, as_real, check_finite
 
 from . import symbolic_rewards as sym
 from .geometry import HALFSPACE, HYPERPLANE

@@ -32,8 +32,8 @@ from typing import Any, cast
 import casadi as ca
 import numpy as np
 
-from setnmpc._symbolic_prediction import NotSymbolic, minkowski_trace, sandwich, symmetric
 from setnmpc.ellipsoid import RANK_RTOL
+from setnmpc.prediction.symbolic import NotSymbolic, minkowski_trace, sandwich, symmetric
 
 from .geometry import HALFSPACE, HYPERPLANE, Wall
 from .polygon import PlanarView, planar_view

@@ -7,8 +7,8 @@ from abc import ABC, abstractmethod
 import numpy as np
 from numpy.typing import ArrayLike
 
-from setnmpc._validation import as_float_array, as_vector
 from setnmpc.errors import InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_float_array, as_vector
 
 GEOMETRY_RTOL = 1e-9
 

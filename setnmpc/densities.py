@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validation import as_int, as_psd, as_rng, as_vector
 from .ellipsoid import Ellipsoid
 from .errors import InvalidInputError, InvalidTypeError
 from .minkowski import Method, minkowski_sum
+from .validation import as_int, as_psd, as_rng, as_vector
 
 
 class GaussianSet:
@@ -39,12 +39,14 @@ class GaussianSet:
         self._cov.setflags(write=False)
 
     @classmethod
-    def _trusted(cls, center: np.ndarray, shape: np.ndarray, cov: np.ndarray) -> GaussianSet:
-        """A set from arrays computed by the library itself (symmetric PSD up to
-        round-off, finite, matching sizes): no checks. For hot internal paths only;
-        user input goes through the constructor."""
+    def _new(cls, center: np.ndarray, shape: np.ndarray, cov: np.ndarray) -> GaussianSet:
+        """The constructor's kernel: a set from arrays computed by the library itself
+        (symmetric PSD up to round-off, finite, matching sizes), not checked.
+
+        For hot internal paths only; user input goes through the constructor.
+        """
         out = cls.__new__(cls)
-        out._mean_set = Ellipsoid._trusted(center, shape)
+        out._mean_set = Ellipsoid._new(center, shape)
         out._cov = np.array(0.5 * (cov + cov.T), dtype=float)
         out._cov.setflags(write=False)
         return out

@@ -13,7 +13,8 @@ from math import gamma, isfinite, pi
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import (
+from .errors import InvalidInputError
+from .validation import (
     as_float_array,
     as_indices,
     as_int,
@@ -25,7 +26,6 @@ from ._validation import (
     check_finite,
     small_definite,
 )
-from .errors import InvalidInputError
 
 #: Eigenvalues at or below ``RANK_RTOL * λ_max`` count as zero semi-axes (negative ones
 #: are clipped to zero first). ``eigh`` of a symmetric ``k × k`` matrix whose entries
@@ -45,7 +45,7 @@ ORTHONORMAL_RTOL = 1e-8
 def _small_psd(center: object, shape: object) -> tuple[np.ndarray, np.ndarray] | None:
     """``(c, X)`` accepted without an eigendecomposition, or ``None`` for the full checks.
 
-    A finite centre and a shape that :func:`~setnmpc._validation.small_definite`
+    A finite centre and a shape that :func:`~setnmpc.validation.small_definite`
     accepts (``n ≤ 3``, definite with margin); anything else returns ``None`` and
     takes the general path, which raises the usual errors or clips round-off.
     """
@@ -93,8 +93,9 @@ class Ellipsoid:
 
     # --- constructors -------------------------------------------------------
     @classmethod
-    def _trusted(cls, center: np.ndarray, shape: np.ndarray) -> Ellipsoid:
-        """An ellipsoid from arrays the library computed itself: symmetrized, not checked.
+    def _new(cls, center: np.ndarray, shape: np.ndarray) -> Ellipsoid:
+        """The constructor's kernel: an ellipsoid from arrays the library computed
+        itself, symmetrized, not checked.
 
         For hot internal paths (the planner's predicted sets); user input goes
         through the constructor, which validates.

@@ -18,14 +18,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.linalg import block_diag
 
-from ._validation import as_bool, as_choice, as_psd, as_real, as_vector
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
 from .errors import DimensionError, InvalidInputError, InvalidTypeError
 from .linearization import check_fit_options, check_model
 from .model import Model
-from .prediction import predict_trusted
+from .prediction import _predict_batch
 from .update import Gain, gain_matrix, joseph, measurement_names, update
+from .validation import as_bool, as_choice, as_psd, as_real, as_vector
 
 
 def _noise_by_name(model: Model, measurement_noise: object) -> dict[str, np.ndarray]:
@@ -268,10 +268,10 @@ class SetOfDensitiesFilter:
         s = self._state
         # the state is the filter's own (checked when computed); only u is new
         opts = self.fit_options
-        out = predict_trusted(s.center[None], s.mean_set.shape[None], s.cov[None],
-                              as_vector(u, "u", self.model.nu)[None], self.model,
-                              self.noise_cov, self.bias_set, opts["points_per_axis"],
-                              float(opts["jacobian_weight"]), opts["inflate"])
+        out = _predict_batch(s.center[None], s.mean_set.shape[None], s.cov[None],
+                             as_vector(u, "u", self.model.nu)[None], self.model,
+                             self.noise_cov, self.bias_set, opts["points_per_axis"],
+                             float(opts["jacobian_weight"]), opts["inflate"])
         self._state = out.state_set(0)
         self.last_residual = float(out.residuals[0])
         self.steps += 1

@@ -11,10 +11,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._validation import as_float_array, as_int, as_real
 from .ellipsoid import RANK_RTOL
 from .errors import BatchError, DimensionError, InvalidTypeError
 from .model import Model
+from .validation import as_float_array, as_int, as_real
 
 
 class AxisPoints(NamedTuple):

@@ -23,9 +23,9 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from ._validation import as_positive, as_vector
 from .ellipsoid import Ellipsoid
 from .errors import InvalidInputError, InvalidTypeError
+from .validation import as_positive, as_vector
 
 Method = Literal["trace", "volume", "direction"]
 

@@ -13,7 +13,6 @@ From it the compiled functions for the values and the exact Jacobians
 from __future__ import annotations
 
 import threading
-from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -21,8 +20,9 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_float_array, check_finite
+from .cache import Cache
 from .errors import InvalidInputError, InvalidTypeError
+from .validation import as_float_array, check_finite
 
 #: How many mapped functions (one per batch size) each compiled function keeps.
 MAP_CACHE_SIZE = 32
@@ -80,16 +80,18 @@ def _check_expression(expr: Any, name: str, kind: type, rows: int | None) -> Sym
     return expr
 
 
-def _function(fname: str, inputs: list, outputs: list, arg: str,
+def _function(fname: str, inputs: list, outputs: list, arg: str, out_names: Sequence[str],
               allowed: Sequence[str] = _SYMBOL_NAMES) -> ca.Function:
-    """A CasADi function; ``ValueError`` naming the symbols it may not depend on."""
-    probe = ca.Function(fname, inputs, outputs, {"allow_free": True})
+    """A CasADi function with inputs named ``allowed`` and outputs ``out_names``;
+    ``ValueError`` naming the symbols it may not depend on."""
+    names = (list(allowed), list(out_names))
+    probe = ca.Function(fname, inputs, outputs, *names, {"allow_free": True})
     if probe.has_free():
         free = probe.free_sx() if probe.is_a("SXFunction") else probe.free_mx()
-        names = ", ".join(sorted({str(sym) for sym in free}))
+        depends = ", ".join(sorted({str(sym) for sym in free}))
         raise InvalidInputError(f"{arg} may depend on the model symbols {', '.join(allowed)} only; "
-                                f"it depends on {names}", argument=arg)
-    return ca.Function(fname, inputs, outputs)
+                                f"it depends on {depends}", argument=arg)
+    return ca.Function(fname, inputs, outputs, *names)
 
 
 def padded_size(size: int) -> int:
@@ -111,7 +113,8 @@ class _Mapped:
     (about 4x faster at 5 000 points than ``call`` with its DM conversions). Points
     are rows: CasADi's column-major ``(dim, M)`` argument is numpy's C-ordered
     ``(M, dim)``, so no transpose is needed; outputs are dense (the functions are
-    built with ``densify``). A lock makes the shared buffers safe across threads.
+    built with ``densify``). Inputs and outputs are addressed by the function's
+    names. A lock makes the shared buffers safe across threads.
 
     Batch sizes above :data:`EXACT_SIZES` are padded (repeating the last point) up to
     the next multiple of an eighth-to-a-quarter of their power of two, so at most 25 %
@@ -125,36 +128,32 @@ class _Mapped:
 
     def __init__(self, function: ca.Function) -> None:
         self.function = function
-        self.maps: OrderedDict[int, tuple] = OrderedDict()
+        self.maps: Cache[tuple] = Cache("model maps per batch size", MAP_CACHE_SIZE)
         self.lock = threading.Lock()
 
-    def __call__(self, rows: list[np.ndarray]) -> list[np.ndarray]:
-        """Evaluate at ``M`` points; output ``i`` has shape ``(M, rows_i, cols_i)``."""
-        size = rows[0].shape[0]
-        padded = padded_size(size)
+    def __call__(self, rows: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Evaluate at ``M`` points, every input by name (``(M, dim)`` rows); output
+        ``name`` has shape ``(M, rows, cols)``."""
         fun = self.function
+        ins = [rows[name] for name in fun.name_in()]
+        size = ins[0].shape[0]
+        padded = padded_size(size)
         outs = [np.empty((padded, fun.size2_out(i), fun.size1_out(i)))
                 for i in range(fun.n_out())]
-        if size == 0:
-            return [out.transpose(0, 2, 1) for out in outs]
-        if padded > size:
-            rows = [np.concatenate([r, np.broadcast_to(r[-1:], (padded - size, r.shape[1]))])
-                    for r in rows]
-        args = [np.ascontiguousarray(r, dtype=float) for r in rows]
-        with self.lock:
-            self._evaluate(padded, args, outs)
-        return [out[:size].transpose(0, 2, 1) for out in outs]
+        if size > 0:
+            if padded > size:
+                ins = [np.concatenate([r, np.broadcast_to(r[-1:], (padded - size, r.shape[1]))])
+                       for r in ins]
+            args = [np.ascontiguousarray(r, dtype=float) for r in ins]
+            with self.lock:
+                self._evaluate(padded, args, outs)
+        return {name: out[:size].transpose(0, 2, 1)
+                for name, out in zip(fun.name_out(), outs, strict=True)}
 
     def _evaluate(self, size: int, args: list[np.ndarray], outs: list[np.ndarray]) -> None:
-        entry = self.maps.get(size)
-        if entry is None:
-            entry = self.function.map(size, "serial").buffer()
-            self.maps[size] = entry
-            if len(self.maps) > MAP_CACHE_SIZE:
-                self.maps.popitem(last=False)
-        else:
-            self.maps.move_to_end(size)
-        buffer, evaluate = entry
+        # the buffer's arguments are the function's inputs in its own order
+        buffer, evaluate = self.maps.get_or_build(
+            size, lambda: self.function.map(size, "serial").buffer())
         for i, arg in enumerate(args):
             buffer.set_arg(i, arg.data)
         for i, out in enumerate(outs):
@@ -209,16 +208,18 @@ class Model:
         a = _check_expression(dynamics, "dynamics", kind, syms[0].size1())
         jac = [ca.jacobian(a, syms[0]), ca.jacobian(a, syms[3]), ca.jacobian(a, syms[2])]
         dense = [ca.densify(e) for e in (a, *jac)]
-        dyn = _function("dynamics", syms, dense[:1], "dynamics")
-        dyn_jac = _function("dynamics_jacobians", syms, dense, "dynamics")
+        dyn = _function("dynamics", syms, dense[:1], "dynamics", ("a",))
+        dyn_jac = _function("dynamics_jacobians", syms, dense, "dynamics",
+                            ("a", "a_x", "a_d", "a_w"))
         meas: dict[str, tuple[ca.Function, ca.Function]] = {}
         # CasADi function names must be identifiers; the user's names stay the keys
         for i, (key, expr) in enumerate(self._named_measurements(measurements).items()):
             label = f"measurements[{key!r}]"
             h = _check_expression(expr, label, kind, None)
             outs = [ca.densify(h), ca.densify(ca.jacobian(h, syms[0]))]
-            meas[key] = (_function(f"h{i}", [syms[0]], outs[:1], label, ("x",)),
-                         _function(f"h{i}_jacobian", [syms[0]], outs, label, ("x",)))
+            meas[key] = (_function(f"h{i}", [syms[0]], outs[:1], label, ("h",), ("x",)),
+                         _function(f"h{i}_jacobian", [syms[0]], outs, label, ("h", "h_x"),
+                                   ("x",)))
         self._setup(name, dyn, dyn_jac, meas)
 
     @staticmethod
@@ -368,12 +369,13 @@ class Model:
         return arr
 
     def _points(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None, d: ArrayLike | None
-                ) -> list[np.ndarray]:
+                ) -> dict[str, np.ndarray]:
+        """The checked rows of ``x, u, w, d`` by name, each broadcast to ``M`` rows."""
         xs = self._rows(x, "x", self.nx, None)
         count = xs.shape[0]
         rest = zip((u, w, d), _SYMBOL_NAMES[1:], self._dims[1:], strict=True)
-        rows = [xs] + [self._rows(v, n, dim, count) for v, n, dim in rest]
-        return [np.broadcast_to(r, (count, r.shape[1])) for r in rows]
+        rows = {"x": xs} | {n: self._rows(v, n, dim, count) for v, n, dim in rest}
+        return {n: np.broadcast_to(r, (count, r.shape[1])) for n, r in rows.items()}
 
     # --- evaluation -------------------------------------------------------------
     def step(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None = None,
@@ -437,7 +439,7 @@ class Model:
         ValueError
             If an argument is not finite or its shape does not match the model.
         """
-        return self._dyn(self._points(x, u, w, d))[0][:, :, 0]
+        return self._dyn(self._points(x, u, w, d))["a"][:, :, 0]
 
     def jacobians(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None = None,
                   d: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -507,8 +509,8 @@ class Model:
         ValueError
             If an argument is not finite or its shape does not match the model.
         """
-        values, a_x, a_d, a_w = self._dyn_jac(self._points(x, u, w, d))
-        return values[:, :, 0], a_x, a_d, a_w
+        out = self._dyn_jac(self._points(x, u, w, d))
+        return out["a"][:, :, 0], out["a_x"], out["a_d"], out["a_w"]
 
     def measure(self, x: ArrayLike, name: str | None = None) -> np.ndarray:
         """``h_name(x)`` for one state.
@@ -571,8 +573,8 @@ class Model:
             name = next(iter(self._meas))
         _, h_jac = self._meas[self._check_name(name)]
         xs = self._rows(x, "x", self.nx, None)
-        values, jac = h_jac([xs])
-        return values[:, :, 0], jac
+        out = h_jac({"x": xs})
+        return out["h"][:, :, 0], out["h_x"]
 
 
 def _rebuild(name: str, dyn: str, dyn_jac: str,

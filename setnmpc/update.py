@@ -20,7 +20,6 @@ from typing import Literal, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_bool, as_float_array, as_psd, as_real, as_vector, check_finite
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
 from .errors import DimensionError, InvalidInputError, InvalidTypeError
@@ -36,8 +35,9 @@ from .linearization import (
     sandwich,
 )
 from .model import Model
-from .prediction import _check_set
+from .prediction._api import _check_set
 from .remainder import box_shape, linearization_bounds
+from .validation import as_bool, as_float_array, as_psd, as_real, as_vector, check_finite
 
 Gain = Literal["kalman", "combined"]
 
@@ -230,15 +230,15 @@ def update_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, model: 
         if z_arr.ndim != 2 or z_arr.shape[1] != k or z_arr.shape[0] not in (1, bsz):
             raise DimensionError(f"z must have shape ({bsz}, {k}) or ({k},), got {np.shape(z)}",
                                  argument="z")
-    return update_trusted(c, x_shape, cov, mdl, names, rows, r_cov, r_bias, z_arr, gain,
-                          lam_val, m, weight, bool(inflate))
+    return _update_batch(c, x_shape, cov, mdl, names, rows, r_cov, r_bias, z_arr, gain,
+                         lam_val, m, weight, bool(inflate))
 
 
-def update_trusted(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, mdl: Model,
-                   names: list[str], rows: np.ndarray | None, r_cov: np.ndarray,
-                   r_bias: np.ndarray | None, z_arr: np.ndarray | None, gain: Gain,
-                   lam_val: float, m: int, weight: float, inflate: bool) -> BatchUpdate:
-    """:func:`update_batch` on arguments it has already checked (no input validation).
+def _update_batch(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, mdl: Model,
+                  names: list[str], rows: np.ndarray | None, r_cov: np.ndarray,
+                  r_bias: np.ndarray | None, z_arr: np.ndarray | None, gain: Gain,
+                  lam_val: float, m: int, weight: float, inflate: bool) -> BatchUpdate:
+    """The kernel of :func:`update_batch`: it trusts its arguments (no input validation).
 
     For callers whose data the library validated once where it entered (the
     planner's scheduled updates): the sets as :func:`update_batch` checks them,

@@ -174,7 +174,7 @@ def test_type_errors_name_the_argument():
 
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_small_fast_path_accepts_and_rejects_as_the_general_checks(n):
-    from setnmpc._validation import as_psd
+    from setnmpc.validation import as_psd
 
     rng = np.random.default_rng(n)
     for _ in range(200):

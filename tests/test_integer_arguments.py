@@ -19,7 +19,7 @@ from formulations import (
 )
 from formulations.geometry import HalfPlane
 from formulations.scenarios import paper_scenario
-from setnmpc._validation import as_indices, as_int
+from setnmpc.validation import as_indices, as_int
 
 SC = paper_scenario()
 WALL = HalfPlane([0.0, 1.0], 0.0)

@@ -54,3 +54,66 @@ def _code_names(tree: ast.AST) -> set[str]:
 def test_experiment_modules_name_no_sensor_or_scenario_parameter(path):
     tree = ast.parse(path.read_text(encoding="utf-8"))
     assert not _code_names(tree) & SCENARIO_SPECIFIC
+
+
+#: The packages of the layout (DESIGN.md §2); inside solvers each room is its own.
+PACKAGES = ("setnmpc", "formulations", "solvers")
+LIBRARY = sorted(p for pkg in PACKAGES for p in (ROOT / pkg).rglob("*.py"))
+
+
+def _package_of(module: str) -> str:
+    """``setnmpc``, ``formulations``, ``solvers`` or ``solvers.<room>`` of a dotted name."""
+    parts = module.split(".")
+    return ".".join(parts[:2]) if parts[0] == "solvers" and len(parts) > 1 \
+        and not parts[1].startswith("_") else parts[0]
+
+
+def _imports(path: Path) -> list[tuple[int, str, list[str]]]:
+    """``(line, absolute module, imported names)`` of every import in ``path``."""
+    rel = path.relative_to(ROOT).with_suffix("")
+    here = list(rel.parts[:-1])            # the package a relative import starts from
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom):
+            base = here[:len(here) - node.level + 1] if node.level else []
+            module = ".".join([*base, *([node.module] if node.module else [])])
+            out.append((node.lineno, module, [a.name for a in node.names]))
+        elif isinstance(node, ast.Import):
+            out += [(node.lineno, a.name, []) for a in node.names]
+    return out
+
+
+def _private_cross_imports(path: Path) -> list[str]:
+    rel = path.relative_to(ROOT).with_suffix("")
+    own = _package_of(".".join(rel.parts))
+    found = []
+    for line, module, names in _imports(path):
+        target = _package_of(module)
+        # a room of solvers may use the private helpers of solvers itself (_markdown)
+        if module.split(".")[0] not in PACKAGES or own == target or own.startswith(target + "."):
+            continue
+        inner = module.split(".")[1:]
+        private = [p for p in inner if p.startswith("_")]
+        # a private module, or a private submodule imported by name (from pkg import _mod)
+        private += [n for n in names if n.startswith("_")
+                    and (ROOT / Path(*module.split(".")) / f"{n}.py").exists()]
+        if private:
+            found.append(f"{rel}:{line}: {module} {names}")
+    return found
+
+
+@pytest.mark.parametrize("path", LIBRARY, ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_module_imports_another_packages_private_module(path):
+    assert not _private_cross_imports(path)
+
+
+def test_the_private_import_scan_sees_a_private_import(monkeypatch):
+    # the rule must be able to fail: a formulations module with three private imports
+    source = ("from setnmpc._validation import as_int\n"
+              "from solvers.planning import _discrete\n"
+              "import solvers._markdown\n"
+              "from setnmpc import cache\n"
+              "from ._private_here import x\n")
+    monkeypatch.setattr(Path, "read_text", lambda self, encoding=None: source)
+    found = _private_cross_imports(ROOT / "formulations" / "probe.py")
+    assert [f.split(":")[1] for f in found] == ["1", "2", "3"]

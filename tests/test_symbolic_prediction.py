@@ -1,7 +1,7 @@
 """``predict_batch(inflate=False)`` runs one CasADi function per set; the numpy path is its oracle.
 
-The symbolic prediction (``setnmpc._symbolic_prediction``) re-states the numpy
-prediction (``setnmpc.prediction._predict_numpy``: axis points, mapped dynamics and
+The compiled prediction (``setnmpc.prediction.compiled``) re-states the numpy
+oracle (``setnmpc.prediction.reference.predict_reference``: axis points, mapped dynamics and
 Jacobians, ``fit_affine``, sandwiches, outer sum) operation by operation; both are
 checked here on random sets, singular ones included, and against Monte Carlo in
 ``tests/test_prediction_nonlinear.py``.
@@ -13,10 +13,11 @@ import pytest
 
 import setnmpc as sn
 from formulations.scenarios import paper_scenario
-from setnmpc import _symbolic_prediction as symbolic
-from setnmpc import _symbolic_remainder as remainder
-from setnmpc import prediction
-from setnmpc._symbolic_prediction import NotSymbolic, mapped_prediction
+from setnmpc.cache import Cache
+from setnmpc.prediction import compiled
+from setnmpc.prediction.compiled import mapped_prediction
+from setnmpc.prediction.reference import predict_reference
+from setnmpc.prediction.symbolic import NotSymbolic
 from tests.test_level_kernel import _Square
 
 FIELDS = ("centers", "shapes", "covs", "A", "B_d", "B_w")
@@ -40,8 +41,8 @@ def test_symbolic_prediction_equals_the_numpy_path(m, weight, inflate):
     c, x, cov, u = _sets(np.random.default_rng(m + int(10 * weight)))
     got = sn.predict_batch(c, x, cov, u, sc.model, sc.noise_cov, sc.bias_set,
                            points_per_axis=m, jacobian_weight=weight, inflate=inflate)
-    want = prediction._predict_numpy(c, x, cov, u, sc.model, np.asarray(sc.noise_cov),
-                                     sc.bias_set, m, weight, inflate)
+    want = predict_reference(c, x, cov, u, sc.model, np.asarray(sc.noise_cov),
+                             sc.bias_set, m, weight, inflate)
     for name in FIELDS:
         ref = getattr(want, name)
         np.testing.assert_allclose(getattr(got, name), ref, rtol=1e-12,
@@ -62,9 +63,9 @@ def test_predict_uses_the_same_function_and_checks_its_arguments():
     sc = paper_scenario()
     s = sc.initial_set
     one = sn.predict(s, sc.model, [0.02], sc.noise_cov, sc.bias_set, inflate=False)
-    batch = prediction._predict_numpy(s.center[None], s.mean_set.shape[None], s.cov[None],
-                                      np.array([[0.02]]), sc.model, np.asarray(sc.noise_cov),
-                                      sc.bias_set, 1, 1.0, False)
+    batch = predict_reference(s.center[None], s.mean_set.shape[None], s.cov[None],
+                              np.array([[0.02]]), sc.model, np.asarray(sc.noise_cov),
+                              sc.bias_set, 1, 1.0, False)
     np.testing.assert_allclose(one.center, batch.centers[0], rtol=1e-13)
     np.testing.assert_allclose(one.mean_set.shape, batch.shapes[0], rtol=1e-12, atol=1e-20)
     with pytest.raises(sn.InvalidInputError, match="noise_cov"):
@@ -93,16 +94,16 @@ def test_a_model_without_an_sx_form_takes_the_numpy_path(monkeypatch):
     def no_sx(*_args):
         raise NotSymbolic("no SX form")
 
-    monkeypatch.setattr(symbolic, "prediction_node", no_sx)
-    monkeypatch.setattr(symbolic, "_NODES", {})
-    monkeypatch.setattr(remainder, "dynamics_sx", no_sx)
-    monkeypatch.setattr(remainder, "_CACHE", {})
+    monkeypatch.setattr(compiled, "prediction_node", no_sx)
+    monkeypatch.setattr(compiled, "_NODES", Cache("test", 4))
+    monkeypatch.setattr(compiled, "dynamics_sx", no_sx)
+    monkeypatch.setattr(compiled, "_INFLATED", Cache("test", 4))
     assert mapped_prediction(model, 2, 1.0) is None
-    assert remainder.mapped_inflated(model, 2, 1.0) is None
+    assert compiled.mapped_inflated(model, 2, 1.0) is None
     c, x, cov, u = _sets(np.random.default_rng(0), 5)
     for inflate in (False, True):
         out = sn.predict_batch(c, x, cov, u, model, sc.noise_cov, sc.bias_set,
                                points_per_axis=2, inflate=inflate)
-        want = prediction._predict_numpy(c, x, cov, u, model, np.asarray(sc.noise_cov),
-                                         sc.bias_set, 2, 1.0, inflate)
+        want = predict_reference(c, x, cov, u, model, np.asarray(sc.noise_cov),
+                                 sc.bias_set, 2, 1.0, inflate)
         np.testing.assert_array_equal(out.shapes, want.shapes)

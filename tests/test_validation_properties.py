@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 import setnmpc as sn
 from formulations import WallFollowingReward
 from formulations.geometry import HalfPlane
-from setnmpc._validation import as_indices, as_int, as_psd
 from setnmpc.linearization import check_psd_batch
+from setnmpc.validation import as_indices, as_int, as_psd
 
 from .strategies import random_psd
 

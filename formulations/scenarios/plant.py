@@ -20,8 +20,8 @@ from numpy.typing import ArrayLike
 from scipy.linalg import block_diag
 
 from setnmpc import BiasAugmentedEKF, Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
-from setnmpc._validation import as_psd
 from setnmpc.errors import InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_psd
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,6 @@ import numpy as np
 
 from formulations.distance import batch_sqrt
 from formulations.geometry import HalfPlane, Line, Wall
-from setnmpc._validation import as_bool
 from setnmpc.ellipsoid import Ellipsoid
 from setnmpc.errors import (
     BatchError,
@@ -33,6 +32,7 @@ from setnmpc.errors import (
     InvalidTypeError,
     SolverError,
 )
+from setnmpc.validation import as_bool
 
 from ._backends import (
     FAILED,

@@ -492,7 +492,7 @@ class SampledBackend(DistanceBackend):
 
     def compute(self, batch: Ellipsoids, wall: Wall, num_samples: int = 64,
                 rng: object = 0, **options: object) -> RawResult:
-        from setnmpc._validation import as_int, as_rng
+        from setnmpc.validation import as_int, as_rng
 
         n, k = batch.centers.shape
         num_samples = as_int(num_samples, "num_samples", minimum=3)

@@ -102,7 +102,7 @@ def random_ellipsoids(n: int, rng: object = None, dim: int = 2, box: float = 4.0
         If ``n`` is not an integer ``>= 0``, ``dim`` not one ``>= 1``, ``box`` not a
         finite number ``>= 0`` or ``max_semi_axis`` not one ``>= 0.05``.
     """
-    from setnmpc._validation import as_int, as_real, as_rng
+    from setnmpc.validation import as_int, as_real, as_rng
 
     n, dim = as_int(n, "n", minimum=0), as_int(dim, "dim", minimum=1)
     box = as_real(box, "box", minimum=0.0)
@@ -155,7 +155,7 @@ def compare_distances(ellipsoids: object, walls: Sequence[Wall],
     ValueError
         If ``repeats`` is not an integer ``>= 1`` or ``exact`` names no exact method.
     """
-    from setnmpc._validation import as_int
+    from setnmpc.validation import as_int
 
     as_int(repeats, "repeats", minimum=1)
     if not is_exact(exact) or not isinstance(exact, str):

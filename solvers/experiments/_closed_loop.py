@@ -16,8 +16,8 @@ import numpy as np
 
 from formulations.wall_base import Wall
 from setnmpc import EstimateLostWarning, GaussianSet
-from setnmpc._validation import as_int
 from setnmpc.errors import InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_int
 
 from ..distance import exact_distance_batch
 from ._check import check_scenario

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from setnmpc._validation import as_bool, as_choice, as_int, as_real
 from setnmpc.errors import InvalidInputError
+from setnmpc.validation import as_bool, as_choice, as_int, as_real
 
 
 @dataclass(frozen=True)

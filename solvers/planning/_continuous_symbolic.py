@@ -17,8 +17,6 @@ is scored with :meth:`PlanningProblem.evaluate`, and the best true value wins.
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -28,14 +26,14 @@ import numpy as np
 from formulations.planning import PlanningProblem
 from formulations.symbolic_rewards import NotSymbolic
 from setnmpc import GaussianSet
+from setnmpc.cache import Cache
 
 from ._continuous_nlp import expanded_dynamics
 
 #: Built NLPs kept per process (least recently used are dropped).
 CACHE_SIZE = 8
 
-_CACHE: OrderedDict[tuple, tuple[object, SymbolicNLP]] = OrderedDict()
-_LOCK = threading.Lock()
+_CACHE: Cache[SymbolicNLP] = Cache("symbolic-reward NLPs", CACHE_SIZE)
 
 
 @dataclass
@@ -82,16 +80,12 @@ def cached(problem: PlanningProblem, options: dict) -> tuple[SymbolicNLP, bool]:
     """The built NLP for ``problem``'s structure and whether it came from the cache."""
     key = (id(problem.model.dynamics_function), problem.horizon, repr(problem.stage_reward),
            repr(problem.terminal), repr(sorted(options.items())))
-    with _LOCK:
-        item = _CACHE.get(key)
-        if item is not None and item[0] is problem.model.dynamics_function:
-            _CACHE.move_to_end(key)
-            return item[1], True
+    owner = problem.model.dynamics_function
+    hit, item = _CACHE.get(key, owner)
+    if hit and item is not None:
+        return item, True
     built = build(problem, options)
-    with _LOCK:
-        _CACHE[key] = (problem.model.dynamics_function, built)
-        if len(_CACHE) > CACHE_SIZE:
-            _CACHE.popitem(last=False)
+    _CACHE.put(key, built, owner)
     return built, False
 
 

@@ -43,8 +43,8 @@ from numpy.typing import ArrayLike
 from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
 from setnmpc import GaussianSet
-from setnmpc._validation import as_bool, as_choice
 from setnmpc.errors import BatchError, InvalidInputError, InvalidTypeError, PlanningError
+from setnmpc.validation import as_bool, as_choice
 
 from ..distance import CountingDistance, distance_function, is_exact
 from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel, trusted_set

@@ -28,8 +28,6 @@ noise covariance, the reward's wall) are part of the graph and so of the cache k
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -38,8 +36,10 @@ import numpy as np
 
 from formulations.planning import PlanningProblem
 from setnmpc import GaussianSet
-from setnmpc._kernel_map import MappedKernel, factor
-from setnmpc._symbolic_prediction import (
+from setnmpc.cache import Cache
+from setnmpc.errors import InvalidInputError
+from setnmpc.prediction.kernel_map import MappedKernel, factor
+from setnmpc.prediction.symbolic import (
     SHARED_INPUTS,
     NotSymbolic,
     measurement_sx,
@@ -48,7 +48,6 @@ from setnmpc._symbolic_prediction import (
     sandwich,
     symbolic_fit,
 )
-from setnmpc.errors import InvalidInputError
 
 from ._kernel_cache import compiled
 
@@ -270,8 +269,7 @@ class LevelKernel:
         return c, x, cov
 
 
-_CACHE: OrderedDict[tuple, tuple[object, LevelKernel]] = OrderedDict()
-_CACHE_LOCK = threading.Lock()
+_CACHE: Cache[LevelKernel] = Cache("planner level kernels", KERNEL_CACHE_SIZE)
 
 
 def input_set(problem: PlanningProblem) -> np.ndarray:
@@ -293,7 +291,7 @@ def _structure_key(problem: PlanningProblem, compile: bool | str) -> tuple:
 
 def trusted_set(center: np.ndarray, shape: np.ndarray, cov: np.ndarray) -> GaussianSet:
     """A :class:`GaussianSet` from the kernel's arrays, without re-validation."""
-    return GaussianSet._trusted(center, shape, cov)
+    return GaussianSet._new(center, shape, cov)
 
 
 def batched_only(problem: PlanningProblem) -> str | None:
@@ -331,15 +329,5 @@ def level_kernel(problem: PlanningProblem, compile: bool | str = True) -> LevelK
     reason = batched_only(problem)
     if reason is not None:
         raise KernelUnavailable(reason)
-    key = _structure_key(problem, compile)
-    with _CACHE_LOCK:
-        item = _CACHE.get(key)
-        if item is not None and item[0] is problem.model:
-            _CACHE.move_to_end(key)
-            return item[1]
-    kernel = LevelKernel(problem, compile=compile)
-    with _CACHE_LOCK:
-        _CACHE[key] = (problem.model, kernel)
-        if len(_CACHE) > KERNEL_CACHE_SIZE:
-            _CACHE.popitem(last=False)
-    return kernel
+    return _CACHE.get_or_build(_structure_key(problem, compile),
+                               lambda: LevelKernel(problem, compile=compile), owner=problem.model)

@@ -32,8 +32,8 @@ from numpy.typing import ArrayLike
 from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
 from setnmpc import Ellipsoid, GaussianSet
-from setnmpc._validation import as_choice, as_float_array, as_int, check_finite
 from setnmpc.errors import DimensionError, InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_choice, as_float_array, as_int, check_finite
 
 from ..distance import CountingDistance, distance_function, is_exact
 from ._discrete import Plan, check_tree_arguments

@@ -1,11 +1,11 @@
-r"""The nonlinear prediction of a set of densities as one CasADi function of the set.
+r"""The nonlinear prediction of one set of densities as CasADi SX graphs (building blocks).
 
 :func:`setnmpc.predict_batch` re-stated symbolically, for one set ``(E(c, X), C)``
-and input ``u``:
+and input ``u`` (:func:`prediction_node`; the method of Hekler et al. 2010):
 
 1. the axis points ``ẑ + t sᵢ vᵢ`` of the joint ellipsoid ``E((c, d̂), blkdiag(X, D))``
    (``t = ±k/m``); the principal axes ``vᵢ`` and lengths ``sᵢ`` are inputs, computed
-   in numpy (:func:`setnmpc._kernel_map.factor`) — CasADi has no symbolic
+   in numpy (:func:`setnmpc.prediction.kernel_map.factor`) — CasADi has no symbolic
    eigendecomposition;
 2. the dynamics and their exact Jacobians at every point (``w = 0``);
 3. the value-and-Jacobian least-squares fit of
@@ -14,24 +14,22 @@ and input ``u``:
 4. ``C⁺ = A C Aᵀ + B_w C_w B_wᵀ`` and the trace-optimal outer sum
    ``X⁺ = A X Aᵀ ⊕ B_d D B_dᵀ``.
 
-:func:`setnmpc.predict_batch` evaluates it (``inflate=False``) through
-:class:`~setnmpc._kernel_map.MappedKernel`; the planner's per-level kernel
-(``solvers.planning._level_kernel``) inlines it once per input and adds the
-rewards. ``tests/test_level_kernel.py`` checks it against the numpy path.
+:mod:`setnmpc.prediction.compiled` maps it over sets for
+:func:`setnmpc.predict_batch`; the planner's per-level kernel
+(``solvers.planning``) inlines it once per input and adds the rewards, and the
+symbolic rewards (``formulations.symbolic_rewards``) use :func:`sandwich`,
+:func:`minkowski_trace` and :class:`NotSymbolic`. Every function built here has
+named inputs and outputs; callers address them by name.
 """
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable
-from typing import Any, NamedTuple, TypeVar, cast
+from typing import NamedTuple
 
 import casadi as ca
-import numpy as np
 
-from ._kernel_map import PackedKernel
-from .ellipsoid import Ellipsoid
-from .model import Model
+from ..model import Model
 
 
 class NotSymbolic(ValueError):
@@ -85,6 +83,11 @@ def _as_sx(fun: ca.Function, what: str) -> ca.Function:
 def dynamics_sx(model: Model) -> ca.Function:
     """``(x, u, w, d) ↦ (a, ∂a/∂x, ∂a/∂d, ∂a/∂w)`` as an SX function.
 
+    Returns
+    -------
+    casadi.Function
+        Inputs ``x, u, w, d``; outputs ``a, a_x, a_d, a_w``.
+
     Raises
     ------
     NotSymbolic
@@ -93,13 +96,19 @@ def dynamics_sx(model: Model) -> ca.Function:
     fun = _as_sx(model.dynamics_function, "model")
     x, u = ca.SX.sym("x", model.nx), ca.SX.sym("u", model.nu)
     w, d = ca.SX.sym("w", model.nw), ca.SX.sym("d", model.nd)
-    a = fun(x, u, w, d)
+    a = fun(x=x, u=u, w=w, d=d)["a"]
     return ca.Function("dyn", [x, u, w, d],
-                       [a, ca.jacobian(a, x), ca.jacobian(a, d), ca.jacobian(a, w)])
+                       [a, ca.jacobian(a, x), ca.jacobian(a, d), ca.jacobian(a, w)],
+                       ["x", "u", "w", "d"], ["a", "a_x", "a_d", "a_w"])
 
 
 def measurement_sx(model: Model, name: str) -> ca.Function:
     """``x ↦ (h(x), ∂h/∂x)`` of measurement ``name`` as an SX function.
+
+    Returns
+    -------
+    casadi.Function
+        Input ``x``; outputs ``h, h_x``.
 
     Raises
     ------
@@ -108,8 +117,8 @@ def measurement_sx(model: Model, name: str) -> ca.Function:
     """
     fun = _as_sx(model.measurement_function(name), f"measurement {name!r}")
     x = ca.SX.sym("x", model.nx)
-    h = fun(x)
-    return ca.Function("meas", [x], [h, ca.jacobian(h, x)])
+    h = fun(x=x)["h"]
+    return ca.Function("meas", [x], [h, ca.jacobian(h, x)], ["x"], ["h", "h_x"])
 
 
 class AxisEvaluation(NamedTuple):
@@ -210,6 +219,17 @@ def fit_from_evaluations(evals: list[AxisEvaluation], center: ca.SX, axes: list[
     return b, jac, ca.mmax(ca.vertcat(*resid))
 
 
+#: Inputs of :func:`prediction_node`, in its positional order.
+NODE_INPUTS = ("c", "X", "C", "V", "s", "s_d", "d_hat", "V_D", "D", "C_w", "u")
+#: Outputs of :func:`prediction_node`, in its positional order.
+NODE_OUTPUTS = ("c_next", "X_next", "C_next", "A", "B_d", "B_w", "residual")
+#: The inputs of :func:`prediction_node` that are the same for every set of a batch.
+SHARED_NAMES = ("d_hat", "V_D", "D", "C_w")
+#: How many they are: the trailing inputs of the node before ``u``, which the planner's
+#: level kernel (whose children function ends with them) maps as shared.
+SHARED_INPUTS = len(SHARED_NAMES)
+
+
 def prediction_node(model: Model, m: int, weight: float) -> ca.Function:
     """The prediction of one set as a CasADi function (the module's steps 1–4).
 
@@ -225,10 +245,10 @@ def prediction_node(model: Model, m: int, weight: float) -> ca.Function:
     Returns
     -------
     casadi.Function
-        Inputs ``c, vec X, vec C, vec V, s, s_d, d̂, vec V_D, vec D, vec C_w, u``
-        (``V``, ``V_D`` the unit axes of ``X`` and ``D`` column by column, ``s``,
-        ``s_d`` their semi-axes); outputs ``c⁺, vec X⁺, vec C⁺, vec A, vec B_d,
-        vec B_w, residual`` (matrices column-major).
+        Inputs :data:`NODE_INPUTS`: ``c, X, C, V, s, s_d, d_hat, V_D, D, C_w, u``
+        (matrices as column-major vectors; ``V``, ``V_D`` the unit axes of ``X``
+        and ``D`` column by column, ``s``, ``s_d`` their semi-axes); outputs
+        :data:`NODE_OUTPUTS`: ``c_next, X_next, C_next, A, B_d, B_w, residual``.
 
     Raises
     ------
@@ -237,88 +257,32 @@ def prediction_node(model: Model, m: int, weight: float) -> ca.Function:
     """
     n, nd, nw = model.nx, model.nd, model.nw
     dyn = dynamics_sx(model)
-    c, xf, cf = ca.SX.sym("c", n), ca.SX.sym("X", n * n), ca.SX.sym("C", n * n)
-    vf, sx, sd = ca.SX.sym("V", n * n), ca.SX.sym("s", n), ca.SX.sym("sd", nd)
-    d_hat, dvf = ca.SX.sym("d_hat", nd), ca.SX.sym("D_axes", nd * nd)
-    dsf, cwf = ca.SX.sym("D", nd * nd), ca.SX.sym("C_w", nw * nw)
-    u = ca.SX.sym("u", model.nu)
-    x_mat, cov, vec = ca.reshape(xf, n, n), ca.reshape(cf, n, n), ca.reshape(vf, n, n)
-    d_vec, d_shape = ca.reshape(dvf, nd, nd), ca.reshape(dsf, nd, nd)
+    sizes = dict(c=n, X=n * n, C=n * n, V=n * n, s=n, s_d=nd, d_hat=nd, V_D=nd * nd,
+                 D=nd * nd, C_w=nw * nw, u=model.nu)
+    sym = {name: ca.SX.sym(name, sizes[name]) for name in NODE_INPUTS}
+    x_mat, cov = ca.reshape(sym["X"], n, n), ca.reshape(sym["C"], n, n)
+    vec, d_vec = ca.reshape(sym["V"], n, n), ca.reshape(sym["V_D"], nd, nd)
+    d_shape, c_w = ca.reshape(sym["D"], nd, nd), ca.reshape(sym["C_w"], nw, nw)
+    # step 1: the unit axes of the joint ellipsoid blkdiag(X, D), block by block
     axes = [ca.vertcat(vec[:, i], ca.DM.zeros(nd)) for i in range(n)]
     axes += [ca.vertcat(ca.DM.zeros(n), d_vec[:, j]) for j in range(nd)]
     w0 = ca.DM.zeros(nw)
 
     def evaluate(z: ca.SX) -> tuple[ca.SX, ca.SX]:
-        val, a_x, a_d, _ = dyn(z[:n], u, w0, z[n:])
-        return val, ca.horzcat(a_x, a_d)
+        # step 2: a(x, u, 0, d) and [∂a/∂x, ∂a/∂d] at a joint point z = (x, d)
+        out = dyn(x=z[:n], u=sym["u"], w=w0, d=z[n:])
+        return out["a"], ca.horzcat(out["a_x"], out["a_d"])
 
-    b, jac, resid = symbolic_fit(evaluate, ca.vertcat(c, d_hat), axes, ca.vertcat(sx, sd),
-                                 m, float(weight), n)
+    # step 3: a ≈ b + A (x − c) + B_d (d − d̂), the weighted least-squares fit
+    b, jac, resid = symbolic_fit(evaluate, ca.vertcat(sym["c"], sym["d_hat"]), axes,
+                                 ca.vertcat(sym["s"], sym["s_d"]), m, float(weight), n)
     a_mat, b_d = jac[:, :n], jac[:, n:]
-    b_w = dyn(c, u, w0, d_hat)[3]
-    cov_next = sandwich(a_mat, cov) + sandwich(b_w, ca.reshape(cwf, nw, nw))
+    b_w = dyn(x=sym["c"], u=sym["u"], w=w0, d=sym["d_hat"])["a_w"]
+    # step 4: C⁺ = A C Aᵀ + B_w C_w B_wᵀ and X⁺ = outer(A X Aᵀ ⊕ B_d D B_dᵀ)
+    cov_next = sandwich(a_mat, cov) + sandwich(b_w, c_w)
     shape_next = minkowski_trace(sandwich(a_mat, x_mat), sandwich(b_d, d_shape))
-    return ca.Function("setnmpc_predict", [c, xf, cf, vf, sx, sd, d_hat, dvf, dsf, cwf, u],
-                       [ca.densify(out) for out in
-                        (b, ca.vec(shape_next), ca.vec(cov_next), ca.vec(a_mat), ca.vec(b_d),
-                         ca.vec(b_w), resid)])
-
-
-#: Trailing inputs of :func:`prediction_node` that are the same for every set of a batch.
-SHARED_INPUTS = 4
-
-_NODES: dict[tuple[int, int, float], tuple[Model, Any]] = {}
-_NODES_LOCK = threading.Lock()
-#: How many models' functions are kept per cache (the oldest are dropped).
-NODE_CACHE_SIZE = 32
-
-T = TypeVar("T")
-
-
-def cached_for_model(cache: dict[tuple[int, int, float], tuple[Model, Any]],
-                     lock: threading.Lock, model: Model, m: int, weight: float,
-                     build: Callable[[], T]) -> T | None:
-    """``build()`` once per ``(model, m, weight)`` and process; ``None`` if it raises
-    :class:`NotSymbolic` (the model has no SX form: the numpy path then runs)."""
-    key = (id(model), int(m), float(weight))
-    with lock:
-        hit = cache.get(key)
-    if hit is not None and hit[0] is model:
-        return cast("T | None", hit[1])
-    try:
-        item: T | None = build()
-    except NotSymbolic:
-        item = None
-    with lock:
-        cache[key] = (model, item)
-        if len(cache) > NODE_CACHE_SIZE:
-            cache.pop(next(iter(cache)))
-    return item
-
-
-def mapped_prediction(model: Model, m: int, weight: float) -> PackedKernel | None:
-    """:func:`prediction_node` of ``model``, mapped over sets and cached per process.
-
-    The input ``u`` is mapped with the sets; ``d̂, V_D, D, C_w`` are shared.
-    ``None`` when the model has no SX form (the numpy path then runs).
-    """
-    def build() -> PackedKernel:
-        node = prediction_node(model, m, weight)
-        # u last in the node; the map takes the shared inputs at the end
-        names = [node.name_in(i) for i in range(node.n_in())]
-        order = [*range(6), 10, 6, 7, 8, 9]
-        sym_in = [ca.SX.sym(names[i], node.size1_in(i)) for i in range(node.n_in())]
-        reordered = ca.Function("setnmpc_predict_rows", [sym_in[i] for i in order],
-                                node.call(sym_in))
-        return PackedKernel(reordered, shared=SHARED_INPUTS)
-
-    return cached_for_model(_NODES, _NODES_LOCK, model, m, weight, build)
-
-
-def factor_bias(bias_set: Ellipsoid) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (rank-cut as :class:`Ellipsoid`) and unit axes, flattened column by
-    column, of the bias shape ``D`` (cached on the ellipsoid)."""
-    if bias_set.dim == 0:
-        return np.zeros(0), np.zeros(0)
-    val, vec = bias_set._eig
-    return val, vec.T.ravel()
+    outs = dict(c_next=b, X_next=ca.vec(shape_next), C_next=ca.vec(cov_next),
+                A=ca.vec(a_mat), B_d=ca.vec(b_d), B_w=ca.vec(b_w), residual=resid)
+    return ca.Function("setnmpc_predict", [sym[k] for k in NODE_INPUTS],
+                       [ca.densify(outs[k]) for k in NODE_OUTPUTS],
+                       list(NODE_INPUTS), list(NODE_OUTPUTS))
