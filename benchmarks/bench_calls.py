@@ -15,7 +15,7 @@ What one call of a public function costs when a user calls it once (not batched)
 
 Each number is the median over ``ROUNDS`` rounds of the mean over ``CALLS`` calls,
 interleaved round by round. Run: ``python benchmarks/bench_calls.py``; writes
-``benchmarks/results/calls.json``; ``--table`` prints the README table from it.
+``benchmarks/results/calls.json``; ``--table`` prints the table of ``docs/speed.md`` from it.
 """
 
 from __future__ import annotations
@@ -110,7 +110,7 @@ def measure(calls: int = CALLS, rounds: int = ROUNDS) -> dict:
 
 
 def readme_table(results: dict) -> str:
-    """The README's markdown table, rendered from ``calls.json``."""
+    """The markdown table of docs/speed.md, rendered from ``calls.json``."""
     lines = ["| one call | µs | straightforward path, same run | ratio |",
              "|---|---:|---:|---:|"]
     for name, row in results["calls"].items():
@@ -123,7 +123,7 @@ def readme_table(results: dict) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--table", action="store_true", help="print the README table only")
+    parser.add_argument("--table", action="store_true", help="print the docs/speed.md table only")
     parser.add_argument("--quick", action="store_true", help="fewer calls and rounds")
     args = parser.parse_args()
     if args.table:

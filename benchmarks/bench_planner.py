@@ -26,7 +26,7 @@ variant and the numpy one; do-mpc runs its own loop from the same start state.
 plan with the compiled kernel already in the on-disk cache.
 
 Run: ``python benchmarks/bench_planner.py [--quick]``; writes
-``benchmarks/results/planner.json``; ``--table`` prints the README table from it.
+``benchmarks/results/planner.json``; ``--table`` prints the table of ``docs/speed.md`` from it.
 """
 
 from __future__ import annotations
@@ -243,7 +243,7 @@ def bench_horizon(sc, horizon: int, steps: int, rounds: int) -> dict:
 
 
 def readme_table(results: dict) -> str:
-    """The README's markdown table, rendered from ``planner.json``."""
+    """The markdown table of docs/speed.md, rendered from ``planner.json``."""
     def cell(value: float | None, ratio_to: float | None = None) -> str:
         if value is None:
             return "–"
@@ -279,7 +279,7 @@ def readme_table(results: dict) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer steps and rounds")
-    parser.add_argument("--table", action="store_true", help="print the README table only")
+    parser.add_argument("--table", action="store_true", help="print the docs/speed.md table only")
     args = parser.parse_args()
     if args.table:
         print(readme_table(json.loads(RESULTS.read_text())))

@@ -1,8 +1,8 @@
-"""The README's speed tables, rendered from the committed benchmark JSON.
+"""The speed tables of ``docs/speed.md``, rendered from the committed benchmark JSON.
 
 ``python benchmarks/readme_tables.py`` prints them; ``--write`` replaces the tables
-between their markers in ``README.md``; ``tests/test_benchmark_tables.py`` checks
-that the README holds exactly these renderings.
+between their markers in ``docs/speed.md``; ``tests/test_benchmark_tables.py`` checks
+that the page holds exactly these renderings.
 """
 
 from __future__ import annotations
@@ -74,14 +74,14 @@ def replace_between(text: str, name: str, table: str) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--write", action="store_true", help="update README.md in place")
+    parser.add_argument("--write", action="store_true", help="update docs/speed.md in place")
     args = parser.parse_args()
     rendered = tables()
     if not args.write:
         for table in rendered.values():
             print(table, end="\n\n")
         return
-    readme = ROOT / "README.md"
+    readme = ROOT / "docs" / "speed.md"
     text = readme.read_text(encoding="utf-8")
     for name, table in rendered.items():
         text = replace_between(text, name, table)

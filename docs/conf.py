@@ -92,6 +92,9 @@ sphinx_gallery_conf = {
 API_PACKAGES = {
     "setnmpc": "Core mathematics: ellipsoids, sets of densities, models, prediction, "
                "update, filters and the typed errors.",
+    "setnmpc.validation": "Argument checks that raise typed errors naming the argument, "
+                          "for your own walls, rewards and plants.",
+    "setnmpc.cache": "The cache of compiled functions and kernels, with hit/miss counters.",
     "formulations": "Problem statements: walls, rewards and the planning problem.",
     "formulations.scenarios": "Ready-made scenarios: the walking robot and the corridor.",
     "solvers.distance": "Exact and approximate ellipsoid-to-wall distances.",

@@ -1,4 +1,4 @@
-"""Rewrite the frontier tables of ``docs/frontiers.md`` and ``README.md`` from the files.
+"""Rewrite the frontier tables of ``docs/frontiers.md`` and ``docs/verdicts.md`` from the files.
 
 Run from the repository root after a frontier campaign::
 
@@ -100,8 +100,8 @@ def update_page(path: Path) -> None:
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
-def update_readme(path: Path) -> None:
-    """The operating-point table of the README (the one headed ``| scenario ... | curve``)."""
+def update_verdicts(path: Path) -> None:
+    """The operating-point table of the verdicts page (the one headed ``| scenario ... | curve``)."""
     lines = path.read_text(encoding="utf-8").splitlines()
     head = next(i for i, line in enumerate(lines)
                 if re.match(r"\| scenario +\| +curve", line))
@@ -112,4 +112,4 @@ def update_readme(path: Path) -> None:
 
 if __name__ == "__main__":
     update_page(ROOT / "docs" / "frontiers.md")
-    update_readme(ROOT / "README.md")
+    update_verdicts(ROOT / "docs" / "verdicts.md")

@@ -24,6 +24,8 @@ from typing import Generic, NamedTuple, TypeVar
 from .errors import InvalidTypeError
 from .validation import as_int
 
+__all__ = ["Cache", "CacheInfo", "cache_stats"]
+
 V = TypeVar("V")
 
 _REGISTRY: weakref.WeakSet[Cache] = weakref.WeakSet()
@@ -94,6 +96,11 @@ class Cache(Generic[V]):
         owner : object, optional
             The object the key was made from (``id(owner)``); a stored entry of
             another owner is a miss.
+
+        Returns
+        -------
+        tuple
+            ``(hit, value)``.
         """
         with self._lock:
             item = self._items.get(key)
@@ -105,7 +112,17 @@ class Cache(Generic[V]):
             return False, None
 
     def put(self, key: Hashable, value: V, owner: object = None) -> None:
-        """Store ``value`` under ``key`` (for ``owner``), dropping the oldest beyond ``maxsize``."""
+        """Store ``value`` under ``key`` (for ``owner``), dropping the oldest beyond ``maxsize``.
+
+        Parameters
+        ----------
+        key : hashable
+            The key.
+        value : object
+            What to keep.
+        owner : object, optional
+            As in :meth:`get`.
+        """
         with self._lock:
             self._items[key] = (owner, value)
             self._items.move_to_end(key)
@@ -143,7 +160,12 @@ class Cache(Generic[V]):
             self.hits = self.misses = 0
 
     def info(self) -> CacheInfo:
-        """The counters now."""
+        """The counters now.
+
+        Returns
+        -------
+        CacheInfo
+        """
         with self._lock:
             return CacheInfo(self.name, self.hits, self.misses, len(self._items), self.maxsize)
 

@@ -43,7 +43,23 @@ PSD_RTOL = 1e-8
 
 
 def as_float_array(value: object, name: str) -> np.ndarray:
-    """Convert ``value`` to a float array or raise :class:`InvalidTypeError` naming ``name``."""
+    """Convert ``value`` to a float array or raise :class:`InvalidTypeError` naming ``name``.
+
+    Parameters
+    ----------
+    value, name : object, str
+        What the caller passed, and the argument's name (message and ``argument``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``np.asarray(value, dtype=float)`` (not checked for NaN; see :func:`check_finite`).
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``value`` cannot be read as an array of numbers.
+    """
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as err:
@@ -53,14 +69,51 @@ def as_float_array(value: object, name: str) -> np.ndarray:
 
 
 def check_finite(arr: np.ndarray, name: str) -> np.ndarray:
-    """Raise :class:`InvalidInputError` if ``arr`` holds NaN or inf."""
+    """Raise :class:`InvalidInputError` if ``arr`` holds NaN or inf.
+
+    Parameters
+    ----------
+    arr, name : numpy.ndarray, str
+        A float array, and the argument's name (message and ``argument``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``arr`` itself.
+
+    Raises
+    ------
+    InvalidInputError
+        If an entry is NaN or infinite.
+    """
     if not np.all(np.isfinite(arr)):
         raise InvalidInputError(f"{name} contains NaN or inf", argument=name)
     return arr
 
 
 def as_vector(value: object, name: str, dim: int | None = None) -> np.ndarray:
-    """Return a finite 1-D float vector (a scalar becomes length 1)."""
+    """Return a finite 1-D float vector (a scalar becomes length 1).
+
+    Parameters
+    ----------
+    value, name : object, str
+        What the caller passed, and the argument's name (message and ``argument``).
+    dim : int, optional
+        The required length.
+
+    Returns
+    -------
+    numpy.ndarray, shape (dim,)
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``value`` is not an array of numbers.
+    DimensionError
+        If it is not a vector or has another length.
+    InvalidInputError
+        If it holds NaN or inf.
+    """
     arr = as_float_array(value, name)
     if arr.ndim == 0:
         arr = arr.reshape(1)
@@ -74,7 +127,30 @@ def as_vector(value: object, name: str, dim: int | None = None) -> np.ndarray:
 
 def as_matrix(value: object, name: str, rows: int | None = None,
               cols: int | None = None) -> np.ndarray:
-    """Return a finite 2-D float matrix of the given size (``None`` = any)."""
+    """Return a finite 2-D float matrix of the given size (``None`` = any).
+
+    A scalar is a ``(1, 1)`` matrix and a vector a column where that size is asked for.
+
+    Parameters
+    ----------
+    value, name : object, str
+        What the caller passed, and the argument's name (message and ``argument``).
+    rows, cols : int, optional
+        The required size.
+
+    Returns
+    -------
+    numpy.ndarray, shape (rows, cols)
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``value`` is not an array of numbers.
+    DimensionError
+        If it is not a matrix of that size.
+    InvalidInputError
+        If it holds NaN or inf.
+    """
     arr = as_float_array(value, name)
     if arr.ndim == 0 and rows in (None, 1) and cols in (None, 1):
         arr = arr.reshape(1, 1)
@@ -106,6 +182,18 @@ def small_definite(shape: object, n: int) -> np.ndarray | None:
     so :func:`as_psd` would not clip either. Returns the symmetrized matrix; for
     anything else (bad input, tiny or negative eigenvalues) ``None``, and the caller
     takes the general path, which raises the usual errors or clips round-off.
+
+    Parameters
+    ----------
+    shape : object
+        The candidate matrix.
+    n : int
+        Its required size.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        The symmetrized ``(n, n)`` matrix, or ``None``.
     """
     try:
         x = np.asarray(shape, dtype=float)
@@ -188,6 +276,30 @@ def as_psd(value: object, name: str, dim: int | None = None,
     entry) is symmetrized and its tiny negative eigenvalues are clipped to zero.
     Anything further off raises :class:`InvalidInputError` (a wrong size
     :class:`DimensionError`).
+
+    Parameters
+    ----------
+    value, name : object, str
+        What the caller passed, and the argument's name (message and ``argument``).
+    dim : int, optional
+        The required size ``(dim, dim)``.
+    rtol : float
+        The round-off tolerance of the symmetry and of negative eigenvalues,
+        relative to the largest entry.
+
+    Returns
+    -------
+    numpy.ndarray, shape (dim, dim)
+        The symmetric PSD matrix.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``value`` is not an array of numbers.
+    DimensionError
+        If it is not a square matrix of that size.
+    InvalidInputError
+        If it holds NaN or inf, or is not symmetric PSD up to ``rtol``.
     """
     if dim is not None and rtol == PSD_RTOL:
         fast = small_definite(value, dim)
@@ -224,6 +336,19 @@ def as_real(value: object, name: str, minimum: float | None = None,
     Python and numpy integers and floats only: a bool, a string, a complex number
     or an array is refused rather than converted.
 
+    Parameters
+    ----------
+    value, name : object, str
+        What the caller passed, and the argument's name (message and ``argument``).
+    minimum : float, optional
+        The lower bound.
+    strict : bool
+        Refuse the bound itself.
+
+    Returns
+    -------
+    float
+
     Raises
     ------
     InvalidTypeError
@@ -245,7 +370,17 @@ def as_real(value: object, name: str, minimum: float | None = None,
 
 
 def as_positive(value: object, name: str) -> float:
-    """A finite real number ``> 0`` (:func:`as_real` with a strict bound at 0)."""
+    """A finite real number ``> 0`` (:func:`as_real` with a strict bound at 0).
+
+    Parameters
+    ----------
+    value, name : object, str
+        What the caller passed, and the argument's name (message and ``argument``).
+
+    Returns
+    -------
+    float
+    """
     return as_real(value, name, minimum=0.0, strict=True)
 
 
@@ -253,6 +388,15 @@ def as_bool(value: object, name: str) -> bool:
     """``value`` if it is a bool (Python or numpy); anything else is refused.
 
     A string such as ``"no"`` is truthy, so accepting it would silently mean yes.
+
+    Parameters
+    ----------
+    value, name : object, str
+        What the caller passed, and the argument's name (message and ``argument``).
+
+    Returns
+    -------
+    bool
 
     Raises
     ------
@@ -267,6 +411,17 @@ def as_bool(value: object, name: str) -> bool:
 def as_choice(value: object, name: str, choices: tuple[str, ...]) -> str:
     """``value`` if it is one of ``choices``.
 
+    Parameters
+    ----------
+    value, name : object, str
+        What the caller passed, and the argument's name (message and ``argument``).
+    choices : tuple of str
+        The accepted values.
+
+    Returns
+    -------
+    str
+
     Raises
     ------
     InvalidInputError
@@ -279,7 +434,22 @@ def as_choice(value: object, name: str, choices: tuple[str, ...]) -> str:
 
 
 def as_rng(rng: object) -> np.random.Generator:
-    """Accept a Generator, a seed or ``None``; never touch global numpy state."""
+    """Accept a Generator, a seed or ``None``; never touch global numpy state.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator, int or None
+        A generator (used as it is) or the seed of a new one.
+
+    Returns
+    -------
+    numpy.random.Generator
+
+    Raises
+    ------
+    InvalidTypeError
+        For anything else.
+    """
     if isinstance(rng, np.random.Generator):
         return rng
     if rng is None or isinstance(rng, (int, np.integer)):
@@ -314,6 +484,17 @@ def as_int(value: object, name: str, minimum: int | None = None,
     where an index or a count belongs is a mistake, and truncating it would
     silently use another value.
 
+    Parameters
+    ----------
+    value, name : object, str
+        What the caller passed, and the argument's name (message and ``argument``).
+    minimum, maximum : int, optional
+        The bounds (inclusive).
+
+    Returns
+    -------
+    int
+
     Raises
     ------
     InvalidTypeError
@@ -336,6 +517,19 @@ def as_indices(value: object, name: str, size: int | None = None,
 
     Every entry must be an integer as in :func:`as_int`, so ``(0.7, 1.2)`` raises
     instead of becoming ``(0, 1)``.
+
+    Parameters
+    ----------
+    value, name : object, str
+        What the caller passed, and the argument's name (message and ``argument``).
+    size : int, optional
+        The length of what is indexed.
+    distinct : bool
+        Refuse repeated indices.
+
+    Returns
+    -------
+    tuple of int
 
     Raises
     ------

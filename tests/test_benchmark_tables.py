@@ -1,10 +1,12 @@
-"""The README's planner table is the one rendered from the committed benchmark JSON."""
+"""The speed page's tables (``docs/speed.md``) are the ones rendered from the committed JSON."""
 
 import importlib.util
 import json
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The speed study moved from the README to its own page.
+SPEED = ROOT / "docs" / "speed.md"
 
 
 def _bench_module():
@@ -15,10 +17,10 @@ def _bench_module():
     return module
 
 
-def test_readme_planner_table_matches_the_json():
+def test_planner_table_matches_the_json():
     bench = _bench_module()
     results = json.loads(bench.RESULTS.read_text(encoding="utf-8"))
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    readme = SPEED.read_text(encoding="utf-8")
     table = readme.split("<!-- planner-table:start -->\n", 1)[1].split(
         "\n<!-- planner-table:end -->", 1)[0]
     assert table == bench.readme_table(results)
@@ -28,12 +30,12 @@ def test_readme_planner_table_matches_the_json():
                                                                   range(1, row["horizon"] + 1))
 
 
-def test_readme_speed_tables_match_the_json():
+def test_speed_tables_match_the_json():
     spec = importlib.util.spec_from_file_location("readme_tables",
                                                   ROOT / "benchmarks" / "readme_tables.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    readme = SPEED.read_text(encoding="utf-8")
     for name, table in module.tables().items():
         assert module.replace_between(readme, name, table) == readme, name
     calls = json.loads((ROOT / "benchmarks" / "results" / "calls.json").read_text())["calls"]
@@ -41,8 +43,8 @@ def test_readme_speed_tables_match_the_json():
         assert calls[name]["us"] > 0
 
 
-def test_readme_campaign_timing_matches_its_file():
+def test_campaign_timing_matches_its_file():
     timing = json.loads((ROOT / "docs" / "results" / "compare-100-timing.json").read_text())
-    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    readme = " ".join(SPEED.read_text(encoding="utf-8").split())
     assert f"took {timing['wall_seconds']:.1f} s on this machine" in readme
     assert timing["rows_identical_to_docs_campaign_paper"] is True

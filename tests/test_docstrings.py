@@ -44,8 +44,9 @@ from numpydoc.docscrape import NumpyDocString  # noqa: E402  (after the skip)
 from setnmpc.errors import InvalidInputError  # noqa: E402
 
 #: The packages whose public names are checked, in the order of the layers.
-PACKAGES = ("setnmpc", "formulations", "formulations.scenarios", "solvers.distance",
-            "solvers.planning", "solvers.experiments", "solvers")
+PACKAGES = ("setnmpc", "setnmpc.validation", "setnmpc.cache", "formulations",
+            "formulations.scenarios", "solvers.distance", "solvers.planning",
+            "solvers.experiments", "solvers")
 
 #: The numpydoc checks enforced on functions, classes and methods
 #: (numpydoc.validate.ERROR_MSGS has their wording).

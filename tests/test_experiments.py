@@ -229,11 +229,13 @@ def test_vector_biases_through_plant_loop_and_figures(tmp_path):
 
 
 def test_the_issue_reproducer_a_unicycle_in_the_walking_robot_scenario_runs():
-    """A reported failure: a two-input model in the walking robot's Scenario."""
+    """A reported failure: a two-input model in the walking robot's scenario class."""
     import casadi as ca
 
-    from formulations.scenarios import Scenario as RobotScenario
-    from formulations.scenarios import WalkingRobotParameters
+    from formulations.scenarios import Scenario, WalkingRobotParameters
+    from formulations.scenarios import WalkingRobot as RobotScenario
+
+    assert Scenario is RobotScenario        # the former name still imports the class
 
     robot = paper_scenario()
     x, u, w, d = ca.SX.sym("x", 3), ca.SX.sym("u", 2), ca.SX.sym("w", 3), ca.SX.sym("d")

@@ -1,4 +1,8 @@
-"""The committed frontiers: files consistent with their runs, README and docs tables from them."""
+"""The committed frontiers: files consistent with their runs, the verdicts and tables from them.
+
+The study moved from the README to ``docs/verdicts.md`` (the long runs to
+``docs/long_runs.md``); the README keeps a short verdict whose numbers are checked here too.
+"""
 
 from __future__ import annotations
 
@@ -17,8 +21,10 @@ from solvers.experiments._tables import (
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
+VERDICTS = (ROOT / "docs" / "verdicts.md").read_text(encoding="utf-8")
+LONG_RUNS = (ROOT / "docs" / "long_runs.md").read_text(encoding="utf-8")
 PAGE = ROOT / "docs" / "frontiers.md"
-#: The scenarios whose frontiers the README reports, in its order.
+#: The scenarios whose frontiers the verdicts page reports, in its order.
 FRONTIERS = ("paper", "landmark-bias", "switching", "adversarial")
 #: Further frontiers of docs/frontiers.md: `long`, and `switching` with another EKF
 #: random walk (their baselines are compared with the set curves of `switching`).
@@ -48,14 +54,14 @@ def test_frontier_json_is_what_its_runs_give(name):
     assert (folder / "frontier.png").exists()
 
 
-def test_readme_operating_points_match_the_frontiers():
+def test_verdict_operating_points_match_the_frontiers():
     table = operating_point_table({name: _record(name) for name in FRONTIERS})
     for line in table.splitlines()[2:]:
-        assert line in README, f"README lacks the measured row {line!r}"
+        assert line in VERDICTS, f"docs/verdicts.md lacks the measured row {line!r}"
     for name in FRONTIERS:
         r = _record(name)
         assert (f"setnmpc frontier --scenario {name} --runs {r['runs']} --seed {r['seed']} "
-                f"--out docs/results/frontier-{name}") in README + PAGE.read_text(encoding="utf-8")
+                f"--out docs/results/frontier-{name}") in VERDICTS + PAGE.read_text("utf-8")
 
 
 def test_frontier_page_holds_every_table():
@@ -67,7 +73,7 @@ def test_frontier_page_holds_every_table():
 
 @pytest.mark.parametrize("name", FRONTIERS)
 def test_multi_stage_tracks_ekf_margin_within_the_intervals(name):
-    """The README says so: at every κ the two curves' intervals overlap."""
+    """docs/verdicts.md says so: at every κ the two curves' intervals overlap."""
     points = _record(name)["points"]
     ekf = {p["knobs"]["margin_kappa"]: p for p in points if p["controller"] == "ekf-margin"}
     multi = [p for p in points if p["controller"] == "multi-stage"]
@@ -135,19 +141,10 @@ def _pct(stat, interval=True):
     return f"{text} [{100 * stat['low']:.1f}, {100 * stat['high']:.1f}]" if interval else text
 
 
-@pytest.mark.parametrize("name, curve, kappa, own, other", [
-    ("switching", "combined", 2.0, True, True),
-    ("switching-walk003", "combined", 2.0, False, True),
-    ("adversarial", "kalman", 2.0, True, True),
-    ("adversarial-walk003", "kalman", 2.0, False, True),
-    ("adversarial-walk032", "kalman", 2.5, False, False),
-    ("paper", "kalman", 0.0, True, False),
-    ("switching-heldout", "combined", 2.0, True, True),
-])
-def test_readme_prose_quotes_the_comparisons(name, curve, kappa, own, other):
-    """The figures the README's verdicts quote are the comparison tables' figures."""
+def _quotes(text, name, curve, kappa, own, other):
+    """Whether ``text`` quotes the comparison of ``curve`` at ``set_kappa=kappa`` in ``name``."""
     row = _compared(name, curve, kappa)
-    text = " ".join(README.split())
+    text = " ".join(text.split())
     if own:
         mine = row["below_s"]
         assert (f"{100 * mine['value']:.1f} % of runs [{100 * mine['low']:.1f}, "
@@ -157,21 +154,45 @@ def test_readme_prose_quotes_the_comparisons(name, curve, kappa, own, other):
     assert f"{100 * row['mean_distance']['value']:.2f} cm" in text, name
 
 
-def test_readme_long_crash_counts():
+@pytest.mark.parametrize("name, curve, kappa, own, other", [
+    ("switching", "combined", 2.0, True, True),
+    ("switching-walk003", "combined", 2.0, False, True),
+    ("adversarial", "kalman", 2.0, True, True),
+    ("adversarial-walk003", "kalman", 2.0, False, True),
+    ("adversarial-walk032", "kalman", 2.5, False, False),
+    ("paper", "kalman", 0.0, True, False),
+    ("switching-heldout", "combined", 2.0, True, True),
+])
+def test_verdict_prose_quotes_the_comparisons(name, curve, kappa, own, other):
+    """The figures the verdicts quote are the comparison tables' figures."""
+    _quotes(VERDICTS, name, curve, kappa, own, other)
+
+
+@pytest.mark.parametrize("name, curve, kappa, own, other", [
+    ("paper", "kalman", 0.0, True, False),
+    ("adversarial", "kalman", 2.0, True, True),
+    ("switching-walk003", "combined", 2.0, True, True),
+])
+def test_readme_verdict_quotes_the_comparisons(name, curve, kappa, own, other):
+    """The README's short verdict quotes the same figures."""
+    _quotes(README, name, curve, kappa, own, other)
+
+
+def test_long_runs_crash_counts():
     points = _record("long")["points"]
     sets = [p for p in points if p["curve"] == "sets-of-densities (filter_gain=kalman)"
             and p["knobs"]["set_kappa"] >= 2.0]
     assert sets and all(p["crash"]["count"] == 0 and p["estimates_lost"] == p["runs"]
                         for p in sets)
     crashes = [p["crash"]["count"] for p in points if p["controller"] != "sets-of-densities"]
-    text = " ".join(README.split())
+    text = " ".join(LONG_RUNS.split())
     assert f"in {min(crashes)} to {max(crashes)} of 50 runs" in text
     for name, walk in (("long-walk003", "0.03"), ("long-walk032", "0.32")):
         counts = [p["crash"]["count"] for p in _record(name)["points"]]
         assert f"σ_b = {walk}·d_max: {min(counts)} to {max(counts)} of 50" in text
 
 
-def test_readme_landmark_bias_sentences_match_the_runs():
+def test_landmark_bias_sentences_match_the_runs():
     import csv
 
     record = _record("landmark-bias")
@@ -183,9 +204,11 @@ def test_readme_landmark_bias_sentences_match_the_runs():
         with (folder / p["folder"] / "runs.csv").open(encoding="utf-8") as handle:
             lost += [int(r["estimate_lost_step"]) for r in csv.DictReader(handle)]
     assert min(lost) >= 0                              # every run halts
-    text = " ".join(README.split())
+    text = " ".join(VERDICTS.split())
     assert (f"Every one of the {len(lost):,} runs of the twelve set points halts with its "
             f"estimate lost, between steps {min(lost)} and {max(lost)}") in text
+    assert (f"every one of the {len(lost):,} runs of the twelve set points halts with its "
+            "estimate lost") in " ".join(README.split())
     ekf = next(p for p in record["points"] if p["curve"] == "ekf-margin"
                and p["knobs"]["margin_kappa"] == 3.0)
     assert (f"ekf-margin reaches {100 * ekf['below_s']['value']:.0f} % below `s` at "

@@ -1,4 +1,9 @@
-"""The README's Python example runs as written, and its Quick start matches CI."""
+"""The README's example runs and its Quick start matches CI; its numbers match the files.
+
+The studies moved from the README to ``docs/``: the long runs (``long_runs.md``),
+the corridor (``corridor.md``), the default-point campaigns (``campaigns.md``);
+their numbers are checked here against the committed result files too.
+"""
 
 import re
 from pathlib import Path
@@ -7,6 +12,8 @@ ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 #: The default-operating-point campaigns moved from the README to their own page.
 CAMPAIGNS_PAGE = (ROOT / "docs" / "campaigns.md").read_text(encoding="utf-8")
+LONG_RUNS = (ROOT / "docs" / "long_runs.md").read_text(encoding="utf-8")
+CORRIDOR = (ROOT / "docs" / "corridor.md").read_text(encoding="utf-8")
 
 
 def test_python_blocks_run(capsys):
@@ -27,7 +34,7 @@ def test_quick_start_has_two_commands_and_ci_runs_the_test_one():
 
 
 def corridor_rows() -> list[str]:
-    """The README's corridor table rows, recomputed from the committed campaign folders."""
+    """The corridor page's table rows, recomputed from the committed campaign folders."""
     import json
 
     rows = []
@@ -42,7 +49,7 @@ def corridor_rows() -> list[str]:
     return rows
 
 
-#: The walking-robot campaign tables of the README: folder under docs/results/ and its command.
+#: The walking-robot campaign tables of the docs pages: folder under docs/results/.
 WALKING_CAMPAIGNS = ("campaign-paper", "campaign-harsh", "campaign-paper-kalman",
                      "campaign-paper-flat", "campaign-long", "campaign-long-seed5000",
                      "campaign-long-mapped")
@@ -53,7 +60,7 @@ WALKING_HEADER = ("| controller | runs | crashes | estimate lost (halted) | runs
 
 
 def campaign_rows(folder: str) -> list[str]:
-    """A walking-robot campaign's README rows, recomputed from its summary.json."""
+    """A walking-robot campaign's table rows, recomputed from its summary.json."""
     import json
 
     summary = json.loads((ROOT / "docs" / "results" / folder / "summary.json").read_text())
@@ -72,16 +79,16 @@ def test_walking_robot_tables_match_the_campaign_files():
         if not (ROOT / "docs" / "results" / folder / "summary.json").exists():
             raise AssertionError(f"docs/results/{folder}/summary.json is missing")
         for row in campaign_rows(folder):
-            assert row in README + CAMPAIGNS_PAGE, \
-                f"README and docs/campaigns.md lack the measured row {row!r} of {folder}"
-        assert f"--out docs/results/{folder}" in README + CAMPAIGNS_PAGE
+            assert row in LONG_RUNS + CAMPAIGNS_PAGE, \
+                f"docs/long_runs.md and docs/campaigns.md lack the measured row {row!r} of {folder}"
+        assert f"--out docs/results/{folder}" in LONG_RUNS + CAMPAIGNS_PAGE
 
 
 def test_corridor_table_matches_the_campaign_files():
     for row in corridor_rows():
-        assert row in README, f"README lacks the measured row {row!r}"
+        assert row in CORRIDOR, f"docs/corridor.md lacks the measured row {row!r}"
     for folder in ("campaign-corridor", "campaign-corridor-center"):
-        assert f"--out docs/results/{folder}" in README
+        assert f"--out docs/results/{folder}" in CORRIDOR
 
 
 def test_seed_zero_caption_matches_its_table():
@@ -104,8 +111,7 @@ def test_tightness_numbers_match_their_file():
     data = json.loads((ROOT / "docs" / "results" / "filter-tightness.json").read_text())
     before = 100 * data["before"]["median_half_width_m"]
     after = 100 * data["after"]["median_half_width_m"]
-    assert f"{before:.2f} cm to\n  {after:.2f} cm" in README or \
-        f"{before:.2f} cm to {after:.2f} cm" in " ".join(README.split())
+    assert f"{before:.2f} cm to {after:.2f} cm" in " ".join(LONG_RUNS.split())
 
 
 def test_long_halt_step_matches_its_campaign():
@@ -117,8 +123,7 @@ def test_long_halt_step_matches_its_campaign():
         rows = [r for r in csv.DictReader(handle)
                 if r["controller"] == "sets-of-densities" and r["crash"] == "False"]
     steps = statistics.median(int(r["steps"]) for r in rows)
-    assert f"median step of\n  {steps:g}" in README or \
-        f"median step of {steps:g}" in " ".join(README.split())
+    assert f"median step of {steps:g}" in " ".join(LONG_RUNS.split())
 
 
 def test_long_seed_35_sentence_matches_its_campaign():
@@ -129,7 +134,7 @@ def test_long_seed_35_sentence_matches_its_campaign():
         row = next(r for r in csv.DictReader(handle)
                    if r["controller"] == "sets-of-densities" and r["seed"] == "35")
     assert row["crash"] == "False" and row["violation"] == "False"
-    text = " ".join(README.split())
+    text = " ".join(LONG_RUNS.split())
     assert (f"halts at step {row['steps']} without having gone below the safety distance "
             f"(its minimum {100 * float(row['min_distance [m]']):.2f} cm") in text
 
@@ -141,5 +146,28 @@ def test_rerun_sentence_matches_its_check():
     total = check["total"]
     assert total["identical"] == total["compared"] > 0
     assert all(f["identical"] == f["compared"] for f in check["folders"].values())
-    text = " ".join(README.split())
+    text = " ".join(LONG_RUNS.split())
     assert f"{total['identical']:,} of {total['compared']:,} rows identical" in text
+
+
+def test_readme_verdict_on_long_runs_matches_the_campaign():
+    import json
+
+    summary = json.loads((ROOT / "docs" / "results" / "campaign-long" / "summary.json")
+                         .read_text())["controllers"]
+    sets, ekf, margin = summary["sets-of-densities"], summary["ekf"], summary["ekf-margin"]
+    assert sets["crashes"] == 0 and ekf["crashes"] == margin["crashes"] == ekf["runs"]
+    text = " ".join(README.split())
+    assert (f"the set controller crashes in none of {sets['runs']} runs and halts in all "
+            f"{sets['estimates_lost']} when its estimate is lost; both EKF controllers crash "
+            f"in all {ekf['runs']}") in text
+
+
+def test_readme_is_for_users():
+    lines = README.splitlines()
+    assert 150 <= len(lines) <= 200
+    headings = [line for line in lines if line.startswith("## ")]
+    assert headings[0] == "## Quick start"
+    for page in ("verdicts", "frontiers", "long_runs", "campaigns", "corridor", "speed",
+                 "contributing"):
+        assert f"docs/{page}.md" in README, page

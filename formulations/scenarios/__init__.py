@@ -18,12 +18,13 @@ from .corridor import CorridorScenario as CorridorScenario
 from .corridor import ProgressReward as ProgressReward
 from .corridor import corridor_scenario as corridor_scenario
 from .corridor import unicycle_model as unicycle_model
-from .plant import FigureStyle as FigureStyle
+from .figure import FigureStyle as FigureStyle
 from .plant import RangeSensingExperiment as RangeSensingExperiment
 from .plant import Sensor as Sensor
 from .plant import SimulatedPlant as SimulatedPlant
 from .preset import ScenarioPreset as ScenarioPreset
-from .walking_robot import Scenario as Scenario
+from .walking_robot import Scenario as Scenario  # the former name of WalkingRobot
+from .walking_robot import WalkingRobot as WalkingRobot
 from .walking_robot import WalkingRobotParameters as WalkingRobotParameters
 from .walking_robot import paper_scenario as paper_scenario
 from .walking_robot import walking_robot_model as walking_robot_model
@@ -41,10 +42,10 @@ __all__ = [
            "FigureStyle",
            "ProgressReward",
            "RangeSensingExperiment",
-           "Scenario",
            "ScenarioPreset",
            "Sensor",
            "SimulatedPlant",
+           "WalkingRobot",
            "WalkingRobotParameters",
            "corridor_scenario",
            "paper_scenario",

@@ -33,7 +33,8 @@ from setnmpc.errors import InvalidInputError
 from ..geometry import HalfPlane, Polygon, Walls
 from ..planning import PlanningProblem
 from ..rewards import DistanceFunction, SetReward, WallFollowingReward
-from .plant import FigureStyle, RangeSensingExperiment, planar_pose_set
+from .figure import FigureStyle
+from .plant import RangeSensingExperiment, planar_pose_set
 from .preset import ScenarioPreset, parameters_from
 
 _DEG = np.pi / 180.0

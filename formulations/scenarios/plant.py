@@ -23,6 +23,9 @@ from setnmpc import BiasAugmentedEKF, Ellipsoid, GaussianSet, Model, SetOfDensit
 from setnmpc.errors import InvalidInputError, InvalidTypeError
 from setnmpc.validation import as_psd
 
+# FigureStyle lives in .figure; kept importable from here for walking_robot's import
+from .figure import FigureStyle as FigureStyle
+
 
 @dataclass(frozen=True)
 class Sensor:
@@ -76,32 +79,6 @@ class Sensor:
             ``True`` when ``time >= 1`` is a multiple of ``period``.
         """
         return time >= 1 and time % self.period == 0
-
-
-@dataclass(frozen=True)
-class FigureStyle:
-    """How the experiment figures draw a scenario (units and view of the position plane).
-
-    Attributes
-    ----------
-    position_scale : (float, float)
-        Factors applied to the two drawn position coordinates (e.g. metres to cm).
-    position_labels : (str, str)
-        Axis labels, units included.
-    bias_scale : float
-        Factor applied to the systematic error in the bias panel.
-    bias_label : str
-        Label of the bias panel's axis, units included.
-    view : ((float, float), (float, float)) or None
-        Fixed limits ``((x_lo, x_hi), (y_lo, y_hi))`` in model units; ``None`` fits
-        the trajectories.
-    """
-
-    position_scale: tuple[float, float] = (1.0, 1.0)
-    position_labels: tuple[str, str] = ("x [m]", "y [m]")
-    bias_scale: float = 1.0
-    bias_label: str = "systematic error d"
-    view: tuple[tuple[float, float], tuple[float, float]] | None = None
 
 
 def planar_pose_set(start: object, bound: float, sigma_position: float,

@@ -36,7 +36,7 @@ class ScenarioPreset:
     Attributes
     ----------
     factory : callable
-        ``factory(**parameters) -> Scenario``.
+        ``factory(**parameters) -> scenario`` (a :class:`WalkingRobot`, say).
     parameters : mapping
         Keyword overrides of the factory (radians for angles).
     simulation : mapping

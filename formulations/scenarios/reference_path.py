@@ -15,7 +15,7 @@ import numpy as np
 
 from setnmpc.errors import InvalidInputError
 
-from .walking_robot import Scenario
+from .walking_robot import WalkingRobot
 
 
 @dataclass(frozen=True)
@@ -33,13 +33,13 @@ class ReferencePath:
     scheduled ones)."""
 
 
-def reference_path(scenario: Scenario, steps: int, seed: int, noisy: bool = True,
+def reference_path(scenario: WalkingRobot, steps: int, seed: int, noisy: bool = True,
                    y_ref: float = 0.1) -> ReferencePath:
     """Simulate the true robot for ``steps`` steps under truth feedback.
 
     Parameters
     ----------
-    scenario : Scenario
+    scenario : WalkingRobot
         The walking-robot scenario (model, noise, bias bound, inputs, landmarks).
     steps : int
         Number of steps ``K``.

@@ -209,7 +209,7 @@ def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX
 
 
 @dataclass(frozen=True)
-class Scenario(RangeSensingExperiment):
+class WalkingRobot(RangeSensingExperiment):
     """A ready-made walking-robot problem built from :class:`WalkingRobotParameters`.
 
     The experiment pieces (``sensors``, ``plant``, ``set_filter``, ``bias_ekf``)
@@ -396,7 +396,11 @@ class Scenario(RangeSensingExperiment):
         return super().set_filter(**options)
 
 
-def paper_scenario(**overrides: object) -> Scenario:
+#: The former name of :class:`WalkingRobot`, kept for users' imports.
+Scenario = WalkingRobot
+
+
+def paper_scenario(**overrides: object) -> WalkingRobot:
     """The source paper's walking robot, with any :class:`WalkingRobotParameters` overridden.
 
     Parameters
@@ -406,7 +410,7 @@ def paper_scenario(**overrides: object) -> Scenario:
 
     Returns
     -------
-    Scenario
+    WalkingRobot
         Model, noise, bias bound, initial set, inputs and landmarks built from the
         parameters.
 
@@ -421,7 +425,7 @@ def paper_scenario(**overrides: object) -> Scenario:
     marks = np.asarray(par.landmarks, dtype=float)
     initial_set = planar_pose_set(par.start, par.initial_bound_position,
                                   par.initial_sigma_position, par.initial_sigma_heading)
-    return Scenario(
+    return WalkingRobot(
         parameters=par,
         model=walking_robot_model(par.step_size, marks, par.symbolic),
         noise_cov=np.diag([par.sigma_position**2] * 2 + [par.sigma_heading**2]),

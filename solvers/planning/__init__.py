@@ -18,7 +18,7 @@ References
 
 from ._continuous import ContinuousPlanner as ContinuousPlanner
 from ._discrete import DiscreteMaxMinPlanner as DiscreteMaxMinPlanner
-from ._discrete import Plan as Plan
-from ._discrete import PlanningError as PlanningError
 from ._multistage import MultiStagePlanner as MultiStagePlanner
 from ._multistage import branch_values as branch_values
+from ._plan import Plan as Plan
+from ._plan import PlanningError as PlanningError
