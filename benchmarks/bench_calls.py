@@ -137,6 +137,12 @@ def main() -> None:
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print(readme_table(results))
+    from setnmpc.cache import cache_stats
+
+    # every timed call after the first should hit the caches of compiled functions
+    for info in cache_stats():
+        print(f"cache {info.name}: {info.hits} hits, {info.misses} misses, "
+              f"{info.size} held")
     print(f"written {RESULTS}")
 
 

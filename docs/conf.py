@@ -185,8 +185,10 @@ def _role(obj) -> str:
 _write_api_pages()
 
 # Base classes autodoc names that have no page here: the standard library's ABC (no
-# intersphinx: the build runs offline) and the private common base of HalfPlane/Line.
+# intersphinx: the build runs offline), the private common base of HalfPlane/Line and
+# the type variable of the generic Cache (``Generic[V]``).
 nitpick_ignore = [
     ("py:class", "abc.ABC"),
     ("py:class", "formulations.geometry._Hyperplane"),
+    ("py:obj", "setnmpc.cache.V"),
 ]

@@ -304,8 +304,9 @@ class PlanningProblem:
                 c, x, cov = upd.centers, upd.shapes, upd.covs
         return c, x, cov
 
-    #: Temporary old name of :meth:`_predict_step`: the planners in ``solvers.planning``
-    #: (``_discrete``, ``_multistage``, restructured on another branch) still call it.
+    #: Temporary old name of ``_predict_step``, the kernel of :meth:`predict_step`: the
+    #: planners in ``solvers.planning`` (``_discrete``, ``_multistage``, restructured on
+    #: another branch) still call it.
     predict_step_trusted = _predict_step
 
     def predict_sequence(self, state_set: GaussianSet, inputs: ArrayLike) -> list[GaussianSet]:

@@ -3,7 +3,7 @@
 Every public function of setnmpc, formulations and solvers validates what a user
 hands it with these helpers, so a bad shape or a NaN is reported where it enters,
 never as a traceback from deep inside numpy, CasADi or a solver. They raise the
-typed errors of :mod:`setnmpc.errors` (subclasses of ``ValueError``/``TypeError``)
+typed errors of ``setnmpc.errors`` (subclasses of ``ValueError``/``TypeError``)
 with the argument's name as a field. A user writing a wall, a reward or a plant
 checks its arguments the same way::
 
@@ -43,7 +43,7 @@ PSD_RTOL = 1e-8
 
 
 def as_float_array(value: object, name: str) -> np.ndarray:
-    """Convert ``value`` to a float array or raise :class:`InvalidTypeError` naming ``name``.
+    """Convert ``value`` to a float array, or raise :class:`~setnmpc.InvalidTypeError`.
 
     Parameters
     ----------
@@ -69,7 +69,7 @@ def as_float_array(value: object, name: str) -> np.ndarray:
 
 
 def check_finite(arr: np.ndarray, name: str) -> np.ndarray:
-    """Raise :class:`InvalidInputError` if ``arr`` holds NaN or inf.
+    """Raise :class:`~setnmpc.InvalidInputError` if ``arr`` holds NaN or inf.
 
     Parameters
     ----------
@@ -274,8 +274,8 @@ def as_psd(value: object, name: str, dim: int | None = None,
 
     A matrix that is symmetric and PSD up to round-off (relative to its largest
     entry) is symmetrized and its tiny negative eigenvalues are clipped to zero.
-    Anything further off raises :class:`InvalidInputError` (a wrong size
-    :class:`DimensionError`).
+    Anything further off raises :class:`~setnmpc.InvalidInputError` (a wrong size
+    :class:`~setnmpc.DimensionError`).
 
     Parameters
     ----------

@@ -186,7 +186,12 @@ def symbolic_fit(evaluate: Callable[[ca.SX], tuple[ca.SX, ca.SX]], center: ca.SX
 def fit_from_evaluations(evals: list[AxisEvaluation], center: ca.SX, axes: list[ca.SX],
                          semi: ca.SX, m: int, weight: float, k: int
                          ) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """:func:`symbolic_fit` on the evaluations of :func:`axis_evaluations`."""
+    """:func:`symbolic_fit` on the evaluations of :func:`axis_evaluations`.
+
+    The closed form of :func:`setnmpc.linearization.fit_affine` (its Notes): the
+    points are symmetric on orthogonal axes, so the normal equations are diagonal
+    in the axis coordinates.
+    """
     nz = center.size1()
     sum_t2 = float(2 * sum((j / m) ** 2 for j in range(1, m + 1)))
     f0, j0 = evals[0].value, evals[0].jacobian
@@ -194,6 +199,8 @@ def fit_from_evaluations(evals: list[AxisEvaluation], center: ca.SX, axes: list[
     count = 1 + 2 * m * sum(active) if nz else ca.SX(1)
     sigma = ca.mmax(semi) if nz else ca.SX(0)
     sigma = ca.if_else(sigma > 0, sigma, 1.0)
+    # N = 1 + 2m·(live axes) distinct points; Σ_j f(z_j), Σ_j ∂f/∂z(z_j) and, per
+    # axis, the moment Σ_t t f(ẑ + t sᵢ vᵢ)
     total_f, total_j = f0, j0
     g_cols = []
     for i in range(nz):
@@ -202,7 +209,9 @@ def fit_from_evaluations(evals: list[AxisEvaluation], center: ca.SX, axes: list[
         total_f += active[i] * sum((e.value for e in on_axis[1:]), on_axis[0].value)
         total_j += active[i] * sum((e.jacobian for e in on_axis[1:]), on_axis[0].jacobian)
         g_cols.append(moment)
-    b = total_f / count
+    b = total_f / count                                   # b = mean_j f(z_j)
+    # gᵢ = J vᵢ = [(sᵢ/σ²) Σ_t t f + ω² Σ_j ∂f/∂z vᵢ] / [sᵢ² Σ t²/σ² + ω² N]; with ω = 0
+    # a zero-length axis takes the centre's derivative (the limit ω → 0⁺)
     cols = []
     for i, moment in enumerate(g_cols):
         value_num = semi[i] / sigma**2 * moment
@@ -215,6 +224,7 @@ def fit_from_evaluations(evals: list[AxisEvaluation], center: ca.SX, axes: list[
             g = ca.if_else(active[i], value_num / safe, ca.mtimes(j0, axes[i]))
         cols.append(g)
     jac = sum((ca.mtimes(g, axes[i].T) for i, g in enumerate(cols)), ca.SX.zeros(k, nz))
+    # the residual max_j ‖f(z_j) − b − J (z_j − ẑ)‖ over the kept points
     resid = [e.kept * ca.norm_2(e.value - b - ca.mtimes(jac, e.point - center)) for e in evals]
     return b, jac, ca.mmax(ca.vertcat(*resid))
 
