@@ -4,17 +4,18 @@ What one call of a public function costs when a user calls it once (not batched)
 
 * ``Ellipsoid(c, X)`` in 2-D and 3-D, and ``GaussianSet(E, C)`` — validation
   included; the straightforward check is an eigendecomposition
-  (``setnmpc._validation.as_psd``'s general path), timed the same way;
+  (``setnmpc.validation.as_psd``'s general path), timed the same way;
 * ``exact_distance(E, HalfPlane)`` and ``exact_distance(E, Segment)`` with
   ``method="auto"`` (closed form; edge method);
 * ``sn.predict`` of the walking robot's set, ``inflate=False`` and the default
-  ``inflate=True`` — the CasADi functions of ``setnmpc._symbolic_prediction`` and
-  ``setnmpc._symbolic_remainder``, against the numpy path that computes the same
-  numbers (``setnmpc.prediction._predict_numpy`` behind the same argument checks).
+  ``inflate=True`` — the CasADi functions of ``setnmpc.prediction.symbolic`` and
+  ``setnmpc.prediction.compiled``, against the numpy path that computes the same
+  numbers (``setnmpc.prediction.reference.predict_reference``, behind the same
+  argument checks).
 
 Each number is the median over ``ROUNDS`` rounds of the mean over ``CALLS`` calls,
 interleaved round by round. Run: ``python benchmarks/bench_calls.py``; writes
-``benchmarks/results/calls.json``; ``--table`` prints the README table from it.
+``benchmarks/results/calls.json``; ``--table`` prints the table of ``docs/speed.md`` from it.
 """
 
 from __future__ import annotations
@@ -38,8 +39,8 @@ def _cases() -> dict[str, tuple[Callable[[], object], Callable[[], object] | Non
     import setnmpc as sn
     from formulations import HalfPlane, Segment
     from formulations.scenarios import paper_scenario
-    from setnmpc import prediction
-    from setnmpc._validation import as_psd, as_vector
+    from setnmpc.prediction.reference import predict_reference
+    from setnmpc.validation import as_psd, as_vector
     from solvers import exact_distance
 
     sc = paper_scenario()
@@ -58,9 +59,9 @@ def _cases() -> dict[str, tuple[Callable[[], object], Callable[[], object] | Non
     def numpy_predict(inflate: bool) -> Callable[[], object]:
         def run() -> object:
             c_w = as_psd(noise, "noise_cov", dim=None)
-            out = prediction._predict_numpy(state.center[None], state.mean_set.shape[None],
-                                            state.cov[None], u[None], model, c_w, bias, 1,
-                                            1.0, inflate)
+            out = predict_reference(state.center[None], state.mean_set.shape[None],
+                                    state.cov[None], u[None], model, c_w, bias, 1, 1.0,
+                                    inflate)
             return sn.GaussianSet(sn.Ellipsoid(out.centers[0], out.shapes[0]), out.covs[0])
         return run
 
@@ -109,7 +110,7 @@ def measure(calls: int = CALLS, rounds: int = ROUNDS) -> dict:
 
 
 def readme_table(results: dict) -> str:
-    """The README's markdown table, rendered from ``calls.json``."""
+    """The markdown table of docs/speed.md, rendered from ``calls.json``."""
     lines = ["| one call | µs | straightforward path, same run | ratio |",
              "|---|---:|---:|---:|"]
     for name, row in results["calls"].items():
@@ -122,7 +123,7 @@ def readme_table(results: dict) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--table", action="store_true", help="print the README table only")
+    parser.add_argument("--table", action="store_true", help="print the docs/speed.md table only")
     parser.add_argument("--quick", action="store_true", help="fewer calls and rounds")
     args = parser.parse_args()
     if args.table:
@@ -136,6 +137,12 @@ def main() -> None:
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print(readme_table(results))
+    from setnmpc.cache import cache_stats
+
+    # every timed call after the first should hit the caches of compiled functions
+    for info in cache_stats():
+        print(f"cache {info.name}: {info.hits} hits, {info.misses} misses, "
+              f"{info.size} held")
     print(f"written {RESULTS}")
 
 

@@ -34,9 +34,9 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_float_array, as_indices, as_int, as_real, as_rng, as_vector
 from .ellipsoid import Ellipsoid
 from .errors import DimensionError, InvalidInputError, InvalidTypeError
+from .validation import as_float_array, as_indices, as_int, as_real, as_rng, as_vector
 
 #: Directions of the containment test of sets of dimension 2.
 CONTAIN_DIRECTIONS = 1024
@@ -121,7 +121,7 @@ class Ellipsotope:
         self._stack: tuple[np.ndarray, np.ndarray] | None = None
 
     @classmethod
-    def _trusted(cls, center: np.ndarray, generators: np.ndarray,
+    def _new(cls, center: np.ndarray, generators: np.ndarray,
                  terms: Sequence[np.ndarray]) -> Ellipsotope:
         """A set from arrays the library computed (finite, matching sizes): no checks."""
         out = cls.__new__(cls)
@@ -148,7 +148,7 @@ class Ellipsotope:
                                    f"{type(ellipsoid).__name__}", argument="ellipsoid")
         root = ellipsoid.sqrt
         terms = (root,) if root.shape[1] and np.any(root) else ()
-        return cls._trusted(ellipsoid.center, np.zeros((ellipsoid.dim, 0)), terms)
+        return cls._new(ellipsoid.center, np.zeros((ellipsoid.dim, 0)), terms)
 
     @property
     def center(self) -> np.ndarray:
@@ -209,7 +209,7 @@ class Ellipsotope:
             raise DimensionError(f"A must have {self.dim} columns, got shape {a.shape}",
                                  argument="A")
         off = np.zeros(a.shape[0]) if b is None else as_vector(b, "b", a.shape[0])
-        return Ellipsotope._trusted(a @ self._center + off, a @ self._generators,
+        return Ellipsotope._new(a @ self._center + off, a @ self._generators,
                                     [a @ t for t in self._terms])
 
     def plus(self, other: Ellipsotope | Ellipsoid) -> Ellipsotope:
@@ -234,7 +234,7 @@ class Ellipsotope:
         if o.dim != self.dim:
             raise DimensionError(f"other must have dimension {self.dim}, got {o.dim}",
                                  argument="other")
-        return Ellipsotope._trusted(self._center + o._center,
+        return Ellipsotope._new(self._center + o._center,
                                     np.hstack([self._generators, o._generators]),
                                     [*self._terms, *o._terms])
 
@@ -257,7 +257,7 @@ class Ellipsotope:
 
     def _project(self, idx: np.ndarray) -> Ellipsotope:
         """:meth:`project` onto checked row indices."""
-        return Ellipsotope._trusted(self._center[idx], self._generators[idx],
+        return Ellipsotope._new(self._center[idx], self._generators[idx],
                                     [t[idx] for t in self._terms])
 
     def support(self, direction: ArrayLike) -> np.ndarray | float:
@@ -366,7 +366,7 @@ class Ellipsotope:
             ``X_j = L_j L_jᵀ`` (Cauchy–Schwarz on the support ``Σ_j √(aᵀX_j a)``).
         """
         ell = None if direction is None else as_vector(direction, "direction", self.dim)
-        return Ellipsoid._trusted(self._center, self._bounding_shape(ell))
+        return Ellipsoid._new(self._center, self._bounding_shape(ell))
 
     def _bounding_shape(self, ell: np.ndarray | None = None, mix: float = 0.0) -> np.ndarray:
         """:meth:`bounding_ellipsoid`'s shape: ``(Σ p_j) M Mᵀ`` with ``M = [L_j / √p_j]``.
@@ -429,7 +429,7 @@ class Ellipsotope:
             root = u * sv
         rest = [t for i, t in enumerate(foldable) if i not in fold_idx]
         folded = [root] if np.any(root) else []
-        return Ellipsotope._trusted(self._center, self._generators,
+        return Ellipsotope._new(self._center, self._generators,
                                     [*self._terms[:keep], *folded, *rest])
 
     # --- points -----------------------------------------------------------------------
@@ -602,7 +602,7 @@ class Ellipsotope:
         if self.dim == 1:
             dirs = np.array([[1.0], [-1.0]])
             return np.max(rel @ dirs.T - self._support_rows(dirs) + dirs @ self._center, axis=1)
-        zero = Ellipsotope._trusted(np.zeros(2), self._generators, self._terms)
+        zero = Ellipsotope._new(np.zeros(2), self._generators, self._terms)
 
         def gap(theta: np.ndarray, at: np.ndarray) -> np.ndarray:
             n = np.stack([np.cos(theta), np.sin(theta)], axis=-1)

@@ -9,7 +9,6 @@ from typing import cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_bool, as_choice, as_int, as_psd, as_real, as_vector
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
 from .ellipsotope import Ellipsotope
@@ -32,6 +31,7 @@ from .structured_prediction import (
 )
 from .systematic import Constant, ErrorModel, PerStep, as_error_models
 from .update import measurement_names
+from .validation import as_bool, as_choice, as_int, as_psd, as_real, as_vector
 
 #: Default number of exactly kept (foldable) terms of the mean set.
 DEFAULT_WINDOW = 10
@@ -64,7 +64,7 @@ def initial_structured_state(initial_set: GaussianSet, lay: Layout) -> Structure
     terms = [np.vstack([t, np.zeros((size - n, t.shape[1]))]) for t in prior.terms]
     cov = np.zeros((size, size))
     cov[:n, :n] = initial_set.cov
-    return StructuredState(Ellipsotope._trusted(center, np.hstack(gens), [*persistent, *terms]),
+    return StructuredState(Ellipsotope._new(center, np.hstack(gens), [*persistent, *terms]),
                            cov, len(persistent))
 
 
@@ -179,20 +179,20 @@ class StructuredSetFilter:
             else:
                 shape[sl, sl] = m.bound.bounding_shape()
             start += m.dim
-        return Ellipsoid._trusted(center, shape)
+        return Ellipsoid._new(center, shape)
 
     @property
     def augmented_state(self) -> GaussianSet:
         """The set over ``z = (x, e_c, e_r, p)`` the filter carries."""
         s = self._state
-        return GaussianSet._trusted_structured(s.mean_set, s.cov)
+        return GaussianSet._new_structured(s.mean_set, s.cov)
 
     @property
     def state(self) -> GaussianSet:
         """The exact projection onto ``x``: ``(proj_x M, C_xx)``."""
         n = self.model.nx
         s = self._state
-        return GaussianSet._trusted_structured(s.mean_set._project(np.arange(n)), s.cov[:n, :n])
+        return GaussianSet._new_structured(s.mean_set._project(np.arange(n)), s.cov[:n, :n])
 
     def half_widths(self) -> np.ndarray:
         """Half-widths of the mean set along every state coordinate (exact supports)."""

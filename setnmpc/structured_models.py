@@ -94,7 +94,7 @@ class Layout:
                 seg[col, col] = rate * rate
                 shapes.append(seg)
         shape = outer_sum_shape(shapes) if shapes else np.zeros((self.n_step, self.n_step))
-        return Ellipsoid._trusted(center, shape)
+        return Ellipsoid._new(center, shape)
 
 
 def layout(model: Model, errors: tuple[ErrorModel, ...],

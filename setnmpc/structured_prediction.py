@@ -31,9 +31,9 @@ import numpy as np
 
 from .ellipsotope import Ellipsotope
 from .model import Model
-from .prediction import predict_trusted
+from .prediction import _predict_batch
 from .structured_models import Layout
-from .update import gain_matrix, joseph, update_trusted
+from .update import _update_batch, gain_matrix, joseph
 
 Gain = Literal["kalman", "combined"]
 
@@ -69,7 +69,7 @@ def predict_structured(state: StructuredState, u: np.ndarray, dyn: Model, lay: L
     dyn_rows = np.arange(nd)
     box = ms._project(dyn_rows).bounding_ellipsoid()
     bias = lay.step_bias_set()
-    out = predict_trusted(box.center[None], box.shape[None], state.cov[None, :nd, :nd],
+    out = _predict_batch(box.center[None], box.shape[None], state.cov[None, :nd, :nd],
                           u[None], dyn, c_w, bias, m, weight, inflate)
     a_full = np.eye(lay.size)
     a_full[:nd, :nd] = out.A[0]
@@ -96,7 +96,7 @@ def predict_structured(state: StructuredState, u: np.ndarray, dyn: Model, lay: L
         terms += _segments(np.eye(lay.size)[:, :n], out.remainders[0][:n])
     cov = np.zeros((lay.size, lay.size))
     cov[:n, :n] = out.covs[0][:n, :n]
-    new = Ellipsotope._trusted(center, a_full @ ms.generators, terms)
+    new = Ellipsotope._new(center, a_full @ ms.generators, terms)
     new = clamp_drift(new, lay)
     return (StructuredState(new.fold(window, keep=state.persistent), cov, state.persistent),
             float(out.residuals[0]))
@@ -146,7 +146,7 @@ def clamp_drift(ms: Ellipsotope, lay: Layout) -> Ellipsotope:
             terms.append(seg)
     if not changed:
         return ms
-    return Ellipsotope._trusted(center, gens, [t for t in terms if np.any(t)])
+    return Ellipsotope._new(center, gens, [t for t in terms if np.any(t)])
 
 
 def update_structured(state: StructuredState, z: np.ndarray, names: list[str], meas: Model,
@@ -172,7 +172,7 @@ def update_structured(state: StructuredState, z: np.ndarray, names: list[str], m
     rows = lay.measured_rows
     box = ms._project(rows).bounding_ellipsoid()
     cov_m = state.cov[np.ix_(rows, rows)]
-    fit = update_trusted(box.center[None], box.shape[None], cov_m[None], meas, names, None,
+    fit = _update_batch(box.center[None], box.shape[None], cov_m[None], meas, names, None,
                          r_cov, None, z[None], "kalman", 0.0, m, weight, inflate)
     k = r_cov.shape[0]
     H = np.zeros((k, lay.size))
@@ -197,6 +197,6 @@ def update_structured(state: StructuredState, z: np.ndarray, names: list[str], m
     if remainder is not None:
         terms += _segments(K, remainder)           # the box |ε_k| ≤ r_k, one segment each
     cov = joseph(state.cov[None], K[None], H[None], r_cov[None])[0]
-    new = Ellipsotope._trusted(center, ikh @ ms.generators, terms)
+    new = Ellipsotope._new(center, ikh @ ms.generators, terms)
     return (StructuredState(new.fold(window, keep=state.persistent), 0.5 * (cov + cov.T),
                             state.persistent), K)

@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import as_float_array, as_vector, check_finite
 from .ellipsoid import Ellipsoid
 from .errors import DimensionError, InvalidInputError, InvalidTypeError
+from .validation import as_float_array, as_vector, check_finite
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,6 @@ import numpy as np
 from formulations.distance import batch_sqrt
 from formulations.geometry import HalfPlane, Line, Wall
 from formulations.structured_distance import structured_closed_form, structured_socp
-from setnmpc._validation import as_bool
 from setnmpc.ellipsoid import Ellipsoid
 from setnmpc.ellipsotope import Ellipsotope
 from setnmpc.errors import (
@@ -35,6 +34,7 @@ from setnmpc.errors import (
     InvalidTypeError,
     SolverError,
 )
+from setnmpc.validation import as_bool
 
 from ._backends import (
     FAILED,
