@@ -25,6 +25,7 @@ from .errors import BatchError as BatchError
 from .errors import DimensionError as DimensionError
 from .errors import InvalidInputError as InvalidInputError
 from .errors import InvalidTypeError as InvalidTypeError
+from .errors import MissingDependencyError as MissingDependencyError
 from .errors import PlanningError as PlanningError
 from .errors import SetnmpcError as SetnmpcError
 from .errors import SolverError as SolverError
@@ -34,6 +35,7 @@ from .estimation import EstimateLostWarning as EstimateLostWarning
 from .estimation import SetOfDensitiesFilter as SetOfDensitiesFilter
 from .minkowski import minkowski_sum as minkowski_sum
 from .model import Model as Model
+from .ode import OdeModel as OdeModel
 from .prediction import BatchPrediction as BatchPrediction
 from .prediction import predict as predict
 from .prediction import predict_batch as predict_batch
@@ -56,7 +58,9 @@ __all__ = [
     "GaussianSet",
     "InvalidInputError",
     "InvalidTypeError",
+    "MissingDependencyError",
     "Model",
+    "OdeModel",
     "PlanningError",
     "SetOfDensitiesFilter",
     "SetnmpcError",

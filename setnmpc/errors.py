@@ -10,7 +10,7 @@ be parsed back out of the message.
 from __future__ import annotations
 
 __all__ = ["BatchError", "DimensionError", "InvalidInputError", "InvalidTypeError",
-           "PlanningError", "SetnmpcError", "SolverError"]
+           "MissingDependencyError", "PlanningError", "SetnmpcError", "SolverError"]
 
 
 class SetnmpcError(Exception):
@@ -73,6 +73,61 @@ class DimensionError(InvalidInputError):
     argument : str, optional
         The array argument's name, kept as the attribute ``argument``.
     """
+
+
+class MissingDependencyError(SetnmpcError, ImportError):
+    """An optional package a feature needs is not installed.
+
+    Parameters
+    ----------
+    message : str
+        What is missing and the ``pip install`` line that installs it.
+    package : str
+        The missing package's import name (``"pandas"``, ``"do_mpc"``).
+    extra : str
+        The extra of ``setnmpc`` that installs it (``pip install setnmpc[extra]``).
+
+    Attributes
+    ----------
+    package, extra : str
+    """
+
+    def __init__(self, message: str, *, package: str, extra: str) -> None:
+        super().__init__(message)
+        self.package = package
+        self.extra = extra
+
+
+def require_optional(package: str, extra: str, feature: str) -> object:
+    """Import an optional ``package``, or raise :class:`MissingDependencyError` naming ``extra``.
+
+    Parameters
+    ----------
+    package : str
+        The import name.
+    extra : str
+        The ``setnmpc`` extra that installs it.
+    feature : str
+        What needs it, for the message.
+
+    Returns
+    -------
+    module
+        The imported package.
+
+    Raises
+    ------
+    MissingDependencyError
+        If the import fails.
+    """
+    import importlib
+
+    try:
+        return importlib.import_module(package)
+    except ImportError as err:
+        raise MissingDependencyError(
+            f"{feature} needs the optional package {package!r}: pip install 'setnmpc[{extra}]'",
+            package=package, extra=extra) from err
 
 
 class BatchError(SetnmpcError, ValueError):

@@ -221,6 +221,44 @@ class Model:
                          _function(f"h{i}_jacobian", [syms[0]], outs, label, ("x",)))
         self._setup(name, dyn, dyn_jac, meas)
 
+    @classmethod
+    def from_ode(cls, *args: Any, **kwargs: Any) -> Model:
+        """A discrete-time model integrated from a continuous ``ẋ = f(x, u, w, d, p)``.
+
+        Parameters
+        ----------
+        *args, **kwargs
+            Those of :func:`setnmpc.ode.from_ode`: ``x, u, w, d, rhs, dt,
+            measurements=None, *, p=None, method="rk4", substeps=4, noise="held",
+            name=None, ...``.
+
+        Returns
+        -------
+        Model
+            A :class:`setnmpc.OdeModel` (see :func:`setnmpc.ode.from_ode`).
+        """
+        from .ode import from_ode
+
+        return from_ode(*args, **kwargs)
+
+    @classmethod
+    def from_dompc(cls, *args: Any, **kwargs: Any) -> Model:
+        """A model from a set-up ``do_mpc.model.Model`` (do-mpc imported lazily).
+
+        Parameters
+        ----------
+        *args, **kwargs
+            Those of :func:`setnmpc.dompc.from_dompc`: ``model, *, dt=None, ...``.
+
+        Returns
+        -------
+        Model
+            A :class:`setnmpc.OdeModel` (see :func:`setnmpc.dompc.from_dompc`).
+        """
+        from .dompc import from_dompc
+
+        return from_dompc(*args, **kwargs)
+
     @staticmethod
     def _named_measurements(measurements: object) -> dict[str, object]:
         if measurements is None:

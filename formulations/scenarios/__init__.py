@@ -1,4 +1,4 @@
-"""Ready-made problems and experiments: the walking robot and the corridor.
+"""Ready-made problems and experiments: the walking robot, the corridor and the lane.
 
 The walking robot is the experiment of Hekler et al. [1]_ (its dynamics are the
 paper's eq. 3, its reward the paper's eq. 18); the corridor is this toolkit's own.
@@ -12,12 +12,18 @@ References
 """
 
 from . import corridor as _corridor
+from . import lane as _lane
 from . import walking_robot as _walking_robot
 from .corridor import CorridorParameters as CorridorParameters
 from .corridor import CorridorScenario as CorridorScenario
 from .corridor import ProgressReward as ProgressReward
 from .corridor import corridor_scenario as corridor_scenario
 from .corridor import unicycle_model as unicycle_model
+from .lane import DriftingSensorPlant as DriftingSensorPlant
+from .lane import LaneParameters as LaneParameters
+from .lane import LaneScenario as LaneScenario
+from .lane import bicycle_model as bicycle_model
+from .lane import lane_scenario as lane_scenario
 from .plant import FigureStyle as FigureStyle
 from .plant import RangeSensingExperiment as RangeSensingExperiment
 from .plant import Sensor as Sensor
@@ -29,7 +35,8 @@ from .walking_robot import paper_scenario as paper_scenario
 from .walking_robot import walking_robot_model as walking_robot_model
 
 #: Every shipped preset by name; ``solvers.experiments`` registers them.
-PRESETS: dict[str, ScenarioPreset] = {**_walking_robot.PRESETS, **_corridor.PRESETS}
+PRESETS: dict[str, ScenarioPreset] = {**_walking_robot.PRESETS, **_corridor.PRESETS,
+                                        **_lane.PRESETS}
 #: The preset used when none is named.
 DEFAULT_PRESET = "paper"
 
@@ -38,7 +45,10 @@ __all__ = [
            "PRESETS",
            "CorridorParameters",
            "CorridorScenario",
+           "DriftingSensorPlant",
            "FigureStyle",
+           "LaneParameters",
+           "LaneScenario",
            "ProgressReward",
            "RangeSensingExperiment",
            "Scenario",
@@ -46,7 +56,9 @@ __all__ = [
            "Sensor",
            "SimulatedPlant",
            "WalkingRobotParameters",
+           "bicycle_model",
            "corridor_scenario",
+           "lane_scenario",
            "paper_scenario",
            "unicycle_model",
            "walking_robot_model",
