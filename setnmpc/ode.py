@@ -228,7 +228,7 @@ def from_ode(x: Any, u: Any, w: Any, d: Any, rhs: object, dt: float,
         meas = _to_mx(measurements, xs, syms[0])
     if noise == "additive":
         x_next = x_next + syms[2]
-    model = OdeModel(*syms, x_next, meas, name=label)
+    model = OdeModel(syms[0], syms[1], syms[2], syms[3], x_next, meas, name=label)
     nd = ds.size1()
     return _describe(model, slice(nd, nd + ps.size1()), names, step, method)
 
