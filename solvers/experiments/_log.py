@@ -116,6 +116,31 @@ class ClosedLoopLog:
 
         return plot_log(self, ax)
 
+    def to_pandas(self) -> Any:
+        """The run as a ``pandas.DataFrame``, one row per time ``k = 0..K``.
+
+        Columns: ``state_i`` (true state), ``center_i``, ``sigma_i`` (``√C_ii``),
+        ``half_width_i`` (``√X_ii``, the mean set's half-width along axis ``i``),
+        ``input_j``, ``true_bias_j``, ``bias_estimate_j``, ``bias_half_width_j``,
+        ``true_distance``, ``normal_sigma``, ``contained``, ``measured`` and
+        ``plan_seconds``; a quantity not defined at a time (the input at ``K``) is
+        NaN there. ``attrs`` holds the controller, scenario, seed, safety distance
+        and whether the run crashed.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Indexed by ``k``.
+
+        Raises
+        ------
+        MissingDependencyError
+            If pandas is not installed (``pip install 'setnmpc[pandas]'``).
+        """
+        from ._frames import log_frame
+
+        return log_frame(self)
+
     # -- files -------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
         """Write the log to ``path``: one ``.npz`` of arrays plus a JSON record ``meta``.

@@ -61,6 +61,25 @@ class CampaignResult:
         return [r for r in read_runs(self.out_dir / "runs.csv")
                 if seed <= int(r["seed"]) < seed + runs]  # type: ignore[call-overload]
 
+    def to_pandas(self) -> Any:
+        """The ``runs.csv`` rows of the campaign's seeds as a ``pandas.DataFrame``.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per run, indexed by ``(seed, controller)``, a column per metric
+            (the names of ``runs.csv`` without their units); ``attrs`` holds the
+            scenario, the number of runs and the first seed.
+
+        Raises
+        ------
+        MissingDependencyError
+            If pandas is not installed (``pip install 'setnmpc[pandas]'``).
+        """
+        from ._frames import campaign_frame
+
+        return campaign_frame(self)
+
     def save(self, path: str | Path) -> Path:
         """Copy the campaign folder's files (``CAMPAIGN_FILES``) to folder ``path``.
 

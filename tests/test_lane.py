@@ -1,0 +1,60 @@
+"""The lane-keeping scenario: its model against solve_ivp, its plant's sensor drift,
+its preset, and its parameters' checks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from formulations.scenarios import PRESETS, DriftingSensorPlant, LaneParameters, lane_scenario
+from setnmpc import InvalidInputError, InvalidTypeError, OdeModel
+from solvers.experiments import check_scenario, scenario_names
+
+
+def test_bicycle_step_matches_solve_ivp():
+    sc = lane_scenario()
+    par = sc.parameters
+    x0, delta, offset = np.array([1.0, -0.3, 0.04]), 0.02, 0.005
+    w = np.array([0.1, -0.05, 0.003])
+
+    def rhs(t, s):
+        return [par.speed * np.cos(s[2]) + w[0], par.speed * np.sin(s[2]) + w[1],
+                par.speed / par.wheelbase * np.tan(delta + offset) + w[2]]
+
+    exact = solve_ivp(rhs, (0.0, par.dt), x0, rtol=1e-12, atol=1e-12).y[:, -1]
+    assert isinstance(sc.model, OdeModel) and sc.model.is_sx
+    np.testing.assert_allclose(sc.model.step(x0, [delta], w, [offset]), exact, atol=1e-8)
+    np.testing.assert_allclose(sc.model.measure(exact, "lane"), exact[1:])
+
+
+def test_plant_drift_is_bounded_paired_and_added_to_the_lateral_value():
+    sc = lane_scenario()
+    plant = sc.plant()
+    assert isinstance(plant, DriftingSensorPlant)
+    check_scenario(sc)
+    steps = 400
+    plant.reset(5, steps)
+    drift = np.array([plant.sensor_bias(k) for k in range(steps)])
+    bound = sc.parameters.sensor_bias_bound
+    assert np.all(np.abs(drift) <= bound) and np.ptp(drift) > 0.2 * bound
+    steps_walk = np.abs(np.diff(drift))
+    assert steps_walk.max() <= 5 * sc.parameters.sensor_bias_walk
+    offsets = np.array([plant.bias(k) for k in range(steps)])
+    assert np.ptp(offsets) == 0.0 and abs(offsets[0, 0]) <= sc.parameters.offset_bound
+    x = plant.step(0, [0.0])
+    value = plant.measurements(0)["lane"]
+    clean = sc.model.measure(x, "lane") + plant._v[0]
+    np.testing.assert_allclose(value, clean + np.array([drift[0], 0.0]), atol=1e-15)
+
+
+def test_preset_is_registered_and_checks_parameters():
+    assert "lane" in PRESETS and "lane" in scenario_names()
+    with pytest.raises(InvalidInputError) as info:
+        LaneParameters(dt=0.0)
+    assert info.value.argument == "dt"
+    with pytest.raises(InvalidInputError) as info:
+        LaneParameters(start=(0.0, 2.0, 0.0))
+    assert info.value.argument == "start"
+    with pytest.raises(InvalidTypeError):
+        lane_scenario(wheelbase_m=2.0)
