@@ -93,7 +93,7 @@ API_PACKAGES = {
     "setnmpc": "Core mathematics: ellipsoids, sets of densities, models, prediction, "
                "update, filters and the typed errors.",
     "formulations": "Problem statements: walls, rewards and the planning problem.",
-    "formulations.scenarios": "Ready-made scenarios: the walking robot and the corridor.",
+    "formulations.scenarios": "Ready-made scenarios: the walking robot, the corridor and the lane.",
     "solvers.distance": "Exact and approximate ellipsoid-to-wall distances.",
     "solvers.planning": "The discrete max–min, continuous and multi-stage planners.",
     "solvers.experiments": "Closed loop, campaigns, presets, figures.",
