@@ -44,7 +44,19 @@ class OdeModel(Model):
     """A :class:`~setnmpc.Model` discretized from a continuous right-hand side.
 
     Everything of :class:`~setnmpc.Model`, plus where it came from. Built by
-    :func:`from_ode` (:meth:`Model.from_ode`) or :func:`setnmpc.dompc.from_dompc`.
+    :func:`from_ode` (:meth:`Model.from_ode`) or :func:`setnmpc.dompc.from_dompc`,
+    which set the attributes below after construction.
+
+    Parameters
+    ----------
+    x, u, w, d : casadi.SX or casadi.MX
+        As for :class:`~setnmpc.Model`.
+    dynamics : casadi expression
+        The discretized map ``Φ_Δt`` (as ``Model``'s ``dynamics``).
+    measurements : expression, sequence or mapping of expressions, optional
+        As for :class:`~setnmpc.Model`.
+    name : str
+        A label for the model.
     """
 
     parameter_slice: slice

@@ -19,7 +19,6 @@ from .corridor import CorridorScenario as CorridorScenario
 from .corridor import ProgressReward as ProgressReward
 from .corridor import corridor_scenario as corridor_scenario
 from .corridor import unicycle_model as unicycle_model
-from .lane import DriftingSensorPlant as DriftingSensorPlant
 from .lane import LaneParameters as LaneParameters
 from .lane import LaneScenario as LaneScenario
 from .lane import bicycle_model as bicycle_model
@@ -45,7 +44,6 @@ __all__ = [
            "PRESETS",
            "CorridorParameters",
            "CorridorScenario",
-           "DriftingSensorPlant",
            "FigureStyle",
            "LaneParameters",
            "LaneScenario",
