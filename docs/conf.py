@@ -77,7 +77,8 @@ sphinx_gallery_conf = {
     "gallery_dirs": "auto_examples",
     # Execute the fast examples; custom_scenario (a 4-run campaign on worker
     # processes, about 20 s) is shown without running it.
-    "filename_pattern": r"/(compare_distances|define_model|plan_once|wall_following)\.py$",
+    "filename_pattern": (r"/(compare_distances|define_model|lane_keeping|plan_once"
+                         r"|wall_following)\.py$"),
     "reset_argv": "gallery_hooks.argv",
     "image_scrapers": ("gallery_hooks.png_scraper",),
     "within_subsection_order": "FileNameSortKey",

@@ -19,6 +19,7 @@ OUT = Path(__file__).resolve().parents[1] / "_build" / "gallery-out"
 ARGUMENTS = {
     "compare_distances": ["--n", "100", "--repeats", "1", "--out", "{out}/compare_distances.png"],
     "define_model": ["--quick", "--out", "{out}"],
+    "lane_keeping": ["--quick", "--out", "{out}"],
     "plan_once": ["--quick", "--out", "{out}"],
     "wall_following": ["--quick", "--out", "{out}"],
 }
