@@ -78,7 +78,7 @@ sphinx_gallery_conf = {
     # Execute the fast examples; custom_scenario (a 4-run campaign on worker
     # processes, about 20 s) is shown without running it.
     "filename_pattern": (r"/(compare_distances|define_model|lane_keeping|plan_once"
-                         r"|wall_following)\.py$"),
+                         r"|tutorial|wall_following)\.py$"),
     "reset_argv": "gallery_hooks.argv",
     "image_scrapers": ("gallery_hooks.png_scraper",),
     "within_subsection_order": "FileNameSortKey",

@@ -21,6 +21,7 @@ ARGUMENTS = {
     "define_model": ["--quick", "--out", "{out}"],
     "lane_keeping": ["--quick", "--out", "{out}"],
     "plan_once": ["--quick", "--out", "{out}"],
+    "tutorial": ["--quick", "--out", "{out}"],
     "wall_following": ["--quick", "--out", "{out}"],
 }
 
