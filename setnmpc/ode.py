@@ -156,7 +156,8 @@ def from_ode(x: Any, u: Any, w: Any, d: Any, rhs: object, dt: float,
     ----------
     x, u, w, d : casadi.SX or casadi.MX
         Column-vector symbols as in :class:`~setnmpc.Model` (``w``, ``d`` may be
-        ``None``).
+        ``None``). ``d`` holds the systematic errors that may change from step to
+        step within their bound (a per-step bias); constant ones go in ``p``.
     rhs : casadi expression, shape (n, 1)
         ``f``, the time derivative of ``x``; depends on ``x, u, w, d, p`` only.
     dt : float
@@ -164,7 +165,7 @@ def from_ode(x: Any, u: Any, w: Any, d: Any, rhs: object, dt: float,
     measurements : expression, sequence or mapping of expressions, optional
         ``h(x)`` as in :class:`~setnmpc.Model`.
     p : casadi.SX or casadi.MX, optional
-        Uncertain constant parameters. The model's systematic error becomes
+        Uncertain parameters, constant over a run. The model's systematic error becomes
         ``vertcat(d, p)`` (``p`` after ``d``); :attr:`OdeModel.parameter_slice` is
         ``slice(nd, nd + np)``.
     method : {"rk4", "cvodes", "idas"}
