@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from formulations.scenarios import PRESETS, LaneParameters, lane_scenario
-from formulations.scenarios.lane import DriftingSensorPlant
+from formulations.scenarios.drifting_sensor import DriftingSensorPlant
 from setnmpc import InvalidInputError, InvalidTypeError, OdeModel
 from solvers.experiments import check_scenario, scenario_names
 
