@@ -77,7 +77,8 @@ sphinx_gallery_conf = {
     "gallery_dirs": "auto_examples",
     # Execute the fast examples; custom_scenario (a 4-run campaign on worker
     # processes, about 20 s) is shown without running it.
-    "filename_pattern": r"/(compare_distances|define_model|plan_once|wall_following)\.py$",
+    "filename_pattern": (r"/(compare_distances|define_model|lane_keeping|plan_once"
+                         r"|tutorial|wall_following)\.py$"),
     "reset_argv": "gallery_hooks.argv",
     "image_scrapers": ("gallery_hooks.png_scraper",),
     "within_subsection_order": "FileNameSortKey",
@@ -96,7 +97,7 @@ API_PACKAGES = {
                           "for your own walls, rewards and plants.",
     "setnmpc.cache": "The cache of compiled functions and kernels, with hit/miss counters.",
     "formulations": "Problem statements: walls, rewards and the planning problem.",
-    "formulations.scenarios": "Ready-made scenarios: the walking robot and the corridor.",
+    "formulations.scenarios": "Ready-made scenarios: the walking robot, the corridor and the lane.",
     "solvers.distance": "Exact and approximate ellipsoid-to-wall distances.",
     "solvers.planning": "The discrete max–min, continuous and multi-stage planners.",
     "solvers.experiments": "Closed loop, campaigns, presets, figures.",

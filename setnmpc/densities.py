@@ -65,8 +65,11 @@ class GaussianSet:
 
     @property
     def mean_set(self) -> Ellipsoid:
-        """The set of means: ``E(c, X)`` for an ellipsoidal set, else the
-        :class:`~setnmpc.Ellipsotope` (see :attr:`is_structured`)."""
+        """The set of means (an Ellipsoid, or an Ellipsotope when structured).
+
+        ``E(c, X)`` for an ellipsoidal set, else the :class:`~setnmpc.Ellipsotope`
+        ``c + G ξ + Σ_j L_j v_j`` (see :attr:`is_structured`).
+        """
         return self._mean_set  # type: ignore[return-value]
 
     @property

@@ -142,6 +142,11 @@ class Ellipsotope:
         -------
         Ellipsotope
             ``{c + L v : ‖v‖ ≤ 1}`` with ``L Lᵀ = X`` (no term when ``X = 0``).
+
+        Raises
+        ------
+        InvalidTypeError
+            When ``ellipsoid`` is not an :class:`~setnmpc.Ellipsoid`.
         """
         if not isinstance(ellipsoid, Ellipsoid):
             raise InvalidTypeError("ellipsoid must be an Ellipsoid, got "
@@ -203,6 +208,11 @@ class Ellipsotope:
         -------
         Ellipsotope
             ``{(A c + b) + (A G) ξ + Σ_j (A L_j) v_j}``.
+
+        Raises
+        ------
+        DimensionError
+            When ``A`` does not have ``n`` columns or ``b`` does not match its rows.
         """
         a = _columns(A, "A", None)
         if a.shape[1] != self.dim:
@@ -224,6 +234,13 @@ class Ellipsotope:
         -------
         Ellipsotope
             ``c + c'``, ``[G, G']`` and the terms of both.
+
+        Raises
+        ------
+        InvalidTypeError
+            When ``other`` is neither an ellipsotope nor an ellipsoid.
+        DimensionError
+            When the dimensions differ.
         """
         o = other if isinstance(other, Ellipsotope) else None
         if isinstance(other, Ellipsoid):
@@ -272,6 +289,11 @@ class Ellipsotope:
         -------
         float or numpy.ndarray, shape (k,)
             ``max_{x ∈ M} nᵀx`` for each direction.
+
+        Raises
+        ------
+        DimensionError
+            When a direction does not have ``n`` components.
         """
         d = as_float_array(direction, "direction")
         single = d.ndim == 1
@@ -500,6 +522,11 @@ class Ellipsotope:
         numpy.ndarray, shape (num + 1, 2)
             The support points in angular order, closed (last = first): every point
             lies on the boundary of ``M`` and, as ``num`` grows, they trace it.
+
+        Raises
+        ------
+        DimensionError
+            When the ellipsotope is not 2-D (project it first).
         """
         if self.dim != 2:
             raise DimensionError(f"boundary needs a 2-D set, got dimension {self.dim}; "
@@ -529,6 +556,11 @@ class Ellipsotope:
         -------
         upper, lower : numpy.ndarray, shape (k,)
             ``‖x − y‖`` at the final iterate ``y ∈ M`` and the dual bound (``≥ 0``).
+
+        Raises
+        ------
+        DimensionError
+            When ``points`` does not have ``n`` columns.
         """
         x = np.atleast_2d(as_float_array(points, "points"))
         if x.ndim != 2 or x.shape[1] != self.dim:

@@ -195,7 +195,13 @@ class StructuredSetFilter:
         return GaussianSet._new_structured(s.mean_set._project(np.arange(n)), s.cov[:n, :n])
 
     def half_widths(self) -> np.ndarray:
-        """Half-widths of the mean set along every state coordinate (exact supports)."""
+        """Half-widths of the mean set along every state coordinate.
+
+        Returns
+        -------
+        numpy.ndarray, shape (nx,)
+            ``‖G_i‖₁ + Σ_j ‖L_j[i]‖`` for each state row ``i`` (exact supports).
+        """
         return self._state.mean_set.half_widths()[:self.model.nx]
 
     def _check_validity(self) -> None:
@@ -250,6 +256,11 @@ class StructuredSetFilter:
         -------
         GaussianSet
             The new :attr:`state`.
+
+        Raises
+        ------
+        InvalidInputError
+            When a measurement has no ``measurement_noise``.
         """
         names = measurement_names(self.model, measurement)
         for name in names:

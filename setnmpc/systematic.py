@@ -64,11 +64,23 @@ class Box:
         return int(self.center.size)
 
     def root(self) -> np.ndarray:
-        """``diag(h)``: the generators of the box (``d = d̂ + diag(h) ξ``, ``|ξ_i| ≤ 1``)."""
+        """The generators of the box: ``d = d̂ + diag(h) ξ``, ``|ξ_i| ≤ 1``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (r, r)
+            ``diag(h)``.
+        """
         return np.diag(self.half_widths)
 
     def bounding_shape(self) -> np.ndarray:
-        """The trace-optimal ellipsoid around the box: ``(Σ h_i) diag(h_i)``."""
+        """The trace-optimal ellipsoid around the box.
+
+        Returns
+        -------
+        numpy.ndarray, shape (r, r)
+            ``(Σ h_i) diag(h_i)``, the minimum-trace shape of an ellipsoid containing the box.
+        """
         return float(np.sum(self.half_widths)) * np.diag(self.half_widths)
 
 
@@ -90,6 +102,11 @@ class PerStep:
     ----------
     bound : Ellipsoid
         ``E(d̂, D)``.
+
+    Raises
+    ------
+    InvalidTypeError
+        When ``bound`` is not an :class:`~setnmpc.Ellipsoid`.
     """
 
     bound: Ellipsoid
@@ -131,11 +148,23 @@ class Constant:
         return self.bound.center
 
     def root(self) -> np.ndarray:
-        """``Π`` with ``d = d̂ + Π ξ``: ``diag(h)`` of a box, ``√D`` of an ellipsoid."""
+        """The generator matrix ``Π`` with ``d = d̂ + Π ξ``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (r, r)
+            ``diag(h)`` of a box (``|ξ_i| ≤ 1``), ``√D`` of an ellipsoid (``‖ξ‖ ≤ 1``).
+        """
         return self.bound.root() if isinstance(self.bound, Box) else self.bound.sqrt
 
     def bounding_shape(self) -> np.ndarray:
-        """An ellipsoid shape around the bound (the bound itself for an ellipsoid)."""
+        """An ellipsoid shape around the bound.
+
+        Returns
+        -------
+        numpy.ndarray, shape (r, r)
+            ``D`` of an ellipsoid; the trace-optimal ``(Σ h_i) diag(h_i)`` of a box.
+        """
         return (self.bound.bounding_shape() if isinstance(self.bound, Box)
                 else np.array(self.bound.shape))
 
