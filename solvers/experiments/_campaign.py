@@ -43,7 +43,13 @@ from . import _closed_loop
 from ._closed_loop import simulate
 from ._controllers import CONTROLLERS, controller_factory, controller_names, make_controller
 from ._metrics import METRIC_NAMES
-from ._presets import CampaignScenario, factory_reference, given_scenario, load_scenario
+from ._presets import (
+    CampaignScenario,
+    factory_reference,
+    given_scenario,
+    load_scenario,
+    resolve_factory,
+)
 from ._progress import Progress
 from ._protocols import Scenario
 from ._result import CampaignResult
@@ -70,12 +76,18 @@ class CampaignTask:
     """The controller's name (its ``runs.csv`` rows)."""
     factory: object = None
     """Its factory, when the name is not a built-in one (workers need not know the name)."""
+    scenario_factory: object = None
+    """The scenario's factory resolved in the parent (pickled by reference: a worker
+    imports the module the user imported, never one a file named)."""
 
 
 def run_task(task: CampaignTask) -> Row:
     """Simulate ``task`` and return its ``runs.csv`` row (runs in a worker)."""
     spec = task.controller if task.factory is None else task.factory
-    log = simulate(task.scenario.build(), spec, task.seed, task.scenario.settings)
+    sc = task.scenario
+    built = (sc.build() if task.scenario_factory is None
+             else task.scenario_factory(**sc.parameters))  # type: ignore[operator]
+    log = simulate(built, spec, task.seed, sc.settings)
     metrics = log.metrics()
     return {"scenario": task.scenario.name, "seed": task.seed, "controller": task.controller,
             **{name: metrics[name] for name in METRIC_NAMES}}
@@ -260,8 +272,9 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
     _check_rows(rows, csv_path, sc.name, identity)
     seeds = range(seed, seed + runs)
     done = {(r["seed"], r["controller"]) for r in rows}
-    todo = [CampaignTask(sc, s, c, factories[c]) for s in seeds for c in controllers
-            if (s, c) not in done]
+    scenario_factory = resolve_factory(sc.factory)
+    todo = [CampaignTask(sc, s, c, factories[c], scenario_factory) for s in seeds
+            for c in controllers if (s, c) not in done]
     if todo:
         _dry_run(sc, controllers, factories, seed)
     with ExitStack() as stack:

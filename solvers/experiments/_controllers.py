@@ -37,36 +37,12 @@ from setnmpc.errors import InvalidInputError, InvalidTypeError
 from ..planning import DiscreteMaxMinPlanner, MultiStagePlanner, Plan, branch_values
 from ._estimators import as_estimator
 from ._protocols import Controller, Measurements
+from ._registry import UnknownNameError as UnknownNameError
+from ._registry import resolve
 from ._settings import ClosedLoopSettings
 
 ControllerFactory = Callable[[Any, ClosedLoopSettings], Controller]
 """``factory(scenario, settings) -> Controller``."""
-
-
-class UnknownNameError(InvalidInputError):
-    """A controller or scenario name that is not registered.
-
-    Parameters
-    ----------
-    kind : str
-        ``"controller"`` or ``"scenario"``.
-    name : str
-        The name asked for.
-    known : sequence of str
-        The registered names (listed in the message).
-    detail : str
-        Why the name did not resolve, added to the message in parentheses.
-
-    Attributes
-    ----------
-    kind, name : str
-    known : tuple of str
-    """
-
-    def __init__(self, kind: str, name: object, known: Sequence[str], detail: str = "") -> None:
-        self.kind, self.name, self.known = kind, name, tuple(known)
-        why = f" ({detail})" if detail else ""
-        super().__init__(f"unknown {kind} {name!r}{why}; known: {', '.join(self.known)}")
 
 
 class MaxMinController:
@@ -335,25 +311,23 @@ def controller_factory(spec: object) -> ControllerFactory | Controller:
     """A registered name (or ``"module:function"``) resolved to its factory; a factory or
     a controller kept.
 
+    A ``"module:function"`` resolves only to a registered controller factory of an
+    already imported module (:mod:`solvers.experiments._registry`): a name in a file
+    runs no code.
+
     Raises
     ------
     UnknownNameError
         For a name that is not registered (the message lists the known ones).
+    UnregisteredReferenceError
+        For a ``"module:function"`` that is not a registered controller factory.
     TypeError
         For anything else.
     """
-    if isinstance(spec, str):
-        if spec in _REGISTRY:
-            return _REGISTRY[spec]
-        if spec.count(":") == 1:
-            from ._presets import resolve_factory
-
-            return resolve_factory(spec)
-        raise UnknownNameError("controller", spec, controller_names())
-    if isinstance(spec, Controller) or callable(spec):
+    if isinstance(spec, Controller):
         return spec
-    raise InvalidTypeError(f"a controller must be a registered name, a factory or a Controller, "
-                           f"got {type(spec).__name__}")
+    return resolve(spec, _REGISTRY, _REGISTRY.values(), kind="controller",  # type: ignore[no-any-return]
+                   argument="controller")
 
 
 def make_controller(spec: object, scenario: Any, settings: ClosedLoopSettings) -> Controller:

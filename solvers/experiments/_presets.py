@@ -3,9 +3,12 @@
 A campaign scenario (:class:`CampaignScenario`) is data: a name, a *factory*
 that builds the experiment :class:`~solvers.experiments.Scenario`, keyword
 overrides for it, and the :class:`~solvers.experiments.ClosedLoopSettings` of the
-runs. The factory is a function or a ``"module:function"`` reference; a worker
-process of a campaign imports its module to build the scenario (on a Dask
-cluster the module must be importable on every worker: install it there, or
+runs. The factory is a function or a ``"module:function"`` reference to a
+*registered* factory of an *imported* module (:mod:`solvers.experiments._registry`):
+a scenario file or a ``campaign.json`` is data and never imports or runs code the
+user did not import. A campaign hands the worker processes the factory itself,
+which they import by reference to build the scenario (on a Dask cluster the module
+must be importable on every worker: install it there, or
 ``client.upload_file("my_scenarios.py")``).
 
 Registered scenarios (:func:`register_scenario`; :func:`scenario_names`): every
@@ -18,7 +21,8 @@ A TOML file names a base scenario and overrides fields, or names a factory::
 
     name = "windy"            # optional; default: the file name without suffix
     base = "harsh"            # optional; a registered scenario (default: DEFAULT_PRESET)
-    factory = "mypkg.scenarios:make"   # optional: a user factory (imports user code!)
+    factory = "mypkg.scenarios:make"   # optional: a factory registered by a module the
+                              # user imported (``--import mypkg.scenarios``); else refused
 
     [scenario]                # keyword arguments of the factory
     bias_bound_deg = 0.25     # angle fields in radians, or in degrees with a _deg suffix
@@ -35,7 +39,6 @@ parameters) gets its ``[scenario]`` keys and types checked against it, and its
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import sys
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, fields, replace
@@ -50,7 +53,12 @@ from setnmpc.errors import InvalidInputError, InvalidTypeError
 from ..distance import distance_function
 from ._check import check_scenario
 from ._coerce import overrides, parameter_overrides, table_of
-from ._controllers import UnknownNameError
+from ._registry import (
+    UnknownNameError,
+    UnregisteredReferenceError,
+    is_reference,
+    resolve_reference,
+)
 from ._settings import ClosedLoopSettings
 
 if sys.version_info >= (3, 11):
@@ -63,31 +71,36 @@ ScenarioFactory = Callable[..., Any]
 
 
 def resolve_factory(factory: str | ScenarioFactory) -> ScenarioFactory:
-    """The function a ``"module:function"`` reference names (the module is imported).
+    """The registered scenario factory a ``"module:function"`` reference names.
+
+    Nothing is imported: the module must be imported already (by the user) and the
+    function be the factory of a registered scenario (:func:`register_scenario`), so
+    a reference read from a file or a results folder runs no code the user did not
+    import (:mod:`solvers.experiments._registry`). A callable is returned as is.
 
     Raises
     ------
-    ValueError
-        For a malformed reference, a module that does not import or a missing function.
+    UnregisteredReferenceError
+        For a module that is not imported, or a function that is not registered.
+    InvalidInputError
+        For a malformed reference or a missing function.
     """
     if callable(factory):
         return factory
     if not isinstance(factory, str) or factory.count(":") != 1:
         raise InvalidInputError(f"factory must be a function or 'module:function', got {factory!r}",
                                 argument='factory')
-    module_name, attr = factory.split(":")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise InvalidInputError(f"factory {factory!r}: cannot import {module_name!r} ({exc})",
-                                argument='factory') from None
-    target: Any = module
-    for part in attr.split("."):
-        target = getattr(target, part, None)
-    if not callable(target):
-        raise InvalidInputError(f"factory {factory!r}: {module_name} has no function {attr!r}",
-                                argument='factory')
-    return target
+    return resolve_reference(factory, _trusted_factories(), kind="scenario factory",
+                             argument="factory")
+
+
+#: ``"module:function"`` strings registered as scenario factories from Python.
+_TRUSTED_REFERENCES: set[str] = set()
+
+
+def _trusted_factories() -> list[object]:
+    """The factories of the registered scenarios (and the references registered as such)."""
+    return [*(sc.factory for sc in PRESETS.values()), *_TRUSTED_REFERENCES]
 
 
 def factory_reference(factory: str | ScenarioFactory) -> str:
@@ -270,6 +283,11 @@ def register_scenario(scenario: CampaignScenario | ScenarioFactory | str, name: 
     ValueError
         For a taken name without ``replace``.
     """
+    if isinstance(scenario, str):
+        if not is_reference(scenario):
+            raise InvalidInputError(f"scenario must be a CampaignScenario, a factory or "
+                                    f"'module:function', got {scenario!r}", argument="scenario")
+        _TRUSTED_REFERENCES.add(scenario)  # registered from Python: the user's own choice
     if not isinstance(scenario, CampaignScenario):
         label = name or (scenario.rsplit(":", 1)[-1] if isinstance(scenario, str)
                          else scenario.__name__)
@@ -296,8 +314,9 @@ def scenario_names() -> tuple[str, ...]:
 def load_scenario(name_or_path: str | Path) -> CampaignScenario:
     """A registered scenario, a ``"module:function"`` factory, or a scenario from a TOML file.
 
-    A TOML file or a ``"module:function"`` that names a factory imports that module
-    and runs that function: load them only from sources you trust.
+    A TOML file or a ``"module:function"`` may name only a factory registered by a
+    module that is already imported (:func:`resolve_factory`); nothing is imported
+    here, so a file naming ``"os:system"`` is refused before anything runs.
 
     Parameters
     ----------
@@ -328,8 +347,7 @@ def load_scenario(name_or_path: str | Path) -> CampaignScenario:
                                argument="name_or_path")
     path = Path(name_or_path)
     if not path.is_file():
-        if isinstance(name_or_path, str) and name_or_path.count(":") == 1 \
-                and not name_or_path.endswith(".toml"):
+        if is_reference(name_or_path):
             return _validated(CampaignScenario(name_or_path.rsplit(":", 1)[-1], {},
                                                ClosedLoopSettings(), name_or_path))
         raise UnknownNameError("scenario", str(name_or_path), scenario_names(),
@@ -340,6 +358,8 @@ def load_scenario(name_or_path: str | Path) -> CampaignScenario:
         raise InvalidInputError(f"{path}: cannot read the scenario file: {exc}") from None
     try:
         return scenario_from_dict(data, default_name=path.stem)
+    except UnregisteredReferenceError as exc:
+        raise UnregisteredReferenceError(f"{path}: {exc}", exc.reference, "factory") from None
     except ValueError as exc:
         raise InvalidInputError(f"{path}: {exc}") from None
 
@@ -369,8 +389,10 @@ def scenario_from_dict(data: dict[str, object], default_name: str = "custom"
     if factory_ref is not None:
         try:
             factory: Any = resolve_factory(factory_ref)  # type: ignore[arg-type]
+        except UnregisteredReferenceError:
+            raise
         except ValueError as exc:
-            raise InvalidInputError(f"factory: {exc}") from None
+            raise InvalidInputError(f"factory: {exc}", argument="factory") from None
         factory = factory_ref
     else:
         factory = base.factory  # type: ignore[union-attr]
