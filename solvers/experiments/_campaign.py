@@ -42,6 +42,7 @@ from setnmpc.errors import InvalidInputError, InvalidTypeError
 from . import _closed_loop
 from ._closed_loop import simulate
 from ._controllers import CONTROLLERS, controller_factory, controller_names, make_controller
+from ._files import campaign_lock, write_atomic
 from ._metrics import METRIC_NAMES
 from ._presets import (
     CampaignScenario,
@@ -60,6 +61,13 @@ from ._runs_csv import (
     campaign_identity,
     estimate_was_lost,
     read_runs,
+)
+from ._schema import (
+    SCHEMA_VERSION,
+    differences,
+    record_fields,
+    record_schema,
+    upgrade_record,
 )
 from ._settings import ClosedLoopSettings
 
@@ -264,12 +272,13 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
     if workers is not None:
         _check_count(workers, "workers", 1)
     out = Path(out_dir)
-    record = json.loads(json.dumps(sc.to_dict()))
+    record = {"schema": SCHEMA_VERSION, **json.loads(json.dumps(sc.to_dict()))}
     csv_path = out / "runs.csv"
-    _check_directory(out, record)
+    stored = _check_directory(out, record)
     rows = read_runs(csv_path) if csv_path.exists() else []
-    identity = campaign_identity(record)
-    _check_rows(rows, csv_path, sc.name, identity)
+    # A folder of an older schema keeps its campaign.json and the identity its rows carry.
+    identity = campaign_identity(record if stored is None else stored)
+    _check_rows(rows, csv_path, sc.name, {identity, campaign_identity(record)})
     seeds = range(seed, seed + runs)
     done = {(r["seed"], r["controller"]) for r in rows}
     scenario_factory = resolve_factory(sc.factory)
@@ -282,9 +291,9 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
         ex = stack.enter_context(_executor(executor, workers, scheduler, len(todo))) \
             if todo else None
         out.mkdir(parents=True, exist_ok=True)
-        stack.enter_context(_campaign_lock(out))
-        (out / "campaign.json").write_text(json.dumps(record, indent=2) + "\n",
-                                           encoding="utf-8")
+        stack.enter_context(campaign_lock(out))
+        if stored is None:
+            write_atomic(out / "campaign.json", json.dumps(record, indent=2) + "\n")
         bar = Progress(runs * len(controllers), runs * len(controllers) - len(todo),
                        label=f"{sc.name}: simulations", stream=stream, enabled=progress)
         stack.callback(bar.close)
@@ -297,7 +306,7 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
                 bar.advance()
     seconds = time.perf_counter() - t0
     summary = summarize(read_runs(csv_path), sc.name, runs, seed, controllers)
-    _write_atomic(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    write_atomic(out / "summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
     return CampaignResult(out, summary, len(todo),
                           runs * len(controllers) - len(todo), seconds)
 
@@ -316,24 +325,41 @@ def _check_count(value: object, name: str, least: int) -> None:
                                 argument=name)
 
 
-def _check_rows(rows: Sequence[Row], path: Path, name: str, identity: str) -> None:
+def _check_rows(rows: Sequence[Row], path: Path, name: str, identities: set[str]) -> None:
     """Refuse rows of another campaign: another identity, or another scenario's name.
+
+    ``identities``: that of the stored ``campaign.json`` and that of today's record
+    (equal unless the folder is of an older schema).
 
     Nothing is written before this check, so a refused folder stays as it was.
     """
     for number, row in enumerate(rows, start=2):
         theirs = row.get(IDENTITY_COLUMN)
-        if theirs is not None and theirs != identity:
+        if theirs is not None and theirs not in identities:
             raise InvalidInputError(f"{path}, line {number}: the row belongs to another campaign "
-                                    f"(identity {theirs}, this campaign's {identity}); "
+                                    f"(identity {theirs}, this campaign's "
+                                    f"{' or '.join(sorted(identities))}); "
                                     "use another directory")
         if row["scenario"] != name:
             raise InvalidInputError(f"{path}, line {number}: a row of scenario {row['scenario']!r} "
                                     f"in a campaign of {name!r}; use another directory")
 
 
-def _check_directory(out: Path, record: dict[str, object]) -> None:
-    """Refuse a directory whose campaign was run with another scenario."""
+def _check_directory(out: Path, record: dict[str, object]) -> dict[str, object] | None:
+    """Refuse a directory whose campaign was run with another scenario.
+
+    A ``campaign.json`` of an older schema is upgraded first
+    (:func:`~solvers.experiments._schema.upgrade_record`): a field it does not record
+    reads as its legacy default, so a folder written before the field existed
+    resumes when that default is today's value, and is refused naming the field
+    when it is not.
+
+    Returns
+    -------
+    dict or None
+        The record as stored (its identity stamps the folder's rows), or ``None``
+        when there is no ``campaign.json`` yet.
+    """
     if out.exists() and not out.is_dir():
         raise InvalidInputError(f"out_dir {str(out)!r} exists and is not a directory",
                                 argument='out_dir')
@@ -341,25 +367,32 @@ def _check_directory(out: Path, record: dict[str, object]) -> None:
     if not path.exists():
         if (out / "runs.csv").exists():
             raise InvalidInputError(f"{out} has runs.csv but no campaign.json; "
-                                    "use another directory")
-        return
+                                    "use another directory", argument="out_dir")
+        return None
     try:
-        old = json.loads(path.read_text(encoding="utf-8"))
+        stored = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
-        raise InvalidInputError(f"{path}: unreadable ({exc}); use another directory") from None
-    if isinstance(old, dict) and "factory" not in old:
+        raise InvalidInputError(f"{path}: unreadable ({exc}); use another directory",
+                                argument="out_dir") from None
+    if not isinstance(stored, dict):
+        raise InvalidInputError(f"{path}: not a campaign record; use another directory",
+                                argument="out_dir")
+    if record_schema(stored) > SCHEMA_VERSION or record_schema(stored) < 0:
+        raise InvalidInputError(f"{path}: schema {stored.get('schema')!r} is not one this "
+                                f"version reads (<= {SCHEMA_VERSION})", argument="out_dir")
+    old = stored
+    if "factory" not in old:
         # Campaigns written before scenarios had factories were all of the default one.
         old = {**old, "factory": factory_reference(CampaignScenario("old").factory)}
+    old, unknown = upgrade_record(old, record_fields(record))
     if old != record:
-        diff = [f"{section}.{key}: {old.get(section, {}).get(key)!r} -> {value!r}"
-                for section in ("parameters", "settings")
-                for key, value in record[section].items()  # type: ignore[attr-defined]
-                if old.get(section, {}).get(key) != value]
-        for key in ("factory", "name"):
-            if old.get(key) != record[key]:
-                diff.insert(0, f"{key}: {old.get(key)!r} -> {record[key]!r}")
+        diff = differences(old, record)
+        diff += [f"{f}: not recorded, no legacy default" for f in unknown
+                 if not any(d.startswith(f + ":") for d in diff)]
         raise InvalidInputError(f"{out} holds a campaign of another scenario ({'; '.join(diff)}); "
-                                "use another directory or the same scenario to resume it")
+                                "use another directory or the same scenario to resume it",
+                                argument="out_dir")
+    return stored
 
 
 @contextmanager
@@ -503,48 +536,3 @@ def _controller_summary(rows: list[Row]) -> dict[str, object]:
         "deep_violation_seeds": [r["seed"] for r in rows if r["deep_violation"]],
         "non_finite_values": non_finite,
     }
-
-
-@contextmanager
-def _campaign_lock(out: Path) -> Iterator[None]:
-    """``out/.lock`` with this process's id: a second campaign on ``out`` is refused.
-
-    A lock left by a process that no longer runs (a SIGKILL) is taken over.
-    """
-    path = out / ".lock"
-    for _ in range(2):
-        try:
-            fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
-            try:
-                owner = int(path.read_text().strip() or "0")
-            except (OSError, ValueError):
-                owner = 0
-            if owner > 0 and _alive(owner):
-                raise InvalidInputError(f"{out} is in use by another campaign (process {owner}); "
-                                        "wait for it or use another directory") from None
-            path.unlink(missing_ok=True)
-            continue
-        with os.fdopen(fd, "w") as handle:
-            handle.write(str(os.getpid()))
-        break
-    try:
-        yield
-    finally:
-        path.unlink(missing_ok=True)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)

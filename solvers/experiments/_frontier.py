@@ -27,7 +27,8 @@ import numpy as np
 
 from setnmpc.errors import InvalidInputError
 
-from ._campaign import _write_atomic, campaign_executor, run_campaign
+from ._campaign import campaign_executor, run_campaign
+from ._files import write_atomic
 from ._presets import CampaignScenario, load_scenario
 from ._runs_csv import Row, estimate_was_lost, read_runs
 from ._stats import bootstrap_mean_interval, wilson_interval
@@ -110,7 +111,7 @@ def run_frontier(scenario: CampaignScenario | str | Path, runs: int, seed: int =
                                executor=ex, progress=progress, stream=stream)
             results.append((point, res.out_dir))
     record = frontier_record(sc.name, runs, seed, results, safety_distance(sc))
-    _write_atomic(out / "frontier.json", json.dumps(record, indent=2, allow_nan=False) + "\n")
+    write_atomic(out / "frontier.json", json.dumps(record, indent=2, allow_nan=False) + "\n")
     from ._frontier_plots import plot_frontier
 
     plot_frontier(record, out / "frontier.png")

@@ -8,6 +8,9 @@
 * ``setnmpc frontier`` — every controller family along its conservatism knobs
   (one campaign per point, same seeds), ``frontier.json`` with 95 % intervals and
   ``frontier.png``;
+* ``setnmpc reproduce FOLDER [--rows K]`` — re-run K sampled rows of a campaign or
+  frontier folder from its own ``campaign.json`` and compare every metric (exit
+  code 1 when one differs);
 * ``setnmpc demo`` — predict a set of densities and save a figure.
 
 ``--scenario`` takes a registered name, a TOML file or ``module:function``;
@@ -57,25 +60,30 @@ def _count(least: int) -> Callable[[str], int]:
 
 def _scenario(args: argparse.Namespace) -> CampaignScenario:
     """The ``--scenario`` (name, file or factory) with ``--steps`` applied."""
-    import importlib
-    import os
-
     from ._presets import load_scenario
 
-    # User modules next to the command are importable, as with ``python -m``; a
-    # local pool's worker processes inherit this path (a Dask worker does not).
-    if os.getcwd() not in sys.path and "" not in sys.path:
-        sys.path.insert(0, os.getcwd())
-    for module in args.imports:
-        try:
-            importlib.import_module(module)
-        except ImportError as exc:
-            raise UsageError(f"--import {module}: {exc}") from None
+    _scenario_imports(args.imports)
     try:
         scenario = load_scenario(args.scenario)
     except (ValueError, TypeError) as exc:
         raise UsageError(str(exc)) from None
     return scenario if args.steps is None else scenario.with_steps(args.steps)
+
+
+def _scenario_imports(modules: Sequence[str]) -> None:
+    """Import the ``--import`` modules: the only user code a file may then name."""
+    import importlib
+    import os
+
+    # User modules next to the command are importable, as with ``python -m``; a
+    # local pool's worker processes inherit this path (a Dask worker does not).
+    if os.getcwd() not in sys.path and "" not in sys.path:
+        sys.path.insert(0, os.getcwd())
+    for module in modules:
+        try:
+            importlib.import_module(module)
+        except ImportError as exc:
+            raise UsageError(f"--import {module}: {exc}") from None
 
 
 def _stopped(command: str, kept: Path, error: Exception | None = None) -> int:
@@ -189,6 +197,16 @@ def _cmd_frontier(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from ._reproduce import main_reproduce
+
+    _scenario_imports(args.imports)
+    try:
+        return main_reproduce(args.folders, args.rows, args.seed, args.rtol)
+    except (ValueError, TypeError) as exc:
+        raise UsageError(str(exc)) from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``setnmpc``."""
     parser = argparse.ArgumentParser(
@@ -261,6 +279,24 @@ def build_parser() -> argparse.ArgumentParser:
                        help="processes of the local pool (default: the number of CPUs)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler address")
     frontier.set_defaults(func=_cmd_frontier)
+
+    reproduce = sub.add_parser(
+        "reproduce", help="re-run sampled rows of results folders and compare every metric",
+        description="Each FOLDER is a campaign folder (campaign.json, runs.csv) or a frontier "
+                    "folder (frontier.json and its points). K rows drawn from it are simulated "
+                    "again from its own campaign.json; every metric but the wall-clock "
+                    "planning time is compared. Exit code 1 when a row differs.")
+    reproduce.add_argument("folders", nargs="+", metavar="FOLDER")
+    reproduce.add_argument("--rows", type=_count(1), default=1,
+                           help="rows drawn per folder (default 1)")
+    reproduce.add_argument("--seed", type=_count(0), default=0,
+                           help="seed of the draw (default 0)")
+    reproduce.add_argument("--rtol", type=float, default=1e-9,
+                           help="relative tolerance of float metrics (default 1e-9)")
+    reproduce.add_argument("--import", dest="imports", action="append", default=[],
+                           metavar="MODULE", help="import MODULE first (user code the "
+                                                  "folders name)")
+    reproduce.set_defaults(func=_cmd_reproduce)
     return parser
 
 
