@@ -181,7 +181,33 @@ def test_exact_2d_agrees_with_oracle(case_2d, method):
     res = exact_distance_batch(centers, shapes, wall, method=method)
     assert np.all(res.status == "optimal")
     _check_exact(res, oracle, centers, shapes, wall, SOCP_ATOL if method == "socp" else FAST_ATOL)
-    assert np.mean(oracle == 0) > 0.05 and np.mean(oracle > 0) > 0.15  # both regimes
+    overlap = oracle <= OVERLAP_TOL
+    assert np.mean(overlap) > 0.05 and np.mean(~overlap) > 0.15  # both regimes
+
+
+#: A case counts as overlapping (or touching) when the oracle's distance is at most this.
+#: Where the boundary crosses a flat wall the oracle minimises a V-shaped function
+#: with Brent's method (angle tolerance 1e-14), which leaves 1e-14 .. 3e-11 instead
+#: of an exact zero, depending on the CPU and BLAS; an exact-zero count is a lottery.
+OVERLAP_TOL = 1e-9
+
+
+@pytest.mark.parametrize("name", ["line", "halfplane"])
+def test_overlaps_counted_by_the_oracle_match_the_support_function(name):
+    """A flat wall ``nᵀx = b`` (``≤ b``) meets ``E(c, M)`` iff ``|nᵀc − b|`` (``nᵀc − b``) is
+    at most ``h_E(n) − nᵀc = √(nᵀMn)``, ``n`` a unit normal; cases within 1e-8 of
+    touching are left out (either answer is right there)."""
+    wall = WALLS_2D[name]
+    centers, shapes = _cases(wall, seed=sorted(WALLS_2D).index(name), n=300)
+    oracle = oracle_2d(centers, shapes, wall)
+    n = np.asarray(wall.normal, dtype=float)
+    scale = np.linalg.norm(n)
+    offset = (centers @ n - wall.offset) / scale
+    reach = np.sqrt(np.maximum(np.einsum("i,bij,j->b", n, shapes, n), 0.0)) / scale
+    gap = (np.abs(offset) if name == "line" else offset) - reach
+    clear = np.abs(gap) > 1e-8
+    assert np.array_equal((oracle <= OVERLAP_TOL)[clear], (gap <= 0)[clear])
+    assert np.mean(gap[clear] <= 0) > 0.05
 
 
 def _dual_lower_bound(centers, shapes, wall, x, y):
