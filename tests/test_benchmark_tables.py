@@ -23,7 +23,8 @@ def test_readme_planner_table_matches_the_json():
         "\n<!-- planner-table:end -->", 1)[0]
     assert table == bench.readme_table(results)
     for row in results["rows"]:
-        assert row["numpy_same_sequences"] in (True, False)
+        # the compiled kernels choose the numpy reference's input sequences
+        assert row["numpy_same_sequences"] is True
         assert row["compiled_ms"] > 0 and row["tree_size"] == sum(5**d for d in
                                                                   range(1, row["horizon"] + 1))
 

@@ -45,7 +45,20 @@ def test_short_run_logs_consistent_metrics(controller):
     assert m["min_distance"] == pytest.approx(y.min())
     assert m["steps"] == 30 and not m["crash"]
     assert log.measured_steps == [7, 14, 21, 28]
-    assert 0.0 <= m["containment_rate"] <= 1.0
+    # Containment recounted from the logged estimates by support functions:
+    # p ∈ E(c, X) ⊕ E(0, 9P) iff ℓᵀ(p − c) ≤ √(ℓᵀXℓ) + 3√(ℓᵀPℓ) for every direction ℓ
+    # (3,600 directions sampled).
+    i = list(sc.position_indices) if hasattr(sc, "position_indices") else [0, 1]
+    angles = np.linspace(0.0, 2 * np.pi, 3600, endpoint=False)
+    dirs = np.column_stack([np.cos(angles), np.sin(angles)])
+    inside = []
+    for x, c, shape, cov in zip(log.true_states, log.centers, log.shapes, log.covs,
+                                strict=False):
+        reach = (np.sqrt(np.einsum("gi,ij,gj->g", dirs, shape[np.ix_(i, i)], dirs))
+                 + 3 * np.sqrt(np.einsum("gi,ij,gj->g", dirs, cov[np.ix_(i, i)], dirs)))
+        inside.append(bool(np.all(dirs @ (x[i] - c[i]) <= reach + 1e-12)))
+    inside = inside[-len(log.contained):]
+    assert m["containment_rate"] == pytest.approx(np.mean(inside), abs=1e-12)
 
 
 def test_all_controllers_see_the_same_plant_noise():

@@ -111,7 +111,8 @@ def test_filter_with_measurement_bias_and_several_names():
     plain = sn.update(SC.initial_set, SC.model, SC.model.measure(SC.start_state, "ranges"),
                       "ranges", SC.measurement_noise_cov)
     assert np.trace(flt.state.mean_set.shape) > np.trace(plain.mean_set.shape)
-    assert np.trace(before) > 0
+    # the update contracts the mean set; the measurement bias keeps it larger than the plain one
+    assert np.trace(plain.mean_set.shape) < np.trace(before)
     flt.predict(0.0)
     assert flt.last_residual >= 0.0
 

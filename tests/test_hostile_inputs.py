@@ -213,7 +213,8 @@ case(
 case("minkowski_sum(method=bogus)", lambda: sn.minkowski_sum(E2, E2, method="bogus"))
 case("minkowski_sum(p=-1)", lambda: sn.minkowski_sum(E2, E2, p=-1.0))
 case("minkowski_sum(p=nan)", lambda: sn.minkowski_sum(E2, E2, p=NAN))
-case("minkowski_sum(e1 vs e2 of another dimension)", lambda: sn.minkowski_sum(E2, sn.Ellipsoid([0, 0, 0], np.eye(3))))
+case("minkowski_sum(e1 vs e2 of another dimension)",
+     lambda: sn.minkowski_sum(E2, sn.Ellipsoid([0, 0, 0], np.eye(3))))
 case("minkowski_sum(e2=array)", lambda: sn.minkowski_sum(E2, np.eye(2)))
 for k, v in BAD_ARRAY.items():
     case(f"predict(u={k})", lambda v=v: sn.predict(S0, SC.model, v, SC.noise_cov, SC.bias_set))
@@ -413,7 +414,8 @@ case("exact_distance(wall=array)", lambda: sd.exact_distance(E2, np.eye(2)))
 case("exact_distance(method=bogus)", lambda: sd.exact_distance(E2, WALL, method="bogus"))
 case("exact_distance(method=center)", lambda: sd.exact_distance(E2, WALL, method="center"))
 case("exact_distance(method=edges halfplane)", lambda: sd.exact_distance(E2, WALL, method="edges"))
-case("exact_distance(ellipsoid dims)", lambda: sd.exact_distance(sn.Ellipsoid([0, 0, 0], np.eye(3)), WALL))
+case("exact_distance(ellipsoid dims)",
+     lambda: sd.exact_distance(sn.Ellipsoid([0, 0, 0], np.eye(3)), WALL))
 case("exact_distance(full_output=str)", lambda: sd.exact_distance(E2, WALL, full_output="yes"))
 case(
     "exact_distance_batch(centers str)",
@@ -438,7 +440,8 @@ case(
     lambda: sd.exact_distance_batch(np.zeros((1, 2)), np.eye(2)[None], WALL, strict="x"),
 )
 case(
-    "approximate_distance(distance option bogus)", lambda: sd.approximate_distance(E2, WALL, "sampled", bogus=1)
+    "approximate_distance(distance option bogus)",
+    lambda: sd.approximate_distance(E2, WALL, "sampled", bogus=1),
 )
 case(
     "approximate_distance(num_samples=4.5)",
@@ -605,7 +608,8 @@ for k, v in BAD_FLOAT.items():
     case(
         f"Settings(filter_gain_weight={k})", lambda v=v: ex.ClosedLoopSettings(filter_gain_weight=v)
     )
-case("Settings(bias_jump_min > bias_jump_max)", lambda: ex.ClosedLoopSettings(bias_jump_min=10, bias_jump_max=5))
+case("Settings(bias_jump_min > bias_jump_max)",
+     lambda: ex.ClosedLoopSettings(bias_jump_min=10, bias_jump_max=5))
 case("Settings(distance=bogus)", lambda: ex.ClosedLoopSettings(distance="bogus"))
 
 case("Settings(filter_gain=bogus)", lambda: ex.ClosedLoopSettings(filter_gain="bogus"))

@@ -54,3 +54,70 @@ def _code_names(tree: ast.AST) -> set[str]:
 def test_experiment_modules_name_no_sensor_or_scenario_parameter(path):
     tree = ast.parse(path.read_text(encoding="utf-8"))
     assert not _code_names(tree) & SCENARIO_SPECIFIC
+
+
+#: The packages whose modules may not import each other in a circle.
+PACKAGES = ("setnmpc", "formulations", "formulations/scenarios", "solvers/distance",
+            "solvers/planning", "solvers/experiments")
+
+
+def _imports(path: Path, package: str) -> dict[str, bool]:
+    """Sibling modules ``path`` imports at run time: ``{module: at module level}``.
+
+    Imports under ``if TYPE_CHECKING:`` are left out (typing only); imports inside
+    functions count too (a deferred import that closes a circle is still one), marked
+    ``False``. ``from . import x`` and ``from .x import y`` name sibling ``x``.
+    """
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    siblings = {p.stem for p in (ROOT / package).glob("*.py")}
+    found: dict[str, bool] = {}
+
+    def visit(node: ast.AST, top: bool) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.If) and "TYPE_CHECKING" in ast.unparse(child.test):
+                for sub in child.orelse:
+                    visit(sub, top)
+                continue
+            if isinstance(child, ast.ImportFrom) and child.level == 1:
+                names = [child.module.split(".")[0]] if child.module else \
+                    [a.name for a in child.names]
+                for name in names:
+                    if name in siblings and name != path.stem:
+                        found[name] = found.get(name, False) or top
+            inner = top and not isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef,
+                                                   ast.Lambda))
+            visit(child, inner)
+
+    visit(tree, True)
+    return found
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Every elementary circle's smallest rotation, found by depth-first search."""
+    out = set()
+
+    def walk(start: str, node: str, path: list[str]) -> None:
+        for nxt in graph.get(node, ()):
+            if nxt == start:
+                out.add(tuple(path))
+            elif nxt not in path and nxt > start:
+                walk(start, nxt, [*path, nxt])
+
+    for start in graph:
+        walk(start, start, [start])
+    return [list(c) for c in sorted(out)]
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_no_package_has_an_import_circle(package):
+    """No module imports, directly or through siblings, a module that imports it back
+    (``__init__`` aside: it only re-exports). Deferred imports inside functions count;
+    ``if TYPE_CHECKING:`` imports do not."""
+    graph = {p.stem: set(_imports(p, package)) - {"__init__"}
+             for p in sorted((ROOT / package).glob("*.py")) if p.stem != "__init__"}
+    assert _cycles(graph) == []
+
+
+def test_the_circle_finder_finds_circles():
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert _cycles({"a": {"b"}, "b": set()}) == []

@@ -127,7 +127,7 @@ def test_sampling_is_without_replacement_and_fixed_by_the_seed(tmp_path):
 
 
 def test_reproduce_refuses_a_folder_that_is_no_results_folder(tmp_path):
-    with pytest.raises(InvalidInputError, match="neither campaign.json nor frontier.json") as i:
+    with pytest.raises(InvalidInputError, match=r"neither campaign\.json nor frontier\.json") as i:
         reproduce(tmp_path, stream=None)
     assert i.value.argument == "folder"
     assert main(["reproduce", str(tmp_path / "missing")]) == 2

@@ -103,8 +103,8 @@ def test_controllers_named_by_reference_must_be_registered(spec, tmp_path):
 
 
 def test_a_sweep_file_naming_os_system_is_refused(tmp_path):
-    from solvers.experiments._sweep import load_sweep, sweep_points
     from solvers.experiments._settings import ClosedLoopSettings
+    from solvers.experiments._sweep import load_sweep, sweep_points
 
     path = tmp_path / "sweep.toml"
     path.write_text('["os:system"]\nmargin_kappa = [1.0]\n', encoding="utf-8")

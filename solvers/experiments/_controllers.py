@@ -326,7 +326,7 @@ def controller_factory(spec: object) -> ControllerFactory | Controller:
     """
     if isinstance(spec, Controller):
         return spec
-    return resolve(spec, _REGISTRY, _REGISTRY.values(), kind="controller",  # type: ignore[no-any-return]
+    return resolve(spec, _REGISTRY, _REGISTRY.values(), kind="controller",
                    argument="controller")
 
 

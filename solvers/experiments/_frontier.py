@@ -31,7 +31,10 @@ from ._campaign import campaign_executor, run_campaign
 from ._files import write_atomic
 from ._presets import CampaignScenario, load_scenario
 from ._runs_csv import Row, estimate_was_lost, read_runs
+from ._stats import TARGET_BELOW_S as TARGET_BELOW_S
 from ._stats import bootstrap_mean_interval, wilson_interval
+from ._stats import curve_comparison as curve_comparison
+from ._stats import operating_points as operating_points
 from ._sweep import DEFAULT_SWEEP, SweepPoint, sweep_points
 
 #: Rates of a frontier point: name and the runs.csv flag it counts.
@@ -139,88 +142,3 @@ def frontier_record(scenario: str, runs: int, seed: int,
                        **point_statistics(rows)})
     return {"scenario": scenario, "runs": runs, "seed": seed, "safety_distance": s,
             "points": points}
-
-
-#: The safety level of :func:`operating_points`: at most this fraction of runs below ``s``.
-TARGET_BELOW_S = 0.05
-
-
-def operating_points(record: Mapping[str, Any], target: float = TARGET_BELOW_S
-                     ) -> dict[str, Mapping[str, Any] | None]:
-    """Per curve, the least conservative point that is safe enough.
-
-    The point with the smallest mean distance among those with at most ``target``
-    of their runs below ``s`` and at most ``target`` of them halted because the
-    estimate was lost (a robot that stops has not done the task); point estimates.
-    ``None`` for a curve none of whose points gets there. Comparing curves at one
-    safety level reads the frontier the way a user picks a knob.
-    """
-    best: dict[str, Mapping[str, Any] | None] = {}
-    for p in record["points"]:
-        curve = str(p["curve"])
-        best.setdefault(curve, None)
-        if p["below_s"]["value"] > target or p["estimates_lost"] > target * p["runs"]:
-            continue
-        held = best[curve]
-        if held is None or p["mean_distance"]["value"] < held["mean_distance"]["value"]:
-            best[curve] = p
-    return best
-
-
-def curve_comparison(record: Mapping[str, Any], curve: str, against: str
-                     ) -> list[dict[str, Any]]:
-    """Each point of ``curve`` against ``against`` interpolated to the same mean distance.
-
-    For a point at mean distance ``d`` inside the range of ``against``'s points, the
-    other curve's rate of runs below ``s`` and its 95 % interval are interpolated
-    linearly between its two points around ``d`` (``r(d) = r₀ + (d − d₀)/(d₁ − d₀)
-    (r₁ − r₀)``, likewise for both interval ends). The verdict is ``"safer"`` when
-    the point's upper bound lies below the interpolated lower bound, ``"less safe"``
-    in the opposite case and ``"overlap"`` otherwise: safer at equal distance is what
-    "the frontier lies below" means, and separated intervals are what makes it a
-    finding. Points outside the other curve's distance range, or with more than
-    :data:`TARGET_BELOW_S` of their runs halted, are not compared.
-
-    Parameters
-    ----------
-    record : mapping
-        The content of ``frontier.json``.
-    curve, against : str
-        Curve labels (a point's ``"curve"``), e.g.
-        ``"sets-of-densities (filter_gain=combined)"`` and ``"ekf-margin"``.
-
-    Returns
-    -------
-    list of dict
-        Per compared point (by mean distance): ``knobs``, ``mean_distance``,
-        ``below_s`` (its value and interval), ``against`` (the interpolated value
-        and interval) and ``verdict``.
-
-    Raises
-    ------
-    InvalidInputError
-        If either curve has no points in ``record``.
-    """
-    mine = [p for p in record["points"] if p["curve"] == curve]
-    other = sorted((p for p in record["points"] if p["curve"] == against),
-                   key=lambda p: p["mean_distance"]["value"])
-    for name, pts in ((curve, mine), (against, other)):
-        if not pts:
-            raise InvalidInputError(f"the frontier has no curve {name!r}", argument="curve")
-    dist = np.array([p["mean_distance"]["value"] for p in other])
-    out = []
-    for p in sorted(mine, key=lambda p: p["mean_distance"]["value"]):
-        d = p["mean_distance"]["value"]
-        if p["estimates_lost"] > TARGET_BELOW_S * p["runs"] or not dist[0] <= d <= dist[-1]:
-            continue
-        k = int(min(np.searchsorted(dist, d, side="right"), len(dist) - 1))
-        lo_p, hi_p = other[k - 1], other[k]
-        t = 0.0 if dist[k] == dist[k - 1] else (d - dist[k - 1]) / (dist[k] - dist[k - 1])
-        interp = {key: (1 - t) * lo_p["below_s"][key] + t * hi_p["below_s"][key]
-                  for key in ("value", "low", "high")}
-        mine_s = p["below_s"]
-        verdict = ("safer" if mine_s["high"] < interp["low"]
-                   else "less safe" if mine_s["low"] > interp["high"] else "overlap")
-        out.append({"knobs": dict(p["knobs"]), "mean_distance": p["mean_distance"],
-                    "below_s": mine_s, "against": interp, "verdict": verdict})
-    return out

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -34,7 +34,8 @@ from setnmpc import Ellipsoid, GaussianSet
 from setnmpc.errors import InvalidInputError, InvalidTypeError
 from setnmpc.plotting import plot_ellipsoid
 
-from ._log import ClosedLoopLog
+if TYPE_CHECKING:
+    from ._log import ClosedLoopLog
 
 _CM = 100.0
 """Centimetres per metre: distances are drawn in cm."""
@@ -121,7 +122,8 @@ def _check_logs(logs: Mapping[str, ClosedLoopLog]) -> None:
                                 "ClosedLoopLog",
                                 argument='logs')
     for name, log in logs.items():
-        if not isinstance(log, ClosedLoopLog):
+        # duck-typed: importing ClosedLoopLog here would close a circle with its plot()
+        if not any(c.__name__ == "ClosedLoopLog" for c in type(log).__mro__):
             raise InvalidTypeError(f"logs[{name!r}] must be a ClosedLoopLog, got "
                                    f"{type(log).__name__}",
                                    argument='logs')

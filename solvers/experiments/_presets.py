@@ -347,7 +347,7 @@ def load_scenario(name_or_path: str | Path) -> CampaignScenario:
                                argument="name_or_path")
     path = Path(name_or_path)
     if not path.is_file():
-        if is_reference(name_or_path):
+        if isinstance(name_or_path, str) and is_reference(name_or_path):
             return _validated(CampaignScenario(name_or_path.rsplit(":", 1)[-1], {},
                                                ClosedLoopSettings(), name_or_path))
         raise UnknownNameError("scenario", str(name_or_path), scenario_names(),

@@ -138,7 +138,7 @@ def resolve_reference(reference: str, trusted: Iterable[object], *, kind: str,
             f"{argument} {reference!r} is not a registered {kind} (register it with "
             f"register_{kind.split()[0]}() in the module that defines it); nothing was run",
             reference, argument)
-    return target  # type: ignore[no-any-return]
+    return target
 
 
 def resolve(spec: object, names: Mapping[str, Any], trusted: Iterable[object], *, kind: str,

@@ -106,7 +106,7 @@ def scenario_of(folder: str | Path) -> CampaignScenario:
         raise InvalidInputError(f"{path}: schema {record.get('schema')!r} is not one this "
                                 f"version reads (<= {SCHEMA_VERSION})", argument="folder")
     factory = record.get("factory", CampaignScenario("old").factory)
-    ptype = getattr(resolve_factory(factory), "parameter_type", None)  # type: ignore[arg-type]
+    ptype = getattr(resolve_factory(factory), "parameter_type", None)
     pfields = ([f.name for f in fields(ptype)] if isinstance(ptype, type) and is_dataclass(ptype)
                else list(record.get("parameters") or {}))
     sfields = [f.name for f in fields(ClosedLoopSettings)]
@@ -220,7 +220,7 @@ def reproduce(folder: str | Path, rows: int = 1, *, seed: int = 0, rtol: float =
     report = []
     for sub, row in picked:
         name = str(row["controller"])
-        task = CampaignTask(scenarios[sub], int(row["seed"]), name,  # type: ignore[arg-type]
+        task = CampaignTask(scenarios[sub], int(str(row["seed"])), name,
                             factories[name])
         diff = compare_rows(row, run_task(task), rtol)
         report.append({"folder": str(sub), "seed": row["seed"], "controller": name,

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from .._markdown import markdown_table
+from ._stats import curve_comparison, operating_points
 
 
 def _cm(metres: object) -> str:
@@ -93,9 +94,7 @@ def frontier_table(record: Mapping[str, object]) -> str:
 def operating_point_table(records: Mapping[str, Mapping[str, object]],
                           target: float = 0.05) -> str:
     """Per scenario and curve, the least conservative point with ≤ ``target`` of runs
-    below ``s`` (:func:`~solvers.experiments._frontier.operating_points`)."""
-    from ._frontier import operating_points
-
+    below ``s`` (:func:`~solvers.experiments._stats.operating_points`)."""
     header = ("scenario", "curve", "knob", "runs below s [%]", "deep-violation runs [%]",
               "crashes", "estimate lost (halted)", "mean distance [cm]",
               "mean of run minima [cm]")
@@ -115,7 +114,7 @@ def operating_point_table(records: Mapping[str, Mapping[str, object]],
 
 
 def curve_comparison_table(record: Mapping[str, object], curve: str, against: str) -> str:
-    """Markdown table of :func:`~solvers.experiments._frontier.curve_comparison`.
+    """Markdown table of :func:`~solvers.experiments._stats.curve_comparison`.
 
     Parameters
     ----------
@@ -130,8 +129,6 @@ def curve_comparison_table(record: Mapping[str, object], curve: str, against: st
         One row per compared point: its knob, mean distance, runs below ``s``, the
         other curve's runs below ``s`` at that distance, and the verdict.
     """
-    from ._frontier import curve_comparison
-
     header = (f"{curve}: knob", "mean distance [cm]", "runs below s [%]",
               f"{against} at that distance [%]", "verdict")
     rows = []
