@@ -15,8 +15,10 @@
 
 ``--scenario`` takes a registered name, a TOML file or ``module:function``;
 ``--controller`` (repeatable) a registered name or ``module:function``;
-``--import MODULE`` (repeatable) imports user code first, so the names it
-registers (:func:`register_scenario`, :func:`register_controller`) are known.
+``--import MODULE`` (repeatable) imports user code first, so the names and the
+functions it registers (:func:`register_scenario`, :func:`register_controller`) are
+known; a ``module:function`` resolves only to a registered function of an imported
+module (files are data: nothing is imported on their behalf).
 Bad arguments and invalid scenario files end with a message on stderr and exit
 code 2.
 """
