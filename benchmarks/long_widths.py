@@ -56,7 +56,8 @@ def one_path(seed: int, steps: int = 1500) -> dict[str, object]:
             **{key: {str(c): v for c, v in vals.items()} for key, vals in out.items()}}
 
 
-def main() -> None:
+def measure() -> dict[str, object]:
+    """``{"summary", "runs"}``: medians over the 20 paths at each checkpoint, and the paths."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", EstimateLostWarning)
         runs = [one_path(seed) for seed in range(100, 120)]
@@ -69,9 +70,14 @@ def main() -> None:
     lost = [r["lost_step"] for r in runs if r["lost_step"] is not None]
     summary["lost"] = {"paths": len(lost), "of": len(runs),
                        "median_step": float(np.median(lost)) if lost else None}  # type: ignore[dict-item]
+    return {"summary": summary, "runs": runs}
+
+
+def main() -> None:
+    result = measure()
     out = ROOT / "docs" / "results" / "long-widths.json"
-    out.write_text(json.dumps({"summary": summary, "runs": runs}, indent=2) + "\n")
-    print(json.dumps(summary, indent=2))
+    out.write_text(json.dumps(result, indent=2) + "\n")
+    print(json.dumps(result["summary"], indent=2))
 
 
 if __name__ == "__main__":

@@ -159,3 +159,19 @@ def test_compare_reruns_reports_a_changed_row_as_changed(tmp_path):
     result = _compare_reruns().compare(tmp_path)["campaign-harsh"]
     assert result == {"rows": len(rows) - 1, "compared": len(rows) - 1,
                       "identical": len(rows) - 2}
+
+
+def test_check_derived_names_a_moved_number():
+    spec = importlib.util.spec_from_file_location("check_derived",
+                                                  ROOT / "benchmarks" / "check_derived.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    committed = {"a": [1.0, 2.0, None], "b": {"c": 0.5, "d": True}}
+    assert module.differences(committed, json.loads(json.dumps(committed)), 1e-6) == []
+    assert module.differences(committed, {"a": [1.0, 2.0 + 1e-9, None],
+                                          "b": {"c": 0.5, "d": True}}, 1e-6) == []
+    moved = {"a": [1.0, 2.001, None], "b": {"c": 0.5, "d": False}}
+    assert module.differences(committed, moved, 1e-6) == [".a[1]: 2.0 -> 2.001",
+                                                          ".b.d: True -> False"]
+    assert module.differences(committed, {"a": [1.0], "b": {}}, 1e-6) == [
+        ".a: 3 entries -> 1", ".b.c: only in one", ".b.d: only in one"]

@@ -3,7 +3,8 @@
 ``setnmpc reproduce FOLDER [--rows K]``: ``FOLDER`` is a campaign folder
 (``campaign.json`` and ``runs.csv``) or a frontier folder (``frontier.json`` and one
 campaign folder per point). ``K`` rows are drawn without replacement from all rows
-of the folder (a frontier's rows pooled over its points) with a fixed seed; each is
+of the folder (a frontier's rows pooled over its points) with a fixed seed (and the
+folder's name); each is
 simulated again from what its folder recorded — the scenario's factory, every
 parameter and every setting of ``campaign.json`` (fields the folder predates read
 as their legacy defaults, :mod:`solvers.experiments._schema`), the row's seed and
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import json
 import sys
+import zlib
 from collections.abc import Sequence
 from dataclasses import fields, is_dataclass
 from pathlib import Path
@@ -137,6 +139,9 @@ def scenario_of(folder: str | Path) -> CampaignScenario:
 def sample_rows(folder: str | Path, rows: int, seed: int = 0) -> list[tuple[Path, Row]]:
     """``rows`` rows of a results folder drawn without replacement (all when fewer).
 
+    The draw is seeded by ``seed`` and the folder's name (CRC-32), so one command
+    over many folders checks different points and seeds in each.
+
     A repeated (seed, controller) row counts once (the first), as in summaries.
     """
     pool: list[tuple[Path, Row]] = []
@@ -147,8 +152,9 @@ def sample_rows(folder: str | Path, rows: int, seed: int = 0) -> list[tuple[Path
         pool.extend((sub, row) for row in first.values())
     if not pool:
         raise InvalidInputError(f"{folder} holds no rows", argument="folder")
-    picked = np.random.default_rng(seed).choice(len(pool), size=min(rows, len(pool)),
-                                                replace=False)
+    # the folder's name joins the seed: one draw per folder, different across folders
+    stream = np.random.default_rng([seed, zlib.crc32(Path(folder).resolve().name.encode())])
+    picked = stream.choice(len(pool), size=min(rows, len(pool)), replace=False)
     return [pool[i] for i in sorted(int(i) for i in picked)]
 
 
