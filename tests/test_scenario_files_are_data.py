@@ -129,3 +129,36 @@ def test_a_results_folder_naming_os_system_is_refused(tmp_path):
         reproduce(folder, rows=1, stream=None)
     assert info.value.argument == "factory"
     assert not marker.exists() and sorted(p.name for p in folder.iterdir()) == before
+
+
+def test_a_registered_module_function_runs_in_the_worker_processes(tmp_path, monkeypatch):
+    """``--import MOD --scenario MOD:fn``: the workers get the function the parent resolved."""
+    (tmp_path / "h22_cli_scenarios.py").write_text(
+        "from formulations.scenarios import corridor_scenario\n"
+        "from solvers.experiments import register_scenario\n\n"
+        "def narrow(**kw):\n    return corridor_scenario(width=0.8, **kw)\n\n"
+        "register_scenario(narrow, name='h22-cli-narrow', replace=True)\n", encoding="utf-8")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))   # the spawned workers import it too
+    out = tmp_path / "campaign"
+    assert main(["compare", "--import", "h22_cli_scenarios", "--scenario",
+                 "h22_cli_scenarios:narrow", "--controller", "ekf", "--runs", "1", "--steps",
+                 "3", "--workers", "1", "--out", str(out)]) == 0
+    record = json.loads((out / "campaign.json").read_text())
+    assert record["factory"] == "h22_cli_scenarios:narrow"
+
+
+def test_a_runs_csv_naming_os_system_as_controller_is_refused(tmp_path):
+    from formulations.scenarios import corridor_scenario
+    from solvers.experiments import CampaignScenario, ClosedLoopSettings
+    from solvers.experiments._reproduce import reproduce
+
+    folder = tmp_path / "c"
+    run_campaign(CampaignScenario("corridor", {"horizon": 2}, ClosedLoopSettings(steps=3),
+                                  corridor_scenario), 1, 0, folder, controllers=["ekf"],
+                 workers=1, progress=False)
+    path = folder / "runs.csv"
+    path.write_text(path.read_text().replace(",ekf,", ",os:system,"), encoding="utf-8")
+    with pytest.raises(UnregisteredReferenceError) as info:
+        reproduce(folder, stream=None)
+    assert info.value.argument == "controller"
