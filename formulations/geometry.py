@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from setnmpc._validation import as_vector
-from setnmpc.errors import InvalidInputError, InvalidTypeError
+from setnmpc.errors import DimensionError, InvalidInputError, InvalidTypeError
 
 from .polygon import Polygon
 from .wall_base import (
@@ -224,11 +224,14 @@ class Segment(Wall):
     Raises
     ------
     ValueError
-        If the end points differ in length or hold NaN/inf.
+        If the end points are empty (a 0-D segment), differ in length or hold NaN/inf.
     """
 
     def __init__(self, start: object, end: object) -> None:
         self.start = as_vector(start, "start")
+        if self.start.size == 0:
+            raise DimensionError("start must have at least one coordinate (an empty segment "
+                                 "is no wall)", argument="start")
         self.end = as_vector(end, "end", dim=self.start.size)
         self.dim = self.start.size
         self.direction = self.end - self.start

@@ -259,8 +259,12 @@ def as_rng(rng: object) -> np.random.Generator:
     """Accept a Generator, a seed or ``None``; never touch global numpy state."""
     if isinstance(rng, np.random.Generator):
         return rng
-    if rng is None or isinstance(rng, (int, np.integer)):
-        return np.random.default_rng(rng)
+    if isinstance(rng, (int, np.integer)) and not isinstance(rng, (bool, np.bool_)):
+        if rng < 0:
+            raise InvalidInputError(f"rng seed must be >= 0, got {rng}", argument="rng")
+        return np.random.default_rng(int(rng))
+    if rng is None:
+        return np.random.default_rng()
     raise InvalidTypeError("rng must be a numpy Generator, an int seed or None, "
                            f"got {type(rng).__name__}", argument="rng")
 

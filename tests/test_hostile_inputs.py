@@ -463,6 +463,18 @@ case("random_ellipsoids(n=1.5)", lambda: sd.random_ellipsoids(1.5))
 case("random_ellipsoids(dim=0)", lambda: sd.random_ellipsoids(3, dim=0))
 case("random_ellipsoids(box=nan)", lambda: sd.random_ellipsoids(3, box=NAN))
 case("random_ellipsoids(max_semi_axis=-1)", lambda: sd.random_ellipsoids(3, max_semi_axis=-1))
+case("Segment(start=[], end=[])", lambda: Segment([], []))
+case("exact_distance_batch(centers ragged)",
+     lambda: sd.exact_distance_batch([[0.0, 1.0], [0.0]], np.eye(2)[None], WALL))
+case("exact_distance_batch(shapes ragged)",
+     lambda: sd.exact_distance_batch(np.zeros((1, 2)), [[[1.0, 0.0], [0.0]]], WALL))
+case("approximate_distance(rng=-1) 2-D",
+     lambda: sd.approximate_distance(E2, WALL, "sampled", rng=-1))
+case("approximate_distance(rng=True)",
+     lambda: sd.approximate_distance(E2, WALL, "sampled", rng=True))
+case("approximate_distance(rng=-3) 3-D",
+     lambda: sd.approximate_distance(sn.Ellipsoid([0, 0, 5], np.eye(3)), HalfPlane([0, 0, 1], 0),
+                                     "sampled", rng=-3))
 case("compare_distances(walls=[])", lambda: sd.compare_distances(sd.random_ellipsoids(3), []))
 case(
     "compare_distances(methods=bogus)",
@@ -698,11 +710,9 @@ case("register_scenario(name=2)", lambda: ex.register_scenario(1, 2))
 RESTATED = {
     # a 0-vector centre against a 2x2 shape: the mismatch is reported on the shape
     "Ellipsoid(center=empty)": ("argument", "shape"),
-    "Segment(start=empty)": ("argument", "end"),
     "Filter(measurement_noise unknown)": ("match", r"measurement 'bogus' is not one of"),
     "from_inequalities(unbounded)": ("match", r"A y <= b is unbounded"),
     "from_inequalities(empty)": ("match", r"A y <= b is empty \(infeasible\)"),
-    "exact_distance_batch(centers str)": ("match", "centers and shapes must be arrays of"),
     "compare_distances(methods=bogus)": ("match", r"method must be one of .*got 'bogus'"),
     # one joint shape check of centres and shapes, named on the centres
     "wall_depths(shapes (1, 2))": ("match", r"centers must have shape \(B, 2\) and shapes"),

@@ -116,11 +116,15 @@ def _validate(centers: object, shapes: object, wall: object) -> Ellipsoids:
     if not isinstance(wall, Wall):
         raise InvalidTypeError(f"wall must be a formulations Wall, got {type(wall).__name__}",
                                argument="wall")
-    try:
-        c = np.asarray(centers, dtype=float)
-        x = np.asarray(shapes, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise InvalidTypeError("centers and shapes must be arrays of numbers") from err
+    arrays = {}
+    for name, value in (("centers", centers), ("shapes", shapes)):
+        try:
+            arrays[name] = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise InvalidTypeError(f"{name} must be an array of numbers (not ragged, no "
+                                   f"strings), got {type(value).__name__}",
+                                   argument=name) from err
+    c, x = arrays["centers"], arrays["shapes"]
     if c.ndim != 2 or c.shape[1] != wall.dim:
         raise DimensionError(f"centers must have shape (B, {wall.dim}) to match the wall, "
                              f"got {c.shape}", argument="centers")
@@ -128,7 +132,7 @@ def _validate(centers: object, shapes: object, wall: object) -> Ellipsoids:
         raise DimensionError(f"shapes must have shape ({len(c)}, {wall.dim}, {wall.dim}), "
                              f"got {x.shape}", argument="shapes")
     for name, arr in (("centers", c), ("shapes", x)):
-        finite = np.all(np.isfinite(arr.reshape(len(arr), -1)), axis=1)
+        finite = np.all(np.isfinite(arr), axis=tuple(range(1, arr.ndim)))  # (B,); B may be 0
         if not np.all(finite):
             raise BatchError(f"{name} contains NaN or inf", argument=name,
                              batch_index=int(np.flatnonzero(~finite)[0]))
@@ -224,7 +228,8 @@ def _min_over_members(results: list[DistanceBatch]) -> DistanceBatch:
     rows = np.arange(dist.shape[1])
     pick = lambda name: np.stack([getattr(r, name) for r in results])[j, rows]  # noqa: E731
     # A union is as trustworthy as its least accurate member.
-    worst = np.max(np.stack([[_SEVERITY[s] for s in r.status] for r in results]), axis=0)
+    worst = np.max(np.stack([np.array([_SEVERITY[s] for s in r.status], dtype=int)
+                             for r in results]), axis=0)  # int even for an empty batch
     status = np.array([OPTIMAL, INACCURATE, FAILED], dtype=object)[worst].astype(str)
     methods = " | ".join(dict.fromkeys(r.method for r in results))
     return DistanceBatch(dist[j, rows], pick("ellipsoid_points"), pick("wall_points"), status,

@@ -496,11 +496,12 @@ class SampledBackend(DistanceBackend):
 
         n, k = batch.centers.shape
         num_samples = as_int(num_samples, "num_samples", minimum=3)
+        generator = as_rng(rng)  # checked even where unused (2-D samples a fixed grid)
         if k == 2:
             theta = np.linspace(0.0, 2.0 * np.pi, num_samples, endpoint=False)
             u = np.column_stack([np.cos(theta), np.sin(theta)])
         else:
-            u = as_rng(rng).standard_normal((num_samples, k))
+            u = generator.standard_normal((num_samples, k))
             u /= np.linalg.norm(u, axis=1, keepdims=True)
         pts = batch.centers[:, None, :] + np.einsum("bij,mj->bmi", batch.sqrt, u)
         proj = wall.project(pts.reshape(-1, k)).reshape(n, num_samples, k)
