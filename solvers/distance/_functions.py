@@ -12,7 +12,7 @@ from collections.abc import Callable
 import numpy as np
 
 from formulations.wall_base import Wall
-from setnmpc.errors import InvalidInputError
+from setnmpc.errors import DimensionError, InvalidInputError, InvalidTypeError
 
 from ._api import approximate_distance_batch, exact_distance_batch
 from ._backends import DistanceBackend, backend_names
@@ -64,7 +64,7 @@ def distance_function(method: str | DistanceBackend | DistanceFunction) -> Dista
     method : str, DistanceBackend or callable
         An exact method (:func:`exact_methods`), an approximation (``"center"``,
         ``"ball"``, ``"sampled"``), a backend instance (exact or not, as it says),
-        or a callable, which is returned as it is.
+        or a callable, whose results are checked (:class:`_CheckedDistance`).
 
     Returns
     -------
@@ -77,7 +77,7 @@ def distance_function(method: str | DistanceBackend | DistanceFunction) -> Dista
         For an unknown method name.
     """
     if callable(method):
-        return method
+        return _CheckedDistance(method)
     if is_exact(method):
         def exact(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
             return exact_distance_batch(centers, shapes, wall, method=method,
@@ -90,6 +90,52 @@ def distance_function(method: str | DistanceBackend | DistanceFunction) -> Dista
     names = exact_methods() + backend_names(exact=False)
     raise InvalidInputError(f"distance must be one of {names} or a callable, got {method!r}",
                             argument='distance')
+
+
+class _CheckedDistance:
+    """A user's distance callable whose every result is checked at the boundary.
+
+    ``function(centers, shapes, wall)`` must return ``B`` real numbers for ``B``
+    ellipsoids (shape ``(B,)``; a 0-D value, a wrong length, strings or complex
+    numbers are refused naming ``distance``), so a bad callable fails where it is
+    called instead of deep inside a planner. Non-finite values pass: the planners
+    refuse them with the plan's context (:class:`~setnmpc.errors.PlanningError`).
+    """
+
+    def __init__(self, function: DistanceFunction) -> None:
+        self.function = function
+        self.__name__ = getattr(function, "__name__", type(function).__name__)
+
+    def __call__(self, centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
+        """``function(centers, shapes, wall)`` as a float array of shape ``(B,)``.
+
+        Raises
+        ------
+        InvalidTypeError
+            When the result is not an array of real numbers.
+        DimensionError
+            When it does not have shape ``(B,)``.
+        """
+        out = self.function(centers, shapes, wall)
+        name = self.__name__
+        wrong = InvalidTypeError(f"distance {name!r} must return an array of real numbers, "
+                                 f"got {type(out).__name__}", argument="distance")
+        try:
+            raw = np.asarray(out)
+        except (TypeError, ValueError) as err:  # ragged
+            raise wrong from err
+        if np.iscomplexobj(raw):
+            raise InvalidTypeError(f"distance {name!r} returned complex numbers",
+                                   argument="distance")
+        try:
+            arr = raw.astype(float)
+        except (TypeError, ValueError) as err:
+            raise wrong from err
+        if arr.shape != (len(centers),):
+            raise DimensionError(f"distance {name!r} must return shape ({len(centers)},) for "
+                                 f"{len(centers)} ellipsoids, got {arr.shape}",
+                                 argument="distance")
+        return arr
 
 
 class CountingDistance:
