@@ -175,3 +175,13 @@ def test_check_derived_names_a_moved_number():
                                                           ".b.d: True -> False"]
     assert module.differences(committed, {"a": [1.0], "b": {}}, 1e-6) == [
         ".a: 3 entries -> 1", ".b.c: only in one", ".b.d: only in one"]
+
+
+def test_a_record_without_factory_reproduces_with_the_default_one(tmp_path):
+    """campaign.json written before factories were recorded: the walking robot implied."""
+    folder = _legacy_copy(tmp_path)
+    path = folder / "campaign.json"
+    record = json.loads(path.read_text())
+    del record["factory"]
+    path.write_text(json.dumps(record))
+    assert reproduce(folder, rows=1, seed=2, stream=None)["reproduced"]

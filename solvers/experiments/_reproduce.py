@@ -34,7 +34,7 @@ import numpy as np
 from setnmpc.errors import InvalidInputError
 
 from ._metrics import METRIC_NAMES
-from ._presets import CampaignScenario, resolve_factory
+from ._presets import CampaignScenario, factory_reference, resolve_factory
 from ._runs_csv import Row, read_runs
 from ._schema import SCHEMA_VERSION, differences, record_schema, upgrade_record
 from ._settings import ClosedLoopSettings
@@ -107,7 +107,9 @@ def scenario_of(folder: str | Path) -> CampaignScenario:
     if not 0 <= record_schema(record) <= SCHEMA_VERSION:
         raise InvalidInputError(f"{path}: schema {record.get('schema')!r} is not one this "
                                 f"version reads (<= {SCHEMA_VERSION})", argument="folder")
-    factory = record.get("factory", CampaignScenario("old").factory)
+    if "factory" not in record:   # before factories were recorded: the default one
+        record = {**record, "factory": factory_reference(CampaignScenario("old").factory)}
+    factory = record["factory"]
     ptype = getattr(resolve_factory(factory), "parameter_type", None)
     pfields = ([f.name for f in fields(ptype)] if isinstance(ptype, type) and is_dataclass(ptype)
                else list(record.get("parameters") or {}))
