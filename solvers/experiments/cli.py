@@ -8,12 +8,17 @@
 * ``setnmpc frontier`` — every controller family along its conservatism knobs
   (one campaign per point, same seeds), ``frontier.json`` with 95 % intervals and
   ``frontier.png``;
+* ``setnmpc reproduce FOLDER [--rows K]`` — re-run K sampled rows of a campaign or
+  frontier folder from its own ``campaign.json`` and compare every metric (exit
+  code 1 when one differs);
 * ``setnmpc demo`` — predict a set of densities and save a figure.
 
 ``--scenario`` takes a registered name, a TOML file or ``module:function``;
 ``--controller`` (repeatable) a registered name or ``module:function``;
-``--import MODULE`` (repeatable) imports user code first, so the names it
-registers (:func:`register_scenario`, :func:`register_controller`) are known.
+``--import MODULE`` (repeatable) imports user code first, so the names and the
+functions it registers (:func:`register_scenario`, :func:`register_controller`) are
+known; a ``module:function`` resolves only to a registered function of an imported
+module (files are data: nothing is imported on their behalf).
 Bad arguments and invalid scenario files end with a message on stderr and exit
 code 2.
 """
@@ -26,6 +31,8 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from ._blas import pin_blas_kernel
 
 if TYPE_CHECKING:
     from ._presets import CampaignScenario
@@ -57,25 +64,30 @@ def _count(least: int) -> Callable[[str], int]:
 
 def _scenario(args: argparse.Namespace) -> CampaignScenario:
     """The ``--scenario`` (name, file or factory) with ``--steps`` applied."""
-    import importlib
-    import os
-
     from ._presets import load_scenario
 
-    # User modules next to the command are importable, as with ``python -m``; a
-    # local pool's worker processes inherit this path (a Dask worker does not).
-    if os.getcwd() not in sys.path and "" not in sys.path:
-        sys.path.insert(0, os.getcwd())
-    for module in args.imports:
-        try:
-            importlib.import_module(module)
-        except ImportError as exc:
-            raise UsageError(f"--import {module}: {exc}") from None
+    _scenario_imports(args.imports)
     try:
         scenario = load_scenario(args.scenario)
     except (ValueError, TypeError) as exc:
         raise UsageError(str(exc)) from None
     return scenario if args.steps is None else scenario.with_steps(args.steps)
+
+
+def _scenario_imports(modules: Sequence[str]) -> None:
+    """Import the ``--import`` modules: the only user code a file may then name."""
+    import importlib
+    import os
+
+    # User modules next to the command are importable, as with ``python -m``; a
+    # local pool's worker processes inherit this path (a Dask worker does not).
+    if os.getcwd() not in sys.path and "" not in sys.path:
+        sys.path.insert(0, os.getcwd())
+    for module in modules:
+        try:
+            importlib.import_module(module)
+        except ImportError as exc:
+            raise UsageError(f"--import {module}: {exc}") from None
 
 
 def _stopped(command: str, kept: Path, error: Exception | None = None) -> int:
@@ -189,6 +201,16 @@ def _cmd_frontier(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from ._reproduce import main_reproduce
+
+    _scenario_imports(args.imports)
+    try:
+        return main_reproduce(args.folders, args.rows, args.seed, args.rtol)
+    except (ValueError, TypeError) as exc:
+        raise UsageError(str(exc)) from None
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``setnmpc``."""
     parser = argparse.ArgumentParser(
@@ -261,11 +283,36 @@ def build_parser() -> argparse.ArgumentParser:
                        help="processes of the local pool (default: the number of CPUs)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler address")
     frontier.set_defaults(func=_cmd_frontier)
+
+    reproduce = sub.add_parser(
+        "reproduce", help="re-run sampled rows of results folders and compare every metric",
+        description="Each FOLDER is a campaign folder (campaign.json, runs.csv) or a frontier "
+                    "folder (frontier.json and its points). K rows drawn from it are simulated "
+                    "again from its own campaign.json; every metric but the wall-clock "
+                    "planning time is compared. Exit code 1 when a row differs.")
+    reproduce.add_argument("folders", nargs="+", metavar="FOLDER")
+    reproduce.add_argument("--rows", type=_count(1), default=1,
+                           help="rows drawn per folder (default 1)")
+    reproduce.add_argument("--seed", type=_count(0), default=0,
+                           help="seed of the draw (default 0)")
+    reproduce.add_argument("--rtol", type=float, default=1e-9,
+                           help="relative tolerance of float metrics (default 1e-9)")
+    reproduce.add_argument("--import", dest="imports", action="append", default=[],
+                           metavar="MODULE", help="import MODULE first (user code the "
+                                                  "folders name)")
+    reproduce.set_defaults(func=_cmd_reproduce)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``setnmpc`` console script; returns the exit code."""
+    """Entry point of the ``setnmpc`` console script; returns the exit code.
+
+    Run as a command (``argv`` is ``None``), the process first pins OpenBLAS to its
+    generic x86-64 kernel (:func:`~solvers.experiments._blas.pin_blas_kernel`), so
+    that a campaign gives the same numbers on every x86-64 CPU.
+    """
+    if argv is None:
+        pin_blas_kernel()
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
