@@ -51,7 +51,7 @@ def structured_closed_form(mean_set: Ellipsotope, wall: Wall) -> float | None:
     kind = HALFSPACE if HALFSPACE in caps else (HYPERPLANE if HYPERPLANE in caps else None)
     if kind is None:
         return None
-    n = np.asarray(wall.normal, dtype=float)      # type: ignore[attr-defined]
+    n: np.ndarray = np.asarray(wall.normal, dtype=np.float64)  # type: ignore[attr-defined]
     b = float(wall.offset)                        # type: ignore[attr-defined]
     low = -float(mean_set.support(-n))
     if kind == HALFSPACE:
@@ -117,7 +117,8 @@ def structured_socp(mean_set: Ellipsotope, wall: Wall) -> tuple[float, np.ndarra
     prob.solve(solver=cp.CLARABEL, **CLARABEL_SETTINGS)
     if prob.status != cp.OPTIMAL:
         raise SolverError(f"the structured distance SOCP ended {prob.status!r}, not optimal",
-                          argument="mean_set")
+                          status=str(prob.status), method="socp",
+                          solver="CLARABEL (via cvxpy)")
     x_val = c + scale * np.asarray(expr.value if hasattr(expr, "value") else 0.0, dtype=float)
     y_val = c + scale * np.asarray(y.value, dtype=float)
-    return float(max(scale * float(t.value), 0.0)), x_val, y_val
+    return float(max(scale * float(t.value), 0.0)), x_val, y_val  # type: ignore[arg-type]

@@ -19,6 +19,7 @@ References
    Decision and Control (CDC), 2012.
 """
 
+from . import dompc as dompc  # registers Model.from_dompc (do-mpc itself loads lazily)
 from .densities import GaussianSet as GaussianSet
 from .ellipsoid import Ellipsoid as Ellipsoid
 from .ellipsotope import Ellipsotope as Ellipsotope

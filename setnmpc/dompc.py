@@ -31,6 +31,7 @@ from typing import Any
 import casadi as ca
 
 from .errors import InvalidInputError, InvalidTypeError, require_optional
+from .model import _CONSTRUCTORS
 from .ode import OdeModel, _describe, from_ode
 from .validation import as_real
 
@@ -162,3 +163,6 @@ def from_dompc(model: Any, *, dt: float | None = None, method: str = "rk4",
     discrete = OdeModel(x, u, w, ca.vertcat(tvp, p), rhs, meas, name=label)
     parameters = slice(model.n_tvp, model.n_tvp + model.n_p)
     return _describe(discrete, parameters, names, step, "discrete")
+
+
+_CONSTRUCTORS["from_dompc"] = from_dompc

@@ -24,6 +24,11 @@ from .cache import Cache
 from .errors import InvalidInputError, InvalidTypeError
 from .validation import as_float_array, check_finite
 
+#: Alternative constructors defined by modules that build on this one (``from_ode`` by
+#: :mod:`setnmpc.ode`, ``from_dompc`` by :mod:`setnmpc.dompc`); they register here when
+#: the package is imported, so ``model`` does not import them back (no import circle).
+_CONSTRUCTORS: dict[str, Any] = {}
+
 #: How many mapped functions (one per batch size) each compiled function keeps.
 MAP_CACHE_SIZE = 32
 
@@ -231,7 +236,7 @@ class Model:
                           ca.densify(ca.jacobian(h, par))]
                 meas_p[key] = _function(f"h{i}_parametric", [syms[0], par], outs_p, label,
                                         ("h", "h_x", "h_p"), ("x", "p"))
-                h = ca.substitute(h, par, kind.zeros(par.size1()))
+                h = ca.substitute(h, par, ca.DM.zeros(par.size1()))
             outs = [ca.densify(h), ca.densify(ca.jacobian(h, syms[0]))]
             meas[key] = (_function(f"h{i}", [syms[0]], outs[:1], label, ("h",), ("x",)),
                          _function(f"h{i}_jacobian", [syms[0]], outs, label, ("h", "h_x"),
@@ -254,9 +259,7 @@ class Model:
         Model
             A :class:`setnmpc.OdeModel` (see :func:`setnmpc.ode.from_ode`).
         """
-        from .ode import from_ode
-
-        return from_ode(*args, **kwargs)
+        return _CONSTRUCTORS["from_ode"](*args, **kwargs)
 
     @classmethod
     def from_dompc(cls, *args: Any, **kwargs: Any) -> Model:
@@ -272,9 +275,7 @@ class Model:
         Model
             A :class:`setnmpc.OdeModel` (see :func:`setnmpc.dompc.from_dompc`).
         """
-        from .dompc import from_dompc
-
-        return from_dompc(*args, **kwargs)
+        return _CONSTRUCTORS["from_dompc"](*args, **kwargs)
 
     @staticmethod
     def _named_measurements(measurements: object) -> dict[str, object]:
@@ -362,10 +363,12 @@ class Model:
         """
         key = self._check_name(name)
         if key not in self._meas_p:
-            values, jac = self._meas[key][1]([x])
-            return values[:, :, 0], jac, np.zeros((x.shape[0], values.shape[1], self._n_par))
-        values, jac_x, jac_p = self._meas_p[key]([x, p])
-        return values[:, :, 0], jac_x, jac_p
+            out = self._meas[key][1]({"x": x})
+            values = out["h"]
+            return values[:, :, 0], out["h_x"], np.zeros((x.shape[0], values.shape[1],
+                                                          self._n_par))
+        out = self._meas_p[key]({"x": x, "p": p})
+        return out["h"][:, :, 0], out["h_x"], out["h_p"]
 
     @property
     def is_sx(self) -> bool:

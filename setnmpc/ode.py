@@ -33,7 +33,15 @@ from typing import Any
 import casadi as ca
 
 from .errors import InvalidInputError, InvalidTypeError
-from .model import Model, _check_expression, _check_symbol, _function, _rebuild, _symbol_kind
+from .model import (
+    _CONSTRUCTORS,
+    Model,
+    _check_expression,
+    _check_symbol,
+    _function,
+    _rebuild,
+    _symbol_kind,
+)
 from .validation import as_choice, as_int, as_real
 
 METHODS = ("rk4", "cvodes", "idas")
@@ -259,3 +267,6 @@ def _to_mx(measurements: object, x: Any, x_mx: ca.MX) -> dict[str, ca.MX]:
         h = _check_expression(expr, label, type(x), None)
         out[key] = _function(f"h{i}", [x], [h], label, ("y",), allowed=("x",))(x_mx)
     return out
+
+
+_CONSTRUCTORS["from_ode"] = from_ode

@@ -191,4 +191,5 @@ def measurement_model(model: Model, lay: Layout) -> Model:
         fun = model._meas_p.get(name)
         meas[name] = (fun.function(x, p)[0] if fun is not None
                       else model.measurement_function(name)(x))
-    return Model(z, None, None, None, z, meas, name=f"{model.name} (parameters)")
+    return Model(z, None, None, None, z, meas,  # type: ignore[arg-type]
+                 name=f"{model.name} (parameters)")

@@ -243,7 +243,7 @@ def as_error_models(models: object, dim: int, name: str) -> tuple[ErrorModel, ..
     ValueError
         If the dimensions do not add up to ``dim``.
     """
-    items: Sequence[object] = (models,) if isinstance(models, (PerStep, Constant, Drift)) \
+    items: Sequence[object] | None = (models,) if isinstance(models, (PerStep, Constant, Drift)) \
         else (models if isinstance(models, Sequence) and not isinstance(models, str) else None)
     if items is None:
         raise InvalidTypeError(f"{name} must be PerStep, Constant, Drift or a sequence of them, "

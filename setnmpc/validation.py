@@ -439,7 +439,7 @@ def as_rng(rng: object) -> np.random.Generator:
     Parameters
     ----------
     rng : numpy.random.Generator, int or None
-        A generator (used as it is) or the seed of a new one.
+        A generator (used as it is) or the seed (``>= 0``, not a bool) of a new one.
 
     Returns
     -------
@@ -447,8 +447,10 @@ def as_rng(rng: object) -> np.random.Generator:
 
     Raises
     ------
+    InvalidInputError
+        For a negative seed.
     InvalidTypeError
-        For anything else.
+        For anything else (a bool included).
     """
     if isinstance(rng, np.random.Generator):
         return rng

@@ -60,7 +60,11 @@ def test_verdict_operating_points_match_the_frontiers():
         assert line in VERDICTS, f"docs/verdicts.md lacks the measured row {line!r}"
     for name in FRONTIERS:
         r = _record(name)
-        assert (f"setnmpc frontier --scenario {name} --runs {r['runs']} --seed {r['seed']} "
+        # made before structured mean sets: the preset has changed, a TOML file keeps
+        # the model these two frontiers were made with
+        scenario = {"landmark-bias": "docs/scenarios/landmark-bias-per-update.toml",
+                    "adversarial": "docs/scenarios/adversarial-per-step.toml"}.get(name, name)
+        assert (f"setnmpc frontier --scenario {scenario} --runs {r['runs']} --seed {r['seed']} "
                 f"--out docs/results/frontier-{name}") in VERDICTS + PAGE.read_text("utf-8")
 
 

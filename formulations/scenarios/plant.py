@@ -19,7 +19,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.linalg import block_diag
 
-from setnmpc import BiasAugmentedEKF, Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
+from setnmpc import (
+    BiasAugmentedEKF,
+    Ellipsoid,
+    GaussianSet,
+    Model,
+    SetOfDensitiesFilter,
+    StructuredSetFilter,
+)
 from setnmpc.errors import InvalidInputError, InvalidTypeError
 from setnmpc.validation import as_psd
 
@@ -373,7 +380,7 @@ class RangeSensingExperiment:
                               self.sensors, bias_jump=self.bias_jump(settings),
                               fixed_bias=self.plant_fixed_bias)
 
-    def set_filter(self, **options: Any) -> SetOfDensitiesFilter:
+    def set_filter(self, **options: Any) -> SetOfDensitiesFilter | StructuredSetFilter:
         """The set-of-densities filter started at ``initial_set``.
 
         Parameters
