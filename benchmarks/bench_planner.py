@@ -27,6 +27,9 @@ plan with the compiled kernel already in the on-disk cache.
 
 Run: ``python benchmarks/bench_planner.py [--quick]``; writes
 ``benchmarks/results/planner.json``; ``--table`` prints the README table from it.
+``--hard`` runs ``benchmarks/bench_hard_states.py`` instead: fixed states that
+defeat pruning, ``N = 3 … 8`` and blocked horizons of 10 and 15 steps, nodes
+evaluated beside the time, do-mpc in the same run (``planner_hard.json``).
 """
 
 from __future__ import annotations
@@ -145,9 +148,11 @@ def do_mpc_controller(sc, horizon: int):
     return mpc
 
 
-def do_mpc_loop(sc, mpc, steps: int) -> list[float]:
-    """Per-step seconds of ``mpc.make_step`` along its own closed loop."""
-    x = start_state().center.reshape(3, 1)
+def do_mpc_loop(sc, mpc, steps: int, start=None) -> list[float]:
+    """Per-step seconds of ``mpc.make_step`` along its own closed loop from the centre
+    of ``start`` (default :func:`start_state`)."""
+    x = (start_state() if start is None else start).center.reshape(3, 1).copy()
+    mpc.reset_history()
     mpc.x0 = x
     mpc.set_initial_guess()
     dmax = float(np.sqrt(sc.bias_set.shape[0, 0]))
@@ -280,7 +285,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer steps and rounds")
     parser.add_argument("--table", action="store_true", help="print the README table only")
-    args = parser.parse_args()
+    parser.add_argument("--hard", action="store_true",
+                        help="the hard fixed states instead (bench_hard_states.py)")
+    args, rest = parser.parse_known_args()
+    if args.hard:
+        import bench_hard_states
+
+        sys.argv = [sys.argv[0], *rest, *(["--quick"] if args.quick else []),
+                    *(["--table"] if args.table else [])]
+        bench_hard_states.main()
+        return
     if args.table:
         print(readme_table(json.loads(RESULTS.read_text())))
         return

@@ -113,6 +113,13 @@ class PlanningProblem:
         Options of :func:`setnmpc.predict_batch`.
     gain, gain_weight
         Gain of the scheduled updates (``"kalman"`` or ``"combined"``) and its ``λ``.
+    blocks : tuple of int or None
+        Move blocking: the input of decision ``j`` is held for ``b_j`` steps,
+        ``u_t = v_j`` for ``t_j ≤ t < t_j + b_j`` with ``t_j = Σ_{i<j} b_i`` and
+        ``Σ_j b_j = N``, so a tree planner searches ``len(blocks)`` levels instead
+        of ``N``; ``None`` (default) gives every step its own input. The value ``V``
+        is unchanged: :meth:`evaluate` of the held sequence of ``N`` inputs
+        (:meth:`held_sequence`) scores a blocked plan.
 
     Raises
     ------
@@ -126,7 +133,10 @@ class PlanningProblem:
         PSD of size ``nw``, ``horizon < 1``, a fit option out of range, a reward
         reads a state coordinate the model lacks, neither ``inputs`` nor
         ``input_bounds`` is given or either is malformed, or a scheduled
-        measurement lies outside ``1..N`` or names no measurement of the model.
+        measurement lies outside ``1..N`` or names no measurement of the model,
+        or ``blocks`` holds a block ``< 1`` or does not sum to ``horizon``
+        (:class:`~setnmpc.errors.InvalidInputError`, ``argument="blocks"``; a
+        non-integer block is an :class:`~setnmpc.errors.InvalidTypeError`).
     """
 
     model: Model
@@ -143,6 +153,7 @@ class PlanningProblem:
     inflate: bool = False
     gain: Gain = "kalman"
     gain_weight: float = 1.0
+    blocks: tuple[int, ...] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, Model):
@@ -171,6 +182,8 @@ class PlanningProblem:
         object.__setattr__(self, "gain_weight", as_real(self.gain_weight, "gain_weight",
                                                         minimum=0.0))
         as_bool(self.inflate, "inflate")
+        if self.blocks is not None:
+            object.__setattr__(self, "blocks", check_blocks(self.blocks, self.horizon))
         if self.inputs is None and self.input_bounds is None:
             raise InvalidInputError("give a discrete input set (inputs) or input_bounds")
         if self.inputs is not None:
@@ -215,6 +228,44 @@ class PlanningProblem:
         if not np.all(np.isfinite(arr)):
             raise InvalidInputError("inputs contains NaN or inf", argument='inputs')
         return arr
+
+    @property
+    def block_lengths(self) -> tuple[int, ...]:
+        """``(b_1, …, b_L)``: ``blocks``, or ``N`` ones without blocking."""
+        return (1,) * self.horizon if self.blocks is None else self.blocks
+
+    @property
+    def block_starts(self) -> tuple[int, ...]:
+        """``(t_1, …, t_L)``: the step at which each decision's input is first applied."""
+        return tuple(int(t) for t in np.cumsum((0, *self.block_lengths[:-1])))
+
+    def held_sequence(self, decisions: ArrayLike) -> np.ndarray:
+        """The ``N`` inputs ``u_t = v_j`` of ``L`` decisions ``v_j``, each held ``b_j`` steps.
+
+        Parameters
+        ----------
+        decisions : array_like, shape (L, nu) or (L,)
+            One input per block (``(L,)`` for a model with one input).
+
+        Returns
+        -------
+        numpy.ndarray, shape (N, nu)
+            The held sequence.
+
+        Raises
+        ------
+        InvalidInputError
+            If ``decisions`` does not have ``L = len(block_lengths)`` rows of ``nu``.
+        """
+        arr = as_float_array(decisions, "decisions")
+        lengths = self.block_lengths
+        if arr.ndim == 1 and self.model.nu == 1:
+            arr = arr.reshape(-1, 1)
+        if arr.shape != (len(lengths), self.model.nu):
+            raise InvalidInputError(f"decisions must have shape ({len(lengths)}, "
+                                    f"{self.model.nu}), got {np.shape(decisions)}",
+                                    argument="decisions")
+        return np.repeat(arr, lengths, axis=0)
 
     @property
     def terminal(self) -> SetReward:
@@ -389,6 +440,26 @@ class PlanningProblem:
         if not np.isfinite(value):
             raise InvalidInputError("the reward returned a non-finite value")
         return value
+
+
+def check_blocks(blocks: object, horizon: int) -> tuple[int, ...]:
+    """``blocks`` as a tuple of integers ``>= 1`` that sum to ``horizon``.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``blocks`` is not a sequence of integers.
+    InvalidInputError
+        If it is empty, holds a block ``< 1``, or its sum is not ``horizon``.
+    """
+    if isinstance(blocks, (str, bytes)) or not isinstance(blocks, (Sequence, np.ndarray)):
+        raise InvalidTypeError(f"blocks must be a sequence of integers, got {blocks!r}",
+                               argument="blocks")
+    out = tuple(as_int(b, "blocks", minimum=1) for b in blocks)
+    if not out or sum(out) != horizon:
+        raise InvalidInputError(f"blocks must sum to the horizon {horizon}, got {out!r} "
+                                f"(sum {sum(out)})", argument="blocks")
+    return out
 
 
 def reference_distance(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:

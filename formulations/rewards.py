@@ -44,19 +44,78 @@ if TYPE_CHECKING:
 DistanceFunction = Callable[[np.ndarray, np.ndarray, Wall], np.ndarray]
 
 
+class RewardBoundError(InvalidInputError):
+    """A reward scored a set (or an input) above the bound it declares.
+
+    The tree planners prune with :attr:`SetReward.state_sup` and
+    :attr:`SetReward.input_sup`; a value above them would make the pruning cut the
+    optimum, so it is an error in the reward, not a result.
+
+    Attributes
+    ----------
+    reward : str
+        The reward's class name.
+    bound : float
+        The declared bound.
+    value : float
+        The largest value that exceeds it.
+    """
+
+    def __init__(self, message: str, *, reward: str, bound: float, value: float,
+                 argument: str | None = None) -> None:
+        super().__init__(message, argument=argument)
+        self.reward, self.bound, self.value = reward, bound, value
+
+
 class SetReward(ABC):
     """Base class of batched set rewards ``g(S, u) = r(S) + q(u)``.
 
     Subclasses implement :meth:`state_values`; :meth:`input_values` defaults to 0.
     :attr:`state_sup` and :attr:`input_sup` are upper bounds of ``r`` and ``q`` over
-    all sets and inputs; the planner's branch and bound uses them to prune (``+inf``
-    disables pruning, which is always correct).
+    all sets and inputs that a reward may declare; the planner's branch and bound
+    uses them to prune (the default ``+inf``, no bound, disables pruning, which is
+    always correct) and checks them on every set it evaluates
+    (:meth:`check_state_values`).
     """
 
     #: ``sup_S r(S)``: no set scores higher.
     state_sup: float = np.inf
     #: ``sup_u q(u)``: no input scores higher.
     input_sup: float = np.inf
+
+    def check_state_values(self, values: np.ndarray, argument: str = "stage_reward") -> None:
+        """Raise unless every ``r(S) ≤ state_sup`` (up to round-off).
+
+        Parameters
+        ----------
+        values : numpy.ndarray
+            State rewards of evaluated sets.
+        argument : str
+            Where the reward sits (``"stage_reward"``, ``"terminal_reward"``).
+
+        Raises
+        ------
+        RewardBoundError
+            Naming the reward, its bound and the offending value.
+        """
+        _check_sup(self, values, float(self.state_sup), "state_sup", argument)
+
+    def check_input_values(self, values: np.ndarray, argument: str = "stage_reward") -> None:
+        """Raise unless every ``q(u) ≤ input_sup`` (up to round-off).
+
+        Parameters
+        ----------
+        values : numpy.ndarray
+            Input rewards ``q(u)`` of the inputs a planner may apply.
+        argument : str
+            Where the reward sits (``"stage_reward"``).
+
+        Raises
+        ------
+        RewardBoundError
+            Naming the reward, its bound and the offending value.
+        """
+        _check_sup(self, values, float(self.input_sup), "input_sup", argument)
 
     @abstractmethod
     def state_values(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
@@ -175,6 +234,18 @@ class SetReward(ABC):
             return 0.0
         raise NotSymbolic(f"{type(self).__name__} overrides input_values but not "
                           "symbolic_input")
+
+
+def _check_sup(reward: SetReward, values: np.ndarray, bound: float, name: str,
+               argument: str) -> None:
+    if bound == np.inf or values.size == 0:
+        return
+    top = float(np.max(values))
+    if top > bound + 1e-9 * max(1.0, abs(bound)):
+        kind = type(reward).__name__
+        raise RewardBoundError(f"{argument} ({kind}) scored {top!r}, above its declared "
+                               f"{name} = {bound!r}: the planner's pruning would be wrong",
+                               reward=kind, bound=bound, value=top, argument=argument)
 
 
 def wall_depths(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:

@@ -56,11 +56,15 @@ def test_incumbent_dives_are_counted_apart():
     _, problem = robot_problem(4)
     k = len(problem.inputs)
     full = DiscreteMaxMinPlanner(prune=False, kernel="batched").solve(problem, TOWARDS_WALL)
-    # The batched path dives for a first incumbent: greedily (K children at each
-    # depth), or along a given warm start (one node at each depth).
-    for warm_start, dive in ((None, 4 * k), ([0, 0, 0, 0], 4)):
-        plan = DiscreteMaxMinPlanner(kernel="batched").solve(problem, TOWARDS_WALL,
-                                                             warm_start=warm_start)
+    # The batched path dives for a first incumbent: greedily (beam width 1: K
+    # children at each depth), by a beam of W nodes (K children of each of the
+    # min(W, K^(d−1)) kept at depth d − 1), or along a given warm start (one node
+    # at each depth).
+    beam = sum(k * min(25, k ** (d - 1)) for d in range(1, 5))
+    for warm_start, width, dive in ((None, 1, 4 * k), (None, 25, beam),
+                                    ([0, 0, 0, 0], 25, 4)):
+        plan = DiscreteMaxMinPlanner(kernel="batched", beam_width=width).solve(
+            problem, TOWARDS_WALL, warm_start=warm_start)
         check_counts(plan, k, 4, prune=True)
         assert plan.stats["nodes_pruned"] > 0
         assert plan.stats["incumbent_evaluations"] == dive

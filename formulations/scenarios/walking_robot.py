@@ -31,7 +31,7 @@ from setnmpc import Ellipsoid, GaussianSet, Model, SetOfDensitiesFilter
 from setnmpc.errors import InvalidInputError
 
 from ..geometry import HalfPlane
-from ..planning import PlanningProblem
+from ..planning import PlanningProblem, check_blocks
 from ..rewards import WallFollowingReward
 from .plant import FigureStyle, RangeSensingExperiment, SimulatedPlant, planar_pose_set
 from .preset import ScenarioPreset, parameters_from
@@ -92,6 +92,10 @@ class WalkingRobotParameters:
     """``s``: the distance to keep from the wall ``y = 0`` (5 cm, the paper's)."""
     horizon: int = 3
     """``N`` of the planner."""
+    blocks: tuple[int, ...] | None = None
+    """Move blocking of the planner (:class:`~formulations.PlanningProblem`'s
+    ``blocks``; the sum must be ``horizon``): each decision's input held this many
+    steps, e.g. ``(1, 1, 2, 2, 4)`` with ``horizon = 10``. ``None``: no blocking."""
     alpha: float = 2e-3
     """Heading weight ``α`` of the reward; with ``N = 3`` the robot settles at about
     the safety distance, so the constraint is active."""
@@ -157,6 +161,8 @@ class WalkingRobotParameters:
         if not isinstance(self.horizon, int) or self.horizon < 1:
             raise InvalidInputError(f"horizon must be an integer >= 1, got {self.horizon!r}",
                                     argument='horizon')
+        if self.blocks is not None:
+            object.__setattr__(self, "blocks", check_blocks(self.blocks, self.horizon))
         if self.bias_profile not in ("jumping", "toward-wall"):
             raise InvalidInputError("bias_profile must be 'jumping' or 'toward-wall', "
                                     f"got {self.bias_profile!r}", argument='bias_profile')
@@ -284,13 +290,16 @@ class Scenario(RangeSensingExperiment):
             kappa=kappa)
 
     def problem(self, horizon: int | None = None, use: str = "set", kappa: float = 0.0,
-                **options: object) -> PlanningProblem:
+                blocks: tuple[int, ...] | None = None, **options: object) -> PlanningProblem:
         """The wall-following :class:`~formulations.planning.PlanningProblem`.
 
         Parameters
         ----------
         horizon : int, optional
             ``N`` (default: the parameters' ``horizon``).
+        blocks : tuple of int, optional
+            Move blocking (sum ``N``); by default the parameters' ``blocks`` when
+            ``horizon`` is the parameters' too, else none.
         use, kappa
             Passed to :meth:`reward`.
         **options
@@ -305,11 +314,13 @@ class Scenario(RangeSensingExperiment):
         """
         rows = np.asarray(self.inputs, dtype=float).reshape(len(self.inputs), -1)
         max_u = np.max(np.abs(rows), axis=0)  # one bound per input: vector inputs work too
+        if blocks is None and horizon is None:
+            blocks = self.parameters.blocks
         return PlanningProblem(
             model=self.model, noise_cov=self.noise_cov, bias_set=self.bias_set,
             horizon=self.parameters.horizon if horizon is None else horizon,
             stage_reward=self.reward(use=use, kappa=kappa), inputs=self.inputs,
-            input_bounds=(-max_u, max_u),
+            input_bounds=(-max_u, max_u), blocks=blocks,
             **options)  # type: ignore[arg-type]
 
     @property

@@ -228,11 +228,11 @@ class ContinuousPlanner:
     @staticmethod
     def _bounds(problem: PlanningProblem, built: BuiltNLP) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = problem.input_bounds  # type: ignore[misc]
-        n = problem.horizon
+        n, decisions = problem.horizon, len(problem.block_lengths)
         lbx = np.full(built.n_vars, -np.inf)
         ubx = np.full(built.n_vars, np.inf)
-        lbx[:built.n_inputs] = np.tile(lo, n)
-        ubx[:built.n_inputs] = np.tile(hi, n)
+        lbx[:built.n_inputs] = np.tile(lo, decisions)
+        ubx[:built.n_inputs] = np.tile(hi, decisions)
         lbx[built.n_inputs:built.n_inputs + 2 * n] = 0.0  # slacks ξ, η
         for stage, vslices in zip(built.stages, built.var_slices, strict=True):
             for member, sl in zip(stage.members, vslices, strict=True):
@@ -264,7 +264,9 @@ class ContinuousPlanner:
         warm_start : array_like, shape (N,) or (N, nu), optional
             Input values (inside the box) to start from. By default the discrete
             planner's best sequence over ``problem.inputs`` (if given and inside
-            the box), else the box centre.
+            the box), else the box centre. With move blocking
+            (``problem.blocks``) the NLP has one input per block, and a warm start
+            is held from each block's first step.
 
         Returns
         -------
@@ -313,6 +315,7 @@ class ContinuousPlanner:
         built, cached = self._cache.get(prob, build)
         lbx, ubx = self._bounds(prob, built)
         lo, hi = prob.input_bounds  # type: ignore[misc]
+        starts = list(prob.block_starts)
 
         best_u, best = start, evaluate(start)
         warm_value, used_warm = best, True
@@ -321,7 +324,7 @@ class ContinuousPlanner:
         value, step, last_change = -np.inf, 1.0, np.inf
         for _ in range(self.max_relinearizations if self.relinearize else 1):
             params, aux = self._parameters(prob, built, state_set, u, dist)
-            guess = np.concatenate([u.ravel(), np.zeros(2 * prob.horizon), aux])
+            guess = np.concatenate([u[starts].ravel(), np.zeros(2 * prob.horizon), aux])
             if x0 is not None:
                 guess[:built.n_inputs] = x0[:built.n_inputs]
             x_opt, info = self._solve_nlp(built, params, guess, lbx, ubx)
@@ -331,7 +334,8 @@ class ContinuousPlanner:
             if not info.get("success", False):
                 break
             x0 = x_opt
-            u_new = np.clip(x_opt[:built.n_inputs].reshape(u.shape), lo, hi)
+            u_new = prob.held_sequence(np.clip(x_opt[:built.n_inputs].reshape(len(starts), -1),
+                                               lo, hi))
             value = evaluate(u_new)
             if value >= best:
                 best_u, best, used_warm = u_new, value, False
@@ -360,8 +364,8 @@ class ContinuousPlanner:
                      used_warm_start=used_warm, warm_start_value=warm_value,
                      nlp_value=value, nlp_cached=cached, safety_violation=safety,
                      heading_violation=heading)
-        out = best_u[:, 0] if prob.model.nu == 1 else best_u
-        return Plan(inputs=out, value=best, stats=stats, indices=None,
+        plan_inputs = best_u[:, 0] if prob.model.nu == 1 else best_u
+        return Plan(inputs=plan_inputs, value=best, stats=stats, indices=None,
                     predicted=predicted, status=plan_status)
 
     def _count_distances(self, stats: dict, dist: CountingDistance) -> None:
@@ -388,9 +392,13 @@ class ContinuousPlanner:
 
     def _start(self, problem: PlanningProblem, state_set: GaussianSet, warm_start: ArrayLike | None,
                stats: dict) -> np.ndarray:
-        """The warm-start sequence ``(N, nu)``: given, discrete plan, or box centre."""
+        """The warm-start sequence ``(N, nu)``: given, discrete plan, or box centre.
+
+        With move blocking a given sequence is held from each block's first step.
+        """
         if warm_start is not None:
-            return self._box_sequence(problem, warm_start, "warm_start")
+            seq = self._box_sequence(problem, warm_start, "warm_start")
+            return problem.held_sequence(seq[list(problem.block_starts)])
         lo, hi = problem.input_bounds  # type: ignore[misc]
         if problem.inputs is not None and np.all((problem.inputs >= lo) & (problem.inputs <= hi)):
             plan = DiscreteMaxMinPlanner(distance=self.distance).solve(problem, state_set)

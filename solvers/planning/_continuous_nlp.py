@@ -55,6 +55,8 @@ from setnmpc import Model
 from setnmpc.errors import InvalidInputError
 from setnmpc.model import Symbolic
 
+from ._named_kernel import named
+
 #: How many built NLPs one planner keeps (least recently used are dropped).
 NLP_CACHE_SIZE = 8
 
@@ -173,17 +175,23 @@ class _Vars:
 
 
 def expanded_dynamics(model: Model) -> tuple[ca.Function, Any]:
-    """The model's dynamics as an SX function where it expands, and the symbol type.
+    """The model's dynamics ``(x, u, w, d) ↦ x_next``, named, SX where it expands,
+    and the symbol type.
 
     An MX model that cannot be expanded keeps its MX function (and MX symbols).
     """
     dyn = model.dynamics_function
-    if model.is_sx:
-        return dyn, ca.SX
-    try:
-        return dyn.expand(), ca.SX
-    except RuntimeError:
-        return dyn, ca.MX
+    sym: Any = ca.SX
+    if not model.is_sx:
+        try:
+            dyn = dyn.expand()
+        except RuntimeError:
+            sym = ca.MX
+    args = {name: sym.sym(name, size) for name, size in
+            (("x", model.nx), ("u", model.nu), ("w", model.nw), ("d", model.nd))}
+    # Model.dynamics_function takes (x, u, w, d) and returns x⁺ first (setnmpc.Model)
+    x_next = dyn.call(list(args.values()))[0]
+    return named("setnmpc_dynamics", args, {"x_next": x_next}), sym
 
 
 def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: float,
@@ -195,9 +203,11 @@ def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: floa
     """
     model = problem.model
     n, nu, horizon = model.nx, model.nu, problem.horizon
-    dyn, sym = expanded_dynamics(model)
+    dynamics, sym = expanded_dynamics(model)
     z, p = _Vars(sym), _Vars(sym)
-    u_all, _ = z.add("u", horizon * nu)
+    decisions = len(problem.block_lengths)
+    u_all, _ = z.add("u", decisions * nu)  # one input per block (move blocking)
+    block_of = np.repeat(np.arange(decisions), problem.block_lengths)
     xi, _ = z.add("xi", horizon)
     eta, _ = z.add("eta", horizon)
     c0, _ = p.add("c0", n)
@@ -218,8 +228,9 @@ def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: floa
     var_slices: list[list[slice]] = []
     c = c0
     for i in range(horizon):
-        u_i = u_all[i * nu:(i + 1) * nu]
-        c = dyn(c, u_i, ca.DM.zeros(model.nw), d_hat) + offsets[i * n:(i + 1) * n]
+        u_i = u_all[int(block_of[i]) * nu:(int(block_of[i]) + 1) * nu]
+        c = dynamics(x=c, u=u_i, w=ca.DM.zeros(model.nw), d=d_hat)["x_next"] \
+            + offsets[i * n:(i + 1) * n]
         reward = cast(WallFollowingReward,  # build_nlp serves wall-following rewards only
                       problem.terminal if i == horizon - 1 else problem.stage_reward)
         members = reward.wall.members
@@ -268,7 +279,7 @@ def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: floa
     objective = -(reward_sum - violation_weight * slack) / scale
     nlp = {"x": z.vector(), "p": p.vector(), "f": objective, "g": ca.vertcat(*g)}
     solver = ca.nlpsol("solver", "ipopt", nlp, options)
-    return BuiltNLP(solver, z.size, horizon * nu, stages, var_slices,
+    return BuiltNLP(solver, z.size, decisions * nu, stages, var_slices,
                     np.array(lower_b), np.array(upper_b))
 
 
@@ -281,8 +292,8 @@ class NLPCache:
     @staticmethod
     def key(problem: PlanningProblem) -> tuple:
         """The structure the NLP depends on (the model is compared by identity)."""
-        return (id(problem.model.dynamics_function), problem.horizon, problem.model.nu,
-                reward_key(cast(WallFollowingReward, problem.stage_reward)),
+        return (id(problem.model.dynamics_function), problem.horizon, problem.block_lengths,
+                problem.model.nu, reward_key(cast(WallFollowingReward, problem.stage_reward)),
                 reward_key(cast(WallFollowingReward, problem.terminal)))
 
     def get(self, problem: PlanningProblem, build: object) -> tuple[BuiltNLP, bool]:

@@ -58,16 +58,19 @@ def build(problem: PlanningProblem, options: dict) -> SymbolicNLP:
     """The NLP of the module docstring for ``problem``."""
     model = problem.model
     n, nu, horizon = model.nx, model.nu, problem.horizon
-    dyn, sym = expanded_dynamics(model)
-    u_all = sym.sym("u", horizon * nu)
+    dynamics, sym = expanded_dynamics(model)
+    decisions = len(problem.block_lengths)
+    u_all = sym.sym("u", decisions * nu)  # one input per block (move blocking)
+    block_of = np.repeat(np.arange(decisions), problem.block_lengths)
     c0, d_hat = sym.sym("c0", n), sym.sym("d_hat", model.nd)
     offsets = sym.sym("offsets", horizon * n)
     frozen = sym.sym("frozen", horizon * 2 * n * n)
     c = c0
     total: ca.SX | int = 0
     for i in range(horizon):
-        u_i = u_all[i * nu:(i + 1) * nu]
-        c = dyn(c, u_i, ca.DM.zeros(model.nw), d_hat) + offsets[i * n:(i + 1) * n]
+        u_i = u_all[int(block_of[i]) * nu:(int(block_of[i]) + 1) * nu]
+        c = dynamics(x=c, u=u_i, w=ca.DM.zeros(model.nw), d=d_hat)["x_next"] \
+            + offsets[i * n:(i + 1) * n]
         block = frozen[i * 2 * n * n:(i + 1) * 2 * n * n]
         x_i, cov_i = ca.reshape(block[:n * n], n, n), ca.reshape(block[n * n:], n, n)
         reward = problem.terminal if i == horizon - 1 else problem.stage_reward
@@ -80,7 +83,8 @@ def build(problem: PlanningProblem, options: dict) -> SymbolicNLP:
 
 def cached(problem: PlanningProblem, options: dict) -> tuple[SymbolicNLP, bool]:
     """The built NLP for ``problem``'s structure and whether it came from the cache."""
-    key = (id(problem.model.dynamics_function), problem.horizon, repr(problem.stage_reward),
+    key = (id(problem.model.dynamics_function), problem.horizon, problem.block_lengths,
+           repr(problem.stage_reward),
            repr(problem.terminal), repr(sorted(options.items())))
     with _LOCK:
         item = _CACHE.get(key)
@@ -117,8 +121,8 @@ def maximise(problem: PlanningProblem, state_set: GaussianSet, start: np.ndarray
     """
     built, was_cached = cached(problem, options)
     lo, hi = problem.input_bounds  # type: ignore[misc]
-    n = problem.horizon
-    lbx, ubx = np.tile(lo, n), np.tile(hi, n)
+    starts = list(problem.block_starts)
+    lbx, ubx = np.tile(lo, len(starts)), np.tile(hi, len(starts))
     best_u = u = start
     best = warm = evaluate(start)
     used_warm, value, iterations, solves, settled = True, -np.inf, 0, 0, False
@@ -126,7 +130,7 @@ def maximise(problem: PlanningProblem, state_set: GaussianSet, start: np.ndarray
     for _ in range(max_solves if relinearize else 1):
         params = parameters(problem, state_set, u)
         try:
-            res = built.solver(x0=u.ravel(), p=params, lbx=lbx, ubx=ubx)
+            res = built.solver(x0=u[starts].ravel(), p=params, lbx=lbx, ubx=ubx)
             info = built.solver.stats()
         except RuntimeError as err:
             info = {"success": False, "return_status": f"error: {err}"}
@@ -134,7 +138,8 @@ def maximise(problem: PlanningProblem, state_set: GaussianSet, start: np.ndarray
         iterations += int(info.get("iter_count", 0))
         if not info.get("success", False):
             break
-        u_new = np.clip(np.asarray(res["x"]).reshape(u.shape), lo, hi)
+        u_new = problem.held_sequence(np.clip(np.asarray(res["x"]).reshape(len(starts), -1),
+                                              lo, hi))
         value = evaluate(u_new)
         if value >= best:
             best_u, best, used_warm = u_new, value, False

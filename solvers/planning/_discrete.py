@@ -13,9 +13,20 @@ upper bound of everything it could still collect,
     acc + (N − d)·sup q + (N − d − 1)·sup r + sup r_T,
 
 does not beat the best complete sequence found so far (the incumbent: the shifted
-previous plan or, for large trees, a greedy dive). Cheap distance bounds (bounding
-ball below, sampled boundary above) bound each new node's reward before any exact
-distance is solved, so exact solves are spent only on nodes that survive them.
+previous plan or, for large trees, the best leaf of a best-first beam dive), so a
+subtree is cut before its children are predicted. ``sup r``, ``sup q`` and
+``sup r_T`` are the bounds the rewards declare (:attr:`SetReward.state_sup`; the
+wall-following reward's is ``−s²``, a user reward's default ``+∞`` means none),
+checked on every evaluated set: a value above its bound raises
+:class:`formulations.rewards.RewardBoundError` naming the reward. Cheap distance
+bounds (bounding ball below, sampled boundary above) bound each new node's reward
+before any exact distance is solved, so exact solves are spent only on nodes that
+survive them.
+
+With move blocking (``PlanningProblem.blocks``) level ``j`` of the tree is
+decision ``j``, its input held ``b_j`` steps: each child is predicted ``b_j`` steps
+(the later ones by the kernel's held-input function, one child per row), collects
+``q(u) + r(S_t)`` at each and may be cut after any of them.
 
 By default a level is predicted (and, for rewards that state themselves
 symbolically, scored) by one compiled CasADi kernel per node step mapped over the
@@ -34,7 +45,6 @@ References
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -43,11 +53,13 @@ from numpy.typing import ArrayLike
 from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
 from setnmpc import GaussianSet
-from setnmpc._validation import as_bool, as_choice
-from setnmpc.errors import BatchError, InvalidInputError, InvalidTypeError, PlanningError
+from setnmpc._validation import as_bool, as_choice, as_int
+from setnmpc.errors import BatchError, InvalidInputError, PlanningError
 
 from ..distance import CountingDistance, distance_function, is_exact
-from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel, trusted_set
+from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel
+from ._plan import Plan, check_tree_arguments
+from ._tree_level import Level, Sets, count_pruned, path_sets, prefix
 
 #: Kernel modes of :class:`DiscreteMaxMinPlanner`.
 KERNEL_MODES = ("auto", "compiled", "interpreted", "batched")
@@ -55,93 +67,11 @@ KERNEL_MODES = ("auto", "compiled", "interpreted", "batched")
 #: greedy dive and the shifted previous plan); smaller trees are evaluated whole, which
 #: is faster there (``benchmarks/bench_planner.py`` measures both).
 INCUMBENT_MIN_TREE = 1000
-
-
-@dataclass
-class Plan:
-    """The result of a planner.
-
-    Attributes
-    ----------
-    inputs : ndarray
-        The best sequence, shape ``(N,)`` for scalar inputs, else ``(N, nu)``.
-    value : float
-        Its cumulative reward ``V``.
-    stats : dict
-        ``nodes_evaluated`` (predicted sets), ``nodes_pruned``, ``exact_solves``
-        (exact distance evaluations), ``approximate_evaluations`` (approximate
-        distances and distance bounds, counted apart), ``seconds``, plus
-        planner-specific entries. The discrete planner's, over a tree of
-        ``tree_size`` ``= Σ_{d=1}^{N} K^d`` nodes (``K`` inputs):
-
-        - ``nodes_evaluated``: nodes of the search predicted (and scored), each
-          once, so ``nodes_evaluated + nodes_skipped == tree_size``;
-        - ``nodes_pruned``: evaluated nodes dropped by branch and bound (0 with
-          ``prune=False``); ``nodes_skipped``: their descendants, never evaluated;
-        - ``incumbent_evaluations``: nodes predicted by the dives that find a
-          first incumbent (the shifted previous plan, the greedy dive), which the
-          search evaluates again and counts in ``nodes_evaluated``;
-        - ``bound_decided``: nodes whose reward the distance bounds fixed without
-          an exact solve;
-        - ``exact_solves``: exact distance evaluations (on the compiled kernel
-          path, one per node it scored), of the dives and the search; 0 with an
-          approximate distance or a callable, whose calls count in
-          ``approximate_evaluations`` (as do the two bounds per bounded node);
-        - ``path``: which of the compiled kernel, the interpreted one or the
-          batched numpy path ran, and ``fallback_reason``: why not the compiled
-          kernel, or ``None``.
-    indices : ndarray or None
-        Indices into the discrete input set (discrete planners).
-    predicted : list of GaussianSet
-        ``S_0, …, S_N`` along the plan.
-    status : str
-        What the planner proved. ``"optimal"``: the value is the maximum over the
-        search space (exhaustive, or branch and bound with valid bounds, with
-        exact distances). The discrete planners with an approximate distance or a
-        callable say ``"approximate-distance"``: optimal for the rewards that
-        distance gives, not for the exact ones. The continuous planner says
-        ``"locally_optimal"`` or ``"not_converged: …"``.
-    """
-
-    inputs: np.ndarray
-    value: float
-    stats: dict = field(default_factory=dict)
-    indices: np.ndarray | None = None
-    predicted: list[GaussianSet] = field(default_factory=list)
-    status: str = "optimal"
-
-
-def check_tree_arguments(problem: object, state_set: object, planner: str) -> None:
-    """The arguments of a tree planner's ``solve``: a problem with a discrete input set
-    and a set of densities of the model's dimension.
-
-    Raises
-    ------
-    TypeError, ValueError
-        Naming the argument.
-    """
-    if not isinstance(problem, PlanningProblem):
-        raise InvalidTypeError(f"problem must be a PlanningProblem, got {type(problem).__name__}",
-                               argument='problem')
-    if problem.inputs is None:
-        raise InvalidInputError(f"{planner} needs a discrete input set (problem.inputs)")
-    if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
-        raise InvalidTypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}",
-                               argument='state_set')
-
-
-class _Level:
-    """Frontier of the tree: index paths and their sets, batched (factors on demand)."""
-
-    def __init__(self, paths: np.ndarray, centers: np.ndarray, shapes: np.ndarray,
-                 covs: np.ndarray, acc: np.ndarray) -> None:
-        self.paths, self.centers, self.shapes, self.covs, self.acc = (
-            paths, centers, shapes, covs, acc)
-        self.factors: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-
-    def take(self, keep: np.ndarray) -> _Level:
-        return _Level(self.paths[keep], self.centers[keep], self.shapes[keep], self.covs[keep],
-                      self.acc[keep])
+#: Nodes the first-incumbent dive keeps per level (1: the greedy dive). 25 brings the
+#: nodes evaluated near those with the optimum as incumbent on the hard states of
+#: ``benchmarks/bench_hard_states.py`` (e.g. a wide set at N = 6: 2,760 + 530 dive
+#: nodes against 12,450 + 30 with the greedy dive and 1,630 with the optimum).
+BEAM_WIDTH = 25
 
 
 class DiscreteMaxMinPlanner:
@@ -174,17 +104,26 @@ class DiscreteMaxMinPlanner:
         that states itself symbolically; otherwise it predicts and the batched
         rewards score. ``Plan.stats["path"]`` says what ran and
         ``stats["fallback_reason"]`` why not the compiled kernel.
+    beam_width : int
+        On trees of at least :data:`INCUMBENT_MIN_TREE` nodes planned without a
+        warm start, a first incumbent comes from a best-first beam dive that
+        keeps this many nodes per level (1: the greedy dive, which also runs
+        beside a warm start); the better the incumbent, the earlier the level
+        search cuts a subtree (``benchmarks/bench_hard_states.py`` measures the
+        nodes evaluated, and those with the optimum itself as incumbent).
 
     Raises
     ------
     ValueError
-        For an unknown ``kernel`` mode or a ``distance`` that names no method.
+        For an unknown ``kernel`` mode, a ``distance`` that names no method or a
+        ``beam_width`` below 1 (a non-integer one is a ``TypeError``).
     """
 
     def __init__(self, distance: str | DistanceFunction = "auto", prune: bool = True,
                  distance_bounds: bool | str = "auto", warm_start: bool = True,
-                 kernel: str = "auto") -> None:
+                 kernel: str = "auto", beam_width: int = BEAM_WIDTH) -> None:
         as_choice(kernel, "kernel", tuple(KERNEL_MODES))
+        self.beam_width = as_int(beam_width, "beam_width", minimum=1)
         prune, warm_start = as_bool(prune, "prune"), as_bool(warm_start, "warm_start")
         if not (distance_bounds == "auto" or isinstance(distance_bounds, (bool, np.bool_))):
             raise InvalidInputError("distance_bounds must be True, False or 'auto', got "
@@ -210,71 +149,129 @@ class DiscreteMaxMinPlanner:
 
     # -- helpers -------------------------------------------------------------------
     @staticmethod
-    def _remaining_sup(problem: PlanningProblem, depth: int) -> float:
-        """Upper bound of what a node at ``depth`` can still collect."""
+    def _remaining_sup(problem: PlanningProblem, step: int) -> float:
+        """Upper bound of what a node whose last set is ``S_step`` can still collect.
+
+        ``(N − t)·sup q + (N − t − 1)·sup r + sup r_T`` for ``t = step < N``, the
+        rewards' declared bounds (checked on every evaluated set).
+        """
         n = problem.horizon
-        if depth >= n:
+        if step >= n:
             return 0.0
         stage, term = problem.stage_reward, problem.terminal
-        total = term.state_sup + (n - depth) * stage.input_sup
-        if n - depth - 1 > 0:
-            total += (n - depth - 1) * stage.state_sup
+        total = term.state_sup + (n - step) * stage.input_sup
+        if n - step - 1 > 0:
+            total += (n - step - 1) * stage.state_sup
         return float(total)
 
-    def _expand(self, problem: PlanningProblem, level: _Level, depth: int,
+    def _expand(self, problem: PlanningProblem, level: Level, depth: int,
                 dist: DistanceFunction, incumbent: float, stats: dict,
-                only: ArrayLike | None = None, counter: str = "nodes_evaluated") -> _Level:
-        """Children at ``depth + 1`` of every node (or of inputs ``only``), scored.
+                only: ArrayLike | None = None, counter: str = "nodes_evaluated") -> Level:
+        """Children at level ``depth + 1`` of every node (or of inputs ``only``), scored.
 
-        Their number is added to ``stats[counter]``, and each pruned node's
-        descendants to ``stats["nodes_skipped"]``.
+        A child holds its input for the level's block ``b`` (1 without blocking):
+        it is predicted ``b`` steps, collecting ``q(u) + r(S_t)`` at each, and may
+        be pruned after any of them. Their number is added to ``stats[counter]``,
+        and each pruned node's descendants to ``stats["nodes_skipped"]``.
         """
         inputs = input_set(problem)
         choices = np.arange(len(inputs)) if only is None else np.asarray(only)
-        k = len(choices)
-        m = len(level.acc)
+        k, m = len(choices), len(level.acc)
         paths = np.concatenate([np.repeat(level.paths, k, axis=0),
                                 np.tile(choices, m)[:, None]], axis=1)
         u = inputs[paths[:, -1]]
-        terminal = depth + 1 == problem.horizon
-        values = np.full(len(u), np.nan)
-        kernel = self._active
-        if kernel is not None:
-            if level.factors is None:
-                level.factors = kernel.factor(level.shapes, self._inputs)
-            out = kernel.children(level.centers, level.shapes, level.covs, level.factors,
-                                  depth + 1, self._inputs)
-            if only is not None:
-                pick = (np.arange(m)[:, None] * len(inputs) + choices[None, :]).ravel()
-                out = tuple(o[pick] for o in out)
-            c, x, cov = out[:3]
-            if not np.isfinite(c.sum() + x.sum() + cov.sum()):
-                bad = ~(np.all(np.isfinite(c), axis=1) & np.all(np.isfinite(x), axis=(1, 2))
-                        & np.all(np.isfinite(cov), axis=(1, 2)))
-                i = int(np.flatnonzero(bad)[0])
-                raise PlanningError("prediction failed: the predicted set is not finite",
-                                    tuple(inputs[paths[i]].ravel().tolist()))
-            if self._kernel_rewards:
-                values = out[4] if terminal else out[3]
-                stats["exact_solves"] += len(u)
-                return self._scored(problem, paths, (c, x, cov), values, level.acc, k, depth,
-                                    incumbent, stats, counter)
-        else:
-            try:
-                c, x, cov = problem.predict_step_trusted(
-                    np.repeat(level.centers, k, axis=0), np.repeat(level.shapes, k, axis=0),
-                    np.repeat(level.covs, k, axis=0), u, depth + 1)
-            except ValueError as err:
-                bad = err.batch_index if isinstance(err, BatchError) else None
-                prefix = tuple(inputs[paths[bad]].ravel().tolist()) if bad is not None else ()
-                raise PlanningError(f"prediction failed: {err}", prefix) from err
         stats[counter] += len(u)
-        acc = np.repeat(level.acc, k) + problem.stage_reward.input_values(u)
+        first, length = problem.block_starts[depth], problem.block_lengths[depth]
+        below = len(problem.block_lengths) - depth - 1
+        q = problem.stage_reward.input_values(u)
+        acc = np.repeat(level.acc, k)
+        sets, values = self._first_step(problem, level, paths, choices, only, first + 1, stats)
+        trail: list[Sets] = []
+        for j in range(length):
+            if j:
+                trail.append(sets)
+                sets, values = self._held_step(problem, paths, sets, u, first + j + 1, stats)
+            acc, keep = self._score(problem, paths, sets, values, acc + q, first + j + 1,
+                                    incumbent, dist, stats)
+            if not np.all(keep):
+                count_pruned(stats, int(np.count_nonzero(~keep)), below, len(inputs))
+                paths, u, q, acc = paths[keep], u[keep], q[keep], acc[keep]
+                sets = (sets[0][keep], sets[1][keep], sets[2][keep])
+                trail = [(c[keep], x[keep], v[keep]) for c, x, v in trail]
+        return Level(paths, *sets, acc, trail)
+
+    def _first_step(self, problem: PlanningProblem, level: Level, paths: np.ndarray,
+                    choices: np.ndarray, only: ArrayLike | None, step: int, stats: dict
+                    ) -> tuple[Sets, np.ndarray]:
+        """The children's sets ``S_step`` and, when the kernel scores them, their rewards."""
+        inputs = input_set(problem)
+        k = len(choices)
+        kernel = self._active
+        if kernel is None:
+            sets = self._batched_step(problem, paths, np.repeat(level.centers, k, axis=0),
+                                      np.repeat(level.shapes, k, axis=0),
+                                      np.repeat(level.covs, k, axis=0),
+                                      inputs[paths[:, -1]], step)
+            return sets, np.full(len(paths), np.nan)
+        if level.factors is None:
+            level.factors = kernel.factor(level.shapes, self._inputs)
+        out = kernel.children(level.centers, level.shapes, level.covs, level.factors, step,
+                              self._inputs)
+        if only is not None:
+            pick = (np.arange(len(level.acc))[:, None] * len(inputs) + choices[None, :]).ravel()
+            out = tuple(o[pick] for o in out)
+        return self._kernel_result(problem, paths, out, step, stats)
+
+    def _held_step(self, problem: PlanningProblem, paths: np.ndarray, sets: Sets,
+                   u: np.ndarray, step: int, stats: dict) -> tuple[Sets, np.ndarray]:
+        """``S_step`` of every row from its ``S_{step−1}`` under its own (held) input."""
+        kernel = self._active
+        if kernel is None:
+            return (self._batched_step(problem, paths, *sets, u, step),
+                    np.full(len(paths), np.nan))
+        factors = kernel.factor(sets[1], self._inputs)
+        out = kernel.held(*sets, factors, step, self._inputs, u)
+        return self._kernel_result(problem, paths, out, step, stats)
+
+    def _kernel_result(self, problem: PlanningProblem, paths: np.ndarray,
+                       out: tuple[np.ndarray, ...], step: int, stats: dict
+                       ) -> tuple[Sets, np.ndarray]:
+        c, x, cov = out[:3]
+        if not np.isfinite(c.sum() + x.sum() + cov.sum()):
+            bad = ~(np.all(np.isfinite(c), axis=1) & np.all(np.isfinite(x), axis=(1, 2))
+                    & np.all(np.isfinite(cov), axis=(1, 2)))
+            raise PlanningError("prediction failed: the predicted set is not finite",
+                                prefix(problem, paths, int(np.flatnonzero(bad)[0])))
+        if not self._kernel_rewards:
+            return (c, x, cov), np.full(len(c), np.nan)
+        stats["exact_solves"] += len(c)
+        return (c, x, cov), (out[4] if step == problem.horizon else out[3])
+
+    @staticmethod
+    def _batched_step(problem: PlanningProblem, paths: np.ndarray, centers: np.ndarray,
+                      shapes: np.ndarray, covs: np.ndarray, u: np.ndarray, step: int) -> Sets:
+        try:
+            return problem.predict_step_trusted(centers, shapes, covs, u, step)
+        except ValueError as err:
+            bad = err.batch_index if isinstance(err, BatchError) else None
+            where = prefix(problem, paths, bad) if bad is not None else ()
+            raise PlanningError(f"prediction failed: {err}", where) from err
+
+    def _score(self, problem: PlanningProblem, paths: np.ndarray, sets: Sets,
+               values: np.ndarray, acc: np.ndarray, step: int, incumbent: float,
+               dist: DistanceFunction, stats: dict) -> tuple[np.ndarray, np.ndarray]:
+        """``acc + r(S_step)`` (``r_T`` at ``N``) and which rows survive the bounds.
+
+        ``values`` are the kernel's rewards, or NaN where they are still to be
+        computed: the distance bounds may decide or cut a row first.
+        """
+        terminal = step == problem.horizon
         reward = problem.terminal if terminal else problem.stage_reward
-        remaining = self._remaining_sup(problem, depth + 1)
-        keep = np.ones(len(u), dtype=bool)
+        remaining = self._remaining_sup(problem, step)
+        keep = np.ones(len(acc), dtype=bool)
+        c, x, cov = sets
         if self._bounds and np.isfinite(incumbent) and np.all(np.isnan(values)):
-            stats["approximate_evaluations"] += 2 * len(u)
+            stats["approximate_evaluations"] += 2 * len(acc)
             bounds = reward.state_bounds(c, x, cov, self._lower, self._upper)
             if bounds is not None:
                 lo, hi = bounds
@@ -287,40 +284,17 @@ class DiscreteMaxMinPlanner:
             values[need] = reward.state_values(c[need], x[need], cov[need], dist)
         bad = keep & ~np.isfinite(values)
         if np.any(bad):
-            i = int(np.flatnonzero(bad)[0])
             raise PlanningError("the reward returned a non-finite value",
-                                tuple(inputs[paths[i]].ravel().tolist()))
+                                prefix(problem, paths, int(np.flatnonzero(bad)[0])))
+        reward.check_state_values(values[keep], "terminal_reward" if terminal and
+                                  problem.terminal_reward is not None else "stage_reward")
         acc = acc + np.where(keep, values, 0.0)
         if self.prune and np.isfinite(incumbent):
             keep &= acc + remaining > incumbent
-        _count_pruned(stats, int(np.count_nonzero(~keep)), problem.horizon - depth - 1,
-                      len(inputs))
-        return _Level(paths, c, x, cov, acc).take(keep)
-
-    def _scored(self, problem: PlanningProblem, paths: np.ndarray,
-                sets: tuple[np.ndarray, np.ndarray, np.ndarray],
-                values: np.ndarray, parent_acc: np.ndarray, k: int, depth: int,
-                incumbent: float, stats: dict, counter: str) -> _Level:
-        """The kernel's scored children as a level, pruned against ``incumbent``."""
-        inputs = input_set(problem)
-        u = inputs[paths[:, -1]]
-        stats[counter] += len(u)
-        acc = np.repeat(parent_acc, k) + problem.stage_reward.input_values(u) + values
-        if not np.isfinite(acc.sum()):
-            i = int(np.flatnonzero(~np.isfinite(acc))[0])
-            raise PlanningError("the reward returned a non-finite value",
-                                tuple(inputs[paths[i]].ravel().tolist()))
-        level = _Level(paths, *sets, acc)
-        if self.prune and np.isfinite(incumbent):
-            keep = acc + self._remaining_sup(problem, depth + 1) > incumbent
-            pruned = len(keep) - int(np.count_nonzero(keep))
-            if pruned:
-                _count_pruned(stats, pruned, problem.horizon - depth - 1, len(inputs))
-                return level.take(keep)
-        return level
+        return acc, keep
 
     def _root(self, problem: PlanningProblem, state_set: GaussianSet,
-              dist: DistanceFunction) -> _Level:
+              dist: DistanceFunction) -> Level:
         c = state_set.center[None]
         x = state_set.mean_set.shape[None]
         cov = state_set.cov[None]
@@ -330,10 +304,10 @@ class DiscreteMaxMinPlanner:
             r0 = problem.stage_reward.state_values(c, x, cov, dist)
         if not np.all(np.isfinite(r0)):
             raise PlanningError("the reward of the current set is not finite", ())
-        return _Level(np.zeros((1, 0), dtype=int), c, x, cov, r0)
+        return Level(np.zeros((1, 0), dtype=int), c, x, cov, r0)
 
-    def _follow(self, problem: PlanningProblem, root: _Level, seq: np.ndarray,
-                dist: DistanceFunction, stats: dict) -> tuple[float, list[_Level]]:
+    def _follow(self, problem: PlanningProblem, root: Level, seq: np.ndarray,
+                dist: DistanceFunction, stats: dict) -> tuple[float, list[Level]]:
         """Value of one complete index sequence and the levels along it."""
         levels = [root]
         for depth, idx in enumerate(seq):
@@ -341,15 +315,22 @@ class DiscreteMaxMinPlanner:
                                        only=[idx], counter="incumbent_evaluations"))
         return float(levels[-1].acc[0]), levels
 
-    def _greedy(self, problem: PlanningProblem, root: _Level, dist: DistanceFunction,
-                stats: dict) -> tuple[np.ndarray, float, list[_Level]]:
-        """Best child at each depth: a cheap first incumbent (and the levels along it)."""
+    def _greedy(self, problem: PlanningProblem, root: Level, dist: DistanceFunction,
+                stats: dict, beam_width: int) -> tuple[np.ndarray, float, list[Level]]:
+        """A beam dive: the ``beam_width`` best nodes kept at each level, their best
+        leaf a first incumbent (and the levels along it).
+
+        Width 1 is the greedy dive. All nodes of a level have the same remaining
+        bound, so the best by collected reward are the best by bound.
+        """
         levels = [root]
-        for depth in range(problem.horizon):
+        for depth in range(len(problem.block_lengths)):
             level = self._expand(problem, levels[-1], depth, dist, -np.inf, stats,
                                  counter="incumbent_evaluations")
-            levels.append(level.take(np.array([int(np.argmax(level.acc))])))
-        return levels[-1].paths[0], float(levels[-1].acc[0]), levels
+            width = min(beam_width, len(level.acc))
+            levels.append(level.take(np.argsort(-level.acc, kind="stable")[:width]))
+        best = int(np.argmax(levels[-1].acc))
+        return levels[-1].paths[best], float(levels[-1].acc[best]), levels
 
     # -- the search -----------------------------------------------------------------
     def solve(self, problem: PlanningProblem, state_set: GaussianSet,
@@ -363,20 +344,37 @@ class DiscreteMaxMinPlanner:
         state_set : GaussianSet
             The current set ``S_0``.
         warm_start : sequence of int, optional
-            Indices into ``problem.inputs`` of a sequence to start the incumbent
-            from; by default the previous plan shifted by one step.
+            ``N`` indices into ``problem.inputs`` (one per step, as
+            :attr:`Plan.indices`) of a sequence to start the incumbent from; with
+            move blocking, the index at each block's first step is the block's.
+            By default the previous plan shifted by one step.
 
         Returns
         -------
         Plan
+            With move blocking (``problem.blocks``) the tree has one level per block;
+            ``inputs`` and ``indices`` are the held sequence of ``N`` steps,
+            ``predicted`` its ``N + 1`` sets, and ``value`` equals
+            ``problem.evaluate(state_set, inputs)``.
+
+        Raises
+        ------
+        RewardBoundError
+            If a reward scores an evaluated set above its declared ``state_sup``
+            (or an input above ``input_sup``): the pruning bound would be wrong.
+        PlanningError
+            If a prediction or a reward is not finite, naming the input prefix.
         """
         t0 = time.perf_counter()
         check_tree_arguments(problem, state_set, "DiscreteMaxMinPlanner")
-        n, k = problem.horizon, len(input_set(problem))
+        inputs = input_set(problem)
+        problem.stage_reward.check_input_values(problem.stage_reward.input_values(inputs),
+                                                "stage_reward")
+        n, k = len(problem.block_lengths), len(inputs)
         tree = int(sum(k**d for d in range(1, n + 1)))
         stats: dict[str, Any] = {"nodes_evaluated": 0, "nodes_pruned": 0, "nodes_skipped": 0,
                  "incumbent_evaluations": 0, "bound_decided": 0, "exact_solves": 0,
-                 "approximate_evaluations": 0, "tree_size": tree}
+                 "approximate_evaluations": 0, "tree_size": tree, "levels": n}
         stats.update(self._select_path(problem))
         dist = CountingDistance(self._distance)
         root = self._root(problem, state_set, dist)
@@ -387,12 +385,15 @@ class DiscreteMaxMinPlanner:
             # incumbent is found; from INCUMBENT_MIN_TREE nodes on the greedy dive
             # and the shifted previous plan each pay for themselves in pruning.
             large = self._active is None or tree >= INCUMBENT_MIN_TREE
-            start = self._warm_sequence(warm_start, n, k)
+            start = self._warm_sequence(problem, warm_start)
             if start is not None and (large or warm_start is not None):
                 best, incumbent_levels = self._follow(problem, root, start, dist, stats)
                 best_seq = start
             if large and (start is None or self._active is not None):
-                seq, value, path = self._greedy(problem, root, dist, stats)
+                # with a warm start the greedy dive suffices (a beam costs more than
+                # it saves in closed loop); from scratch the beam finds a better one
+                width = self.beam_width if start is None else 1
+                seq, value, path = self._greedy(problem, root, dist, stats, width)
                 if value > best:
                     best_seq, best, incumbent_levels = seq, value, path
         levels = [root]
@@ -409,11 +410,12 @@ class DiscreteMaxMinPlanner:
         if not self._distance_exact:
             stats["approximate_evaluations"] += stats["exact_solves"]
             stats["exact_solves"] = 0
-        indices = np.asarray(best_seq, dtype=int)
+        decisions = np.asarray(best_seq, dtype=int)
+        indices = np.repeat(decisions, problem.block_lengths)
         self._previous = indices
-        u = input_set(problem)[indices]
-        predicted = (_path_sets(levels, indices)
-                     or (incumbent_levels and _path_sets(incumbent_levels, indices))
+        u = inputs[indices]
+        predicted = (path_sets(levels, decisions)
+                     or (incumbent_levels and path_sets(incumbent_levels, decisions))
                      or problem.predict_sequence(state_set, u))
         stats["seconds"] = time.perf_counter() - t0
         return Plan(inputs=u[:, 0] if problem.model.nu == 1 else u, value=best, stats=stats,
@@ -445,35 +447,19 @@ class DiscreteMaxMinPlanner:
         return {"path": kernel.path if self._kernel_rewards else f"{kernel.path}+batched",
                 "fallback_reason": "; ".join(reasons) or None}
 
-    def _warm_sequence(self, warm_start: object | None, n: int, k: int) -> np.ndarray | None:
+    def _warm_sequence(self, problem: PlanningProblem, warm_start: object | None
+                       ) -> np.ndarray | None:
+        """The decisions (one index per block) of the first incumbent, or ``None``."""
+        n, k = problem.horizon, len(input_set(problem))
+        starts = list(problem.block_starts)
         if warm_start is not None:
             seq = np.asarray(warm_start)
             if seq.shape != (n,) or not np.issubdtype(seq.dtype, np.integer) or \
                     np.any(seq < 0) or np.any(seq >= k):
                 raise InvalidInputError(f"warm_start must be {n} indices into the input set",
                                         argument='warm_start')
-            return seq
+            return seq[starts]
         if self.warm_start and self._previous is not None and len(self._previous) == n and \
                 np.all(self._previous < k):
-            return np.concatenate([self._previous[1:], self._previous[-1:]])
+            return np.concatenate([self._previous[1:], self._previous[-1:]])[starts]
         return None
-
-
-def _count_pruned(stats: dict, pruned: int, below: int, k: int) -> None:
-    """Count ``pruned`` nodes, each with the ``Σ_{j=1}^{below} k^j`` descendants it cuts."""
-    stats["nodes_pruned"] += pruned
-    stats["nodes_skipped"] += pruned * sum(k**j for j in range(1, below + 1))
-
-
-def _path_sets(levels: list[_Level], indices: np.ndarray) -> list[GaussianSet] | None:
-    """The sets along ``indices`` if the search kept that whole path, else ``None``."""
-    if len(levels) != len(indices) + 1:
-        return None
-    sets = []
-    for depth, level in enumerate(levels):
-        rows = np.flatnonzero(np.all(level.paths == indices[:depth], axis=1))
-        if rows.size == 0:
-            return None
-        i = int(rows[0])
-        sets.append(trusted_set(level.centers[i], level.shapes[i], level.covs[i]))
-    return sets

@@ -38,9 +38,8 @@ import numpy as np
 
 from formulations.planning import PlanningProblem
 from setnmpc import GaussianSet
-from setnmpc._kernel_map import MappedKernel, factor
+from setnmpc._kernel_map import factor
 from setnmpc._symbolic_prediction import (
-    SHARED_INPUTS,
     NotSymbolic,
     measurement_sx,
     minkowski_trace,
@@ -50,7 +49,7 @@ from setnmpc._symbolic_prediction import (
 )
 from setnmpc.errors import InvalidInputError
 
-from ._kernel_cache import compiled
+from ._named_kernel import NamedKernel, named, prepared
 
 #: How many built kernels are kept per process (least recently used are dropped).
 KERNEL_CACHE_SIZE = 16
@@ -61,10 +60,14 @@ class KernelUnavailable(NotSymbolic):
 
 
 def _measurement(problem: PlanningProblem, name: str) -> ca.Function:
+    """``x ↦ (h, H)``: measurement ``name`` and its Jacobian, inputs and outputs named."""
     try:
-        return measurement_sx(problem.model, name)
+        fun = measurement_sx(problem.model, name)
     except NotSymbolic as err:
         raise KernelUnavailable(err.reason) from err
+    x = ca.SX.sym("x", problem.model.nx)
+    h, jac = fun.call([x])  # measurement_sx documents (h(x), ∂h/∂x), unnamed
+    return named("setnmpc_measurement", {"x": x}, {"h": h, "H": jac})
 
 
 @dataclass
@@ -86,50 +89,78 @@ def _rewards(problem: PlanningProblem, c: ca.SX, x: ca.SX, cov: ca.SX) -> _Rewar
     return _Rewards(stage, term, None)
 
 
+#: Names of one node's inputs (:func:`_set_symbols`) and of the shared inputs.
+SET_INPUTS = ("c", "X", "C", "V", "s")
+SHARED_NAMES = ("d_hat", "D_axes", "D", "C_w")
+#: Names of a kernel's outputs: the child's set, then (symbolic rewards only) its rewards.
+SET_OUTPUTS = ("c_next", "X_next", "C_next")
+REWARD_OUTPUTS = ("stage_reward", "terminal_reward")
+#: Names of the outputs of :func:`setnmpc._symbolic_prediction.prediction_node`, in
+#: the order its docstring states them (it leaves them unnamed).
+NODE_OUTPUTS = ("c_next", "X_next", "C_next", "A", "B_d", "B_w", "residual")
+
+
 def _set_symbols(n: int) -> tuple[ca.SX, ...]:
     """Flat inputs of one node: ``c, vec X, vec C, vec V`` (columns ``vᵢ``), ``s``."""
     return (ca.SX.sym("c", n), ca.SX.sym("X", n * n), ca.SX.sym("C", n * n),
             ca.SX.sym("V", n * n), ca.SX.sym("s", n))
 
 
-def _outputs(c: ca.SX, x: ca.SX, cov: ca.SX, rewards: _Rewards) -> list[ca.SX]:
-    outs = [c, ca.vec(x), ca.vec(cov)]
+def _outputs(c: ca.SX, x: ca.SX, cov: ca.SX, rewards: _Rewards) -> dict[str, ca.SX]:
+    outs = dict(zip(SET_OUTPUTS, (c, ca.vec(x), ca.vec(cov)), strict=True))
     if rewards.stage is not None and rewards.terminal is not None:  # reason is None
-        outs += [rewards.stage, rewards.terminal]
+        outs.update(zip(REWARD_OUTPUTS, (rewards.stage, rewards.terminal), strict=True))
     return outs
+
+
+def _node(problem: PlanningProblem) -> tuple[ca.Function, str | None]:
+    """One child ``(S, u) → S⁺`` (and its rewards), the input ``u`` an input, named.
+
+    Inputs ``c, X, C, V, s, sd`` of the parent, ``u``, and the shared ``d_hat,
+    D_axes, D, C_w`` (:data:`SHARED_NAMES`); outputs :data:`SET_OUTPUTS` and, with
+    symbolic rewards, :data:`REWARD_OUTPUTS`. Also returns why rewards are missing.
+    """
+    model = problem.model
+    n, nd, nw = model.nx, model.nd, model.nw
+    try:
+        prediction = prediction_node(model, problem.points_per_axis,
+                                     float(problem.jacobian_weight))
+    except NotSymbolic as err:
+        raise KernelUnavailable(err.reason) from err
+    # prediction_node's inputs in its documented order, named here
+    ins = dict(zip(SET_INPUTS, _set_symbols(n), strict=True))
+    ins.update(sd=ca.SX.sym("sd", nd), u=ca.SX.sym("u", model.nu))
+    # The bias set and the noise covariance are shared inputs (not graph constants):
+    # an estimator may move the bias bound every step without a new kernel.
+    shared = dict(d_hat=ca.SX.sym("d_hat", nd), D_axes=ca.SX.sym("D_axes", nd * nd),
+                  D=ca.SX.sym("D", nd * nd), C_w=ca.SX.sym("C_w", nw * nw))
+    ordered = [*(ins[k] for k in (*SET_INPUTS, "sd")), *shared.values(), ins["u"]]
+    pred = dict(zip(NODE_OUTPUTS, prediction.call(ordered), strict=True))
+    ins.update(shared)  # the shared inputs last, as NamedKernel maps them
+    shape_next = ca.reshape(pred["X_next"], n, n)
+    cov_next = ca.reshape(pred["C_next"], n, n)
+    rewards = _rewards(problem, pred["c_next"], shape_next, cov_next)
+    return (named("setnmpc_node", ins, _outputs(pred["c_next"], shape_next, cov_next, rewards)),
+            rewards.reason)
 
 
 def predict_function(problem: PlanningProblem) -> tuple[ca.Function, str | None]:
     """All ``K`` children of one node (module docstring) and why rewards are missing.
 
-    Inputs ``c, vec X, vec C, vec V, s, s_d`` of the parent, then the shared
-    ``d̂, vec V_D, vec D, vec C_w`` (:data:`SHARED_INPUTS`); outputs the children's
-    ``c, vec X, vec C`` stacked child by child (``K·n``, ``K·n²``, ``K·n²``) and, with
-    symbolic rewards, their stage and terminal rewards (``K`` each). The inputs of
-    ``problem.inputs`` are constants of the graph.
+    Named inputs ``c, X, C, V, s, sd`` of the parent, then the shared ``d_hat,
+    D_axes, D, C_w`` (:data:`SHARED_NAMES`); named outputs :data:`SET_OUTPUTS`, the
+    children's ``c, vec X, vec C`` stacked child by child (``K·n``, ``K·n²``,
+    ``K·n²``) and, with symbolic rewards, :data:`REWARD_OUTPUTS` (``K`` each). The
+    inputs of ``problem.inputs`` are constants of the graph.
     """
-    model = problem.model
-    n, nd, nw = model.nx, model.nd, model.nw
-    try:
-        node_fun = prediction_node(model, problem.points_per_axis, float(problem.jacobian_weight))
-    except NotSymbolic as err:
-        raise KernelUnavailable(err.reason) from err
-    c, xf, cf, vf, sx = _set_symbols(n)
-    sd = ca.SX.sym("sd", nd)
-    # The bias set and the noise covariance are shared inputs (not graph constants):
-    # an estimator may move the bias bound every step without a new kernel.
-    d_hat, dvf = ca.SX.sym("d_hat", nd), ca.SX.sym("D_axes", nd * nd)
-    dsf, cwf = ca.SX.sym("D", nd * nd), ca.SX.sym("C_w", nw * nw)
-    u = ca.SX.sym("u", model.nu)
-    b, xn, cn = node_fun(c, xf, cf, vf, sx, sd, d_hat, dvf, dsf, cwf, u)[:3]
-    shape_next, cov_next = ca.reshape(xn, n, n), ca.reshape(cn, n, n)
-    rewards = _rewards(problem, b, shape_next, cov_next)
-    args = [c, xf, cf, vf, sx, sd, d_hat, dvf, dsf, cwf]
-    node = ca.Function("node", [*args, u], _outputs(b, shape_next, cov_next, rewards))
+    node, reason = _node(problem)
+    args = {name: ca.SX.sym(name, node.numel_in(name)) for name in node.name_in()
+            if name != "u"}
     # One child per input: the node graph inlined with the input as a constant.
-    children = [node(*args, ca.DM(row)) for row in np.asarray(problem.inputs, dtype=float)]
-    outs = [ca.vertcat(*parts) for parts in zip(*children, strict=True)]
-    return ca.Function("setnmpc_children", args, outs), rewards.reason
+    children = [node.call({**args, "u": ca.DM(row)})
+                for row in np.asarray(problem.inputs, dtype=float)]
+    outs = {name: ca.vertcat(*[child[name] for child in children]) for name in node.name_out()}
+    return named("setnmpc_children", args, outs), reason
 
 
 def update_function(problem: PlanningProblem, index: int) -> ca.Function:
@@ -143,8 +174,8 @@ def update_function(problem: PlanningProblem, index: int) -> ca.Function:
     x_mat, cov, vec = ca.reshape(xf, n, n), ca.reshape(cf, n, n), ca.reshape(vf, n, n)
 
     def evaluate(z: ca.SX) -> tuple[ca.SX, ca.SX]:
-        val, jac = h(z)
-        return val, jac
+        out = h(x=z)
+        return out["h"], out["H"]
 
     _, h_mat, _ = symbolic_fit(evaluate, c, [vec[:, i] for i in range(n)], sx,
                                problem.points_per_axis, float(problem.jacobian_weight), k)
@@ -164,15 +195,15 @@ def update_function(problem: PlanningProblem, index: int) -> ca.Function:
     if r_bias is not None:
         shape_post = minkowski_trace(shape_post, sandwich(gain, r_bias))
     rewards = _rewards(problem, c, shape_post, cov_post)
-    return ca.Function(f"setnmpc_update{index}", [c, xf, cf, vf, sx],
-                       _outputs(c, shape_post, cov_post, rewards))
+    ins = dict(zip(SET_INPUTS, (c, xf, cf, vf, sx), strict=True))
+    return named(f"setnmpc_update{index}", ins, _outputs(c, shape_post, cov_post, rewards))
 
 
 class KernelInputs(NamedTuple):
     """What a kernel needs of one problem besides its structure (:meth:`LevelKernel.bind`)."""
 
     bias_eigenvalues: np.ndarray
-    shared: tuple[np.ndarray, ...]
+    shared: dict[str, np.ndarray]
 
 
 class LevelKernel:
@@ -194,32 +225,30 @@ class LevelKernel:
         self.k = len(input_set(problem))
         pred, self.reward_reason = predict_function(problem)
         updates = [update_function(problem, i) for i in range(len(problem.measurements))]
-        funs, paths, reasons = [], [], []
-        for index, fun in enumerate([pred, *updates]):
-            if compile:
-                fun, path, reason = compiled(fun, force=compile == "force")
-            else:
-                path, reason = "interpreted", "interpreted path requested"
-            funs.append(MappedKernel(fun, shared=SHARED_INPUTS if index == 0 else 0))
-            paths.append(path)
-            reasons.append(reason)
-        self.path = "compiled" if all(p == "compiled" for p in paths) else "interpreted"
-        self.compile_reason = next((r for r in reasons if r is not None), None)
-        self._predict, self._updates = funs[0], funs[1:]
+        built = [prepared(fun, compile, SHARED_NAMES if index == 0 else ())
+                 for index, fun in enumerate([pred, *updates])]
+        self.path = "compiled" if all(p == "compiled" for _, p, _ in built) else "interpreted"
+        self.compile_reason = next((r for _, _, r in built if r is not None), None)
+        self._predict, self._updates = built[0][0], [k for k, _, _ in built[1:]]
         self._steps = [meas.step for meas in problem.measurements]
-        self._reward: MappedKernel | None = None
+        self._problem, self._compile = problem, compile
+        self._held: NamedKernel | None = None
+        self._reward: NamedKernel | None = None
         if self.has_rewards:
             c, xf, cf, _, _ = _set_symbols(self.n)
             r = problem.stage_reward.symbolic(c, ca.reshape(xf, self.n, self.n),
                                               ca.reshape(cf, self.n, self.n))
-            self._reward = MappedKernel(ca.Function("setnmpc_reward", [c, xf, cf], [r]))
+            self._reward = NamedKernel(named("setnmpc_reward", {"c": c, "X": xf, "C": cf},
+                                             {"stage_reward": r}))
 
     def reward(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray) -> np.ndarray:
         """The symbolic stage reward of ``B`` sets (interpreted; for the root)."""
         if self._reward is None:
             raise InvalidInputError("the kernel has no symbolic reward (has_rewards is False)")
         bsz = len(centers)
-        return self._reward([centers, shapes.reshape(bsz, -1), covs.reshape(bsz, -1)])[0][:, 0]
+        out = self._reward({"c": centers, "X": shapes.reshape(bsz, -1),
+                            "C": covs.reshape(bsz, -1)})
+        return out["stage_reward"][:, 0]
 
     @property
     def has_rewards(self) -> bool:
@@ -234,8 +263,9 @@ class LevelKernel:
             val, vec = np.linalg.eigh(bias.shape)
         else:
             val, vec = np.zeros(0), np.zeros((0, 0))
-        shared = (bias.center, vec.T.ravel(), bias.shape.ravel(),
-                  np.asarray(problem.noise_cov, dtype=float).ravel())
+        shared = dict(zip(SHARED_NAMES, (bias.center, vec.T.ravel(), bias.shape.ravel(),
+                                         np.asarray(problem.noise_cov, dtype=float).ravel()),
+                          strict=True))
         return KernelInputs(np.clip(val, 0.0, None), shared)
 
     def factor(self, shapes: np.ndarray, inputs: KernelInputs
@@ -252,22 +282,48 @@ class LevelKernel:
         and terminal rewards of each child. ``factors`` are :meth:`factor`'s rows,
         ``inputs`` :meth:`bind`'s values for the problem being solved.
         """
+        rows = self._rows(centers, shapes, covs, factors)
+        return self._finish(self._predict(rows, inputs.shared), step)
+
+    def held(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+             factors: tuple[np.ndarray, np.ndarray, np.ndarray], step: int,
+             inputs: KernelInputs, u: np.ndarray) -> tuple[np.ndarray, ...]:
+        """One child ``S_step`` of each of ``B`` sets, set ``b`` under input ``u[b]``.
+
+        The step a held input (move blocking) takes after the first; returns as
+        :meth:`children`. Its function (the node with ``u`` an input) is built and
+        compiled on first use.
+        """
+        if self._held is None:
+            node, _ = _node(self._problem)
+            self._held = prepared(node, self._compile, SHARED_NAMES)[0]
+        rows = {**self._rows(centers, shapes, covs, factors), "u": u}
+        return self._finish(self._held(rows, inputs.shared), step)
+
+    def _rows(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+              factors: tuple[np.ndarray, np.ndarray, np.ndarray]) -> dict[str, np.ndarray]:
         bsz, n = centers.shape
         axes, semi, semi_d = factors
-        rows = [centers, shapes.reshape(bsz, n * n), covs.reshape(bsz, n * n), axes, semi,
-                semi_d]
-        outs = [o.reshape(bsz * self.k, -1) for o in self._predict(rows, inputs.shared)]
-        size = bsz * self.k
+        return {"c": centers, "X": shapes.reshape(bsz, n * n), "C": covs.reshape(bsz, n * n),
+                "V": axes, "s": semi, "sd": semi_d}
+
+    def _finish(self, outs: dict[str, np.ndarray], step: int) -> tuple[np.ndarray, ...]:
+        """The kernel's named outputs as sets, after the updates scheduled at ``step``."""
+        n = self.n
+        size = outs["c_next"].size // n
+        outs = {name: o.reshape(size, -1) for name, o in outs.items()}
         for index, at in enumerate(self._steps):
             if at != step:
                 continue
-            axes_u, semi_u, _ = factor(outs[1].reshape(size, n, n))
-            outs = [o.reshape(size, -1)
-                    for o in self._updates[index]([outs[0], outs[1], outs[2], axes_u, semi_u])]
-        c, x, cov = outs[0], outs[1].reshape(size, n, n), outs[2].reshape(size, n, n)
-        if len(outs) > 3:
-            return c, x, cov, outs[3][:, 0], outs[4][:, 0]
-        return c, x, cov
+            axes_u, semi_u, _ = factor(outs["X_next"].reshape(size, n, n))
+            upd = self._updates[index]({"c": outs["c_next"], "X": outs["X_next"],
+                                        "C": outs["C_next"], "V": axes_u, "s": semi_u})
+            outs = {name: o.reshape(size, -1) for name, o in upd.items()}
+        sets = (outs["c_next"], outs["X_next"].reshape(size, n, n),
+                outs["C_next"].reshape(size, n, n))
+        if "stage_reward" in outs:
+            return (*sets, outs["stage_reward"][:, 0], outs["terminal_reward"][:, 0])
+        return sets
 
 
 _CACHE: OrderedDict[tuple, tuple[object, LevelKernel]] = OrderedDict()

@@ -154,11 +154,16 @@ class MultiStagePlanner:
         Raises
         ------
         TypeError, ValueError
-            For a problem without discrete inputs, or a state set or branches whose
+            For a problem without discrete inputs, a problem with move blocking
+            (``blocks``; not supported here), or a state set or branches whose
             dimensions do not match the model.
         """
         t0 = time.perf_counter()
         check_tree_arguments(problem, state_set, "MultiStagePlanner")
+        if problem.blocks is not None and any(b > 1 for b in problem.blocks):
+            raise InvalidInputError("MultiStagePlanner does not support move blocking "
+                                    f"(problem.blocks = {problem.blocks}); use "
+                                    "DiscreteMaxMinPlanner", argument="problem")
         values = self._branches(problem)
         per_branch = [replace(problem, bias_set=Ellipsoid.point(v)) for v in values]
         dist = CountingDistance(self._distance)

@@ -1,0 +1,60 @@
+"""``docs/horizons.md`` says what its result files say.
+
+The hard-state table and the sentence on the issue's targets are rendered from
+``benchmarks/results/planner_hard.json``; the campaign table from
+``docs/results/horizon-comparison.json``, which is itself recomputed here from the
+campaigns' ``runs.csv`` files.
+"""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _compare_module():
+    spec = importlib.util.spec_from_file_location("compare_horizons",
+                                                  ROOT / "docs" / "compare_horizons.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def compare():
+    return _compare_module()
+
+
+def test_page_is_rendered_from_the_result_files(compare):
+    page = (ROOT / "docs" / "horizons.md").read_text(encoding="utf-8")
+    results = json.loads(compare.OUT.read_text(encoding="utf-8"))
+    assert compare.page_text(page, results) == page
+
+
+def test_comparison_file_matches_the_runs(compare):
+    stored = json.loads(compare.OUT.read_text(encoding="utf-8"))
+    assert json.loads(json.dumps(compare.compare())) == stored
+    for entry in stored.values():
+        assert entry["finished_seeds"] >= 1
+        for label in ("blocked10", "horizon3"):
+            assert all(s["runs"] == entry["finished_seeds"] for s in entry[label].values())
+        assert entry["command"] in " ".join(
+            (ROOT / "docs" / "horizons.md").read_text(encoding="utf-8").split())
+
+
+def test_targets_sentence_reports_every_target(compare):
+    bench = compare.bench_module()
+    results = json.loads(bench.RESULTS.read_text(encoding="utf-8"))
+    sentence = bench.targets_sentence(results)
+    for key, target in results["targets"].items():
+        assert isinstance(target["met"], bool), key
+    labels = [r["horizon_label"] for r in results["rows"] if r["state"] == "edge-towards"]
+    assert all(label in sentence for label in bench.TARGETS_MS if label in labels)
+    assert "% of the tree" in sentence and "do-mpc / setnmpc" in sentence
+    for row in results["rows"]:
+        assert row["same_value_with_optimal_incumbent"] is True
+        assert row["nodes_evaluated_optimal_incumbent"] <= row["tree_size"]
+        assert row["nodes_evaluated"] <= row["tree_size"]
