@@ -12,13 +12,16 @@ Fixed states, each planned from scratch (no warm start from a previous plan):
 
 Horizons ``N = 3 … 8`` (one tree level per step) and blocked horizons of 10 and 15
 steps (``blocks = (1, 1, 2, 2, 4)`` and ``(1, 2, 3, 4, 5)``: five levels each).
-Per plan: the median time of :class:`solvers.DiscreteMaxMinPlanner` (compiled
-kernel), the nodes it evaluated (with its own first incumbent, the greedy dive),
-and the nodes it evaluates when handed the optimum itself as warm start — the
-fewest any search order can evaluate with the same bounds. do-mpc (robust
+Per plan: the median CPU and wall-clock time of
+:class:`solvers.DiscreteMaxMinPlanner` (compiled kernel), the nodes it
+evaluated (with its own first incumbent, the best-first beam dive), and the
+nodes it evaluates when handed the optimum itself as warm start — the fewest any
+search order can evaluate with the same bounds. do-mpc (robust
 multi-stage NMPC of the same task, point states, its own horizon of the same
 number of steps, robust horizon 1) is timed in the same run, interleaved round by
-round (median ``make_step`` over its own closed loop from the state's centre).
+round (median ``make_step`` over its own closed loop from the state's centre, CPU
+and wall clock). CPU time is the process's: on a machine loaded beyond its cores
+the wall clock measures the load more than the planner.
 
 Run: ``python benchmarks/bench_hard_states.py [--quick]``; writes
 ``benchmarks/results/planner_hard.json``; ``--table`` prints the markdown table.
@@ -62,14 +65,17 @@ def states() -> dict:
     }
 
 
-def _plan_times(planner, problem, state, rounds: int) -> tuple[list[float], object]:
-    times, plan = [], None
+def _plan_times(planner, problem, state, rounds: int
+                ) -> tuple[list[float], list[float], object]:
+    """Wall-clock and CPU seconds of ``rounds`` plans from scratch, and the last plan."""
+    wall, cpu, plan = [], [], None
     for _ in range(rounds):
         planner.reset()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         plan = planner.solve(problem, state)
-        times.append(time.perf_counter() - t0)
-    return times, plan
+        cpu.append(time.process_time() - c0)
+        wall.append(time.perf_counter() - t0)
+    return wall, cpu, plan
 
 
 def bench(rounds: int, steps: int, quick: bool) -> list[dict]:
@@ -90,14 +96,17 @@ def bench(rounds: int, steps: int, quick: bool) -> list[dict]:
         n_rounds = 1 if big else rounds
         for name, state in states().items():
             planner.solve(problem, state)  # warm-up: compile, maps, caches
-            setnmpc_s: list[float] = []
-            dompc_s: list[float] = []
+            wall: dict[str, list[float]] = {"setnmpc": [], "do_mpc": []}
+            cpu: dict[str, list[float]] = {"setnmpc": [], "do_mpc": []}
             plan = None
             for _ in range(n_rounds):
-                times, plan = _plan_times(planner, problem, state, 1 if big else 3)
-                setnmpc_s.extend(times)
+                times, cpus, plan = _plan_times(planner, problem, state, 1 if big else 3)
+                wall["setnmpc"].extend(times)
+                cpu["setnmpc"].extend(cpus)
                 if mpc is not None:
-                    dompc_s.append(float(np.median(do_mpc_loop(sc, mpc, steps, state))))
+                    wall["do_mpc"].append(float(np.median(do_mpc_loop(sc, mpc, steps, state))))
+                    cpu["do_mpc"].append(float(np.median(
+                        do_mpc_loop(sc, mpc, steps, state, clock=time.process_time))))
             oracle = DiscreteMaxMinPlanner(kernel="compiled").solve(
                 problem, state, warm_start=plan.indices)
             row = {"state": name, "horizon_label": label, "horizon": horizon,
@@ -108,72 +117,90 @@ def bench(rounds: int, steps: int, quick: bool) -> list[dict]:
                    "nodes_evaluated_optimal_incumbent": oracle.stats["nodes_evaluated"],
                    "value": plan.value, "same_value_with_optimal_incumbent":
                        bool(abs(oracle.value - plan.value) <= 1e-12 * abs(plan.value)),
-                   "path": plan.stats["path"], "samples": len(setnmpc_s),
-                   "setnmpc_ms": 1e3 * float(np.median(setnmpc_s)),
-                   "do_mpc_ms": 1e3 * float(np.median(dompc_s)) if dompc_s else None}
+                   "path": plan.stats["path"], "samples": len(wall["setnmpc"])}
+            for who in ("setnmpc", "do_mpc"):
+                row[f"{who}_ms"] = 1e3 * float(np.median(wall[who])) if wall[who] else None
+                row[f"{who}_cpu_ms"] = 1e3 * float(np.median(cpu[who])) if cpu[who] else None
             rows.append(row)
             print(json.dumps(row), flush=True)
     return rows
 
 
+def _ms(row: dict, who: str, clock: str) -> float | None:
+    return row[f"{who}_cpu_ms" if clock == "cpu" else f"{who}_ms"]
+
+
 def targets(rows: list[dict]) -> dict:
-    """Each target of the issue on ``edge-towards``: the measured value and whether met."""
+    """Each target of the issue on ``edge-towards``, by CPU and by wall-clock time:
+    the measured value and whether it is met."""
     hard = {r["horizon_label"]: r for r in rows if r["state"] == "edge-towards"}
     out = {}
-    for label, limit in TARGETS_MS.items():
-        if label in hard:
-            ms = hard[label]["setnmpc_ms"]
-            out[f"{label} ms <= {limit}"] = {"value": ms, "met": ms <= limit}
+    for clock in ("cpu", "wall"):
+        for label, limit in TARGETS_MS.items():
+            if label in hard:
+                ms = _ms(hard[label], "setnmpc", clock)
+                out[f"{label} {clock} ms <= {limit}"] = {"value": ms, "met": ms <= limit}
+        ratios = [_ms(r, "do_mpc", clock) / _ms(r, "setnmpc", clock)
+                  for r in hard.values() if r["do_mpc_ms"]]
+        if ratios:
+            out[f"do-mpc / setnmpc {clock} >= {TARGET_DO_MPC_RATIO} at every horizon"] = {
+                "value": min(ratios), "met": min(ratios) >= TARGET_DO_MPC_RATIO}
     if "N = 6" in hard:
         frac = hard["N = 6"]["nodes_evaluated"] / hard["N = 6"]["tree_size"]
         out[f"N = 6 nodes evaluated <= {TARGET_NODE_FRACTION_N6:.0%} of the tree"] = {
             "value": frac, "met": frac <= TARGET_NODE_FRACTION_N6}
-    ratios = [r["do_mpc_ms"] / r["setnmpc_ms"] for r in hard.values() if r["do_mpc_ms"]]
-    if ratios:
-        out[f"do-mpc / setnmpc >= {TARGET_DO_MPC_RATIO} at every horizon"] = {
-            "value": min(ratios), "met": min(ratios) >= TARGET_DO_MPC_RATIO}
     return out
 
 
 def targets_sentence(results: dict) -> str:
-    """One sentence on the issue's planner targets: which are met and which not."""
+    """One sentence on the issue's planner targets: which are met and which not.
+
+    Times are CPU milliseconds of the planning process, the wall clock in brackets:
+    on a machine loaded far beyond its cores the wall clock measures the load.
+    """
     hard = {r["horizon_label"]: r for r in results["rows"] if r["state"] == "edge-towards"}
     met, missed = [], []
     for label, limit in TARGETS_MS.items():
         if label in hard:
-            ms = hard[label]["setnmpc_ms"]
-            (met if ms <= limit else missed).append(f"{label} {ms:.1f} ms (target {limit:g})")
+            cpu, wall = _ms(hard[label], "setnmpc", "cpu"), _ms(hard[label], "setnmpc", "wall")
+            (met if cpu <= limit else missed).append(
+                f"{label} {cpu:.1f} ms ({wall:.1f} ms wall; target {limit:g})")
     if "N = 6" in hard:
         six = hard["N = 6"]
         frac = six["nodes_evaluated"] / six["tree_size"]
         best = six["nodes_evaluated_optimal_incumbent"] / six["tree_size"]
-        text = (f"N = 6 evaluates {100 * frac:.0f} % of the tree (target "
-                f"{100 * TARGET_NODE_FRACTION_N6:.0f} %; {100 * best:.0f} % with the optimum "
-                "itself as incumbent)")
-        (met if frac <= TARGET_NODE_FRACTION_N6 else missed).append(text)
-    ratios = {k: r["do_mpc_ms"] / r["setnmpc_ms"] for k, r in hard.items() if r["do_mpc_ms"]}
+        (met if frac <= TARGET_NODE_FRACTION_N6 else missed).append(
+            f"N = 6 evaluates {100 * frac:.0f} % of the tree (target "
+            f"{100 * TARGET_NODE_FRACTION_N6:.0f} %; {100 * best:.0f} % with the optimum "
+            "itself as incumbent)")
+    ratios = {k: _ms(r, "do_mpc", "cpu") / _ms(r, "setnmpc", "cpu")
+              for k, r in hard.items() if r["do_mpc_ms"]}
     if ratios:
         worst = min(ratios, key=ratios.__getitem__)
-        text = (f"do-mpc / setnmpc at least {ratios[worst]:.2f} (at {worst}; target "
-                f"{TARGET_DO_MPC_RATIO:g} at every horizon)")
-        (met if ratios[worst] >= TARGET_DO_MPC_RATIO else missed).append(text)
-    return (f"On the hardest fixed state (8 cm from the wall, heading −5°; load average "
-            f"{results['load_average']:.1f} on {results['cpus']} cores) the targets met are: "
-            f"{'; '.join(met) or 'none'}; not met: {'; '.join(missed) or 'none'}.")
+        (met if ratios[worst] >= TARGET_DO_MPC_RATIO else missed).append(
+            f"do-mpc / setnmpc CPU time at least {ratios[worst]:.2f} (at {worst}; target "
+            f"{TARGET_DO_MPC_RATIO:g} at every horizon)")
+    return (f"On the hardest fixed state (8 cm from the wall, heading −5°; CPU time of the "
+            f"process, wall clock in brackets, load average {results['load_average']:.1f} "
+            f"on {results['cpus']} cores) the targets met are: {'; '.join(met) or 'none'}; "
+            f"not met: {'; '.join(missed) or 'none'}.")
 
 
 def table(results: dict) -> str:
-    """Markdown: per state and horizon, ms per plan, nodes evaluated, do-mpc."""
+    """Markdown: per state and horizon, nodes evaluated, CPU (wall) ms of both planners."""
     lines = ["| state | horizon | tree | evaluated | evaluated, optimum as incumbent | "
-             "setnmpc ms | do-mpc ms | do-mpc / setnmpc |",
+             "setnmpc ms CPU (wall) | do-mpc ms CPU (wall) | do-mpc / setnmpc, CPU |",
              "|---|---|---:|---:|---:|---:|---:|---:|"]
     for r in results["rows"]:
-        dompc = r["do_mpc_ms"]
-        ratio = f"{dompc / r['setnmpc_ms']:.2f}" if dompc else "–"
+        mine = f"{r['setnmpc_cpu_ms']:.2f} ({r['setnmpc_ms']:.1f})"
+        if r["do_mpc_ms"] is None:
+            theirs, ratio = "–", "–"
+        else:
+            theirs = f"{r['do_mpc_cpu_ms']:.2f} ({r['do_mpc_ms']:.1f})"
+            ratio = f"{r['do_mpc_cpu_ms'] / r['setnmpc_cpu_ms']:.2f}"
         lines.append(f"| {r['state']} | {r['horizon_label']} | {r['tree_size']} | "
                      f"{r['nodes_evaluated']} | {r['nodes_evaluated_optimal_incumbent']} | "
-                     f"{r['setnmpc_ms']:.2f} | "
-                     f"{'–' if dompc is None else f'{dompc:.2f}'} | {ratio} |")
+                     f"{mine} | {theirs} | {ratio} |")
     return "\n".join(lines)
 
 
@@ -192,7 +219,6 @@ def main() -> None:
     rows = bench(rounds, steps, args.quick)
     results = {**machine_record(), "do_mpc": _do_mpc_version(), "rows": rows}
     results["targets"] = targets(rows)
-    results["load_average_end"] = __import__("os").getloadavg()[0]
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print(table(results))

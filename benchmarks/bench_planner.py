@@ -148,9 +148,9 @@ def do_mpc_controller(sc, horizon: int):
     return mpc
 
 
-def do_mpc_loop(sc, mpc, steps: int, start=None) -> list[float]:
+def do_mpc_loop(sc, mpc, steps: int, start=None, clock=time.perf_counter) -> list[float]:
     """Per-step seconds of ``mpc.make_step`` along its own closed loop from the centre
-    of ``start`` (default :func:`start_state`)."""
+    of ``start`` (default :func:`start_state`), by ``clock`` (wall clock by default)."""
     x = (start_state() if start is None else start).center.reshape(3, 1).copy()
     mpc.reset_history()
     mpc.x0 = x
@@ -158,9 +158,9 @@ def do_mpc_loop(sc, mpc, steps: int, start=None) -> list[float]:
     dmax = float(np.sqrt(sc.bias_set.shape[0, 0]))
     times = []
     for _ in range(steps):
-        t0 = time.perf_counter()
+        t0 = clock()
         u = float(np.asarray(mpc.make_step(x)).ravel()[0])
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
         head = x[2, 0] + u + 0.5 * dmax
         x = np.array([[x[0, 0] + sc.parameters.step_size * np.cos(head)],
                       [x[1, 0] + sc.parameters.step_size * np.sin(head)], [head]])

@@ -26,7 +26,8 @@ class Plan:
         (exact distance evaluations), ``approximate_evaluations`` (approximate
         distances and distance bounds, counted apart), ``seconds``, plus
         planner-specific entries. The discrete planner's, over a tree of
-        ``tree_size`` ``= Σ_{d=1}^{N} K^d`` nodes (``K`` inputs):
+        ``tree_size`` ``= Σ_{d=1}^{L} K^d`` nodes (``K`` inputs, ``levels`` ``= L``:
+        ``N``, or the number of blocks with move blocking):
 
         - ``nodes_evaluated``: nodes of the search predicted (and scored), each
           once, so ``nodes_evaluated + nodes_skipped == tree_size``;
@@ -45,7 +46,8 @@ class Plan:
           batched numpy path ran, and ``fallback_reason``: why not the compiled
           kernel, or ``None``.
     indices : ndarray or None
-        Indices into the discrete input set (discrete planners).
+        Indices into the discrete input set, one per step (discrete planners;
+        with move blocking each block's index repeated over its steps).
     predicted : list of GaussianSet
         ``S_0, …, S_N`` along the plan.
     status : str
