@@ -82,6 +82,29 @@ def table(results: dict) -> str:
     return "\n".join(lines)
 
 
+def findings(results: dict) -> str:
+    """The comparison in words, per campaign: 3-step → blocked 10-step."""
+    def pair(entry: dict, controller: str, key: str, scale: float | None = None) -> str:
+        a, b = (entry[h][controller][key] for h in ("horizon3", "blocked10"))
+        return f"{a} → {b}" if scale is None else f"{scale * a:.2f} → {scale * b:.2f}"
+
+    parts = []
+    for name, e in results.items():
+        k = e["finished_seeds"]
+        parts.append(
+            f"on `{name}` seeds 0–{k - 1} ({k} of the {e['planned_runs']} planned), "
+            f"3-step → blocked 10-step: sets-of-densities runs below s "
+            f"{pair(e, 'sets-of-densities', 'runs_with_violation')}, crashes "
+            f"{pair(e, 'sets-of-densities', 'crashes')}, estimate lost "
+            f"{pair(e, 'sets-of-densities', 'estimates_lost')}, mean distance "
+            f"{pair(e, 'sets-of-densities', 'mean_distance', 100.0)} cm; ekf crashes "
+            f"{pair(e, 'ekf', 'crashes')}, deep-violation runs "
+            f"{pair(e, 'ekf', 'deep_violation_runs')}; ekf-margin crashes "
+            f"{pair(e, 'ekf-margin', 'crashes')}, runs below s "
+            f"{pair(e, 'ekf-margin', 'runs_with_violation')}")
+    return "In short: " + "; ".join(parts) + "."
+
+
 def replace_between(page: str, marker: str, text: str) -> str:
     """``page`` with the text between ``<!-- marker:start -->`` and ``:end`` replaced."""
     head, rest = page.split(f"<!-- {marker}:start -->\n", 1)
@@ -108,6 +131,7 @@ def page_text(page: str, results: dict) -> str:
     hard = json.loads(bench.RESULTS.read_text(encoding="utf-8"))
     page = replace_between(page, "hard-table", bench.table(hard))
     page = replace_between(page, "targets", bench.targets_sentence(hard))
+    page = replace_between(page, "horizon-findings", findings(results))
     return replace_between(page, "horizon-table", table(results))
 
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from itertools import accumulate
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -237,7 +238,7 @@ class PlanningProblem:
     @property
     def block_starts(self) -> tuple[int, ...]:
         """``(t_1, …, t_L)``: the step at which each decision's input is first applied."""
-        return tuple(int(t) for t in np.cumsum((0, *self.block_lengths[:-1])))
+        return tuple(accumulate(self.block_lengths[:-1], initial=0))
 
     def held_sequence(self, decisions: ArrayLike) -> np.ndarray:
         """The ``N`` inputs ``u_t = v_j`` of ``L`` decisions ``v_j``, each held ``b_j`` steps.

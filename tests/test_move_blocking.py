@@ -165,3 +165,19 @@ def test_multistage_planner_refuses_blocking():
     with pytest.raises(InvalidInputError) as err:
         MultiStagePlanner().solve(problem, random_start(np.random.default_rng(0)))
     assert err.value.argument == "problem"
+
+
+def test_a_campaign_runs_blocked_from_its_scenario_file(tmp_path):
+    import json
+
+    from solvers.experiments.cli import main
+
+    out = tmp_path / "blocked"
+    assert main(["compare", "--scenario", str(ROOT / "docs" / "scenarios" /
+                                              "paper-blocked10.toml"),
+                 "--runs", "1", "--steps", "4", "--controller", "sets-of-densities",
+                 "--out", str(out)]) == 0
+    spec = json.loads((out / "campaign.json").read_text(encoding="utf-8"))
+    assert spec["parameters"]["horizon"] == 10
+    assert spec["parameters"]["blocks"] == [1, 1, 2, 2, 4]
+    assert (out / "runs.csv").read_text(encoding="utf-8").count("\n") == 2
