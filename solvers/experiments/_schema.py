@@ -34,6 +34,8 @@ LEGACY_DEFAULTS: dict[tuple[str, str], object] = {
     ("parameters", "bias_model"): "per-step",
     ("parameters", "landmark_model"): "per-update",
     ("parameters", "drift_period"): 240,
+    # before move blocking every step of the horizon was its own decision
+    ("parameters", "blocks"): None,
     # before the multi-stage controller (campaign-paper, -harsh, -corridor): its
     # knobs act on no other controller
     ("settings", "multistage_kappa"): 2.0,

@@ -1,4 +1,5 @@
-"""What every planner returns (:class:`Plan`) and raises when it cannot plan.
+"""What every planner returns (:class:`Plan`), the checks every tree planner shares, and
+what it raises when it cannot plan.
 
 :class:`~setnmpc.PlanningError` is defined with the other typed errors in
 :mod:`setnmpc.errors` (one exception module for every layer) and re-exported here,
@@ -11,10 +12,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from formulations.planning import PlanningProblem
 from setnmpc import GaussianSet
+from setnmpc.errors import InvalidInputError, InvalidTypeError
 from setnmpc.errors import PlanningError as PlanningError
 
-__all__ = ["Plan", "PlanningError"]
+__all__ = ["Plan", "PlanningError", "check_tree_arguments"]
 
 
 @dataclass
@@ -32,7 +35,8 @@ class Plan:
         (exact distance evaluations), ``approximate_evaluations`` (approximate
         distances and distance bounds, counted apart), ``seconds``, plus
         planner-specific entries. The discrete planner's, over a tree of
-        ``tree_size`` ``= Σ_{d=1}^{N} K^d`` nodes (``K`` inputs):
+        ``tree_size`` ``= Σ_{d=1}^{L} K^d`` nodes (``K`` inputs, ``levels`` ``= L``:
+        ``N``, or the number of blocks with move blocking):
 
         - ``nodes_evaluated``: nodes of the search predicted (and scored), each
           once, so ``nodes_evaluated + nodes_skipped == tree_size``;
@@ -51,7 +55,8 @@ class Plan:
           batched numpy path ran, and ``fallback_reason``: why not the compiled
           kernel, or ``None``.
     indices : ndarray or None
-        Indices into the discrete input set (discrete planners).
+        Indices into the discrete input set, one per step (discrete planners;
+        with move blocking each block's index repeated over its steps).
     predicted : list of GaussianSet
         ``S_0, …, S_N`` along the plan.
     status : str
@@ -69,3 +74,22 @@ class Plan:
     indices: np.ndarray | None = None
     predicted: list[GaussianSet] = field(default_factory=list)
     status: str = "optimal"
+
+
+def check_tree_arguments(problem: object, state_set: object, planner: str) -> None:
+    """The arguments of a tree planner's ``solve``: a problem with a discrete input set
+    and a set of densities of the model's dimension.
+
+    Raises
+    ------
+    TypeError, ValueError
+        Naming the argument.
+    """
+    if not isinstance(problem, PlanningProblem):
+        raise InvalidTypeError(f"problem must be a PlanningProblem, got {type(problem).__name__}",
+                               argument='problem')
+    if problem.inputs is None:
+        raise InvalidInputError(f"{planner} needs a discrete input set (problem.inputs)")
+    if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
+        raise InvalidTypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}",
+                               argument='state_set')
