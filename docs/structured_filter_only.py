@@ -46,6 +46,22 @@ def _offsets(seed: int, count: int, bound: float) -> np.ndarray:
     return radius[:, None] * np.column_stack([np.cos(angle), np.sin(angle)])
 
 
+def heading_parts(filt) -> dict[str, float]:
+    """Where the structured set's heading half-width comes from (the support along
+    ``e_θ`` is the sum ``Σ_i |G_θi| + Σ_j ‖L_j[θ]‖`` of its parts, exactly).
+
+    ``constant offsets``: the terms of the landmark offsets (never folded, the first
+    ones); ``step terms``: every other term (the window of per-step terms and the
+    folded one); ``box generators``: the generator columns (remainder boxes).
+    """
+    mean_set = filt.augmented_state.mean_set
+    keep = len(filt.layout.constants)
+    norms = [float(np.linalg.norm(t[2])) for t in mean_set._terms]
+    return {"constant offsets": float(np.degrees(sum(norms[:keep]))),
+            "step terms": float(np.degrees(sum(norms[keep:]))),
+            "box generators": float(np.degrees(np.abs(mean_set._generators[2]).sum()))}
+
+
 def run(model_name: str, seed: int, steps: int) -> dict:
     """One filter on one reference path; the record described in the module notes."""
     sc = paper_scenario(landmark_offset_bound=OFFSET_BOUND, landmark_model=model_name)
@@ -72,6 +88,8 @@ def run(model_name: str, seed: int, steps: int) -> dict:
                 np.sqrt(np.diagonal(est.mean_set.shape))
             widths[str(k + 1)] = {"heading_deg": float(np.degrees(half[2])),
                                   "y_cm": float(100 * half[1])}
+            if est.is_structured:
+                widths[str(k + 1)]["heading_parts_deg"] = heading_parts(filt)
     return {"seed": seed, "steps": steps, "lost_step": lost, "widths": widths,
             "containment": float(np.mean(inside)) if inside else 0.0}
 
