@@ -12,8 +12,9 @@ range error per update). Then, alternating the two paths in every round:
   filter's state (a structured set is first bounded by the wall-normal-tight
   ellipsoid, :meth:`~formulations.planning.PlanningProblem.planning_set`).
 
-Each entry is the median over rounds (``ms``) and the ratio structured / ellipsoid
-(the issue's target: ≤ 2).
+Each round makes one path's four calls in a row (as a closed-loop step does) and then
+the other's, the order alternating between rounds. Each entry is the median over
+rounds (``ms``) and the ratio structured / ellipsoid (the issue's target: ≤ 2).
 
 Run: ``python benchmarks/bench_structured.py [--quick]``; writes
 ``benchmarks/results/structured.json``; ``--table`` prints the docs table from it.
@@ -83,11 +84,15 @@ def measure(rounds: int) -> dict:
         for call in calls.values():
             call()
     times: dict[str, dict[str, list[float]]] = {p: {c: [] for c in paths[p]} for p in paths}
-    for _ in range(rounds):
-        for case in paths["structured"]:
-            for name, calls in paths.items():
+    names = list(paths)
+    for r in range(rounds):
+        # one path's calls in a row, as a closed-loop step makes them (the filter's and
+        # the planner's CasADi maps share the model's cache); the paths alternate which
+        # goes first from round to round
+        for name in (names if r % 2 == 0 else names[::-1]):
+            for case, call in paths[name].items():
                 t0 = time.perf_counter()
-                calls[case]()
+                call()
                 times[name][case].append(1e3 * (time.perf_counter() - t0))
     out = {}
     for case in paths["structured"]:
@@ -109,13 +114,13 @@ def table(record: dict) -> str:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="5 rounds instead of 40")
+    parser.add_argument("--quick", action="store_true", help="5 rounds instead of 60")
     parser.add_argument("--table", action="store_true", help="print the docs table only")
     args = parser.parse_args()
     if args.table:
         print(table(json.loads(RESULTS.read_text(encoding="utf-8"))))
         return
-    rounds = 5 if args.quick else 40
+    rounds = 5 if args.quick else 60
     record = {**machine_record(), "rounds": rounds, "cases": measure(rounds)}
     RESULTS.write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
     print(table(record))

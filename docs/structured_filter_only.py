@@ -15,7 +15,9 @@ ranges to the true landmarks every seventh step:
 Per run: the step the estimate is lost (``-1``: never), the mean set's heading and
 cross-track half-widths at steps 100, 200 and 300, and the fraction of steps with the
 true position inside the filter's ``3σ`` confidence set (the closed loop's
-containment metric). ``--long`` adds three 10,000-step runs of the structured filter.
+containment metric). ``--long`` adds three 10,000-step runs of the structured filter
+on the paper's map (100 m past its landmarks) and three 3,000-step runs on the
+long-mapped map (landmarks every 3 m along the 30 m walked).
 
 Run: ``python docs/structured_filter_only.py [--seeds 50] [--long]``; writes
 ``docs/results/structured-filter-only.json``.
@@ -62,9 +64,14 @@ def heading_parts(filt) -> dict[str, float]:
             "box generators": float(np.degrees(np.abs(mean_set._generators[2]).sum()))}
 
 
-def run(model_name: str, seed: int, steps: int) -> dict:
+#: The long-mapped map: landmarks every 3 m along 30 m of wall (3,000 steps of path).
+MAPPED = tuple((3.0 * i, 1.0) for i in range(11))
+
+
+def run(model_name: str, seed: int, steps: int, landmarks: tuple | None = None) -> dict:
     """One filter on one reference path; the record described in the module notes."""
-    sc = paper_scenario(landmark_offset_bound=OFFSET_BOUND, landmark_model=model_name)
+    extra = {} if landmarks is None else {"landmarks": landmarks}
+    sc = paper_scenario(landmark_offset_bound=OFFSET_BOUND, landmark_model=model_name, **extra)
     path = reference_path(sc, steps, seed)
     marks = sc.landmarks + _offsets(seed, len(sc.landmarks), OFFSET_BOUND)
     noise = np.random.default_rng([seed, 2])
@@ -83,7 +90,7 @@ def run(model_name: str, seed: int, steps: int) -> dict:
             break
         est = filt.state
         inside.append(bool(est.confidence_set(3.0).project([0, 1]).contains(x[:2], tol=1e-9)))
-        if k + 1 in REPORT_STEPS or k + 1 == steps:
+        if k + 1 in REPORT_STEPS or (k + 1) % 1000 == 0 or k + 1 == steps:
             half = est.mean_set.half_widths() if est.is_structured else \
                 np.sqrt(np.diagonal(est.mean_set.shape))
             widths[str(k + 1)] = {"heading_deg": float(np.degrees(half[2])),
@@ -123,10 +130,15 @@ def main() -> None:
         record["filters"][name] = {"summary": summary(runs), "runs": runs}
         print(name, json.dumps(record["filters"][name]["summary"]))
     if args.long:
-        runs = [run("constant", seed, 10_000) for seed in range(3)]
-        record["long"] = {"runs": runs, "lost": sum(r["lost_step"] >= 0 for r in runs),
-                          "min_containment": min(r["containment"] for r in runs)}
-        print("long", json.dumps({k: v for k, v in record["long"].items() if k != "runs"}))
+        # 10,000 steps on the paper's map walk 100 m past its three landmarks (the
+        # information fades, as on `long`); 3,000 steps on the long-mapped map stay
+        # among landmarks (22 constant offset parameters)
+        for key, steps, marks in (("long", 10_000, None), ("long-mapped", 3_000, MAPPED)):
+            runs = [run("constant", seed, steps, marks) for seed in range(3)]
+            record[key] = {"runs": runs, "lost": sum(r["lost_step"] >= 0 for r in runs),
+                           "lost_steps": [r["lost_step"] for r in runs],
+                           "min_containment": min(r["containment"] for r in runs)}
+            print(key, json.dumps({k: v for k, v in record[key].items() if k != "runs"}))
     OUT.write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
     print(f"wrote {OUT}")
 
