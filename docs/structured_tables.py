@@ -7,8 +7,9 @@
 * ``filter_rows()``: the filter-only study (``docs/results/structured-filter-only.json``);
 * ``speed_rows()``: ``benchmarks/results/structured.json``.
 
-Run: ``python docs/structured_tables.py`` prints every table; ``tests/test_structured_docs.py``
-checks that the page holds each row.
+Run: ``python docs/structured_tables.py`` prints every table, ``--write`` puts them
+into ``docs/structured.md``; ``tests/test_structured_docs.py`` checks that the page
+holds each row.
 """
 
 from __future__ import annotations
@@ -33,6 +34,8 @@ PAIRS = {
     "drift": (("Drift bias", "campaign-drift"),
               ("per-step (before)", "campaign-drift-per-step")),
 }
+
+SET_CONTROLLER = "sets-of-densities"
 
 CAMPAIGN_HEAD = ("| campaign | set filter's model | controller | runs | runs below s [%] | crashes "
                  "| halted | mean distance [cm] | truth in own 3σ set |\n"
@@ -64,11 +67,15 @@ def controller_row(folder: str, label: str, controller: str) -> str:
 
 
 def campaign_rows(scenario: str) -> list[str]:
-    """The rows of one scenario's pair of campaigns (every controller of each)."""
-    rows = []
-    for label, folder in PAIRS[scenario]:
-        summary = json.loads((RESULTS / folder / "summary.json").read_text(encoding="utf-8"))
-        rows += [controller_row(folder, label, c) for c in summary["controllers"]]
+    """The rows of one scenario's pair of campaigns: the set controller of each (its
+    filter's error model differs), then the baselines once (identical in both, same
+    seeds and disturbances; their label is ``—``)."""
+    (label, folder), (before_label, before) = PAIRS[scenario]
+    summary = json.loads((RESULTS / folder / "summary.json").read_text(encoding="utf-8"))
+    rows = [controller_row(folder, label, SET_CONTROLLER),
+            controller_row(before, before_label, SET_CONTROLLER)]
+    rows += [controller_row(folder, "—", c) for c in summary["controllers"]
+             if c != SET_CONTROLLER]
     return rows
 
 
@@ -103,12 +110,38 @@ def speed_rows() -> list[str]:
     return str(bench.table(json.loads(bench.RESULTS.read_text(encoding="utf-8")))).splitlines()
 
 
+PAGE = ROOT / "docs" / "structured.md"
+
+
+def tables() -> dict[str, str]:
+    """Every table of the page by its marker name (those whose files exist)."""
+    out = {}
+    for scenario, pair in PAIRS.items():
+        if all((RESULTS / folder / "summary.json").exists() for _, folder in pair):
+            out[f"campaign {scenario}"] = CAMPAIGN_HEAD + "\n" + "\n".join(campaign_rows(scenario))
+    out["filter only"] = "\n".join(filter_rows())
+    out["speed"] = "\n".join(speed_rows())
+    return out
+
+
+def write(page: Path = PAGE) -> None:
+    """Replace each ``<!-- table NAME -->`` … ``<!-- end NAME -->`` block of the page."""
+    text = page.read_text(encoding="utf-8")
+    for name, table in tables().items():
+        start, end = f"<!-- table {name} -->", f"<!-- end {name} -->"
+        if start in text and end in text:
+            head, rest = text.split(start, 1)
+            text = head + start + "\n" + table + "\n" + end + rest.split(end, 1)[1]
+    page.write_text(text, encoding="utf-8")
+
+
 def main() -> None:
-    for scenario in PAIRS:
-        print(f"\n{scenario}\n{CAMPAIGN_HEAD}")
-        print("\n".join(campaign_rows(scenario)))
-    print("\n" + "\n".join(filter_rows()))
-    print("\n" + "\n".join(speed_rows()))
+    if "--write" in sys.argv:
+        write()
+        print(f"wrote {PAGE}")
+        return
+    for name, table in tables().items():
+        print(f"\n{name}\n{table}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,98 @@
+"""``docs/structured.md`` says what its result files say: every table row is rendered
+from the committed files (``docs/structured_tables.py``), the prose numbers recomputed
+here from the same files."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "docs" / "results"
+PAGE = (ROOT / "docs" / "structured.md").read_text(encoding="utf-8")
+TEXT = " ".join(PAGE.split())
+
+
+@pytest.fixture(scope="module")
+def tables():
+    spec = importlib.util.spec_from_file_location("structured_tables",
+                                                  ROOT / "docs" / "structured_tables.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _summary(folder):
+    return json.loads((RESULTS / folder / "summary.json").read_text(encoding="utf-8"))
+
+
+def test_every_table_of_the_page_is_rendered_from_its_files(tables):
+    rendered = tables.tables()
+    assert set(rendered) >= {"filter only", "speed", "campaign landmark-bias"}
+    for name, table in rendered.items():
+        for line in table.splitlines():
+            assert line in PAGE, f"docs/structured.md lacks the row {line!r} of {name}"
+    for pair in tables.PAIRS.values():
+        for _, folder in pair:
+            if (RESULTS / folder).exists():
+                assert f"--out docs/results/{folder}`" in PAGE
+
+
+def test_landmark_bias_sentences_match_the_campaigns():
+    after = _summary("campaign-landmark-bias")["controllers"]
+    before = _summary("campaign-landmark-bias-per-update")["controllers"]
+    s, b, m = after["sets-of-densities"], before["sets-of-densities"], after["ekf-margin"]
+    assert b["estimates_lost"] == b["runs"] == 200 and s["estimates_lost"] == 0
+    assert (f"halted {b['estimates_lost']} of {b['runs']} runs with the per-update model and "
+            f"halts {s['estimates_lost']} of {s['runs']}") in TEXT
+    assert (f"goes below `s` in {s['runs_with_violation']} of {s['runs']} runs at a mean "
+            f"distance of {100 * s['mean_distance']:.2f} cm") in TEXT
+    assert (f"ekf-margin goes below `s` in {m['runs_with_violation']} runs at "
+            f"{100 * m['mean_distance']:.2f} cm") in TEXT
+    assert (f"own 3σ set on {100 * m['containment_rate']:.1f} % of the steps") in TEXT
+    gap = 100 * (s["mean_distance"] - m["mean_distance"])
+    assert f"{gap:.1f} cm further from the wall than ekf-margin on average" in TEXT
+
+
+def test_readme_sentence_matches_the_landmark_bias_campaign():
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    c = _summary("campaign-landmark-bias")["controllers"]
+    s, m = c["sets-of-densities"], c["ekf-margin"]
+    assert (f"the set controller halts in {s['estimates_lost']} of {s['runs']} runs and goes "
+            f"below `s` in {s['runs_with_violation']} at {100 * s['mean_distance']:.2f} cm, "
+            f"ekf-margin in {m['runs_with_violation']} at {100 * m['mean_distance']:.2f} cm, "
+            f"with the truth outside its own 3σ set on {100 * (1 - m['containment_rate']):.1f} % "
+            "of the steps") in readme
+
+
+def test_filter_only_sentences_match_the_study():
+    record = json.loads((RESULTS / "structured-filter-only.json").read_text(encoding="utf-8"))
+    s = record["filters"]["structured"]["summary"]
+    e = record["filters"]["ellipsoidal"]["summary"]
+    assert s["lost"] == 0 and e["lost"] == e["runs"]
+    assert (f"the ellipsoidal filter loses its estimate in all {e['runs']} runs, between "
+            f"steps {e['lost_steps'][0]} and {e['lost_steps'][1]}") in TEXT
+    parts = record["filters"]["structured"]["runs"][0]["widths"]["300"]
+    head = parts["heading_parts_deg"]
+    assert (f"of its {parts['heading_deg']:.1f}° heading half-width at step 300 "
+            f"(seed 0), the three constant offsets account for "
+            f"{head['constant offsets']:.1f}° and the per-step terms for "
+            f"{head['step terms']:.1f}°") in TEXT
+    mapped = record["long-mapped"]
+    beyond = record["long"]
+    assert f"{mapped['lost']} of {len(mapped['runs'])} 3,000-step runs" in TEXT
+    assert (f"loses it in all {len(beyond['runs'])} runs, at steps "
+            f"{min(beyond['lost_steps'])}–{max(beyond['lost_steps'])}") in TEXT
+
+
+def test_speed_sentence_matches_the_benchmark():
+    record = json.loads((ROOT / "benchmarks" / "results" / "structured.json")
+                        .read_text(encoding="utf-8"))
+    c = record["cases"]
+    assert f"prediction costs {c['predict']['ratio']:.2f}× the ellipsoid's" in TEXT
+    camp = _summary("campaign-landmark-bias")["controllers"]
+    sets, margin = (1e3 * camp[k]["mean_plan_seconds"] for k in ("sets-of-densities", "ekf-margin"))
+    assert f"plans in {sets:.2f} ms per step on average, ekf-margin in {margin:.2f} ms" in TEXT
+    over = [k for k, v in c.items() if v["ratio"] > 2.0]
+    assert over == ["predict"] or not over
