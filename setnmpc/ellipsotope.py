@@ -366,6 +366,11 @@ class Ellipsotope:
 
     # --- approximations ---------------------------------------------------------------
 
+    def _blocks(self) -> list[np.ndarray]:
+        """The summands as roots: one column per generator (a segment), then the terms."""
+        return [*(self._generators[:, [i]] for i in range(self._generators.shape[1])),
+                *self._terms]
+
     def bounding_ellipsoid(self, direction: ArrayLike | None = None) -> Ellipsoid:
         """An ellipsoid that contains ``M`` (each generator counted as a segment).
 
@@ -392,28 +397,18 @@ class Ellipsotope:
         direction-tight and the trace-optimal weights), ``max(‖ℓᵀL_j‖, 1e-9 ‖L_j‖_F)``
         for ``μ = 0``.
         """
-        # every block at once: the generator columns (segments g gᵀ) and the padded
-        # stack of the terms (zero columns pad a root without changing L Lᵀ)
-        gens = self._generators
-        pad, _ = self._stacked()
-        if gens.shape[1] == 0 and pad.shape[1] == 0:
+        blocks = self._blocks()
+        if not blocks:
             return np.zeros((self.dim, self.dim))
-        p_g = np.sqrt(np.sum(gens * gens, axis=0))
-        p_t = np.sqrt(np.sum(pad * pad, axis=(0, 2)))
+        p = np.array([np.sqrt(np.sum(b * b)) for b in blocks])
         if ell is not None:
-            a_g = np.abs(ell @ gens)
-            a_t = np.sqrt(np.sum(np.einsum("i,imr->mr", ell, pad) ** 2, axis=1))
-            if mix > 0:
-                p_g, p_t = a_g + mix * p_g, a_t + mix * p_t
-            else:
-                p_g, p_t = np.maximum(a_g, 1e-9 * p_g), np.maximum(a_t, 1e-9 * p_t)
-        k_g, k_t = p_g > 0.0, p_t > 0.0
-        if not (np.any(k_g) or np.any(k_t)):
+            along = np.array([np.sqrt(np.sum((ell @ b) ** 2)) for b in blocks])
+            p = along + mix * p if mix > 0 else np.maximum(along, 1e-9 * p)
+        keep = p > 0.0
+        if not np.any(keep):
             return np.zeros((self.dim, self.dim))
-        g = gens[:, k_g] / np.sqrt(p_g[k_g])
-        t = pad[:, k_t, :] / np.sqrt(p_t[k_t])[None, :, None]
-        t = t.reshape(self.dim, -1)
-        out = float(np.sum(p_g[k_g]) + np.sum(p_t[k_t])) * (g @ g.T + t @ t.T)
+        mat = np.hstack([b / np.sqrt(w) for b, w, k in zip(blocks, p, keep, strict=True) if k])
+        out = float(np.sum(p[keep])) * (mat @ mat.T)
         return 0.5 * (out + out.T)
 
     def fold(self, window: int, keep: int = 0) -> Ellipsotope:

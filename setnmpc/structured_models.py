@@ -80,16 +80,7 @@ class Layout:
         The product of the blocks is enclosed by the trace-optimal outer sum of their
         embedded shapes (exact for one block); a drift's increment box by its
         segments. An empty per-step input is one unused zero-width component.
-        Computed once per layout (the layout is immutable; every prediction uses it).
         """
-        cached = self.__dict__.get("_step_bias_set")
-        if cached is not None:
-            return cached
-        out = self._build_step_bias_set()
-        object.__setattr__(self, "_step_bias_set", out)
-        return out
-
-    def _build_step_bias_set(self) -> Ellipsoid:
         center = np.zeros(self.n_step)
         shapes = []
         for cols, model in self.step_models:
