@@ -159,7 +159,7 @@ def update_structured(state: StructuredState, z: np.ndarray, names: list[str], m
     ``S = G Gᵀ + Σ_j L_j L_jᵀ`` and the error terms' spread ``R_e`` in measurement
     space; with the error-state rows of ``K`` fixed at zero the objective splits by
     rows and its minimizer is the x-rows of ``(C + λS) Hᵀ (H (C + λS) Hᵀ + R + λR_e)⁻¹``
-    (``tests/test_structured_update.py`` checks it against a general optimizer).
+    (``tests/test_structured_filter.py`` checks it against a general optimizer).
 
     Returns
     -------
