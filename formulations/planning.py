@@ -374,7 +374,7 @@ class PlanningProblem:
         A structured mean set (:class:`setnmpc.Ellipsotope`) is replaced by an
         ellipsoid that contains it, tight along the stage reward's direction of
         interest (``SetReward.tight_direction``, e.g. the wall normal) up to the
-        mix :data:`PLANNING_TIGHTNESS_MIX` (weights ``√(ℓᵀX_jℓ) + μ √tr X_j``), so
+        mix ``PLANNING_TIGHTNESS_MIX`` (weights ``√(ℓᵀX_jℓ) + μ √tr X_j``), so
         the worst member of the planned sets is scored conservatively: the
         planner's predictions enclose the exact structured ones up to the fit.
 

@@ -550,7 +550,7 @@ class Ellipsotope:
         points : array_like, shape (k, n) or (n,)
             The points.
         iterations : int
-            Iterations (default :data:`DISTANCE_ITERATIONS`).
+            Iterations (default ``DISTANCE_ITERATIONS``).
 
         Returns
         -------

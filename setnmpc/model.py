@@ -250,14 +250,14 @@ class Model:
         Parameters
         ----------
         *args, **kwargs
-            Those of :func:`setnmpc.ode.from_ode`: ``x, u, w, d, rhs, dt,
+            Those of ``setnmpc.ode.from_ode``: ``x, u, w, d, rhs, dt,
             measurements=None, *, p=None, method="rk4", substeps=4, noise="held",
             name=None, ...``.
 
         Returns
         -------
         Model
-            A :class:`setnmpc.OdeModel` (see :func:`setnmpc.ode.from_ode`).
+            A :class:`setnmpc.OdeModel` (see ``setnmpc.ode.from_ode``).
         """
         return _CONSTRUCTORS["from_ode"](*args, **kwargs)
 
@@ -268,12 +268,12 @@ class Model:
         Parameters
         ----------
         *args, **kwargs
-            Those of :func:`setnmpc.dompc.from_dompc`: ``model, *, dt=None, ...``.
+            Those of ``setnmpc.dompc.from_dompc``: ``model, *, dt=None, ...``.
 
         Returns
         -------
         Model
-            A :class:`setnmpc.OdeModel` (see :func:`setnmpc.dompc.from_dompc`).
+            A :class:`setnmpc.OdeModel` (see ``setnmpc.dompc.from_dompc``).
         """
         return _CONSTRUCTORS["from_dompc"](*args, **kwargs)
 

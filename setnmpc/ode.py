@@ -1,6 +1,6 @@
 """Discrete-time models from continuous-time right-hand sides: ``ẋ = f(x, u, w, d, p)``.
 
-:func:`from_ode` (also :meth:`setnmpc.Model.from_ode`) integrates a continuous
+``from_ode`` (also :meth:`setnmpc.Model.from_ode`) integrates a continuous
 right-hand side over one sampling interval ``Δt`` and returns the
 :class:`~setnmpc.Model` of the map
 
@@ -52,7 +52,7 @@ class OdeModel(Model):
     """A :class:`~setnmpc.Model` discretized from a continuous right-hand side.
 
     Everything of :class:`~setnmpc.Model`, plus where it came from. Built by
-    :func:`from_ode` (:meth:`Model.from_ode`) or :func:`setnmpc.dompc.from_dompc`,
+    ``from_ode`` (:meth:`Model.from_ode`) or ``setnmpc.dompc.from_dompc``,
     which set the attributes below after construction.
 
     Parameters

@@ -91,12 +91,12 @@ class StructuredSetFilter:
         ``R_s`` per measurement name: a bounded bias ``e ∈ E(0, R_s)`` new at every
         measurement (a term ``K R_s^{1/2}``).
     gain : {"kalman", "combined"}
-        The update gain (see :func:`setnmpc.structured_prediction.update_structured`).
+        The update gain (see ``setnmpc.structured_prediction.update_structured``).
     lam : float
         ``λ ≥ 0`` of the combined gain.
     window : int
         The most foldable terms kept exactly (``>= 1``; default
-        :data:`DEFAULT_WINDOW`); constant errors are never folded.
+        ``DEFAULT_WINDOW``); constant errors are never folded.
     points_per_axis, jacobian_weight, inflate
         The fit options, as for :class:`setnmpc.SetOfDensitiesFilter`.
     validity_limits : mapping of int to float, optional
@@ -221,7 +221,7 @@ class StructuredSetFilter:
                           stacklevel=3)
 
     def predict(self, u: ArrayLike) -> GaussianSet:
-        """Predict with input ``u`` (:func:`~setnmpc.structured_prediction.predict_structured`).
+        """Predict with input ``u`` (``setnmpc.structured_prediction.predict_structured``).
 
         Parameters
         ----------

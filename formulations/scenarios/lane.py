@@ -245,7 +245,7 @@ class LaneScenario(RangeSensingExperiment):
         Returns
         -------
         DriftingSensorPlant
-            A new plant with :attr:`sensors`.
+            A new plant with ``sensors``.
         """
         par = self.parameters
         return DriftingSensorPlant(self.model, self.initial_set, self.noise_cov, self.bias_set,

@@ -64,7 +64,7 @@ def distance_function(method: str | DistanceBackend | DistanceFunction) -> Dista
     method : str, DistanceBackend or callable
         An exact method (:func:`exact_methods`), an approximation (``"center"``,
         ``"ball"``, ``"sampled"``), a backend instance (exact or not, as it says),
-        or a callable, whose results are checked (:class:`_CheckedDistance`).
+        or a callable, whose results are checked (``_CheckedDistance``).
 
     Returns
     -------

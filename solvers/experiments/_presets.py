@@ -315,7 +315,7 @@ def load_scenario(name_or_path: str | Path) -> CampaignScenario:
     """A registered scenario, a ``"module:function"`` factory, or a scenario from a TOML file.
 
     A TOML file or a ``"module:function"`` may name only a factory registered by a
-    module that is already imported (:func:`resolve_factory`); nothing is imported
+    module that is already imported (``resolve_factory``); nothing is imported
     here, so a file naming ``"os:system"`` is refused before anything runs.
 
     Parameters

@@ -105,7 +105,7 @@ class DiscreteMaxMinPlanner:
         rewards score. ``Plan.stats["path"]`` says what ran and
         ``stats["fallback_reason"]`` why not the compiled kernel.
     beam_width : int
-        On trees of at least :data:`INCUMBENT_MIN_TREE` nodes planned without a
+        On trees of at least ``INCUMBENT_MIN_TREE`` nodes planned without a
         warm start, a first incumbent comes from a best-first beam dive that
         keeps this many nodes per level (1: the greedy dive, which also runs
         beside a warm start); the better the incumbent, the earlier the level
@@ -345,7 +345,7 @@ class DiscreteMaxMinPlanner:
             The current set ``S_0``.
         warm_start : sequence of int, optional
             ``N`` indices into ``problem.inputs`` (one per step, as
-            :attr:`Plan.indices`) of a sequence to start the incumbent from; with
+            ``Plan.indices``) of a sequence to start the incumbent from; with
             move blocking, the index at each block's first step is the block's.
             By default the previous plan shifted by one step.
 

@@ -1,0 +1,78 @@
+"""``docs/blind.md``: the configurations follow from the stated rule applied to the
+committed frontier files, the scenario files carry them, and every table row is
+rendered from the committed campaign folders (``docs/blind.py``)."""
+
+import importlib.util
+import json
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "docs" / "results"
+PAGE = (ROOT / "docs" / "blind.md").read_text(encoding="utf-8")
+TUNING = ("paper", "switching")
+KNOB = {"sets-of-densities": "set_kappa", "ekf-margin": "margin_kappa",
+        "multi-stage": "multistage_kappa"}
+
+
+def _chosen():
+    """The rule: per family, the least conservative point (smallest worse-scenario mean
+    distance) whose worse of paper and switching is <= 5 % below s."""
+    points = {}
+    for sc in TUNING:
+        record = json.loads((RESULTS / f"frontier-{sc}" / "frontier.json").read_text("utf-8"))
+        for p in record["points"]:
+            key = (p["controller"], json.dumps(p["knobs"], sort_keys=True))
+            points.setdefault(key, {})[sc] = p
+    best = {}
+    for (controller, knobs), per in points.items():
+        if set(per) != set(TUNING):
+            continue
+        worst_below = max(p["below_s"]["value"] for p in per.values())
+        worst_distance = max(p["mean_distance"]["value"] for p in per.values())
+        if worst_below <= 0.05 and (controller not in best
+                                    or worst_distance < best[controller][1]):
+            best[controller] = (json.loads(knobs), worst_distance, per)
+    return best
+
+
+def test_the_configurations_follow_from_the_rule_and_are_in_the_scenario_files():
+    best = _chosen()
+    assert best["sets-of-densities"][0] == {"set_kappa": 3.0, "filter_gain": "combined"}
+    assert best["ekf-margin"][0] == {"margin_kappa": 3.5}
+    assert best["multi-stage"][0] == {"multistage_kappa": 3.5}
+    for sc in ("paper", "switching", "adversarial", "landmark-bias", "drift"):
+        sim = tomllib.loads((ROOT / "docs" / "scenarios" / f"blind-{sc}.toml")
+                            .read_text("utf-8"))["simulation"]
+        for family, (knobs, _, _) in best.items():
+            for name, value in knobs.items():
+                assert sim[name] == value, (sc, family, name)
+    for family, (knobs, _, per) in best.items():
+        below = {sc: 100 * p["below_s"]["value"] for sc, p in per.items()}
+        worse = max(below, key=below.get)
+        dist = " / ".join(f"{100 * per[sc]['mean_distance']['value']:.2f}" for sc in TUNING)
+        assert f"| {below[worse]:.1f} % ({worse}) | {dist} |" in PAGE, family
+
+
+@pytest.fixture(scope="module")
+def blind():
+    spec = importlib.util.spec_from_file_location("blind", ROOT / "docs" / "blind.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_tables_are_rendered_from_the_campaign_folders(blind):
+    full, worst = blind.blind_table()
+    for table in (full, worst):
+        for line in table.splitlines():
+            assert line in PAGE, f"docs/blind.md lacks the row {line!r}"
+    record = blind.timescale_record()
+    if record["periods"]:
+        saved = json.loads((RESULTS / "timescale.json").read_text("utf-8"))
+        assert saved == json.loads(json.dumps(record))
+        for line in blind.timescale_table(record).splitlines():
+            assert line in PAGE
+        assert (ROOT / "docs" / "figures" / "timescale.png").exists()
