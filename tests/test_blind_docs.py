@@ -4,10 +4,10 @@ rendered from the committed campaign folders (``docs/blind.py``)."""
 
 import importlib.util
 import json
-import tomllib
 from pathlib import Path
 
 import pytest
+import tomllib
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
