@@ -49,7 +49,7 @@ def test_the_configurations_follow_from_the_rule_and_are_in_the_scenario_files()
         for family, (knobs, _, _) in best.items():
             for name, value in knobs.items():
                 assert sim[name] == value, (sc, family, name)
-    for family, (knobs, _, per) in best.items():
+    for family, (_, _, per) in best.items():
         below = {sc: 100 * p["below_s"]["value"] for sc, p in per.items()}
         worse = max(below, key=below.get)
         dist = " / ".join(f"{100 * per[sc]['mean_distance']['value']:.2f}" for sc in TUNING)
