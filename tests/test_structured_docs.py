@@ -96,3 +96,15 @@ def test_speed_sentence_matches_the_benchmark():
     assert f"plans in {sets:.2f} ms per step on average, ekf-margin in {margin:.2f} ms" in TEXT
     over = [k for k, v in c.items() if v["ratio"] > 2.0]
     assert over == ["predict"] or not over
+
+
+def test_adversarial_sentences_match_the_campaigns():
+    a = _summary("campaign-adversarial")["controllers"]
+    b = _summary("campaign-adversarial-per-step")["controllers"]
+    s, p, m = a["sets-of-densities"], b["sets-of-densities"], a["ekf-margin"]
+    assert (f"it goes below `s` in {s['runs_with_violation']} of {s['runs']} runs at "
+            f"{100 * s['mean_distance']:.2f} cm, with the per-step model in "
+            f"{p['runs_with_violation']} at {100 * p['mean_distance']:.2f} cm, and ekf-margin in "
+            f"{m['runs_with_violation']} at {100 * m['mean_distance']:.2f} cm") in TEXT
+    assert (f"on {100 * s['containment_rate']:.1f} % of the steps (per-step: "
+            f"{100 * p['containment_rate']:.1f} %)") in TEXT
