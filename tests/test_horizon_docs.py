@@ -58,3 +58,19 @@ def test_targets_sentence_reports_every_target(compare):
         assert row["same_value_with_optimal_incumbent"] is True
         assert row["nodes_evaluated_optimal_incumbent"] <= row["tree_size"]
         assert row["nodes_evaluated"] <= row["tree_size"]
+
+
+def test_readme_says_which_planner_targets_are_not_met():
+    results = json.loads((ROOT / "benchmarks" / "results" / "planner_hard.json")
+                         .read_text(encoding="utf-8"))
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    t = results["targets"]
+    assert not t["N = 5 cpu ms <= 1.5"]["met"]
+    row = next(r for r in results["rows"]
+               if r["state"] == "edge-towards" and r["horizon_label"] == "N = 5")
+    assert (f"N = 5 takes {t['N = 5 cpu ms <= 1.5']['value']:.1f} ms of CPU against a 1.5 ms "
+            f"target and N = 6 evaluates "
+            f"{100 * t['N = 6 nodes evaluated <= 25% of the tree']['value']:.0f} % of its tree "
+            f"against 25 %") in readme
+    assert (f"N = 5 still evaluates {row['nodes_evaluated_optimal_incumbent']:,} of its "
+            f"{row['tree_size']:,} nodes") in readme
