@@ -159,9 +159,10 @@ def main() -> None:
     if "--write" not in sys.argv:
         print(full, worst, timescale_table(record), sep="\n\n")
         return
-    (RESULTS / "timescale.json").write_text(json.dumps(record, indent=1) + "\n",
-                                            encoding="utf-8")
-    timescale_figure(record, ROOT / "docs" / "figures" / "timescale.png")
+    if record["periods"]:
+        (RESULTS / "timescale.json").write_text(json.dumps(record, indent=1) + "\n",
+                                                encoding="utf-8")
+        timescale_figure(record, ROOT / "docs" / "figures" / "timescale.png")
     text = PAGE.read_text(encoding="utf-8")
     for name, table in (("blind", full), ("worst", worst),
                         ("timescale", timescale_table(record))):
