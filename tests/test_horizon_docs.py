@@ -74,3 +74,23 @@ def test_readme_says_which_planner_targets_are_not_met():
             f"against 25 %") in readme
     assert (f"N = 5 still evaluates {row['nodes_evaluated_optimal_incumbent']:,} of its "
             f"{row['tree_size']:,} nodes") in readme
+
+
+def test_longer_horizon_sentence_matches_the_comparison():
+    record = json.loads((ROOT / "docs" / "results" / "horizon-comparison.json")
+                        .read_text(encoding="utf-8"))
+    text = " ".join((ROOT / "docs" / "horizons.md").read_text(encoding="utf-8").split())
+    p3, p10 = (record["paper"][k]["sets-of-densities"] for k in ("horizon3", "blocked10"))
+    l3, l10 = (record["long"][k]["sets-of-densities"] for k in ("horizon3", "blocked10"))
+    assert record["paper"]["finished_seeds"] == 100 and record["long"]["finished_seeds"] == 50
+    gap = 100 * (p10["mean_distance"] - p3["mean_distance"])
+    assert (f"its runs below `s` fall from {p3['runs_with_violation']} to "
+            f"{p10['runs_with_violation']} of 100 for {gap:.1f} cm of mean distance, on `long` "
+            f"from {l3['runs_with_violation']} to {l10['runs_with_violation']} of 50") in text
+    m3, m10 = (record["paper"][k]["ekf-margin"]["runs_with_violation"]
+               for k in ("horizon3", "blocked10"))
+    assert f"ekf-margin {m3} → {m10} runs below `s` on `paper`" in text
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert (f"takes the set controller's runs below `s` on `paper` from "
+            f"{p3['runs_with_violation']} to {p10['runs_with_violation']} of 100 (seeds 0–99) "
+            f"for {gap:.1f} cm of mean distance") in readme
