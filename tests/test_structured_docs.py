@@ -108,3 +108,15 @@ def test_adversarial_sentences_match_the_campaigns():
             f"{m['runs_with_violation']} at {100 * m['mean_distance']:.2f} cm") in TEXT
     assert (f"on {100 * s['containment_rate']:.1f} % of the steps (per-step: "
             f"{100 * p['containment_rate']:.1f} %)") in TEXT
+
+
+def test_drift_sentences_match_the_campaigns():
+    a = _summary("campaign-drift")["controllers"]
+    b = _summary("campaign-drift-per-step")["controllers"]
+    s, p, m = a["sets-of-densities"], b["sets-of-densities"], a["ekf-margin"]
+    assert (f"the set controller goes below `s` in {s['runs_with_violation']} of {s['runs']} runs "
+            f"at {100 * s['mean_distance']:.2f} cm; with the per-step model in "
+            f"{p['runs_with_violation']} at {100 * p['mean_distance']:.2f} cm. ekf-margin goes "
+            f"below in {m['runs_with_violation']} at {100 * m['mean_distance']:.2f} cm") in TEXT
+    assert (f"on {100 * s['containment_rate']:.2f} % of the steps, ekf-margin's on "
+            f"{100 * m['containment_rate']:.1f} %") in TEXT
