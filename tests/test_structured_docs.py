@@ -120,3 +120,19 @@ def test_drift_sentences_match_the_campaigns():
             f"below in {m['runs_with_violation']} at {100 * m['mean_distance']:.2f} cm") in TEXT
     assert (f"on {100 * s['containment_rate']:.2f} % of the steps, ekf-margin's on "
             f"{100 * m['containment_rate']:.1f} %") in TEXT
+
+
+def test_readme_sentence_matches_the_drift_and_adversarial_campaigns():
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    d = _summary("campaign-drift")["controllers"]
+    dp = _summary("campaign-drift-per-step")["controllers"]
+    a = _summary("campaign-adversarial")["controllers"]
+    ap = _summary("campaign-adversarial-per-step")["controllers"]
+    sd, md = d["sets-of-densities"], d["ekf-margin"]
+    assert (f"{sd['runs_with_violation']} of 200 runs below `s` at "
+            f"{100 * sd['mean_distance']:.2f} cm against {md['runs_with_violation']} at "
+            f"{100 * md['mean_distance']:.2f} cm (per-step model: "
+            f"{dp['sets-of-densities']['runs_with_violation']})") in readme
+    assert (f"{a['sets-of-densities']['runs_with_violation']} of 200 (per-step: "
+            f"{ap['sets-of-densities']['runs_with_violation']}) against ekf-margin's "
+            f"{a['ekf-margin']['runs_with_violation']}") in readme
