@@ -90,6 +90,49 @@ def blind_table() -> tuple[str, str]:
     return HEAD + "\n" + "\n".join(rows), HEAD + "\n" + "\n".join(worst)
 
 
+def worst_scenarios() -> dict[str, tuple[str, dict]]:
+    """Each family's worst scenario (most failed runs) and its metrics."""
+    data = {sc: runs_of(f"blind-{sc}") for sc in SCENARIOS
+            if (RESULTS / f"blind-{sc}" / "runs.csv").exists()}
+    out = {}
+    for family in FAMILIES:
+        per = {sc: metrics(d[family]) for sc, d in data.items() if family in d}
+        if per:
+            sc = max(per, key=lambda s: (per[s]["failed"], per[s]["below"]))
+            out[family] = (sc, per[sc])
+    return out
+
+
+def verdict_sentence() -> str:
+    """The goal of the one-configuration table, checked on the worst scenarios: the set
+    family's worst is safer (failed-run intervals apart) at equal or smaller mean
+    distance than every baseline family's worst."""
+    worst = worst_scenarios()
+    if "sets-of-densities" not in worst:
+        return ""
+    count = len({sc for sc in SCENARIOS if (RESULTS / f"blind-{sc}" / "runs.csv").exists()})
+    parts = [f"{family} on `{sc}` ({100 * m['failed'] / m['runs']:.1f} % of runs failed, "
+             f"{m['mean_distance']:.2f} cm)" for family, (sc, m) in worst.items()]
+    mine = worst["sets-of-densities"][1]
+    safer, closer = [], []
+    for family, (_, m) in worst.items():
+        if family == "sets-of-densities":
+            continue
+        if mine["failed_ci"][1] < m["failed_ci"][0]:
+            safer.append(family)
+        if mine["mean_distance"] <= m["mean_distance"]:
+            closer.append(family)
+    baselines = [f for f in worst if f != "sets-of-densities"]
+    met = len(safer) == len(closer) == len(baselines)
+    head = f"Worst scenario of each family over the {count} scenarios run: " + "; ".join(parts) + "."
+    if met:
+        return head + " The goal is met: the set family's worst is safer than every baseline's, no further from the wall."
+    return (head + " The goal (the set family's worst scenario safer than every baseline's, "
+            "intervals apart, at equal or smaller mean distance) is not met: its worst is "
+            f"safer than that of {', '.join(safer) or 'no baseline'} and no further from the wall than "
+            f"that of {', '.join(closer) or 'no baseline'}.")
+
+
 def timescale_record() -> dict:
     """Per period ``T`` and family: runs below s, failed runs, mean distance."""
     out: dict = {"periods": [], "families": {f: [] for f in FAMILIES}}
@@ -164,7 +207,7 @@ def main() -> None:
                                                 encoding="utf-8")
         timescale_figure(record, ROOT / "docs" / "figures" / "timescale.png")
     text = PAGE.read_text(encoding="utf-8")
-    for name, table in (("blind", full), ("worst", worst),
+    for name, table in (("blind", full), ("worst", worst), ("verdict", verdict_sentence()),
                         ("timescale", timescale_table(record))):
         text = _replace(text, name, table)
     PAGE.write_text(text, encoding="utf-8")

@@ -69,6 +69,8 @@ def test_tables_are_rendered_from_the_campaign_folders(blind):
     for table in (full, worst):
         for line in table.splitlines():
             assert line in PAGE, f"docs/blind.md lacks the row {line!r}"
+    sentence = blind.verdict_sentence()
+    assert " ".join(sentence.split()) in " ".join(PAGE.split())
     record = blind.timescale_record()
     if record["periods"]:
         saved = json.loads((RESULTS / "timescale.json").read_text("utf-8"))
