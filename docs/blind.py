@@ -124,13 +124,15 @@ def verdict_sentence() -> str:
             closer.append(family)
     baselines = [f for f in worst if f != "sets-of-densities"]
     met = len(safer) == len(closer) == len(baselines)
-    head = f"Worst scenario of each family over the {count} scenarios run: " + "; ".join(parts) + "."
+    head = (f"Worst scenario of each family over the {count} scenarios run: "
+            + "; ".join(parts) + ".")
     if met:
-        return head + " The goal is met: the set family's worst is safer than every baseline's, no further from the wall."
+        return head + (" The goal is met: the set family's worst is safer than every "
+                       "baseline's, no further from the wall.")
     return (head + " The goal (the set family's worst scenario safer than every baseline's, "
             "intervals apart, at equal or smaller mean distance) is not met: its worst is "
-            f"safer than that of {', '.join(safer) or 'no baseline'} and no further from the wall than "
-            f"that of {', '.join(closer) or 'no baseline'}.")
+            f"safer than that of {', '.join(safer) or 'no baseline'} and no further from the "
+            f"wall than that of {', '.join(closer) or 'no baseline'}.")
 
 
 def timescale_record() -> dict:
