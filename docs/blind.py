@@ -164,6 +164,20 @@ def timescale_table(record: dict) -> str:
     return "\n".join(lines)
 
 
+def timescale_sentence(record: dict) -> str:
+    """Per family, the range of runs below s and of mean distance over the periods run."""
+    if not record["periods"]:
+        return ""
+    parts = []
+    for family, points in record["families"].items():
+        rates = [100 * p["below"] / p["runs"] for p in points]
+        dists = [p["mean_distance"] for p in points]
+        parts.append(f"{family} {min(rates):.0f}–{max(rates):.0f} % of runs below `s` at "
+                     f"{min(dists):.2f}–{max(dists):.2f} cm")
+    periods = ", ".join(str(p) for p in record["periods"])
+    return f"Over T = {periods}: " + "; ".join(parts) + "."
+
+
 def timescale_figure(record: dict, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
@@ -210,7 +224,8 @@ def main() -> None:
         timescale_figure(record, ROOT / "docs" / "figures" / "timescale.png")
     text = PAGE.read_text(encoding="utf-8")
     for name, table in (("blind", full), ("worst", worst), ("verdict", verdict_sentence()),
-                        ("timescale", timescale_table(record))):
+                        ("timescale", timescale_table(record)),
+                        ("timescale verdict", timescale_sentence(record))):
         text = _replace(text, name, table)
     PAGE.write_text(text, encoding="utf-8")
     print(f"wrote {PAGE}, docs/results/timescale.json, docs/figures/timescale.png")

@@ -77,4 +77,5 @@ def test_tables_are_rendered_from_the_campaign_folders(blind):
         assert saved == json.loads(json.dumps(record))
         for line in blind.timescale_table(record).splitlines():
             assert line in PAGE
+        assert " ".join(blind.timescale_sentence(record).split()) in " ".join(PAGE.split())
         assert (ROOT / "docs" / "figures" / "timescale.png").exists()
