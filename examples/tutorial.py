@@ -1,5 +1,5 @@
 """Tutorial: from a right-hand side to a campaign.
-==============================================
+===============================================
 
 The whole toolkit in five steps, on a car keeping its lane (the ``lane`` preset,
 ``docs/lane.md``): define a model from its continuous-time right-hand side, predict a
