@@ -135,6 +135,16 @@ def verdict_sentence() -> str:
             f"wall than that of {', '.join(closer) or 'no baseline'}.")
 
 
+def readme_sentence() -> str:
+    """The README's line on the one-configuration table: each family's worst scenario."""
+    worst = worst_scenarios()
+    parts = [f"{family}'s is `{sc}`, {100 * m['failed'] / m['runs']:.1f} % of runs failed at "
+             f"{m['mean_distance']:.2f} cm" for family, (sc, m) in worst.items()]
+    return ("With one configuration per family, chosen by one rule on the tuning frontiers "
+            "and run on held-out seeds 40000–40199 of every scenario, the worst scenario "
+            "decides: " + "; ".join(parts) + ".")
+
+
 def timescale_record() -> dict:
     """Per period ``T`` and family: runs below s, failed runs, mean distance."""
     out: dict = {"periods": [], "families": {f: [] for f in FAMILIES}}
@@ -228,6 +238,9 @@ def main() -> None:
                         ("timescale verdict", timescale_sentence(record))):
         text = _replace(text, name, table)
     PAGE.write_text(text, encoding="utf-8")
+    readme = ROOT / "README.md"
+    readme.write_text(_replace(readme.read_text(encoding="utf-8"), "blind-readme",
+                               readme_sentence()), encoding="utf-8")
     print(f"wrote {PAGE}, docs/results/timescale.json, docs/figures/timescale.png")
 
 

@@ -69,6 +69,8 @@ def test_tables_are_rendered_from_the_campaign_folders(blind):
     for table in (full, worst):
         for line in table.splitlines():
             assert line in PAGE, f"docs/blind.md lacks the row {line!r}"
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    assert " ".join(blind.readme_sentence().split()) in readme
     sentence = blind.verdict_sentence()
     assert " ".join(sentence.split()) in " ".join(PAGE.split())
     record = blind.timescale_record()
