@@ -81,3 +81,23 @@ def test_tables_are_rendered_from_the_campaign_folders(blind):
             assert line in PAGE
         assert " ".join(blind.timescale_sentence(record).split()) in " ".join(PAGE.split())
         assert (ROOT / "docs" / "figures" / "timescale.png").exists()
+
+
+def test_the_words_under_the_table_match_it(blind):
+    rows = {sc: blind.runs_of(f"blind-{sc}") for sc in ("paper", "landmark-bias")
+            if (RESULTS / f"blind-{sc}" / "runs.csv").exists()}
+    if "landmark-bias" in rows:
+        m = {f: blind.metrics(rows["landmark-bias"][f]) for f in blind.FAMILIES}
+        assert m["sets-of-densities"]["failed"] == 0
+        assert m["ekf-margin"]["failed"] == m["multi-stage"]["failed"] == 1
+        assert m["sets-of-densities"]["mean_distance"] == max(x["mean_distance"]
+                                                              for x in m.values())
+        for f in ("ekf", "ekf-margin", "multi-stage"):
+            assert 0.6 < m[f]["containment"] < 0.72      # "about a third" outside
+    if "paper" in rows:
+        m = {f: blind.metrics(rows["paper"][f]) for f in blind.FAMILIES}
+        lo, hi = m["ekf-margin"]["failed_ci"]
+        assert lo <= m["sets-of-densities"]["failed"] / 200 <= hi   # as safe
+    worst = blind.worst_scenarios()
+    if "sets-of-densities" in worst:
+        assert worst["sets-of-densities"][0] == "adversarial"
