@@ -101,3 +101,17 @@ def test_the_words_under_the_table_match_it(blind):
     worst = blind.worst_scenarios()
     if "sets-of-densities" in worst:
         assert worst["sets-of-densities"][0] == "adversarial"
+
+
+def test_the_timescale_words_match_the_sweep(blind):
+    record = blind.timescale_record()
+    if len(record["periods"]) < 2:
+        return
+    rate = {f: [p["below"] / p["runs"] for p in pts] for f, pts in record["families"].items()}
+    dist = {f: [p["mean_distance"] for p in pts] for f, pts in record["families"].items()}
+    for f in ("sets-of-densities", "ekf-margin", "multi-stage"):
+        assert max(rate[f]) - min(rate[f]) <= 0.02          # "nothing breaks with T"
+    assert all(r == 1.0 for r in rate["ekf"])                # every run at every period
+    for i in range(len(record["periods"])):                  # "a little further" each time
+        assert dist["sets-of-densities"][i] > dist["ekf-margin"][i]
+        assert dist["sets-of-densities"][i] > dist["multi-stage"][i]
