@@ -107,6 +107,24 @@ class _FitOptions(TypedDict):
     inflate: bool
 
 
+def validity_loss(half: np.ndarray, limits: np.ndarray, step: int, label: str
+                  ) -> EstimateLost | None:
+    """The :class:`EstimateLost` event of the first state whose half-width exceeds its limit.
+
+    ``half_i = h_i + κ σ_i`` (the mean set's half-width plus ``κ`` standard deviations)
+    against ``limits_i``; warns with :class:`EstimateLostWarning` when one is over,
+    ``None`` when none is. Shared by the ellipsoidal and the structured filter.
+    """
+    over = np.flatnonzero(half > limits)
+    if not over.size:
+        return None
+    i = int(over[0])
+    warnings.warn(f"{label} estimate lost at step {step}: half-width {half[i]:.3g} of state "
+                  f"{i} exceeds its validity limit {limits[i]:.3g}", EstimateLostWarning,
+                  stacklevel=4)
+    return EstimateLost(step, i, float(half[i]), float(limits[i]))
+
+
 class SetOfDensitiesFilter:
     """Recursive estimator whose state is a set of densities ``(E(c, X), C)``.
 
@@ -226,14 +244,7 @@ class SetOfDensitiesFilter:
             return
         half = (np.sqrt(np.clip(np.diagonal(self._state.mean_set.shape), 0.0, None))
                 + self.validity_kappa * np.sqrt(np.clip(np.diagonal(self._state.cov), 0.0, None)))
-        over = np.flatnonzero(half > self.validity_limits)
-        if over.size:
-            i = int(over[0])
-            self.lost = EstimateLost(self.steps, i, float(half[i]),
-                                     float(self.validity_limits[i]))
-            warnings.warn(f"set-of-densities estimate lost at step {self.steps}: half-width "
-                          f"{half[i]:.3g} of state {i} exceeds its validity limit "
-                          f"{self.validity_limits[i]:.3g}", EstimateLostWarning, stacklevel=3)
+        self.lost = validity_loss(half, self.validity_limits, self.steps, "set-of-densities")
 
     def predict(self, u: ArrayLike) -> GaussianSet:
         """Predict through the dynamics with input ``u``; returns the new state.

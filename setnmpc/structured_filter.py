@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Mapping, Sequence
 from typing import cast
 
@@ -15,10 +14,10 @@ from .ellipsotope import Ellipsotope
 from .errors import DimensionError, InvalidInputError, InvalidTypeError
 from .estimation import (
     EstimateLost,
-    EstimateLostWarning,
     _noise_by_name,
     _stacked_noise,
     _validity_limits,
+    validity_loss,
 )
 from .linearization import check_fit_options, check_model
 from .model import Model
@@ -210,15 +209,8 @@ class StructuredSetFilter:
         n = self.model.nx
         sig = np.sqrt(np.clip(np.diagonal(self._state.cov)[:n], 0.0, None))
         half = self.half_widths() + self.validity_kappa * sig
-        over = np.flatnonzero(half > self.validity_limits)
-        if over.size:
-            i = int(over[0])
-            self.lost = EstimateLost(self.steps, i, float(half[i]),
-                                     float(self.validity_limits[i]))
-            warnings.warn(f"structured set-of-densities estimate lost at step {self.steps}: "
-                          f"half-width {half[i]:.3g} of state {i} exceeds its validity "
-                          f"limit {self.validity_limits[i]:.3g}", EstimateLostWarning,
-                          stacklevel=3)
+        self.lost = validity_loss(half, self.validity_limits, self.steps,
+                                  "structured set-of-densities")
 
     def predict(self, u: ArrayLike) -> GaussianSet:
         """Predict with input ``u`` (``setnmpc.structured_prediction.predict_structured``).
