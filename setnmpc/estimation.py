@@ -356,6 +356,14 @@ class BiasAugmentedEKF:
         ``σ_b``, the standard deviation of the per-step random walk of ``d``.
     measurement_noise : array_like or mapping
         ``R`` per measurement name (one matrix for a one-sensor model).
+    parameter_mean : array_like, shape (n_parameters,), optional
+    parameter_cov : array_like, shape (n_parameters, n_parameters), optional
+        Prior of the model's constant measurement parameters ``p`` (a model built
+        with ``Model(p=...)``, e.g. landmark offsets): they become states with zero
+        process noise, ``p⁺ = p``, estimated from the measurements ``h(x, p)`` —
+        the augmented filter a navigation engineer builds for a constant survey
+        error (prior ``N(0, b²/3 I)`` for offsets bounded by ``b``). Default: mean
+        0 and covariance 0, ``p`` known to be 0. Only for a model with parameters.
 
     Raises
     ------
@@ -367,23 +375,36 @@ class BiasAugmentedEKF:
     ValueError
         If a mean or covariance has the wrong size, is not finite or (a
         covariance) not symmetric PSD; ``bias_random_walk`` is not one or ``nd``
-        values ``>= 0``; or a measurement name is unknown.
+        values ``>= 0``; a measurement name is unknown; or a parameter prior is
+        given for a model without parameters.
 
     Notes
     -----
-    Prediction, with ``F = [[∂a/∂x, ∂a/∂d], [0, I]]`` at the mean ``(x̂, d̂)``:
+    The state is ``(x, d, p)`` (``p`` empty for a model without parameters).
+    Prediction, with ``F = [[∂a/∂x, ∂a/∂d, 0], [0, I, 0], [0, 0, I]]`` at the mean
+    ``(x̂, d̂)``:
 
-        x̂⁺ = a(x̂, u, 0, d̂),  d̂⁺ = d̂,  P⁺ = F P Fᵀ + blkdiag(B_w C_w B_wᵀ, diag(σ_b²)).
+        x̂⁺ = a(x̂, u, 0, d̂),  d̂⁺ = d̂,  p̂⁺ = p̂,
+        P⁺ = F P Fᵀ + blkdiag(B_w C_w B_wᵀ, diag(σ_b²), 0).
 
-    Update with ``H = [∂h/∂x, 0]`` at ``x̂``, ``K = P Hᵀ (H P Hᵀ + R)⁻¹``:
-    ``(x̂, d̂) += K (z − h(x̂))`` and the Joseph form for ``P``.
+    Update with ``H = [∂h/∂x, 0, ∂h/∂p]`` at ``(x̂, p̂)``, ``K = P Hᵀ (H P Hᵀ + R)⁻¹``:
+    ``(x̂, d̂, p̂) += K (z − h(x̂, p̂))`` and the Joseph form for ``P``.
     """
 
     def __init__(self, model: Model, initial_mean: object, initial_cov: object,
                  noise_cov: object, bias_mean: object, bias_cov: object,
-                 bias_random_walk: object, measurement_noise: object) -> None:
+                 bias_random_walk: object, measurement_noise: object,
+                 parameter_mean: object = None, parameter_cov: object = None) -> None:
         self.model = check_model(model)
-        n, nd = model.nx, model.nd
+        n, nd, n_par = model.nx, model.nd, model.n_parameters
+        if n_par == 0 and (parameter_mean is not None or parameter_cov is not None):
+            raise InvalidInputError("parameter_mean/parameter_cov given, but the model has no "
+                                    "parameters p (build it with Model(p=...))",
+                                    argument='parameter_cov')
+        p0 = (np.zeros(n_par) if parameter_mean is None
+              else as_vector(parameter_mean, "parameter_mean", n_par))
+        p_cov = (np.zeros((n_par, n_par)) if parameter_cov is None
+                 else as_psd(parameter_cov, "parameter_cov", n_par))
         x0 = as_vector(initial_mean, "initial_mean", n)
         d0 = as_vector(bias_mean, "bias_mean", nd)
         sigma_b = as_vector(bias_random_walk, "bias_random_walk")
@@ -395,10 +416,11 @@ class BiasAugmentedEKF:
         self.noise_cov = as_psd(noise_cov, "noise_cov", model.nw)
         self._bias_q = np.diag(sigma_b**2)
         self._noise = _noise_by_name(model, measurement_noise)
-        self.mean = np.concatenate([x0, d0])
-        self.cov = np.zeros((n + nd, n + nd))
+        self.mean = np.concatenate([x0, d0, p0])
+        self.cov = np.zeros((n + nd + n_par, n + nd + n_par))
         self.cov[:n, :n] = as_psd(initial_cov, "initial_cov", n)
-        self.cov[n:, n:] = as_psd(bias_cov, "bias_cov", nd)
+        self.cov[n:n + nd, n:n + nd] = as_psd(bias_cov, "bias_cov", nd)
+        self.cov[n + nd:, n + nd:] = p_cov
 
     @property
     def state_mean(self) -> np.ndarray:
@@ -414,7 +436,25 @@ class BiasAugmentedEKF:
     @property
     def bias_mean(self) -> np.ndarray:
         """The estimate ``d̂`` of the systematic error."""
-        return self.mean[self.model.nx:].copy()
+        n = self.model.nx
+        return self.mean[n:n + self.model.nd].copy()
+
+    @property
+    def bias_cov(self) -> np.ndarray:
+        """The covariance of ``d̂``."""
+        n, nd = self.model.nx, self.model.nd
+        return self.cov[n:n + nd, n:n + nd].copy()
+
+    @property
+    def parameter_mean(self) -> np.ndarray:
+        """The estimate ``p̂`` of the constant measurement parameters (empty without)."""
+        return self.mean[self.model.nx + self.model.nd:].copy()
+
+    @property
+    def parameter_cov(self) -> np.ndarray:
+        """The covariance of ``p̂``."""
+        k = self.model.nx + self.model.nd
+        return self.cov[k:, k:].copy()
 
     def as_gaussian_set(self) -> GaussianSet:
         """The estimate as a set of densities with a one-point mean set ``E(x̂, 0)``.
@@ -428,10 +468,10 @@ class BiasAugmentedEKF:
         return GaussianSet(Ellipsoid.point(self.state_mean), self.state_cov)
 
     def predict(self, u: object) -> np.ndarray:
-        """Predict with input ``u``; returns the augmented mean ``(x̂, d̂)``.
+        """Predict with input ``u``; returns the augmented mean ``(x̂, d̂, p̂)``.
 
-        The prediction of the class Notes, ``x̂⁺ = a(x̂, u, 0, d̂)``, ``d̂⁺ = d̂`` and
-        ``P⁺ = F P Fᵀ + blkdiag(B_w C_w B_wᵀ, diag(σ_b²))``.
+        The prediction of the class Notes, ``x̂⁺ = a(x̂, u, 0, d̂)``, ``d̂⁺ = d̂``,
+        ``p̂⁺ = p̂`` and ``P⁺ = F P Fᵀ + blkdiag(B_w C_w B_wᵀ, diag(σ_b²), 0)``.
 
         Parameters
         ----------
@@ -440,8 +480,8 @@ class BiasAugmentedEKF:
 
         Returns
         -------
-        numpy.ndarray, shape (n + nd,)
-            A copy of the new augmented mean ``(x̂⁺, d̂⁺)``.
+        numpy.ndarray, shape (n + nd + n_parameters,)
+            A copy of the new augmented mean ``(x̂⁺, d̂⁺, p̂⁺)``.
 
         Raises
         ------
@@ -452,16 +492,17 @@ class BiasAugmentedEKF:
             prediction is not finite (the previous estimate is kept).
         """
         n, nd = self.model.nx, self.model.nd
-        x, d = self.mean[:n], self.mean[n:]
+        x, d = self.mean[:n], self.mean[n:n + nd]
         value, a_x, a_d, a_w = self.model.evaluate_batch(x, as_vector(u, "u", self.model.nu),
                                                          None, d)
-        f = np.eye(n + nd)
-        f[:n, :n], f[:n, n:] = a_x[0], a_d[0]
+        f = np.eye(self.mean.size)
+        f[:n, :n], f[:n, n:n + nd] = a_x[0], a_d[0]
         q = np.zeros_like(self.cov)
         q[:n, :n] = a_w[0] @ self.noise_cov @ a_w[0].T
-        q[n:, n:] = self._bias_q
+        q[n:n + nd, n:n + nd] = self._bias_q
         cov = f @ self.cov @ f.T + q
-        self._commit(np.concatenate([value[0], d]), 0.5 * (cov + cov.T), "prediction")
+        self._commit(np.concatenate([value[0], self.mean[n:]]), 0.5 * (cov + cov.T),
+                     "prediction")
         return self.mean.copy()
 
     def _commit(self, mean: np.ndarray, cov: np.ndarray, step: str) -> None:
@@ -475,9 +516,9 @@ class BiasAugmentedEKF:
     def update(self, z: object, measurement: str | Sequence[str] | None = None) -> np.ndarray:
         """Update with the measured value(s) ``z``; returns the augmented mean.
 
-        With ``H = [∂h/∂x, 0]`` at ``x̂`` and ``K = P Hᵀ (H P Hᵀ + R)⁻¹``:
-        ``(x̂, d̂) += K (z − h(x̂))`` and the Joseph form for ``P``; ``R`` stacks the
-        named measurements' noise block-diagonally.
+        With ``H = [∂h/∂x, 0, ∂h/∂p]`` at ``(x̂, p̂)`` and ``K = P Hᵀ (H P Hᵀ + R)⁻¹``:
+        ``(x̂, d̂, p̂) += K (z − h(x̂, p̂))`` and the Joseph form for ``P``; ``R``
+        stacks the named measurements' noise block-diagonally.
 
         Parameters
         ----------
@@ -489,8 +530,8 @@ class BiasAugmentedEKF:
 
         Returns
         -------
-        numpy.ndarray, shape (n + nd,)
-            A copy of the updated augmented mean ``(x̂, d̂)``.
+        numpy.ndarray, shape (n + nd + n_parameters,)
+            A copy of the updated augmented mean ``(x̂, d̂, p̂)``.
 
         Raises
         ------
@@ -506,12 +547,20 @@ class BiasAugmentedEKF:
         names = measurement_names(self.model, measurement)
         r_cov = _stacked_noise(self._noise, names)
         z_vec = as_vector(z, "z", r_cov.shape[0])
-        n = self.model.nx
+        n, k = self.model.nx, self.model.nx + self.model.nd
         x = self.mean[:n]
-        evaluated = [self.model.measure_batch(x, name) for name in names]
-        h = np.concatenate([v[0] for v, _ in evaluated])
-        H = np.zeros((h.size, self.mean.size))
-        H[:, :n] = np.concatenate([j[0] for _, j in evaluated], axis=0)
+        if self.model.n_parameters == 0:
+            evaluated = [self.model.measure_batch(x, name) for name in names]
+            h = np.concatenate([v[0] for v, _ in evaluated])
+            H = np.zeros((h.size, self.mean.size))
+            H[:, :n] = np.concatenate([j[0] for _, j in evaluated], axis=0)
+        else:
+            rows = [self.model.measure_parametric_batch(x[None], self.mean[None, k:], name)
+                    for name in names]
+            h = np.concatenate([v[0] for v, _, _ in rows])
+            H = np.zeros((h.size, self.mean.size))
+            H[:, :n] = np.concatenate([j[0] for _, j, _ in rows], axis=0)
+            H[:, k:] = np.concatenate([j[0] for _, _, j in rows], axis=0)
         K = gain_matrix(self.cov, H, r_cov)
         self._commit(self.mean + K @ (z_vec - h), joseph(self.cov, K, H, r_cov), "update")
         return self.mean.copy()

@@ -28,6 +28,7 @@ import casadi as ca
 import numpy as np
 
 from setnmpc import (
+    BiasAugmentedEKF,
     Box,
     Constant,
     Drift,
@@ -408,6 +409,42 @@ class WalkingRobot(RangeSensingExperiment):
         """``(σ_v² + b²/3) I``: the EKF's ``R`` with the survey error's variance added."""
         b = self.parameters.landmark_offset_bound
         return self.measurement_noise_cov + b**2 / 3.0 * np.eye(len(self.landmarks))
+
+    def offset_ekf(self) -> BiasAugmentedEKF:
+        """The EKF with each landmark's survey offset as two constant states.
+
+        The baseline a navigation engineer builds when told the survey error is
+        constant: the bias-augmented EKF of :meth:`bias_ekf` on the state
+        ``(x, d, δ_1, …, δ_L)``, the offsets with zero process noise and prior
+        ``N(0, b²/3 I)`` (the variance of a uniform error in ``|δ| ≤ b`` per
+        coordinate), ranges ``‖(x, y) − ℓ_i − δ_i‖`` with ``R = σ_v² I`` (the survey
+        error no longer added to ``R``).
+
+        Returns
+        -------
+        BiasAugmentedEKF
+            A new filter at that prior.
+
+        Raises
+        ------
+        ValueError
+            When the scenario has no survey error (``landmark_offset_bound = 0``).
+        """
+        par = self.parameters
+        b = par.landmark_offset_bound
+        if b == 0:
+            raise InvalidInputError("the offset-state EKF needs a survey error: "
+                                    "landmark_offset_bound is 0 in this scenario",
+                                    argument='landmark_offset_bound')
+        model = walking_robot_model(par.step_size, self.landmarks, par.symbolic,
+                                    landmark_parameters=True)
+        init = self.initial_set
+        n_par = model.n_parameters
+        return BiasAugmentedEKF(
+            model, init.center, init.cov + 0.25 * init.mean_set.shape, self.noise_cov,
+            self.bias_set.center, self.bias_set.shape / 3.0, self.ekf_bias_sigma,
+            {self.sensor_name: self.measurement_noise_cov},
+            parameter_mean=np.zeros(n_par), parameter_cov=b**2 / 3.0 * np.eye(n_par))
 
     def plant(self, settings: object = None) -> SimulatedPlant:
         """The true system; with a survey error the ranges go to the true landmarks.

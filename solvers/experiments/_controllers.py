@@ -2,7 +2,7 @@
 
 A controller factory is ``factory(scenario, settings) -> Controller``.
 :func:`register_controller` makes one available by name to :func:`simulate`,
-:func:`run_campaign` and the ``setnmpc`` command. Four ship, each an estimator
+:func:`run_campaign` and the ``setnmpc`` command. Five ship, each an estimator
 and a planner (the :class:`~solvers.planning.DiscreteMaxMinPlanner` unless said
 otherwise) with the scenario's reward, built from what the scenario offers
 (``set_filter``, ``bias_ekf``, ``problem``, ``sensors``):
@@ -17,7 +17,11 @@ otherwise) with the scenario's reward, built from what the scenario offers
   (:class:`~solvers.planning.MultiStagePlanner`) over the systematic error branched
   to the centre and the ends of its bound (``{0, ±d_max}`` for a scalar bound), the
   branch means kept ``κ σ`` (``κ = multistage_kappa``) off the wall: what a do-mpc
-  user builds.
+  user builds;
+* ``"ekf-offsets"`` — on a scenario with landmark survey error
+  (``offset_ekf``): the EKF with each landmark's offset as two constant states
+  (zero process noise, prior ``b²/3``), distances shrunk by ``κσ``
+  (``κ = margin_kappa``): the navigation engineer's answer to a constant error.
 """
 
 from __future__ import annotations
@@ -220,6 +224,26 @@ def ekf_margin(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:
                             settings.measurement_aware)
 
 
+def ekf_offsets(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:
+    """The EKF with the landmark offsets as constant states, distances shrunk by ``κσ``.
+
+    Raises
+    ------
+    TypeError
+        When the scenario has no ``offset_ekf`` (no landmark survey error to carry).
+    """
+    make = getattr(scenario, "offset_ekf", None)
+    if not callable(make):
+        raise InvalidTypeError(f"controller 'ekf-offsets' needs a scenario with landmark "
+                               f"offsets (an offset_ekf() method); {type(scenario).__name__} "
+                               "has none", argument='controller')
+    make()  # refuses a scenario without survey error before any run
+    return MaxMinController("ekf-offsets", make,
+                            scenario.problem(use="mean", kappa=settings.margin_kappa),
+                            _planner(settings), getattr(scenario, "sensors", ()),
+                            settings.measurement_aware)
+
+
 def multi_stage(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:
     """The bias-augmented EKF and a multi-stage tree over the branched bias bound."""
     branches = branch_values(scenario.bias_set)
@@ -237,10 +261,10 @@ def multi_stage(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController
 
 _REGISTRY: dict[str, ControllerFactory] = {
     "sets-of-densities": sets_of_densities, "ekf": ekf, "ekf-margin": ekf_margin,
-    "multi-stage": multi_stage}
+    "multi-stage": multi_stage, "ekf-offsets": ekf_offsets}
 
-CONTROLLERS = tuple(_REGISTRY)
-"""The built-in controllers' names."""
+CONTROLLERS = ("sets-of-densities", "ekf", "ekf-margin", "multi-stage")
+"""The built-in controllers every scenario supports (``"ekf-offsets"`` needs landmark offsets)."""
 
 
 def register_controller(name: str, factory: ControllerFactory, *,

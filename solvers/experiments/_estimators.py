@@ -192,8 +192,7 @@ class EKFEstimator:
         half_width : numpy.ndarray, shape (nd,)
             ``3σ`` of each component of ``d``.
         """
-        n = self.filter.model.nx
-        return self.filter.bias_mean, 3.0 * np.sqrt(np.diag(self.filter.cov[n:, n:]))
+        return self.filter.bias_mean, 3.0 * np.sqrt(np.diag(self.filter.bias_cov))
 
     def planning_bias_set(self) -> Ellipsoid:
         """The bias set the planner uses: the systematic error fixed at its estimate.

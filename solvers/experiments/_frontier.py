@@ -28,6 +28,7 @@ import numpy as np
 from setnmpc.errors import InvalidInputError
 
 from ._campaign import campaign_executor, run_campaign
+from ._controllers import make_controller
 from ._files import write_atomic
 from ._presets import CampaignScenario, load_scenario
 from ._runs_csv import Row, estimate_was_lost, read_runs
@@ -105,6 +106,7 @@ def run_frontier(scenario: CampaignScenario | str | Path, runs: int, seed: int =
     """
     sc = scenario if isinstance(scenario, CampaignScenario) else load_scenario(scenario)
     points = sweep_points(DEFAULT_SWEEP if sweep is None else sweep, sc.settings)
+    _check_points_fit(sc, points)
     out = Path(out_dir)
     results = []
     with campaign_executor(workers, scheduler) as ex:
@@ -119,6 +121,24 @@ def run_frontier(scenario: CampaignScenario | str | Path, runs: int, seed: int =
 
     plot_frontier(record, out / "frontier.png")
     return record
+
+
+def _check_points_fit(sc: CampaignScenario, points: Sequence[SweepPoint]) -> None:
+    """Build every point's controller on the scenario once, before anything runs.
+
+    Raises
+    ------
+    ValueError
+        Naming the family, for a controller the scenario cannot carry (e.g.
+        ``ekf-offsets`` on a scenario without landmark survey error).
+    """
+    built = sc.check()
+    for point in points:
+        try:
+            make_controller(point.controller, built, point.settings(sc.settings))
+        except (ValueError, TypeError) as exc:
+            raise InvalidInputError(f"sweep family {point.controller!r} does not fit scenario "
+                                    f"{sc.name!r}: {exc}", argument='sweep') from None
 
 
 def safety_distance(sc: CampaignScenario) -> float:
