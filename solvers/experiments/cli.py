@@ -11,6 +11,8 @@
 * ``setnmpc reproduce FOLDER [--rows K]`` — re-run K sampled rows of a campaign or
   frontier folder from its own ``campaign.json`` and compare every metric (exit
   code 1 when one differs);
+* ``setnmpc select FOLDER ...`` — one configuration per family, chosen by one rule
+  (the least conservative point whose worst frontier stays within a target);
 * ``setnmpc demo`` — predict a set of densities and save a figure.
 
 ``--scenario`` takes a registered name, a TOML file or ``module:function``;
@@ -211,6 +213,21 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         raise UsageError(str(exc)) from None
 
 
+def _cmd_select(args: argparse.Namespace) -> int:
+    from ._select import check_rule, load_frontiers, select_configurations, selection_table
+
+    try:
+        metric, cost, target = check_rule(args.metric, args.cost, args.target)
+        chosen = select_configurations(load_frontiers(args.folders), metric=metric,
+                                       target=target, cost=cost)
+    except (ValueError, TypeError) as exc:
+        raise UsageError(str(exc)) from None
+    print(f"per family: the smallest worst-frontier {cost} with {metric} <= "
+          f"{100 * target:g} % (and halted <= {100 * target:g} %) on every frontier\n")
+    print(selection_table(chosen, metric, cost))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``setnmpc``."""
     parser = argparse.ArgumentParser(
@@ -301,6 +318,20 @@ def build_parser() -> argparse.ArgumentParser:
                            metavar="MODULE", help="import MODULE first (user code the "
                                                   "folders name)")
     reproduce.set_defaults(func=_cmd_reproduce)
+
+    select = sub.add_parser(
+        "select", help="one configuration per family, chosen by one rule over frontiers",
+        description="Per family, among the points every FOLDER's frontier ran, the least "
+                    "conservative one (smallest worst-frontier COST) whose worst frontier has "
+                    "at most TARGET of its runs flagged by METRIC and halted.")
+    select.add_argument("folders", nargs="+", metavar="FOLDER", help="frontier folders")
+    select.add_argument("--metric", default="below_s",
+                        help="below_s, deep_violation or crash (default below_s)")
+    select.add_argument("--target", type=float, default=0.05,
+                        help="largest admitted fraction of runs (default 0.05)")
+    select.add_argument("--cost", default="mean_distance",
+                        help="mean_distance or mean_min_distance (default mean_distance)")
+    select.set_defaults(func=_cmd_select)
     return parser
 
 
