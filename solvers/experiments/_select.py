@@ -110,7 +110,7 @@ def select_configurations(frontiers: Mapping[str, Mapping[str, Any]], *,
     out: dict[str, Selection | None] = {}
     for family in sorted(families):
         best: Selection | None = None
-        for (controller, knobs), per in table.items():
+        for (controller, _), per in table.items():
             if controller != family or set(per) != set(frontiers):
                 continue
             values = {f: {"metric": float(p[metric]["value"]),
