@@ -1,0 +1,216 @@
+"""Frontiers on fresh seeds: structured sets against the strongest baselines (``docs/fresh.md``).
+
+The frontiers ``docs/results/fresh-SCENARIO`` (seeds 40000–40199, never used for
+tuning) of ``landmark-bias``, ``adversarial`` and ``drift``: the set family with the
+error model the scenario's documentation says the user knows (``Constant`` landmark
+offsets, ``Constant`` bias, ``Drift`` bias), ekf-margin, multi-stage, the EKF with the
+landmark offsets as constant states (``ekf-offsets``, landmark-bias) and ekf-margin
+with a near-constant bias state (σ_b = 0.01 d_max, ``fresh-SCENARIO-walk001``, the
+same seeds and disturbances).
+
+The goal checked per scenario: a set curve whose least conservative point with at
+most 5 % of runs below ``s`` is *safer* at equal mean distance than every baseline
+curve (:func:`~solvers.experiments._stats.curve_comparison`: its Wilson interval
+entirely below the baseline's interpolated one) with the truth in its own ``3σ``
+set on at least 99.9 % of steps. Each curve's operating point is shown too, so the
+distance a family gives up at the same safety level can be read off.
+
+Run: ``python docs/fresh.py`` prints the tables; ``--write`` puts them into
+``docs/fresh.md`` and the README's ``fresh-readme`` block.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from solvers.experiments._stats import curve_comparison, operating_points
+from solvers.experiments._tables import (
+    curve_comparison_table,
+    frontier_table,
+    operating_point_table,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+RESULTS = ROOT / "docs" / "results"
+PAGE = ROOT / "docs" / "fresh.md"
+README = ROOT / "README.md"
+SCENARIOS = ("landmark-bias", "adversarial", "drift")
+#: The near-constant EKF's curve label (from ``fresh-SCENARIO-walk001``).
+NEAR_CONSTANT = "ekf-margin (sigma_b=0.01 d_max)"
+SET_CURVES = ("sets-of-densities (filter_gain=combined)", "sets-of-densities (filter_gain=kalman)")
+BASELINES = ("ekf-margin", "multi-stage", "ekf-offsets", NEAR_CONSTANT)
+#: Containment the goal asks of the set curve's operating point.
+CONTAINMENT_GOAL = 0.999
+
+
+def _load(folder: str) -> dict:
+    return json.loads((RESULTS / folder / "frontier.json").read_text(encoding="utf-8"))
+
+
+def record(scenario: str) -> dict:
+    """The scenario's frontier with the near-constant EKF's curve merged in (same seeds)."""
+    rec = _load(f"fresh-{scenario}")
+    near = RESULTS / f"fresh-{scenario}-walk001" / "frontier.json"
+    if near.exists():
+        other = _load(f"fresh-{scenario}-walk001")
+        if (other["seed"], other["runs"]) != (rec["seed"], rec["runs"]):
+            raise ValueError(f"fresh-{scenario}-walk001 ran other seeds than fresh-{scenario}")
+        extra = [{**p, "curve": NEAR_CONSTANT, "folder": f"../fresh-{scenario}-walk001/"
+                  + p["folder"]} for p in other["points"]]
+        rec = {**rec, "points": list(rec["points"]) + extra}
+    return rec
+
+
+def containment(scenario: str, point: dict) -> float:
+    """Mean over runs of the fraction of steps with the truth in the controller's 3σ set."""
+    path = RESULTS / f"fresh-{scenario}" / point["folder"] / "runs.csv"
+    with path.open(encoding="utf-8") as handle:
+        rates = [float(r["containment_rate [fraction]"]) for r in csv.DictReader(handle)
+                 if r["controller"] == point["controller"]]
+    return float(np.mean(rates))
+
+
+def goal_rows(scenario: str) -> list[dict]:
+    """Per set curve: its ≤ 5 % point, containment, and the verdict against each baseline."""
+    rec = record(scenario)
+    ops = operating_points(rec)
+    curves = {p["curve"] for p in rec["points"]}
+    out = []
+    for curve in SET_CURVES:
+        if curve not in curves:
+            continue
+        op = ops.get(curve)
+        row: dict = {"curve": curve, "point": op, "verdicts": {}, "distance_gap": {}}
+        row["containment"] = None if op is None else containment(scenario, op)
+        for base in BASELINES:
+            if base not in curves:
+                continue
+            found = [c for c in curve_comparison(rec, curve, base)
+                     if op is not None and c["knobs"] == op["knobs"]]
+            row["verdicts"][base] = found[0]["verdict"] if found else "not compared"
+            bop = ops.get(base)
+            row["distance_gap"][base] = (None if op is None or bop is None else
+                                         100 * (op["mean_distance"]["value"]
+                                                - bop["mean_distance"]["value"]))
+        row["met"] = (op is not None and row["containment"] >= CONTAINMENT_GOAL
+                      and all(v == "safer" for v in row["verdicts"].values()))
+        out.append(row)
+    return out
+
+
+def goal_table() -> str:
+    """One row per scenario and set curve: the goal's checks, from the files."""
+    head = ("| scenario | set curve | its ≤ 5 % point | runs below s [%] | mean distance [cm] "
+            "| truth in own 3σ set | at equal distance vs each baseline | its distance minus "
+            "each baseline's ≤ 5 % point [cm] | goal met |\n"
+            "| :--- | :--- | :--- | ---: | ---: | ---: | :--- | :--- | :--- |")
+    lines = [head]
+    for sc in SCENARIOS:
+        if not (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
+            continue
+        for row in goal_rows(sc):
+            op = row["point"]
+            verdicts = "; ".join(f"{b}: {v}" for b, v in row["verdicts"].items())
+            gaps = "; ".join(f"{b}: {'–' if g is None else f'{g:+.2f}'}"
+                             for b, g in row["distance_gap"].items())
+            if op is None:
+                lines.append(f"| {sc} | {row['curve']} | none ≤ 5 % | – | – | – | {verdicts} "
+                             f"| {gaps} | no |")
+                continue
+            knob = ", ".join(f"{k}={v}" for k, v in op["knobs"].items())
+            lines.append(f"| {sc} | {row['curve']} | {knob} | {100 * op['below_s']['value']:.1f} "
+                         f"| {100 * op['mean_distance']['value']:.2f} "
+                         f"| {100 * row['containment']:.2f} % | {verdicts} | {gaps} "
+                         f"| {'yes' if row['met'] else 'no'} |")
+    return "\n".join(lines)
+
+
+def comparisons(scenario: str) -> str:
+    """Every set curve against every baseline curve at equal mean distance."""
+    rec = record(scenario)
+    curves = {p["curve"] for p in rec["points"]}
+    parts = []
+    for curve in SET_CURVES:
+        for base in BASELINES:
+            if curve not in curves or base not in curves:
+                continue
+            if curve_comparison(rec, curve, base):
+                parts.append(curve_comparison_table(rec, curve, base))
+            else:
+                parts.append(f"*{curve} against {base}: no point inside the other curve's "
+                             "distance range.*")
+    return "\n\n".join(parts)
+
+
+def readme_sentence() -> str:
+    """The README's line: per scenario, the set family's best ≤ 5 % point against the
+    best baseline's, and whether the goal is met."""
+    parts = []
+    for sc in SCENARIOS:
+        if not (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
+            continue
+        rec = record(sc)
+        ops = {c: p for c, p in operating_points(rec).items() if p is not None}
+        sets = {c: p for c, p in ops.items() if c in SET_CURVES}
+        bases = {c: p for c, p in ops.items() if c in BASELINES}
+        rows = goal_rows(sc)
+        met = any(r["met"] for r in rows)
+        if not sets or not bases:
+            parts.append(f"`{sc}`: no set or no baseline point ≤ 5 %")
+            continue
+        sc_best = min(sets.items(), key=lambda kv: kv[1]["mean_distance"]["value"])
+        b_best = min(bases.items(), key=lambda kv: kv[1]["mean_distance"]["value"])
+        parts.append(f"`{sc}` — sets {100 * sc_best[1]['below_s']['value']:.1f} % below s at "
+                     f"{100 * sc_best[1]['mean_distance']['value']:.2f} cm, best baseline "
+                     f"({b_best[0]}) {100 * b_best[1]['below_s']['value']:.1f} % at "
+                     f"{100 * b_best[1]['mean_distance']['value']:.2f} cm, goal "
+                     f"{'met' if met else 'not met'}")
+    return ("Frontiers on fresh seeds 40000–40199 (200 runs per point), least conservative "
+            "point with ≤ 5 % of runs below s: " + "; ".join(parts) + ".")
+
+
+def _replace(text: str, name: str, body: str) -> str:
+    """``text`` with the block between ``<!-- table NAME -->`` and ``<!-- end NAME -->``
+    replaced by ``body``."""
+    start, end = f"<!-- table {name} -->", f"<!-- end {name} -->"
+    if start not in text or end not in text:
+        raise ValueError(f"the page has no block {name!r}")
+    head, rest = text.split(start, 1)
+    return head + start + "\n" + body + "\n" + end + rest.split(end, 1)[1]
+
+
+def blocks() -> dict[str, str]:
+    """The generated blocks of ``docs/fresh.md`` by name."""
+    out = {"fresh-goal": goal_table(),
+           "fresh-operating": operating_point_table(
+               {sc: record(sc) for sc in SCENARIOS
+                if (RESULTS / f"fresh-{sc}" / "frontier.json").exists()})}
+    for sc in SCENARIOS:
+        if (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
+            out[f"fresh-{sc}"] = frontier_table(record(sc))
+            out[f"fresh-{sc}-comparisons"] = comparisons(sc)
+    return out
+
+
+def main() -> None:
+    made = blocks()
+    if "--write" not in sys.argv:
+        for name, body in made.items():
+            print(f"## {name}\n\n{body}\n")
+        print(readme_sentence())
+        return
+    text = PAGE.read_text(encoding="utf-8")
+    for name, body in made.items():
+        text = _replace(text, name, body)
+    PAGE.write_text(text, encoding="utf-8")
+    readme = README.read_text(encoding="utf-8")
+    README.write_text(_replace(readme, "fresh-readme", readme_sentence()), encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()
