@@ -16,7 +16,9 @@ set on at least 99.9 % of steps. Each curve's operating point is shown too, so t
 distance a family gives up at the same safety level can be read off.
 
 Run: ``python docs/fresh.py`` prints the tables; ``--write`` puts them into
-``docs/fresh.md`` and the README's ``fresh-readme`` block.
+``docs/fresh.md`` and the README's ``fresh-readme`` block and draws
+``docs/figures/fresh-SCENARIO.png`` (every curve of the scenario, the near-constant
+EKF's included).
 """
 
 from __future__ import annotations
@@ -67,12 +69,45 @@ def record(scenario: str) -> dict:
 
 
 def containment(scenario: str, point: dict) -> float:
-    """Mean over runs of the fraction of steps with the truth in the controller's 3σ set."""
+    """Mean over runs of the fraction of steps with the truth in the controller's 3σ set
+    (a merged point's folder, ``../fresh-SCENARIO-walk001/...``, resolves from the
+    scenario's folder)."""
     path = RESULTS / f"fresh-{scenario}" / point["folder"] / "runs.csv"
     with path.open(encoding="utf-8") as handle:
         rates = [float(r["containment_rate [fraction]"]) for r in csv.DictReader(handle)
                  if r["controller"] == point["controller"]]
     return float(np.mean(rates))
+
+
+def verdict(rec: dict, op: dict, base: str) -> str:
+    """The set curve's point ``op`` against the curve ``base`` at equal mean distance.
+
+    Inside ``base``'s distance range: :func:`curve_comparison`'s verdict (``"safer"``,
+    ``"overlap"``, ``"less safe"``). Nearer the wall than every ``base`` point: compared
+    with the nearest one, ``"safer, nearer the wall"`` when the point's interval lies
+    entirely below that point's (it then dominates the whole curve: fewer runs below
+    ``s`` at a smaller distance), else ``"not compared (nearer)"``. Further than every
+    point: ``"not compared (further)"`` (more distance is no dominance).
+    """
+    found = [c for c in curve_comparison(rec, op["curve"], base) if c["knobs"] == op["knobs"]]
+    if found:
+        return str(found[0]["verdict"])
+    pts = sorted((p for p in rec["points"] if p["curve"] == base),
+                 key=lambda p: p["mean_distance"]["value"])
+    if op["mean_distance"]["value"] < pts[0]["mean_distance"]["value"]:
+        if op["below_s"]["high"] < pts[0]["below_s"]["low"]:
+            return "safer, nearer the wall"
+        return "not compared (nearer)"
+    return "not compared (further)"
+
+
+SAFER = ("safer", "safer, nearer the wall")
+#: How the README words each verdict of a set point against a baseline curve.
+WORDS = {"safer": "safer than {}", "less safe": "less safe than {}",
+         "overlap": "not separated from {}",
+         "safer, nearer the wall": "safer than {} and nearer the wall than any of its points",
+         "not compared (further)": "further from the wall than every {} point",
+         "not compared (nearer)": "nearer the wall than every {} point (intervals not apart)"}
 
 
 def goal_rows(scenario: str) -> list[dict]:
@@ -90,15 +125,13 @@ def goal_rows(scenario: str) -> list[dict]:
         for base in BASELINES:
             if base not in curves:
                 continue
-            found = [c for c in curve_comparison(rec, curve, base)
-                     if op is not None and c["knobs"] == op["knobs"]]
-            row["verdicts"][base] = found[0]["verdict"] if found else "not compared"
+            row["verdicts"][base] = "–" if op is None else verdict(rec, op, base)
             bop = ops.get(base)
             row["distance_gap"][base] = (None if op is None or bop is None else
                                          100 * (op["mean_distance"]["value"]
                                                 - bop["mean_distance"]["value"]))
         row["met"] = (op is not None and row["containment"] >= CONTAINMENT_GOAL
-                      and all(v == "safer" for v in row["verdicts"].values()))
+                      and all(v in SAFER for v in row["verdicts"].values()))
         out.append(row)
     return out
 
@@ -130,6 +163,22 @@ def goal_table() -> str:
     return "\n".join(lines)
 
 
+def containment_table() -> str:
+    """Per scenario and curve: the truth in the controller's own 3σ set at its ≤ 5 % point."""
+    lines = ["| scenario | curve | its ≤ 5 % point | truth in own 3σ set |",
+             "| :--- | :--- | :--- | ---: |"]
+    for sc in SCENARIOS:
+        if not (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
+            continue
+        for curve, op in operating_points(record(sc)).items():
+            if op is None:
+                lines.append(f"| {sc} | {curve} | none ≤ 5 % | – |")
+                continue
+            knob = ", ".join(f"{k}={v}" for k, v in op["knobs"].items())
+            lines.append(f"| {sc} | {curve} | {knob} | {100 * containment(sc, op):.2f} % |")
+    return "\n".join(lines)
+
+
 def comparisons(scenario: str) -> str:
     """Every set curve against every baseline curve at equal mean distance."""
     rec = record(scenario)
@@ -147,31 +196,36 @@ def comparisons(scenario: str) -> str:
     return "\n\n".join(parts)
 
 
+def _op_text(sc: str, curve: str, op: dict) -> str:
+    return (f"{curve} {100 * op['below_s']['value']:.1f} % at "
+            f"{100 * op['mean_distance']['value']:.2f} cm (truth in its 3σ set "
+            f"{100 * containment(sc, op):.1f} %)")
+
+
 def readme_sentence() -> str:
-    """The README's line: per scenario, the set family's best ≤ 5 % point against the
-    best baseline's, and whether the goal is met."""
-    parts = []
+    """The README's bullets: per scenario, each family's least conservative point with
+    at most 5 % of runs below ``s``, the verdicts at equal distance, the goal."""
+    lines = []
     for sc in SCENARIOS:
         if not (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
             continue
         rec = record(sc)
         ops = {c: p for c, p in operating_points(rec).items() if p is not None}
-        sets = {c: p for c, p in ops.items() if c in SET_CURVES}
-        bases = {c: p for c, p in ops.items() if c in BASELINES}
-        rows = goal_rows(sc)
-        met = any(r["met"] for r in rows)
-        if not sets or not bases:
-            parts.append(f"`{sc}`: no set or no baseline point ≤ 5 %")
-            continue
-        sc_best = min(sets.items(), key=lambda kv: kv[1]["mean_distance"]["value"])
-        b_best = min(bases.items(), key=lambda kv: kv[1]["mean_distance"]["value"])
-        parts.append(f"`{sc}` — sets {100 * sc_best[1]['below_s']['value']:.1f} % below s at "
-                     f"{100 * sc_best[1]['mean_distance']['value']:.2f} cm, best baseline "
-                     f"({b_best[0]}) {100 * b_best[1]['below_s']['value']:.1f} % at "
-                     f"{100 * b_best[1]['mean_distance']['value']:.2f} cm, goal "
-                     f"{'met' if met else 'not met'}")
-    return ("Frontiers on fresh seeds 40000–40199 (200 runs per point), least conservative "
-            "point with ≤ 5 % of runs below s: " + "; ".join(parts) + ".")
+        sets = [r for r in goal_rows(sc) if r["point"] is not None]
+        best = min(sets, key=lambda r: r["point"]["mean_distance"]["value"]) if sets else None
+        bases = "; ".join(_op_text(sc, c, p) for c, p in ops.items() if c in BASELINES)
+        if best is None:
+            mine = "no set point has ≤ 5 % of runs below `s`"
+            verdicts = ""
+        else:
+            curve = best["curve"].replace("sets-of-densities ", "sets ")
+            mine = _op_text(sc, curve, best["point"])
+            verdicts = (" At that distance it is " + "; ".join(
+                WORDS[v].format(b) for b, v in best["verdicts"].items()) + ".")
+        met = any(r["met"] for r in goal_rows(sc))
+        lines.append(f"* **`{sc}`**, least conservative point with ≤ 5 % of runs below `s`: "
+                     f"{mine}; {bases}.{verdicts} Goal {'met' if met else 'not met'}.")
+    return "\n".join(lines)
 
 
 def _replace(text: str, name: str, body: str) -> str:
@@ -187,6 +241,7 @@ def _replace(text: str, name: str, body: str) -> str:
 def blocks() -> dict[str, str]:
     """The generated blocks of ``docs/fresh.md`` by name."""
     out = {"fresh-goal": goal_table(),
+           "fresh-containment": containment_table(),
            "fresh-operating": operating_point_table(
                {sc: record(sc) for sc in SCENARIOS
                 if (RESULTS / f"fresh-{sc}" / "frontier.json").exists()})}
@@ -208,6 +263,11 @@ def main() -> None:
     for name, body in made.items():
         text = _replace(text, name, body)
     PAGE.write_text(text, encoding="utf-8")
+    from solvers.experiments._frontier_plots import plot_frontier
+
+    for sc in SCENARIOS:
+        if (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
+            plot_frontier(record(sc), ROOT / "docs" / "figures" / f"fresh-{sc}.png")
     readme = README.read_text(encoding="utf-8")
     README.write_text(_replace(readme, "fresh-readme", readme_sentence()), encoding="utf-8")
 

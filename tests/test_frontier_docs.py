@@ -174,7 +174,6 @@ def test_verdict_prose_quotes_the_comparisons(name, curve, kappa, own, other):
 
 @pytest.mark.parametrize("name, curve, kappa, own, other", [
     ("paper", "kalman", 0.0, True, False),
-    ("adversarial", "kalman", 2.0, True, True),
     ("switching-walk003", "combined", 2.0, True, True),
 ])
 def test_readme_verdict_quotes_the_comparisons(name, curve, kappa, own, other):

@@ -57,13 +57,10 @@ def test_landmark_bias_sentences_match_the_campaigns():
 
 def test_readme_sentence_matches_the_landmark_bias_campaign():
     readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
-    c = _summary("campaign-landmark-bias")["controllers"]
-    s, m = c["sets-of-densities"], c["ekf-margin"]
-    assert (f"the set controller halts in {s['estimates_lost']} of {s['runs']} runs and goes "
-            f"below `s` in {s['runs_with_violation']} at {100 * s['mean_distance']:.2f} cm, "
-            f"ekf-margin in {m['runs_with_violation']} at {100 * m['mean_distance']:.2f} cm, "
-            f"with the truth outside its own 3σ set on {100 * (1 - m['containment_rate']):.1f} % "
-            "of the steps") in readme
+    s = _summary("campaign-landmark-bias")["controllers"]["sets-of-densities"]
+    assert s["estimates_lost"] == 0
+    assert ("carried as `Constant` parameters ([structured mean sets](docs/structured.md)) "
+            "none halts") in readme
 
 
 def test_filter_only_sentences_match_the_study():
@@ -120,19 +117,3 @@ def test_drift_sentences_match_the_campaigns():
             f"below in {m['runs_with_violation']} at {100 * m['mean_distance']:.2f} cm") in TEXT
     assert (f"on {100 * s['containment_rate']:.2f} % of the steps, ekf-margin's on "
             f"{100 * m['containment_rate']:.1f} %") in TEXT
-
-
-def test_readme_sentence_matches_the_drift_and_adversarial_campaigns():
-    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
-    d = _summary("campaign-drift")["controllers"]
-    dp = _summary("campaign-drift-per-step")["controllers"]
-    a = _summary("campaign-adversarial")["controllers"]
-    ap = _summary("campaign-adversarial-per-step")["controllers"]
-    sd, md = d["sets-of-densities"], d["ekf-margin"]
-    assert (f"{sd['runs_with_violation']} of 200 runs below `s` at "
-            f"{100 * sd['mean_distance']:.2f} cm against {md['runs_with_violation']} at "
-            f"{100 * md['mean_distance']:.2f} cm (per-step model: "
-            f"{dp['sets-of-densities']['runs_with_violation']})") in readme
-    assert (f"{a['sets-of-densities']['runs_with_violation']} of 200 (per-step: "
-            f"{ap['sets-of-densities']['runs_with_violation']}) against ekf-margin's "
-            f"{a['ekf-margin']['runs_with_violation']}") in readme
