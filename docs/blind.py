@@ -76,10 +76,42 @@ HEAD = ("| family | scenario | runs | runs below s [%] | crashes | halted | fail
         "| :--- | :--- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
 
 
-def blind_table() -> tuple[str, str]:
+#: The tuning frontiers (seeds 20000-20199) the rule is applied to on every scenario.
+TUNING_ALL = ("frontier-paper", "frontier-switching", "tune-adversarial", "tune-landmark-bias",
+              "tune-drift")
+
+
+def family_runs(prefix: str = "blind") -> dict[str, dict[str, list[dict[str, str]]]]:
+    """Per scenario and family, the rows of ``PREFIX-SCENARIO``; a family not run there
+    (its configuration unchanged) keeps the rows of ``blind-SCENARIO``."""
+    out = {}
+    for sc in SCENARIOS:
+        if not (RESULTS / f"blind-{sc}" / "runs.csv").exists():
+            continue
+        data = runs_of(f"blind-{sc}")
+        if prefix != "blind" and (RESULTS / f"{prefix}-{sc}" / "runs.csv").exists():
+            data.update(runs_of(f"{prefix}-{sc}"))
+        out[sc] = data
+    return out
+
+
+def rule_on_every_scenario():
+    """``setnmpc select`` on every tuning frontier committed: the choice per family."""
+    from solvers.experiments._select import load_frontiers, select_configurations
+
+    folders = [RESULTS / f for f in TUNING_ALL if (RESULTS / f / "frontier.json").exists()]
+    return select_configurations(load_frontiers(folders))
+
+
+def rule_table() -> str:
+    from solvers.experiments._select import selection_table
+
+    return selection_table(rule_on_every_scenario(), "below_s", "mean_distance")
+
+
+def blind_table(prefix: str = "blind") -> tuple[str, str]:
     """The full table (family × scenario) and the worst-scenario table."""
-    data = {sc: runs_of(f"blind-{sc}") for sc in SCENARIOS
-            if (RESULTS / f"blind-{sc}" / "runs.csv").exists()}
+    data = family_runs(prefix)
     rows, worst = [], []
     for family in FAMILIES:
         per = {sc: metrics(d[family]) for sc, d in data.items() if family in d}
@@ -90,10 +122,9 @@ def blind_table() -> tuple[str, str]:
     return HEAD + "\n" + "\n".join(rows), HEAD + "\n" + "\n".join(worst)
 
 
-def worst_scenarios() -> dict[str, tuple[str, dict]]:
+def worst_scenarios(prefix: str = "blind") -> dict[str, tuple[str, dict]]:
     """Each family's worst scenario (most failed runs) and its metrics."""
-    data = {sc: runs_of(f"blind-{sc}") for sc in SCENARIOS
-            if (RESULTS / f"blind-{sc}" / "runs.csv").exists()}
+    data = family_runs(prefix)
     out = {}
     for family in FAMILIES:
         per = {sc: metrics(d[family]) for sc, d in data.items() if family in d}
@@ -103,11 +134,11 @@ def worst_scenarios() -> dict[str, tuple[str, dict]]:
     return out
 
 
-def verdict_sentence() -> str:
+def verdict_sentence(prefix: str = "blind") -> str:
     """The goal of the one-configuration table, checked on the worst scenarios: the set
     family's worst is safer (failed-run intervals apart) at equal or smaller mean
     distance than every baseline family's worst."""
-    worst = worst_scenarios()
+    worst = worst_scenarios(prefix)
     if "sets-of-densities" not in worst:
         return ""
     count = len({sc for sc in SCENARIOS if (RESULTS / f"blind-{sc}" / "runs.csv").exists()})
@@ -135,14 +166,16 @@ def verdict_sentence() -> str:
             f"wall than that of {', '.join(closer) or 'no baseline'}.")
 
 
-def readme_sentence() -> str:
+def readme_sentence(prefix: str = "blind") -> str:
     """The README's line on the one-configuration table: each family's worst scenario."""
-    worst = worst_scenarios()
+    worst = worst_scenarios(prefix)
     parts = [f"{family}'s is `{sc}`, {100 * m['failed'] / m['runs']:.1f} % of runs failed at "
              f"{m['mean_distance']:.2f} cm" for family, (sc, m) in worst.items()]
-    return ("With one configuration per family, chosen by one rule on the tuning frontiers "
-            "and run on held-out seeds 40000–40199 of every scenario, the worst scenario "
-            "decides: " + "; ".join(parts) + ".")
+    where = ("the tuning frontiers of all five scenarios" if prefix == "blind2"
+             else "the tuning frontiers of `paper` and `switching`")
+    return (f"With one configuration per family, chosen by one rule on {where} (seeds "
+            "20000–20199) and run on held-out seeds 40000–40199 of every scenario, the worst "
+            "scenario decides: " + "; ".join(parts) + ".")
 
 
 def timescale_record() -> dict:
@@ -233,14 +266,20 @@ def main() -> None:
                                                 encoding="utf-8")
         timescale_figure(record, ROOT / "docs" / "figures" / "timescale.png")
     text = PAGE.read_text(encoding="utf-8")
-    for name, table in (("blind", full), ("worst", worst), ("verdict", verdict_sentence()),
-                        ("timescale", timescale_table(record)),
-                        ("timescale verdict", timescale_sentence(record))):
+    blocks = [("blind", full), ("worst", worst), ("verdict", verdict_sentence()),
+              ("timescale", timescale_table(record)),
+              ("timescale verdict", timescale_sentence(record)), ("rule-all", rule_table())]
+    second = any((RESULTS / f"blind2-{sc}" / "runs.csv").exists() for sc in SCENARIOS)
+    if second:
+        full2, worst2 = blind_table("blind2")
+        blocks += [("blind2", full2), ("worst2", worst2), ("verdict2", verdict_sentence("blind2"))]
+    for name, table in blocks:
         text = _replace(text, name, table)
     PAGE.write_text(text, encoding="utf-8")
     readme = ROOT / "README.md"
     readme.write_text(_replace(readme.read_text(encoding="utf-8"), "blind-readme",
-                               readme_sentence()), encoding="utf-8")
+                               readme_sentence("blind2" if second else "blind")),
+                      encoding="utf-8")
     print(f"wrote {PAGE}, docs/results/timescale.json, docs/figures/timescale.png")
 
 

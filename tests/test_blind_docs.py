@@ -17,18 +17,25 @@ KNOB = {"sets-of-densities": "set_kappa", "ekf-margin": "margin_kappa",
         "multi-stage": "multistage_kappa"}
 
 
-def _chosen():
+SCENARIOS = ("paper", "switching", "adversarial", "landmark-bias", "drift")
+TUNING_ALL = ("frontier-paper", "frontier-switching", "tune-adversarial", "tune-landmark-bias",
+              "tune-drift")
+
+
+def _chosen(folders=tuple(f"frontier-{sc}" for sc in TUNING)):
     """The rule: per family, the least conservative point (smallest worse-scenario mean
-    distance) whose worse of paper and switching is <= 5 % below s."""
+    distance) whose worst tuning frontier is <= 5 % below s (and <= 5 % halted)."""
     points = {}
-    for sc in TUNING:
-        record = json.loads((RESULTS / f"frontier-{sc}" / "frontier.json").read_text("utf-8"))
+    for sc in folders:
+        record = json.loads((RESULTS / sc / "frontier.json").read_text("utf-8"))
         for p in record["points"]:
             key = (p["controller"], json.dumps(p["knobs"], sort_keys=True))
             points.setdefault(key, {})[sc] = p
     best = {}
     for (controller, knobs), per in points.items():
-        if set(per) != set(TUNING):
+        if set(per) != set(folders):
+            continue
+        if any(p["estimates_lost"] > 0.05 * p["runs"] for p in per.values()):
             continue
         worst_below = max(p["below_s"]["value"] for p in per.values())
         worst_distance = max(p["mean_distance"]["value"] for p in per.values())
@@ -50,6 +57,7 @@ def test_the_configurations_follow_from_the_rule_and_are_in_the_scenario_files()
             for name, value in knobs.items():
                 assert sim[name] == value, (sc, family, name)
     for family, (_, _, per) in best.items():
+        per = {name[len("frontier-"):]: p for name, p in per.items()}
         below = {sc: 100 * p["below_s"]["value"] for sc, p in per.items()}
         worse = max(below, key=below.get)
         dist = " / ".join(f"{100 * per[sc]['mean_distance']['value']:.2f}" for sc in TUNING)
@@ -70,7 +78,8 @@ def test_tables_are_rendered_from_the_campaign_folders(blind):
         for line in table.splitlines():
             assert line in PAGE, f"docs/blind.md lacks the row {line!r}"
     readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
-    assert " ".join(blind.readme_sentence().split()) in readme
+    second = any((RESULTS / f"blind2-{sc}" / "runs.csv").exists() for sc in SCENARIOS)
+    assert " ".join(blind.readme_sentence("blind2" if second else "blind").split()) in readme
     sentence = blind.verdict_sentence()
     assert " ".join(sentence.split()) in " ".join(PAGE.split())
     record = blind.timescale_record()
@@ -115,3 +124,48 @@ def test_the_timescale_words_match_the_sweep(blind):
     for i in range(len(record["periods"])):                  # "a little further" each time
         assert dist["sets-of-densities"][i] > dist["ekf-margin"][i]
         assert dist["sets-of-densities"][i] > dist["multi-stage"][i]
+
+
+def test_the_rule_on_every_tuning_frontier(blind):
+    best = _chosen(TUNING_ALL)
+    chosen = blind.rule_on_every_scenario()
+    assert {f: sel.knobs for f, sel in chosen.items() if sel is not None} == \
+        {f: knobs for f, (knobs, _, _) in best.items()}
+    assert f"<!-- table rule-all -->\n{blind.rule_table()}\n<!-- end rule-all -->" in PAGE
+    for sc in SCENARIOS:
+        path = ROOT / "docs" / "scenarios" / f"blind2-{sc}.toml"
+        sim = tomllib.loads(path.read_text("utf-8"))["simulation"]
+        for family, (knobs, _, _) in best.items():
+            for name, value in knobs.items():
+                assert sim[name] == value, (sc, family, name)
+        # the families run again are those whose choice changed; the rest keep blind-SC
+        first = blind.runs_of(f"blind-{sc}")
+        if (RESULTS / f"blind2-{sc}" / "runs.csv").exists():
+            for family in blind.runs_of(f"blind2-{sc}"):
+                assert family in first
+    full2, worst2 = blind.blind_table("blind2")
+    for table in (full2, worst2):
+        for line in table.splitlines():
+            assert line in PAGE
+    assert " ".join(blind.verdict_sentence("blind2").split()) in " ".join(PAGE.split())
+
+
+@pytest.mark.parametrize("folder, sweep", [
+    ("tune-adversarial", "sweep-tune-candidates.toml"),
+    ("tune-drift", "sweep-tune-survivors.toml"),
+    ("tune-landmark-bias", "sweep-tune-survivors.toml")])
+def test_each_tuning_frontier_is_what_its_runs_give(folder, sweep):
+    from solvers.experiments._frontier import frontier_record
+    from solvers.experiments._sweep import SweepPoint, load_sweep, sweep_points
+
+    record = json.loads((RESULTS / folder / "frontier.json").read_text(encoding="utf-8"))
+    assert (record["runs"], record["seed"]) == (200, 20000)
+    points = [SweepPoint(p["controller"], tuple(p["knobs"].items())) for p in record["points"]]
+    spec = load_sweep(ROOT / "docs" / "scenarios" / sweep)
+    assert [p.slug for p in points] == [p.slug for p in sweep_points(spec)]
+    again = frontier_record(record["scenario"], record["runs"], record["seed"],
+                            [(p, RESULTS / folder / p.slug) for p in points],
+                            record["safety_distance"])
+    assert again == record
+    assert f"--sweep docs/scenarios/{sweep} --runs 200 --seed 20000 --out docs/results/{folder}" \
+        in PAGE
