@@ -414,7 +414,7 @@ class WalkingRobot(RangeSensingExperiment):
         """The EKF with each landmark's survey offset as two constant states.
 
         The baseline a navigation engineer builds when told the survey error is
-        constant: the bias-augmented EKF of :meth:`bias_ekf` on the state
+        constant: the bias-augmented EKF of ``bias_ekf()`` on the state
         ``(x, d, δ_1, …, δ_L)``, the offsets with zero process noise and prior
         ``N(0, b²/3 I)`` (the variance of a uniform error in ``|δ| ≤ b`` per
         coordinate), ranges ``‖(x, y) − ℓ_i − δ_i‖`` with ``R = σ_v² I`` (the survey
