@@ -169,3 +169,23 @@ def test_each_tuning_frontier_is_what_its_runs_give(folder, sweep):
     assert again == record
     assert f"--sweep docs/scenarios/{sweep} --runs 200 --seed 20000 --out docs/results/{folder}" \
         in PAGE
+
+
+def test_the_words_under_the_second_table_match_it(blind):
+    data = blind.family_runs("blind2")
+    m = {sc: {f: blind.metrics(rows) for f, rows in d.items()} for sc, d in data.items()}
+    sets = {sc: v["sets-of-densities"]["mean_distance"] for sc, v in m.items()}
+    assert all(round(sets[sc], 1) == 10.3 for sc in ("paper", "switching", "drift"))
+    assert round(sets["landmark-bias"], 1) == 16.4
+    assert round(m["landmark-bias"]["ekf-margin"]["mean_distance"], 1) == 10.4
+    margins = [m[sc][f]["mean_distance"] for sc in ("paper", "switching", "drift")
+               for f in ("ekf-margin", "multi-stage")]
+    assert f"{min(margins):.1f}–{max(margins):.1f} cm" == "8.4–9.3 cm"
+    worst = blind.worst_scenarios("blind2")
+    mine = worst["sets-of-densities"][1]
+    assert all(mine["failed"] < w["failed"] for f, (_, w) in worst.items()
+               if f != "sets-of-densities")
+    tuning = json.loads((RESULTS / "tune-adversarial" / "frontier.json").read_text("utf-8"))
+    combined = next(p for p in tuning["points"]
+                    if p["knobs"] == {"set_kappa": 3.0, "filter_gain": "combined"})
+    assert f"{100 * combined['below_s']['value']:.1f} %" == "7.5 %"
