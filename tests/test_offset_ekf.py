@@ -131,3 +131,16 @@ def test_offset_ekf_is_refused_where_there_is_no_survey_error(tmp_path):
         run_frontier("paper", 2, 0, out, {"ekf-offsets": {"margin_kappa": [3.0]}},
                      workers=1, progress=False)
     assert not out.exists()
+
+
+def test_an_error_model_the_scenario_cannot_carry_is_refused_before_any_run(tmp_path):
+    from formulations.scenarios import paper_scenario
+
+    with pytest.raises(ValueError, match="landmark_offset_bound is 0") as info:
+        paper_scenario(landmark_model="constant")
+    assert info.value.argument == "landmark_model"
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\nbase = "paper"\n[scenario]\nlandmark_model = "constant"\n')
+    with pytest.raises(ValueError, match="landmark_model"):
+        run_frontier(bad, 2, 0, tmp_path / "out", workers=1, progress=False)
+    assert not (tmp_path / "out").exists()

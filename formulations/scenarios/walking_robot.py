@@ -201,6 +201,9 @@ class WalkingRobotParameters:
         if self.landmark_model not in ("per-update", "constant"):
             raise InvalidInputError("landmark_model must be 'per-update' or 'constant', "
                                     f"got {self.landmark_model!r}", argument='landmark_model')
+        if self.landmark_model == "constant" and self.landmark_offset_bound == 0:
+            raise InvalidInputError("landmark_model='constant' needs a survey error to carry: "
+                                    "landmark_offset_bound is 0", argument='landmark_model')
         if not isinstance(self.drift_period, int) or self.drift_period < 2:
             raise InvalidInputError("drift_period must be an integer >= 2, "
                                     f"got {self.drift_period!r}", argument='drift_period')
