@@ -32,7 +32,7 @@ import numpy as np
 
 from solvers.experiments._stats import curve_comparison, operating_points
 from solvers.experiments._tables import (
-    curve_comparison_table,
+    comparison_tables,
     frontier_table,
     operating_point_table,
 )
@@ -181,19 +181,7 @@ def containment_table() -> str:
 
 def comparisons(scenario: str) -> str:
     """Every set curve against every baseline curve at equal mean distance."""
-    rec = record(scenario)
-    curves = {p["curve"] for p in rec["points"]}
-    parts = []
-    for curve in SET_CURVES:
-        for base in BASELINES:
-            if curve not in curves or base not in curves:
-                continue
-            if curve_comparison(rec, curve, base):
-                parts.append(curve_comparison_table(rec, curve, base))
-            else:
-                parts.append(f"*{curve} against {base}: no point inside the other curve's "
-                             "distance range.*")
-    return "\n\n".join(parts)
+    return comparison_tables(record(scenario), SET_CURVES, BASELINES)
 
 
 def _op_text(sc: str, curve: str, op: dict) -> str:

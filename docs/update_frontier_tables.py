@@ -16,9 +16,8 @@ import json
 import re
 from pathlib import Path
 
-from solvers.experiments._frontier import curve_comparison
 from solvers.experiments._tables import (
-    curve_comparison_table,
+    comparison_tables,
     frontier_table,
     operating_point_table,
 )
@@ -39,19 +38,7 @@ BASELINES = ("ekf-margin", "multi-stage")
 
 def comparisons(record: dict) -> str:
     """The curve-against-curve tables of one scenario, as Markdown."""
-    parts = []
-    curves = {p["curve"] for p in record["points"]}
-    for curve in SET_CURVES:
-        for against in BASELINES:
-            if curve not in curves or against not in curves:
-                continue
-            if curve_comparison(record, curve, against):
-                parts.append(curve_comparison_table(record, curve, against))
-            else:
-                parts.append(f"*{curve} against {against}: no point to compare (none inside "
-                             f"the other curve's distance range with at most 5 % of its runs "
-                             f"halted).*")
-    return "\n\n".join(parts)
+    return comparison_tables(record, SET_CURVES, BASELINES)
 
 
 def _record(name: str) -> dict:

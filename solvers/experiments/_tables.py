@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 from .._markdown import markdown_table
 from ._stats import curve_comparison, operating_points
@@ -138,3 +138,25 @@ def curve_comparison_table(record: Mapping[str, object], curve: str, against: st
                      _interval(c["below_s"], 100, ".1f"), _interval(c["against"], 100, ".1f"),
                      c["verdict"]))
     return markdown_table(header, rows)
+
+
+def comparison_tables(record: Mapping[str, object], curves: Sequence[str],
+                      baselines: Sequence[str]) -> str:
+    """Each of ``curves`` against each of ``baselines`` at equal mean distance, as Markdown.
+
+    :func:`curve_comparison_table` per pair present in ``record``; a pair with no point
+    to compare gets a line saying so.
+    """
+    present = {p["curve"] for p in record["points"]}  # type: ignore[attr-defined]
+    parts = []
+    for curve in curves:
+        for against in baselines:
+            if curve not in present or against not in present:
+                continue
+            if curve_comparison(record, curve, against):
+                parts.append(curve_comparison_table(record, curve, against))
+            else:
+                parts.append(f"*{curve} against {against}: no point to compare (none inside "
+                             f"the other curve's distance range with at most 5 % of its runs "
+                             f"halted).*")
+    return "\n\n".join(parts)
