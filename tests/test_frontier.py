@@ -105,3 +105,40 @@ def test_frontier_files_and_statistics(tmp_path):
 def test_point_statistics_of_no_runs():
     with pytest.raises(ValueError, match="no runs"):
         point_statistics([])
+
+
+def _panel_record(scenario, curves):
+    stat = {"value": 0.08, "low": 0.079, "high": 0.081}
+    pts = [{"curve": c, "knobs": {"kappa": k}, "mean_distance": {**stat, "value": 0.07 + 0.01 * k},
+            "below_s": {"value": 0.1 / (1 + k), "low": 0.0, "high": 0.2}}
+           for c in curves for k in (1.0, 2.0)]
+    return {"scenario": scenario, "runs": 10, "seed": 5, "safety_distance": 0.05,
+            "points": pts}
+
+
+def test_frontier_panels_keep_one_colour_per_curve():
+    from solvers.experiments._frontier_plots import frontier_panels
+
+    records = {"a": _panel_record("a", ["x", "y"]), "b": _panel_record("b", ["y", "z"])}
+    fig = frontier_panels(records)
+    panels = fig.axes
+    assert len(panels) == 2                       # one row, no spare cell
+    colours = [{ln.get_label(): ln.get_color() for ln in ax.get_lines()
+                if not ln.get_label().startswith("_")} for ax in panels]
+    assert set(colours[0]) == {"x", "y"} and set(colours[1]) == {"y", "z"}
+    assert colours[0]["y"] == colours[1]["y"] != colours[1]["z"]
+    # one legend, on the last panel, naming every curve of every panel once
+    assert [ax.get_legend() is not None for ax in panels] == [False, True]
+    assert sorted(t.get_text() for t in panels[1].get_legend().get_texts()) == ["x", "y", "z"]
+    assert "seeds 5–14" in fig.get_suptitle()
+    four = frontier_panels({k: _panel_record(k, ["x"]) for k in "abcd"}, title="T")
+    assert len(four.axes) == 6 and four.get_suptitle() == "T"
+    assert four.axes[5].get_legend() is not None and not four.axes[4].axison
+
+
+def test_frontier_panels_refuse_nothing():
+    from setnmpc.errors import InvalidInputError
+    from solvers.experiments._frontier_plots import frontier_panels
+
+    with pytest.raises(InvalidInputError, match="records"):
+        frontier_panels({})
