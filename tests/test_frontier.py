@@ -12,7 +12,7 @@ from solvers.experiments._frontier import point_statistics, run_frontier
 from solvers.experiments._presets import PRESETS
 from solvers.experiments._runs_csv import read_runs
 from solvers.experiments._stats import bootstrap_mean_interval, wilson_interval
-from solvers.experiments._sweep import DEFAULT_SWEEP, sweep_points
+from solvers.experiments._sweep import DEFAULT_SWEEP, load_sweep, sweep_points
 
 
 # Newcombe (1998), "Two-sided confidence intervals for the single proportion",
@@ -63,11 +63,39 @@ def test_default_sweep_points():
     ({"ekf-margin": {"steps": [10]}}, "unknown knob 'steps'"),
     ({"ekf-margin": {"margin_kappa": [-1.0]}}, "margin_kappa must be"),
     ({"ekf-margin": {"margin_kappa": [1.0, 1.0]}}, "repeats a point"),
+    ({"ekf-margin": [{"margin_kappa": [1.0]}, {"margin_kappa": [2.0, 1.0]}]},
+     "two grids of a family share a point"),
+    ({"sets-of-densities": [{"set_kappa": [1.0], "filter_gain": ["kalman"]},
+                            {"filter_gain": ["combined"], "set_kappa": [2.0]}]},
+     "same knobs in the same order"),
+    ({"ekf-margin": []}, "has no knobs"),
+    ({"ekf-margin": [{"margin_kappa": [1.0]}, {}]}, "has no knobs"),
     ({}, "at least one"),
 ])
 def test_bad_sweeps_fail_naming_the_knob(spec, match):
     with pytest.raises(ValueError, match=match):
         sweep_points(spec)
+
+
+def test_listed_grids_give_exactly_their_points(tmp_path):
+    """A family listing grids runs the union of their products, nothing else, in order
+    (read from a TOML array of tables, as a user writes it)."""
+    spec = tmp_path / "sweep.toml"
+    spec.write_text('[[sets-of-densities]]\nset_kappa = [2.0, 2.5]\nfilter_gain = ["kalman"]\n'
+                    '[[sets-of-densities]]\nset_kappa = [3.0]\n'
+                    'filter_gain = ["kalman", "combined"]\n'
+                    '["ekf-margin"]\nmargin_kappa = [3.5]\n')
+    points = sweep_points(load_sweep(spec))
+    assert [(p.controller, dict(p.knobs)) for p in points] == [
+        ("sets-of-densities", {"set_kappa": 2.0, "filter_gain": "kalman"}),
+        ("sets-of-densities", {"set_kappa": 2.5, "filter_gain": "kalman"}),
+        ("sets-of-densities", {"set_kappa": 3.0, "filter_gain": "kalman"}),
+        ("sets-of-densities", {"set_kappa": 3.0, "filter_gain": "combined"}),
+        ("ekf-margin", {"margin_kappa": 3.5})]
+    # the same points as the one grid they came from, minus the ones not listed
+    full = sweep_points({"sets-of-densities": {"set_kappa": [2.0, 2.5, 3.0],
+                                               "filter_gain": ["kalman", "combined"]}})
+    assert {p.slug for p in points[:4]} < {p.slug for p in full}
 
 
 def test_bad_sweep_file_fails_before_any_run(tmp_path, capsys):

@@ -72,7 +72,7 @@ def point_statistics(rows: Sequence[Row]) -> dict[str, object]:
 
 def run_frontier(scenario: CampaignScenario | str | Path, runs: int, seed: int = 0,
                  out_dir: str | Path = "out/frontier",
-                 sweep: Mapping[str, Mapping[str, object]] | None = None, *,
+                 sweep: Mapping[str, object] | None = None, *,
                  workers: int | None = None, scheduler: str | None = None,
                  progress: bool = True, stream: TextIO | None = None) -> dict[str, Any]:
     """Run (or resume) the campaigns of a sweep and write ``frontier.json`` and the figure.
@@ -86,7 +86,8 @@ def run_frontier(scenario: CampaignScenario | str | Path, runs: int, seed: int =
     out_dir : str or Path
         The frontier's folder; each point's campaign is a sub-folder.
     sweep : mapping, optional
-        ``{controller: {knob: [values]}}`` (default :data:`DEFAULT_SWEEP`).
+        ``{controller: {knob: [values]}}``, or a list of such grids per controller
+        (default :data:`DEFAULT_SWEEP`; :func:`~solvers.experiments._sweep.sweep_points`).
     workers, scheduler
         The local pool's size, or a Dask scheduler address (one executor serves all
         points).

@@ -12,7 +12,17 @@ A sweep maps a registered controller name to a grid of
 
 Every point of a family's grid (the Cartesian product of its knobs) is one
 campaign of that controller with those settings, on the same seeds and so the same
-disturbances as every other point.
+disturbances as every other point. A family may instead list several grids (a TOML
+array of tables), when the product of one would run points nobody needs; its points
+are the union of theirs, and every grid names the same knobs in the same order::
+
+    [[sets-of-densities]]
+    set_kappa = [2.0, 2.5, 3.0]
+    filter_gain = ["kalman"]
+
+    [[sets-of-densities]]
+    set_kappa = [3.0, 3.5]
+    filter_gain = ["combined"]
 """
 
 from __future__ import annotations
@@ -20,7 +30,7 @@ from __future__ import annotations
 import itertools
 import re
 import sys
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
@@ -73,49 +83,84 @@ class SweepPoint:
         return replace(base, **dict(self.knobs))  # type: ignore[arg-type]
 
 
-def sweep_points(spec: Mapping[str, Mapping[str, object]],
+def sweep_points(spec: Mapping[str, object],
                  base: ClosedLoopSettings | None = None) -> list[SweepPoint]:
     """The points of a sweep, checked before anything runs.
+
+    Parameters
+    ----------
+    spec : mapping
+        Family -> one grid (knob -> values) or a list of grids; a family's points
+        are the union of its grids' Cartesian products, in order.
+    base : ClosedLoopSettings, optional
+        The settings every point changes its knobs of.
 
     Raises
     ------
     ValueError
         Naming the family or knob: an unknown controller, an unknown knob (one
         that is not a :class:`ClosedLoopSettings` field, or one that changes the
-        experiment rather than the controller), an empty grid or family, or a value
-        the settings refuse.
+        experiment rather than the controller), an empty grid or family, grids of
+        one family naming different knobs, a point listed twice, or a value the
+        settings refuse.
     """
     base = ClosedLoopSettings() if base is None else base
     if not isinstance(spec, Mapping) or not spec:
         raise InvalidInputError("a sweep needs at least one controller family")
     known = [f.name for f in fields(ClosedLoopSettings) if f.name not in NOT_KNOBS]
     points: list[SweepPoint] = []
-    for family, grid in spec.items():
+    for family, grids in spec.items():
         try:
             controller_factory(family)
         except ValueError as exc:
             raise InvalidInputError(f"sweep family {family!r}: {exc}", argument='sweep') from None
-        if not isinstance(grid, Mapping) or not grid:
+        listed = grids if isinstance(grids, (list, tuple)) else [grids]
+        if not listed:
             raise InvalidInputError(f"sweep family {family!r} has no knobs", argument='sweep')
-        for knob, values in grid.items():
-            if knob not in known:
-                raise InvalidInputError(f"sweep family {family!r}: unknown knob {knob!r}; "
-                                        f"knobs: {', '.join(known)}", argument='sweep')
-            if not isinstance(values, (list, tuple)) or len(values) == 0:
-                raise InvalidInputError(f"sweep family {family!r}: knob {knob!r} has an empty grid",
-                                        argument='sweep')
-        names = list(grid)
-        for combo in itertools.product(*(grid[k] for k in names)):  # type: ignore[call-overload]
-            point = SweepPoint(family, tuple(zip(names, combo, strict=True)))
-            try:
-                point.settings(base)
-            except (ValueError, TypeError) as exc:
-                raise InvalidInputError(f"sweep family {family!r}: {exc}",
-                                        argument='sweep') from None
-            points.append(point)
+        first = list(_checked_grid(family, listed[0], known))
+        for grid in listed:
+            checked = _checked_grid(family, grid, known)
+            if list(checked) != first:
+                raise InvalidInputError(
+                    f"sweep family {family!r}: every grid must name the same knobs in the "
+                    f"same order; got {first} and {list(checked)}", argument='sweep')
+            points += _grid_points(family, checked, base)
     slugs = [p.slug for p in points]
     if len(set(slugs)) != len(slugs):
-        raise InvalidInputError("the sweep repeats a point (a knob lists a value twice)")
+        raise InvalidInputError("the sweep repeats a point (a knob lists a value twice, or "
+                                "two grids of a family share a point)", argument='sweep')
+    return points
+
+
+def _checked_grid(family: str, grid: object, known: list[str]
+                  ) -> Mapping[str, Sequence[object]]:
+    """One grid of ``family`` (knob -> values), each knob checked to be known and to
+    have values."""
+    if not isinstance(grid, Mapping) or not grid:
+        raise InvalidInputError(f"sweep family {family!r} has no knobs", argument='sweep')
+    for knob, values in grid.items():
+        if knob not in known:
+            raise InvalidInputError(f"sweep family {family!r}: unknown knob {knob!r}; "
+                                    f"knobs: {', '.join(known)}", argument='sweep')
+        if not isinstance(values, (list, tuple)) or len(values) == 0:
+            raise InvalidInputError(f"sweep family {family!r}: knob {knob!r} has an empty grid",
+                                    argument='sweep')
+    return grid
+
+
+def _grid_points(family: str, grid: Mapping[str, Sequence[object]],
+                 base: ClosedLoopSettings) -> list[SweepPoint]:
+    """The Cartesian product of one checked grid, each point's settings built once."""
+    names = list(grid)
+    points = []
+    for combo in itertools.product(*(grid[k] for k in names)):
+        point = SweepPoint(family, tuple(zip(names, combo, strict=True)))
+        try:
+            point.settings(base)
+        except (ValueError, TypeError) as exc:
+            raise InvalidInputError(f"sweep family {family!r}: {exc}",
+                                    argument='sweep') from None
+        points.append(point)
     return points
 
 
