@@ -6,19 +6,25 @@ error model the scenario's documentation says the user knows (``Constant`` landm
 offsets, ``Constant`` bias, ``Drift`` bias), ekf-margin, multi-stage, the EKF with the
 landmark offsets as constant states (``ekf-offsets``, landmark-bias) and ekf-margin
 with a near-constant bias state (σ_b = 0.01 d_max, ``fresh-SCENARIO-walk001``, the
-same seeds and disturbances).
+same seeds and disturbances). And those of ``paper`` and ``switching`` (the per-step
+error of both presets), whose goal is to be no worse than today's set curves: each
+fresh set curve against the same curve of the committed tuning frontier
+``docs/results/frontier-SCENARIO`` (seeds 20000–20199) at equal mean distance; on
+``switching`` both EKF families run with the random walk tuned for it as well
+(σ_b = 0.03 d_max, ``fresh-switching-walk003``).
 
-The goal checked per scenario: a set curve whose least conservative point with at
-most 5 % of runs below ``s`` is *safer* at equal mean distance than every baseline
-curve (:func:`~solvers.experiments._stats.curve_comparison`: its Wilson interval
-entirely below the baseline's interpolated one) with the truth in its own ``3σ``
-set on at least 99.9 % of steps. Each curve's operating point is shown too, so the
-distance a family gives up at the same safety level can be read off.
+The goal checked per constant-or-slow scenario: a set curve whose least conservative
+point with at most 5 % of runs below ``s`` is *safer* at equal mean distance than every
+baseline curve (:func:`~solvers.experiments._stats.curve_comparison`: its Wilson
+interval entirely below the baseline's interpolated one) with the truth in its own
+``3σ`` set on at least 99.9 % of steps. Each curve's operating point is shown too, so
+the distance a family gives up at the same safety level can be read off.
 
 Run: ``python docs/fresh.py`` prints the tables; ``--write`` puts them into
 ``docs/fresh.md`` and the README's ``fresh-readme`` block and draws
 ``docs/figures/fresh-SCENARIO.png`` (every curve of the scenario, the near-constant
-EKF's included).
+EKF's included) and ``docs/figures/fresh-all.png`` (every scenario's runs below ``s``,
+one panel each).
 """
 
 from __future__ import annotations
@@ -41,11 +47,23 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
 PAGE = ROOT / "docs" / "fresh.md"
 README = ROOT / "README.md"
+#: Every fresh-seed frontier in one figure (the README's).
+PANELS = ROOT / "docs" / "figures" / "fresh-all.png"
 SCENARIOS = ("landmark-bias", "adversarial", "drift")
+#: Scenarios with the per-step error of the presets: goal "no worse than today's set curves".
+NOMINAL = ("paper", "switching")
+#: Every fresh-seed scenario, in the page's order.
+ALL = NOMINAL + SCENARIOS
+#: How a set curve of the tuning frontier (seeds 20000-20199) is labelled beside the fresh one.
+TUNING = "{} (seeds 20000-20199)"
 #: The near-constant EKF's curve label (from ``fresh-SCENARIO-walk001``).
 NEAR_CONSTANT = "ekf-margin (sigma_b=0.01 d_max)"
+#: The EKF baselines with the random walk tuned for ``switching`` (``fresh-switching-walk003``).
+TUNED_WALK = ("ekf-margin (sigma_b=0.03 d_max)", "multi-stage (sigma_b=0.03 d_max)")
+#: Folders run on the same seeds with another EKF random walk: suffix -> sigma_b / d_max.
+WALKS = {"walk001": "0.01", "walk003": "0.03"}
 SET_CURVES = ("sets-of-densities (filter_gain=combined)", "sets-of-densities (filter_gain=kalman)")
-BASELINES = ("ekf-margin", "multi-stage", "ekf-offsets", NEAR_CONSTANT)
+BASELINES = ("ekf-margin", "multi-stage", "ekf-offsets", NEAR_CONSTANT, *TUNED_WALK)
 #: Containment the goal asks of the set curve's operating point.
 CONTAINMENT_GOAL = 0.999
 
@@ -55,22 +73,25 @@ def _load(folder: str) -> dict:
 
 
 def record(scenario: str) -> dict:
-    """The scenario's frontier with the near-constant EKF's curve merged in (same seeds)."""
+    """The scenario's frontier with the curves of its other-random-walk folders
+    (``fresh-SCENARIO-walkNNN``, same seeds) merged in, each labelled with its σ_b."""
     rec = _load(f"fresh-{scenario}")
-    near = RESULTS / f"fresh-{scenario}-walk001" / "frontier.json"
-    if near.exists():
-        other = _load(f"fresh-{scenario}-walk001")
+    for suffix, sigma in WALKS.items():
+        folder = f"fresh-{scenario}-{suffix}"
+        if not (RESULTS / folder / "frontier.json").exists():
+            continue
+        other = _load(folder)
         if (other["seed"], other["runs"]) != (rec["seed"], rec["runs"]):
-            raise ValueError(f"fresh-{scenario}-walk001 ran other seeds than fresh-{scenario}")
-        extra = [{**p, "curve": NEAR_CONSTANT, "folder": f"../fresh-{scenario}-walk001/"
-                  + p["folder"]} for p in other["points"]]
+            raise ValueError(f"{folder} ran other seeds than fresh-{scenario}")
+        extra = [{**p, "curve": f"{p['curve']} (sigma_b={sigma} d_max)",
+                  "folder": f"../{folder}/" + p["folder"]} for p in other["points"]]
         rec = {**rec, "points": list(rec["points"]) + extra}
     return rec
 
 
 def containment(scenario: str, point: dict) -> float:
     """Mean over runs of the fraction of steps with the truth in the controller's 3σ set
-    (a merged point's folder, ``../fresh-SCENARIO-walk001/...``, resolves from the
+    (a merged point's folder, ``../fresh-SCENARIO-walkNNN/...``, resolves from the
     scenario's folder)."""
     path = RESULTS / f"fresh-{scenario}" / point["folder"] / "runs.csv"
     with path.open(encoding="utf-8") as handle:
@@ -167,7 +188,7 @@ def containment_table() -> str:
     """Per scenario and curve: the truth in the controller's own 3σ set at its ≤ 5 % point."""
     lines = ["| scenario | curve | its ≤ 5 % point | truth in own 3σ set |",
              "| :--- | :--- | :--- | ---: |"]
-    for sc in SCENARIOS:
+    for sc in ALL:
         if not (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
             continue
         for curve, op in operating_points(record(sc)).items():
@@ -184,6 +205,75 @@ def comparisons(scenario: str) -> str:
     return comparison_tables(record(scenario), SET_CURVES, BASELINES)
 
 
+def with_tuning_curves(scenario: str) -> dict:
+    """The fresh frontier of ``scenario`` with the set curves of its committed tuning
+    frontier (``frontier-SCENARIO``, seeds 20000–20199) merged in under :data:`TUNING`."""
+    rec = record(scenario)
+    old = _load(f"frontier-{scenario}")
+    if old["runs"] != rec["runs"] or old["safety_distance"] != rec["safety_distance"]:
+        raise ValueError(f"frontier-{scenario} ran other runs or s than fresh-{scenario}")
+    extra = [{**p, "curve": TUNING.format(p["curve"]),
+              "folder": f"../frontier-{scenario}/" + p["folder"]}
+             for p in old["points"] if p["curve"] in SET_CURVES]
+    return {**rec, "points": list(rec["points"]) + extra}
+
+
+def nominal_rows(scenario: str) -> list[dict]:
+    """Per fresh set curve: each point against the same curve on the tuning seeds.
+
+    ``same`` is the tuning frontier's point with the same knobs (or ``None``),
+    ``verdict`` the point's :func:`curve_comparison` verdict against the tuning curve
+    interpolated to its mean distance (``None`` outside that curve's range). A curve is
+    *no worse* when none of its points is ``"less safe"``.
+    """
+    rec = with_tuning_curves(scenario)
+    out = []
+    for curve in SET_CURVES:
+        mine = [p for p in rec["points"] if p["curve"] == curve]
+        old = [p for p in rec["points"] if p["curve"] == TUNING.format(curve)]
+        if not mine or not old:
+            continue
+        found = {json.dumps(c["knobs"], sort_keys=True): c["verdict"]
+                 for c in curve_comparison(rec, curve, TUNING.format(curve))}
+        points = []
+        for p in sorted(mine, key=lambda p: p["mean_distance"]["value"]):
+            key = json.dumps(p["knobs"], sort_keys=True)
+            same = [q for q in old if json.dumps(q["knobs"], sort_keys=True) == key]
+            points.append({"point": p, "same": same[0] if same else None,
+                           "verdict": found.get(key)})
+        out.append({"curve": curve, "points": points,
+                    "no_worse": all(q["verdict"] != "less safe" for q in points)})
+    return out
+
+
+def _rate(p: dict) -> str:
+    b = p["below_s"]
+    return f"{100 * b['value']:.1f} [{100 * b['low']:.1f}, {100 * b['high']:.1f}]"
+
+
+def nominal_table() -> str:
+    """Per scenario, set curve and point: the fresh seeds against the tuning seeds."""
+    lines = ["| scenario | set curve | knob | runs below s [%], seeds 40000– "
+             "| same knob, seeds 20000– | mean distance [cm], 40000– / 20000– "
+             "| at equal distance vs the 20000– curve |",
+             "| :--- | :--- | :--- | ---: | ---: | ---: | :--- |"]
+    for sc in NOMINAL:
+        if not (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
+            continue
+        for row in nominal_rows(sc):
+            for q in row["points"]:
+                p, same = q["point"], q["same"]
+                knob = ", ".join(f"{k}={v}" for k, v in p["knobs"].items()
+                                 if k != "filter_gain")
+                dist = f"{100 * p['mean_distance']['value']:.2f}"
+                if same is not None:
+                    dist += f" / {100 * same['mean_distance']['value']:.2f}"
+                lines.append(f"| {sc} | {row['curve']} | {knob} | {_rate(p)} "
+                             f"| {'–' if same is None else _rate(same)} | {dist} "
+                             f"| {q['verdict'] or 'not compared (outside its range)'} |")
+    return "\n".join(lines)
+
+
 def _op_text(sc: str, curve: str, op: dict) -> str:
     return (f"{curve} {100 * op['below_s']['value']:.1f} % at "
             f"{100 * op['mean_distance']['value']:.2f} cm (truth in its 3σ set "
@@ -194,7 +284,7 @@ def readme_sentence() -> str:
     """The README's bullets: per scenario, each family's least conservative point with
     at most 5 % of runs below ``s``, the verdicts at equal distance, the goal."""
     lines = []
-    for sc in SCENARIOS:
+    for sc in ALL:
         if not (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
             continue
         rec = record(sc)
@@ -210,9 +300,17 @@ def readme_sentence() -> str:
             mine = _op_text(sc, curve, best["point"])
             verdicts = (" At that distance it is " + "; ".join(
                 WORDS[v].format(b) for b, v in best["verdicts"].items()) + ".")
-        met = any(r["met"] for r in goal_rows(sc))
+        if sc in NOMINAL:
+            rows = nominal_rows(sc)
+            met = bool(rows) and all(r["no_worse"] for r in rows)
+            goal = (f"Against the same set curves on seeds 20000–20199 at equal distance: "
+                    f"{'no point less safe' if met else 'a point less safe'}; goal (no worse "
+                    f"than today's set curves) {'met' if met else 'not met'}.")
+        else:
+            met = any(r["met"] for r in goal_rows(sc))
+            goal = f"Goal {'met' if met else 'not met'}."
         lines.append(f"* **`{sc}`**, least conservative point with ≤ 5 % of runs below `s`: "
-                     f"{mine}; {bases}.{verdicts} Goal {'met' if met else 'not met'}.")
+                     f"{mine}; {bases}.{verdicts} {goal}")
     return "\n".join(lines)
 
 
@@ -231,9 +329,11 @@ def blocks() -> dict[str, str]:
     out = {"fresh-goal": goal_table(),
            "fresh-containment": containment_table(),
            "fresh-operating": operating_point_table(
-               {sc: record(sc) for sc in SCENARIOS
+               {sc: record(sc) for sc in ALL
                 if (RESULTS / f"fresh-{sc}" / "frontier.json").exists()})}
-    for sc in SCENARIOS:
+    if any((RESULTS / f"fresh-{sc}" / "frontier.json").exists() for sc in NOMINAL):
+        out["fresh-nominal"] = nominal_table()
+    for sc in ALL:
         if (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
             out[f"fresh-{sc}"] = frontier_table(record(sc))
             out[f"fresh-{sc}-comparisons"] = comparisons(sc)
@@ -251,11 +351,14 @@ def main() -> None:
     for name, body in made.items():
         text = _replace(text, name, body)
     PAGE.write_text(text, encoding="utf-8")
-    from solvers.experiments._frontier_plots import plot_frontier
+    from solvers.experiments._frontier_plots import plot_frontier, plot_frontier_panels
 
-    for sc in SCENARIOS:
-        if (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
-            plot_frontier(record(sc), ROOT / "docs" / "figures" / f"fresh-{sc}.png")
+    present = [sc for sc in ALL if (RESULTS / f"fresh-{sc}" / "frontier.json").exists()]
+    for sc in present:
+        plot_frontier(record(sc), ROOT / "docs" / "figures" / f"fresh-{sc}.png")
+    plot_frontier_panels({sc: record(sc) for sc in present}, PANELS,
+                         title="Frontiers on seeds 40000–40199 (no knob tuned on them); "
+                         "points labelled with the curve's knob (κ)")
     readme = README.read_text(encoding="utf-8")
     README.write_text(_replace(readme, "fresh-readme", readme_sentence()), encoding="utf-8")
 

@@ -6,6 +6,7 @@ import importlib.util
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from solvers.experiments._frontier import frontier_record
@@ -20,7 +21,10 @@ FOLDERS = {"fresh-landmark-bias": "sweep-fresh-landmark-bias.toml",
            "fresh-adversarial": "sweep-fresh-adversarial.toml",
            "fresh-drift": "sweep-fresh-drift.toml",
            "fresh-adversarial-walk001": "sweep-near-constant-ekf.toml",
-           "fresh-drift-walk001": "sweep-near-constant-ekf.toml"}
+           "fresh-drift-walk001": "sweep-near-constant-ekf.toml",
+           "fresh-paper": "sweep-fresh-nominal.toml",
+           "fresh-switching": "sweep-fresh-nominal.toml",
+           "fresh-switching-walk003": "sweep-fresh-tuned-walk.toml"}
 
 
 @pytest.fixture(scope="module")
@@ -51,6 +55,8 @@ def test_the_page_holds_every_block_rendered_from_the_files(fresh):
     for name, body in fresh.blocks().items():
         assert f"<!-- table {name} -->\n{body}\n<!-- end {name} -->" in PAGE, name
     assert fresh.readme_sentence() in README
+    # the README's figure is the one --write draws from every fresh frontier
+    assert "(docs/figures/fresh-all.png)" in README and fresh.PANELS.exists()
 
 
 def test_the_goal_check_reads_the_comparisons(fresh):
@@ -98,3 +104,77 @@ def test_the_words_match_the_goal_table(fresh):
     assert fresh.operating_points(fresh.record("drift"))[fresh.NEAR_CONSTANT] is None
     assert not any(r["met"] for r in rows.values())
     assert "**lost**" in text and "**a tie**" in text
+
+
+def test_no_worse_reads_the_tuning_frontier(fresh):
+    """Each fresh set point is set beside the tuning point with its knobs, and its verdict
+    against the tuning curve is re-derived here with numpy's own interpolation."""
+    for scenario in fresh.NOMINAL:
+        tuning = json.loads((RESULTS / f"frontier-{scenario}" / "frontier.json")
+                            .read_text(encoding="utf-8"))
+        rows = fresh.nominal_rows(scenario)
+        assert {r["curve"] for r in rows} == set(fresh.SET_CURVES)
+        for row in rows:
+            old = sorted((p for p in tuning["points"] if p["curve"] == row["curve"]),
+                         key=lambda p: p["mean_distance"]["value"])
+            d = np.array([p["mean_distance"]["value"] for p in old])
+            for q in row["points"]:
+                p, same = q["point"], q["same"]
+                assert same is not None and same["knobs"] == p["knobs"]
+                assert any(t["knobs"] == same["knobs"] and t["curve"] == row["curve"]
+                           and t["below_s"] == same["below_s"]
+                           and t["mean_distance"] == same["mean_distance"]
+                           for t in tuning["points"])
+                x = p["mean_distance"]["value"]
+                if not d[0] <= x <= d[-1]:
+                    assert q["verdict"] is None
+                    continue
+                lo = np.interp(x, d, [o["below_s"]["low"] for o in old])
+                hi = np.interp(x, d, [o["below_s"]["high"] for o in old])
+                want = ("safer" if p["below_s"]["high"] < lo else
+                        "less safe" if p["below_s"]["low"] > hi else "overlap")
+                assert q["verdict"] == want, (scenario, p["knobs"])
+            assert row["no_worse"] == all(q["verdict"] != "less safe" for q in row["points"])
+
+
+def test_the_nominal_words_match_the_files(fresh):
+    text = " ".join(PAGE.split())
+    shift = max(abs(q["point"]["mean_distance"]["value"] - q["same"]["mean_distance"]["value"])
+                for sc in fresh.NOMINAL for r in fresh.nominal_rows(sc) for q in r["points"])
+    assert f"move by at most {100 * shift:.2f} cm" in text
+    for sc in fresh.NOMINAL:
+        for r in fresh.nominal_rows(sc):
+            assert r["no_worse"]
+            for q in r["points"]:             # "the intervals of the same knob overlap"
+                a, b = q["point"]["below_s"], q["same"]["below_s"]
+                assert a["low"] <= b["high"] and b["low"] <= a["high"]
+    combined = "sets-of-densities (filter_gain=combined)"
+    paper = fresh.operating_points(fresh.record("paper"))
+    op = paper[combined]
+    assert (op["knobs"]["set_kappa"], f"{100 * op['below_s']['value']:.1f}") == (2.5, "3.5")
+    assert f"3.5 % of runs below `s` at {100 * op['mean_distance']['value']:.2f} cm" in text
+    assert {fresh.verdict(fresh.record("paper"), op, b) for b in ("ekf-margin", "multi-stage")} \
+        == {"overlap"}
+    gaps = [100 * (op["mean_distance"]["value"] - paper[b]["mean_distance"]["value"])
+            for b in ("ekf-margin", "multi-stage")]
+    assert f"lie {min(gaps):.2f}–{max(gaps):.2f} cm nearer the wall" in text
+    rec = fresh.record("switching")
+    sw = fresh.operating_points(rec)
+    op = sw[combined]
+    walk = [sw[b] for b in fresh.TUNED_WALK]
+    assert all(w["below_s"]["value"] == 0.01 for w in walk)
+    assert ("1.0 % of runs at " + " and ".join(f"{100 * w['mean_distance']['value']:.2f}"
+                                               for w in walk) + " cm") in text
+    gaps = [100 * (op["mean_distance"]["value"] - w["mean_distance"]["value"]) for w in walk]
+    assert (f"{min(gaps):.2f}–{max(gaps):.2f} cm nearer the wall than the set curve's "
+            f"4.5 % at {100 * op['mean_distance']['value']:.2f} cm") in text
+    less = [c for c in fresh.curve_comparison(rec, combined, fresh.TUNED_WALK[0])
+            if c["verdict"] == "less safe"]
+    assert [f"{100 * c['mean_distance']['value']:.2f}" for c in less] == ["7.64"]
+    assert (f"{100 * less[0]['below_s']['value']:.1f} % against "
+            f"{100 * less[0]['against']['value']:.1f} %") in text
+    for b in ("ekf-margin", "multi-stage"):            # the preset's random walk
+        assert fresh.verdict(rec, op, b) == "not compared (nearer)"
+    assert f"{100 * fresh.containment('switching', op):.1f} % of the steps" in text
+    assert {f"{100 * fresh.containment('switching', w):.1f}" for w in walk} == {"98.7"}
+    assert "**a tie**. The combined-gain" in text and "**lost to the EKF tuned" in text
