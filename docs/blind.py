@@ -189,8 +189,10 @@ def timescale_record() -> dict:
         data = runs_of(folder)
         for family in FAMILIES:
             m = metrics(data[family])
+            seeds = [int(r["seed"]) for r in data[family]]
             out["families"][family].append(
-                {"period": period, "runs": m["runs"], "below": m["below"],
+                {"period": period, "runs": m["runs"], "seeds": [min(seeds), max(seeds)],
+                 "below": m["below"],
                  "below_ci": m["below_ci"], "failed": m["failed"],
                  "mean_distance": m["mean_distance"],
                  "mean_distance_ci": m["mean_distance_ci"]})
@@ -201,7 +203,7 @@ def timescale_table(record: dict) -> str:
     lines = ["| family | " + " | ".join(f"T = {p}" for p in record["periods"]) + " |",
              "| :--- | " + " | ".join("---:" for _ in record["periods"]) + " |"]
     for family, points in record["families"].items():
-        cells = [f"{100 * p['below'] / p['runs']:.0f} % / {p['mean_distance']:.2f}"
+        cells = [f"{100 * p['below'] / p['runs']:.1f} % / {p['mean_distance']:.2f}"
                  for p in points]
         lines.append(f"| {family} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -215,10 +217,26 @@ def timescale_sentence(record: dict) -> str:
     for family, points in record["families"].items():
         rates = [100 * p["below"] / p["runs"] for p in points]
         dists = [p["mean_distance"] for p in points]
-        parts.append(f"{family} {min(rates):.0f}–{max(rates):.0f} % of runs below `s` at "
+        parts.append(f"{family} {min(rates):.1f}–{max(rates):.1f} % of runs below `s` at "
                      f"{min(dists):.2f}–{max(dists):.2f} cm")
     periods = ", ".join(str(p) for p in record["periods"])
     return f"Over T = {periods}: " + "; ".join(parts) + "."
+
+
+def timescale_readme(record: dict) -> str:
+    """The README's line: the sweep, its runs and seeds, and :func:`timescale_sentence`."""
+    if not record["periods"]:
+        return ""
+    points = [p for pts in record["families"].values() for p in pts]
+    runs = {p["runs"] for p in points}
+    seeds = {tuple(p["seeds"]) for p in points}
+    if len(runs) != 1 or len(seeds) != 1:
+        raise ValueError("the timescale campaigns ran different runs or seeds")
+    (n,), ((first, last),) = runs, seeds
+    return (f"The error-timescale sweep ([figure](docs/figures/timescale.png); the steering "
+            f"bias redrawn in its bound every T steps, every family at the rule's one "
+            f"configuration, {n} runs per period on seeds {first}–{last}). "
+            + timescale_sentence(record))
 
 
 def timescale_figure(record: dict, path: Path) -> None:
@@ -277,8 +295,9 @@ def main() -> None:
         text = _replace(text, name, table)
     PAGE.write_text(text, encoding="utf-8")
     readme = ROOT / "README.md"
-    readme.write_text(_replace(readme.read_text(encoding="utf-8"), "blind-readme",
-                               readme_sentence("blind2" if second else "blind")),
+    text = _replace(readme.read_text(encoding="utf-8"), "blind-readme",
+                    readme_sentence("blind2" if second else "blind"))
+    readme.write_text(_replace(text, "timescale-readme", timescale_readme(record)),
                       encoding="utf-8")
     print(f"wrote {PAGE}, docs/results/timescale.json, docs/figures/timescale.png")
 

@@ -90,6 +90,11 @@ def test_tables_are_rendered_from_the_campaign_folders(blind):
             assert line in PAGE
         assert " ".join(blind.timescale_sentence(record).split()) in " ".join(PAGE.split())
         assert (ROOT / "docs" / "figures" / "timescale.png").exists()
+        line = blind.timescale_readme(record)
+        assert f"<!-- table timescale-readme -->\n{line}\n<!-- end timescale-readme -->" in \
+            (ROOT / "README.md").read_text(encoding="utf-8")
+        runs = {p["runs"] for pts in record["families"].values() for p in pts}
+        assert f"{runs.pop()} runs per period on seeds 40000–" in line
 
 
 def test_the_words_under_the_table_match_it(blind):
@@ -116,14 +121,21 @@ def test_the_timescale_words_match_the_sweep(blind):
     record = blind.timescale_record()
     if len(record["periods"]) < 2:
         return
-    rate = {f: [p["below"] / p["runs"] for p in pts] for f, pts in record["families"].items()}
-    dist = {f: [p["mean_distance"] for p in pts] for f, pts in record["families"].items()}
-    for f in ("sets-of-densities", "ekf-margin", "multi-stage"):
-        assert max(rate[f]) - min(rate[f]) <= 0.02          # "nothing breaks with T"
-    assert all(r == 1.0 for r in rate["ekf"])                # every run at every period
-    for i in range(len(record["periods"])):                  # "a little further" each time
-        assert dist["sets-of-densities"][i] > dist["ekf-margin"][i]
-        assert dist["sets-of-densities"][i] > dist["multi-stage"][i]
+    fam = record["families"]
+    text = " ".join(PAGE.split())
+    sets = fam["sets-of-densities"]
+    assert all(p["below"] == 0 and p["runs"] == 200 for p in sets)      # none of its runs
+    assert f"none of its {sum(p['runs'] for p in sets):,} runs" in text
+    worst = max(p["below"] for f in ("ekf-margin", "multi-stage") for p in fam[f])
+    assert f"at most {worst} of 200 at any period" in text
+    assert all(p["below"] == p["runs"] for p in fam["ekf"])             # every run
+    gaps = [s["mean_distance"] - b["mean_distance"] for f in ("ekf-margin", "multi-stage")
+            for s, b in zip(sets, fam[f], strict=True)]
+    assert f"keeps {min(gaps):.2f}–{max(gaps):.2f} cm more from the wall" in text
+    for f in ("ekf-margin", "multi-stage"):                               # intervals overlap
+        for s, b in zip(sets, fam[f], strict=True):
+            assert s["below_ci"][1] >= b["below_ci"][0]
+    assert f"0 of 200: 0–{100 * sets[0]['below_ci'][1]:.1f} %" in text
 
 
 def test_the_rule_on_every_tuning_frontier(blind):
@@ -148,6 +160,29 @@ def test_the_rule_on_every_tuning_frontier(blind):
         for line in table.splitlines():
             assert line in PAGE
     assert " ".join(blind.verdict_sentence("blind2").split()) in " ".join(PAGE.split())
+
+
+def test_the_timescale_sweep_runs_the_rule_s_configuration(blind):
+    """Every period's scenario file, and the campaign that ran it, carries the
+    configuration the rule chose on all five tuning frontiers."""
+    best = _chosen(TUNING_ALL)
+    for period in blind.PERIODS:
+        path = ROOT / "docs" / "scenarios" / f"timescale-T{period}.toml"
+        sim = tomllib.loads(path.read_text("utf-8"))["simulation"]
+        ran = json.loads((RESULTS / f"timescale-T{period}" / "campaign.json")
+                         .read_text("utf-8"))["settings"]
+        assert sim["bias_jump_min"] == sim["bias_jump_max"] == ran["bias_jump_min"] == period
+        for family, (knobs, _, _) in best.items():
+            for name, value in knobs.items():
+                assert sim[name] == ran[name] == value, (period, family, name)
+        runs = blind.runs_of(f"timescale-T{period}")
+        assert set(runs) == set(blind.FAMILIES)
+        for rows in runs.values():
+            assert sorted(int(r["seed"]) for r in rows) == list(range(40000, 40200))
+    command = ("setnmpc compare --scenario docs/scenarios/timescale-TT.toml --runs 200 --seed "
+               "40000 " + " ".join(f"--controller {f}" for f in blind.FAMILIES)
+               + " --out docs/results/timescale-TT --workers 2")
+    assert command in PAGE
 
 
 @pytest.mark.parametrize("folder, sweep", [
