@@ -56,16 +56,24 @@ NOMINAL = ("paper", "switching")
 ALL = NOMINAL + SCENARIOS
 #: How a set curve of the tuning frontier (seeds 20000-20199) is labelled beside the fresh one.
 TUNING = "{} (seeds 20000-20199)"
-#: The near-constant EKF's curve label (from ``fresh-SCENARIO-walk001``).
-NEAR_CONSTANT = "ekf-margin (sigma_b=0.01 d_max)"
-#: The EKF baselines with the random walk tuned for ``switching`` (``fresh-switching-walk003``).
-TUNED_WALK = ("ekf-margin (sigma_b=0.03 d_max)", "multi-stage (sigma_b=0.03 d_max)")
 #: Folders run on the same seeds with another EKF random walk: suffix -> sigma_b / d_max.
 WALKS = {"walk001": "0.01", "walk003": "0.03"}
+#: How a merged curve of a ``fresh-SCENARIO-walkNNN`` folder is labelled.
+WALK_LABEL = "{curve} (sigma_b={sigma} d_max)"
+#: The near-constant EKF's curve label (from ``fresh-SCENARIO-walk001``).
+NEAR_CONSTANT = WALK_LABEL.format(curve="ekf-margin", sigma=WALKS["walk001"])
+#: The EKF baselines with the random walk tuned for ``switching`` (``fresh-switching-walk003``).
+TUNED_WALK = tuple(WALK_LABEL.format(curve=c, sigma=WALKS["walk003"])
+                   for c in ("ekf-margin", "multi-stage"))
 SET_CURVES = ("sets-of-densities (filter_gain=combined)", "sets-of-densities (filter_gain=kalman)")
 BASELINES = ("ekf-margin", "multi-stage", "ekf-offsets", NEAR_CONSTANT, *TUNED_WALK)
 #: Containment the goal asks of the set curve's operating point.
 CONTAINMENT_GOAL = 0.999
+
+
+def present(scenarios: tuple[str, ...] = ALL) -> list[str]:
+    """Those of ``scenarios`` whose fresh-seed frontier has been run (in order)."""
+    return [sc for sc in scenarios if (RESULTS / f"fresh-{sc}" / "frontier.json").exists()]
 
 
 def _load(folder: str) -> dict:
@@ -83,7 +91,7 @@ def record(scenario: str) -> dict:
         other = _load(folder)
         if (other["seed"], other["runs"]) != (rec["seed"], rec["runs"]):
             raise ValueError(f"{folder} ran other seeds than fresh-{scenario}")
-        extra = [{**p, "curve": f"{p['curve']} (sigma_b={sigma} d_max)",
+        extra = [{**p, "curve": WALK_LABEL.format(curve=p["curve"], sigma=sigma),
                   "folder": f"../{folder}/" + p["folder"]} for p in other["points"]]
         rec = {**rec, "points": list(rec["points"]) + extra}
     return rec
@@ -164,9 +172,7 @@ def goal_table() -> str:
             "each baseline's ≤ 5 % point [cm] | goal met |\n"
             "| :--- | :--- | :--- | ---: | ---: | ---: | :--- | :--- | :--- |")
     lines = [head]
-    for sc in SCENARIOS:
-        if not (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
-            continue
+    for sc in present(SCENARIOS):
         for row in goal_rows(sc):
             op = row["point"]
             verdicts = "; ".join(f"{b}: {v}" for b, v in row["verdicts"].items())
@@ -188,9 +194,7 @@ def containment_table() -> str:
     """Per scenario and curve: the truth in the controller's own 3σ set at its ≤ 5 % point."""
     lines = ["| scenario | curve | its ≤ 5 % point | truth in own 3σ set |",
              "| :--- | :--- | :--- | ---: |"]
-    for sc in ALL:
-        if not (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
-            continue
+    for sc in present():
         for curve, op in operating_points(record(sc)).items():
             if op is None:
                 lines.append(f"| {sc} | {curve} | none ≤ 5 % | – |")
@@ -257,14 +261,12 @@ def nominal_table() -> str:
              "| same knob, seeds 20000– | mean distance [cm], 40000– / 20000– "
              "| at equal distance vs the 20000– curve |",
              "| :--- | :--- | :--- | ---: | ---: | ---: | :--- |"]
-    for sc in NOMINAL:
-        if not (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
-            continue
+    for sc in present(NOMINAL):
         for row in nominal_rows(sc):
             for q in row["points"]:
                 p, same = q["point"], q["same"]
-                knob = ", ".join(f"{k}={v}" for k, v in p["knobs"].items()
-                                 if k != "filter_gain")
+                k, v = next(iter(p["knobs"].items()))   # the curve's knob (the rest: its label)
+                knob = f"{k}={v}"
                 dist = f"{100 * p['mean_distance']['value']:.2f}"
                 if same is not None:
                     dist += f" / {100 * same['mean_distance']['value']:.2f}"
@@ -284,9 +286,7 @@ def readme_sentence() -> str:
     """The README's bullets: per scenario, each family's least conservative point with
     at most 5 % of runs below ``s``, the verdicts at equal distance, the goal."""
     lines = []
-    for sc in ALL:
-        if not (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
-            continue
+    for sc in present():
         rec = record(sc)
         ops = {c: p for c, p in operating_points(rec).items() if p is not None}
         sets = [r for r in goal_rows(sc) if r["point"] is not None]
@@ -329,14 +329,12 @@ def blocks() -> dict[str, str]:
     out = {"fresh-goal": goal_table(),
            "fresh-containment": containment_table(),
            "fresh-operating": operating_point_table(
-               {sc: record(sc) for sc in ALL
-                if (RESULTS / f"fresh-{sc}" / "frontier.json").exists()})}
-    if any((RESULTS / f"fresh-{sc}" / "frontier.json").exists() for sc in NOMINAL):
+               {sc: record(sc) for sc in present()})}
+    if present(NOMINAL):
         out["fresh-nominal"] = nominal_table()
-    for sc in ALL:
-        if (RESULTS / f"fresh-{sc}" / "frontier.json").exists():
-            out[f"fresh-{sc}"] = frontier_table(record(sc))
-            out[f"fresh-{sc}-comparisons"] = comparisons(sc)
+    for sc in present():
+        out[f"fresh-{sc}"] = frontier_table(record(sc))
+        out[f"fresh-{sc}-comparisons"] = comparisons(sc)
     return out
 
 
@@ -353,10 +351,9 @@ def main() -> None:
     PAGE.write_text(text, encoding="utf-8")
     from solvers.experiments._frontier_plots import plot_frontier, plot_frontier_panels
 
-    present = [sc for sc in ALL if (RESULTS / f"fresh-{sc}" / "frontier.json").exists()]
-    for sc in present:
+    for sc in present():
         plot_frontier(record(sc), ROOT / "docs" / "figures" / f"fresh-{sc}.png")
-    plot_frontier_panels({sc: record(sc) for sc in present}, PANELS,
+    plot_frontier_panels({sc: record(sc) for sc in present()}, PANELS,
                          title="Frontiers on seeds 40000–40199 (no knob tuned on them); "
                          "points labelled with the curve's knob (κ)")
     readme = README.read_text(encoding="utf-8")

@@ -1,8 +1,9 @@
 """The speed page's tables (``docs/speed.md``) are the ones rendered from the committed JSON."""
 
-import importlib.util
 import json
 from pathlib import Path
+
+from .scripts import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
 #: The speed study moved from the README to its own page.
@@ -10,11 +11,7 @@ SPEED = ROOT / "docs" / "speed.md"
 
 
 def _bench_module():
-    spec = importlib.util.spec_from_file_location("bench_planner",
-                                                  ROOT / "benchmarks" / "bench_planner.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(ROOT / "benchmarks" / "bench_planner.py", "bench_planner")
 
 
 def test_planner_table_matches_the_json():
@@ -32,10 +29,7 @@ def test_planner_table_matches_the_json():
 
 
 def test_speed_tables_match_the_json():
-    spec = importlib.util.spec_from_file_location("readme_tables",
-                                                  ROOT / "benchmarks" / "readme_tables.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script(ROOT / "benchmarks" / "readme_tables.py", "readme_tables")
     readme = SPEED.read_text(encoding="utf-8")
     for name, table in module.tables().items():
         assert module.replace_between(readme, name, table) == readme, name

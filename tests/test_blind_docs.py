@@ -2,12 +2,13 @@
 committed frontier files, the scenario files carry them, and every table row is
 rendered from the committed campaign folders (``docs/blind.py``)."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 import tomllib
+
+from .scripts import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
@@ -66,10 +67,7 @@ def test_the_configurations_follow_from_the_rule_and_are_in_the_scenario_files()
 
 @pytest.fixture(scope="module")
 def blind():
-    spec = importlib.util.spec_from_file_location("blind", ROOT / "docs" / "blind.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(ROOT / "docs" / "blind.py", "blind")
 
 
 def test_tables_are_rendered_from_the_campaign_folders(blind):

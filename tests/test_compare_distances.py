@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +10,8 @@ import pytest
 import setnmpc as sn
 from formulations import HalfPlane, Segment
 from solvers.distance import compare_distances, random_ellipsoids
+
+from .scripts import load_script
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "compare_distances.py"
 
@@ -39,9 +40,7 @@ def test_compare_accepts_ellipsoid_list_and_rejects_junk():
 
 
 def test_example_runs_quickly(tmp_path, capsys):
-    spec = importlib.util.spec_from_file_location("compare_distances_example", EXAMPLE)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script(EXAMPLE, "compare_distances_example")
     out, table = tmp_path / "fig.png", tmp_path / "table.md"
     text = module.main(["--n", "20", "--repeats", "1", "--out", str(out),
                         "--table", str(table)])

@@ -2,7 +2,6 @@
 documented commands name, and every generated block of the page and the README line is
 rendered from them (``docs/fresh.py``)."""
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -11,6 +10,8 @@ import pytest
 
 from solvers.experiments._frontier import frontier_record
 from solvers.experiments._sweep import SweepPoint, load_sweep, sweep_points
+
+from .scripts import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
@@ -29,10 +30,7 @@ FOLDERS = {"fresh-landmark-bias": "sweep-fresh-landmark-bias.toml",
 
 @pytest.fixture(scope="module")
 def fresh():
-    spec = importlib.util.spec_from_file_location("fresh", ROOT / "docs" / "fresh.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(ROOT / "docs" / "fresh.py", "fresh")
 
 
 @pytest.mark.parametrize("folder", FOLDERS)

@@ -109,7 +109,9 @@ def test_bad_sweep_file_fails_before_any_run(tmp_path, capsys):
 
 
 def test_frontier_files_and_statistics(tmp_path):
-    sweep = {"ekf-margin": {"margin_kappa": [0.0, 3.0]}, "multi-stage": {"multistage_kappa": [1.0]}}
+    # ekf-margin as two listed grids (end to end); multi-stage as one grid
+    sweep = {"ekf-margin": [{"margin_kappa": [0.0]}, {"margin_kappa": [3.0]}],
+             "multi-stage": {"multistage_kappa": [1.0]}}
     sc = PRESETS["paper"].with_steps(25)
     record = run_frontier(sc, 3, 40, tmp_path, sweep, workers=1, progress=False)
     assert json.loads((tmp_path / "frontier.json").read_text()) == record

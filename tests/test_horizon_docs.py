@@ -6,21 +6,18 @@ The hard-state table and the sentence on the issue's targets are rendered from
 campaigns' ``runs.csv`` files.
 """
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
 
+from .scripts import load_script
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def _compare_module():
-    spec = importlib.util.spec_from_file_location("compare_horizons",
-                                                  ROOT / "docs" / "compare_horizons.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(ROOT / "docs" / "compare_horizons.py", "compare_horizons")
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,6 @@
 """Results anyone can reproduce: the schema of campaign.json, legacy folders, reruns of rows."""
 
 import csv
-import importlib.util
 import json
 import shutil
 from pathlib import Path
@@ -13,6 +12,8 @@ from solvers.experiments import CampaignScenario, ClosedLoopSettings, run_campai
 from solvers.experiments._reproduce import compare_rows, reproduce, sample_rows
 from solvers.experiments._schema import LEGACY_DEFAULTS, SCHEMA_VERSION, upgrade_record
 from solvers.experiments.cli import main
+
+from .scripts import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
@@ -140,11 +141,7 @@ def test_one_committed_row_reproduces():
 
 
 def _compare_reruns():
-    spec = importlib.util.spec_from_file_location("compare_reruns",
-                                                  ROOT / "docs" / "compare_reruns.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(ROOT / "docs" / "compare_reruns.py", "compare_reruns")
 
 
 def test_compare_reruns_reports_a_changed_row_as_changed(tmp_path):
@@ -162,10 +159,7 @@ def test_compare_reruns_reports_a_changed_row_as_changed(tmp_path):
 
 
 def test_check_derived_names_a_moved_number():
-    spec = importlib.util.spec_from_file_location("check_derived",
-                                                  ROOT / "benchmarks" / "check_derived.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script(ROOT / "benchmarks" / "check_derived.py", "check_derived")
     committed = {"a": [1.0, 2.0, None], "b": {"c": 0.5, "d": True}}
     assert module.differences(committed, json.loads(json.dumps(committed)), 1e-6) == []
     assert module.differences(committed, {"a": [1.0, 2.0 + 1e-9, None],

@@ -2,11 +2,12 @@
 from the committed files (``docs/structured_tables.py``), the prose numbers recomputed
 here from the same files."""
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
+
+from .scripts import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
@@ -16,11 +17,7 @@ TEXT = " ".join(PAGE.split())
 
 @pytest.fixture(scope="module")
 def tables():
-    spec = importlib.util.spec_from_file_location("structured_tables",
-                                                  ROOT / "docs" / "structured_tables.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_script(ROOT / "docs" / "structured_tables.py", "structured_tables")
 
 
 def _summary(folder):

@@ -117,14 +117,13 @@ def sweep_points(spec: Mapping[str, object],
         listed = grids if isinstance(grids, (list, tuple)) else [grids]
         if not listed:
             raise InvalidInputError(f"sweep family {family!r} has no knobs", argument='sweep')
-        first = list(_checked_grid(family, listed[0], known))
-        for grid in listed:
-            checked = _checked_grid(family, grid, known)
-            if list(checked) != first:
+        checked = [_checked_grid(family, grid, known) for grid in listed]
+        for grid in checked:
+            if list(grid) != list(checked[0]):
                 raise InvalidInputError(
                     f"sweep family {family!r}: every grid must name the same knobs in the "
-                    f"same order; got {first} and {list(checked)}", argument='sweep')
-            points += _grid_points(family, checked, base)
+                    f"same order; got {list(checked[0])} and {list(grid)}", argument='sweep')
+            points += _grid_points(family, grid, base)
     slugs = [p.slug for p in points]
     if len(set(slugs)) != len(slugs):
         raise InvalidInputError("the sweep repeats a point (a knob lists a value twice, or "
