@@ -34,7 +34,24 @@ def test_planner_on_structured_sets_equals_enumeration(horizon, kernel):
     plan = DiscreteMaxMinPlanner(distance=halfplane_distance, kernel=kernel).solve(problem, state)
     assert plan.value == pytest.approx(best, rel=1e-12, abs=1e-15)
     assert values[tuple(plan.indices)] == pytest.approx(best, rel=1e-12, abs=1e-15)
-    assert plan.stats["path"] == kernel or plan.stats["fallback_reason"] is not None
+    # the kernel asked for ran; with a user distance the batched rewards score its sets
+    assert plan.stats["path"] == f"{kernel}+batched"
+    reasons = plan.stats["fallback_reason"].split("; ")
+    assert reasons[-1].startswith("distance=<function halfplane_distance")
+    assert reasons[:-1] == ([] if kernel == "compiled" else ["interpreted path requested"])
+
+
+@pytest.mark.parametrize("kernel", ["compiled", "interpreted"])
+def test_planner_with_symbolic_rewards_on_structured_sets_runs_the_kernel_asked_for(kernel):
+    _, problem = robot_problem(2)
+    state = structured_start(np.random.default_rng(102))
+    plan = DiscreteMaxMinPlanner(kernel=kernel).solve(problem, state)
+    assert plan.stats["path"] == kernel
+    assert plan.stats["fallback_reason"] == (None if kernel == "compiled"
+                                             else "interpreted path requested")
+    best = max(problem.evaluate(state, problem.inputs[list(seq)])
+               for seq in itertools.product(range(len(problem.inputs)), repeat=2))
+    assert plan.value == pytest.approx(best, rel=1e-12, abs=1e-15)
 
 
 def test_the_planning_set_contains_the_structured_set_and_is_tight_at_the_wall():
