@@ -102,19 +102,70 @@ def test_bias_augmented_ekf_converges_to_a_constant_bias():
     assert errors[-1] * PAR.bias_bound < 3 * np.sqrt(ekf.cov[3, 3])
 
 
+def _linear_sensor_model():
+    """x⁺ = A x + B_u u + w + B_d d with two sensors, "gps" (2 rows, with a bias bound in
+    the test) and "compass" (1 row, none): linear, so the fitted models are exact."""
+    import casadi as ca
+
+    x, u, w, d = (ca.SX.sym(n, k) for n, k in (("x", 3), ("u", 1), ("w", 3), ("d", 1)))
+    a = np.array([[1.0, 0.0, 0.1], [0.0, 1.0, 0.2], [0.0, 0.0, 0.9]])
+    b_u, b_d = np.array([0.0, 0.1, 0.5]), np.array([0.05, 0.0, 1.0])
+    h_gps = np.array([[1.0, 0.0, 0.5], [0.0, 1.0, 0.0]])
+    h_compass = np.array([[0.2, 0.0, 1.0]])
+    model = sn.Model(x, u, w, d, ca.mtimes(ca.DM(a), x) + ca.DM(b_u) * u + w + ca.DM(b_d) * d,
+                     {"gps": ca.mtimes(ca.DM(h_gps), x),
+                      "compass": ca.mtimes(ca.DM(h_compass), x)})
+    return model, a, b_u, b_d, h_gps, h_compass
+
+
+def _trace_sum(x1, x2):
+    """The trace-optimal outer Minkowski sum, written out (DESIGN §1)."""
+    p = np.sqrt(np.trace(x1)) / np.sqrt(np.trace(x2))
+    return (1 + 1 / p) * x1 + (1 + p) * x2
+
+
 def test_filter_with_measurement_bias_and_several_names():
-    flt = sn.SetOfDensitiesFilter(SC.model, SC.initial_set, SC.noise_cov, SC.bias_set,
-                                  SC.measurement_noise_cov,
-                                  measurement_bias={"ranges": 1e-4 * np.eye(3)})
-    before = flt.state.mean_set.shape.copy()
-    flt.update(SC.model.measure(SC.start_state, "ranges"))
-    plain = sn.update(SC.initial_set, SC.model, SC.model.measure(SC.start_state, "ranges"),
-                      "ranges", SC.measurement_noise_cov)
-    assert np.trace(flt.state.mean_set.shape) > np.trace(plain.mean_set.shape)
-    # the update contracts the mean set; the measurement bias keeps it larger than the plain one
-    assert np.trace(plain.mean_set.shape) < np.trace(before)
-    flt.predict(0.0)
-    assert flt.last_residual >= 0.0
+    model, a, b_u, b_d, h_gps, h_compass = _linear_sensor_model()
+    rng = np.random.default_rng(3)
+    f, g = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
+    c, x_shape, cov = rng.normal(size=3), 0.01 * f @ f.T, 0.01 * g @ g.T + 1e-3 * np.eye(3)
+    r_gps, r_compass = np.diag([0.02, 0.03]), np.array([[0.05]])
+    rs_gps = np.array([[4e-3, 1e-3], [1e-3, 2e-3]])
+    noise_cov, bias = np.diag([1e-3, 2e-3, 5e-4]), sn.Ellipsoid([0.3], [[0.04]])
+    flt = sn.SetOfDensitiesFilter(model, sn.GaussianSet(sn.Ellipsoid(c, x_shape), cov),
+                                  noise_cov, bias, {"gps": r_gps, "compass": r_compass},
+                                  measurement_bias={"gps": rs_gps}, gain="kalman")
+    # both sensors at once, compass first: z, H, R and R_s stacked in that order
+    z = np.array([0.4, 1.1, -0.7])
+    post = flt.update(z, ["compass", "gps"])
+    h = np.vstack([h_compass, h_gps])
+    r = np.block([[r_compass, np.zeros((1, 2))], [np.zeros((2, 1)), r_gps]])
+    r_s = np.block([[np.zeros((1, 1)), np.zeros((1, 2))], [np.zeros((2, 1)), rs_gps]])
+    k = cov @ h.T @ np.linalg.inv(h @ cov @ h.T + r)
+    ikh = np.eye(3) - k @ h
+    c1 = c + k @ (z - h @ c)
+    x1 = _trace_sum(ikh @ x_shape @ ikh.T, k @ r_s @ k.T)
+    cov1 = ikh @ cov @ ikh.T + k @ r @ k.T
+    np.testing.assert_allclose(post.center, c1, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(post.mean_set.shape, x1, rtol=1e-9, atol=1e-14)
+    np.testing.assert_allclose(post.cov, cov1, rtol=1e-9, atol=1e-14)
+    # the compass alone: no bias bound, so X' = (I−KH) X (I−KH)ᵀ exactly
+    k2 = cov1 @ h_compass.T @ np.linalg.inv(h_compass @ cov1 @ h_compass.T + r_compass)
+    ikh2 = np.eye(3) - k2 @ h_compass
+    post2 = flt.update([0.2], "compass")
+    np.testing.assert_allclose(post2.center, c1 + k2 @ ([0.2] - h_compass @ c1),
+                               rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(post2.mean_set.shape, ikh2 @ x1 @ ikh2.T, rtol=1e-9, atol=1e-14)
+    # a prediction of the linear model: exact but for the outer sum; the fit residual is 0
+    pred = flt.predict([0.25])
+    x2, cov2 = post2.mean_set.shape, post2.cov
+    np.testing.assert_allclose(pred.center, a @ post2.center + b_u * 0.25 + b_d * 0.3,
+                               rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(pred.mean_set.shape,
+                               _trace_sum(a @ x2 @ a.T, 0.04 * np.outer(b_d, b_d)),
+                               rtol=1e-9, atol=1e-14)
+    np.testing.assert_allclose(pred.cov, a @ cov2 @ a.T + noise_cov, rtol=1e-9, atol=1e-14)
+    assert flt.last_residual < 1e-12
 
 
 def test_bad_filter_arguments_name_them():
