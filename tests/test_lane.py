@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from formulations.scenarios import PRESETS, LaneParameters, lane_scenario
+from formulations.scenarios import PRESETS, lane_scenario
 from formulations.scenarios.drifting_sensor import DriftingSensorPlant
 from setnmpc import InvalidInputError, InvalidTypeError, OdeModel
 from solvers.experiments import check_scenario, scenario_names
@@ -51,11 +51,24 @@ def test_plant_drift_is_bounded_paired_and_added_to_the_lateral_value():
 
 def test_preset_is_registered_and_checks_parameters():
     assert "lane" in PRESETS and "lane" in scenario_names()
+
+
+@pytest.mark.parametrize(("overrides", "argument"), [
+    ({"dt": 0.0}, "dt"),
+    ({"start": (0.0, 2.0, 0.0)}, "start"),
+    ({"speed": -1.0}, "speed"),
+    ({"half_width": float("nan")}, "half_width"),
+    ({"steering_deg": ()}, "steering_deg"),
+])
+def test_a_bad_parameter_value_is_refused_by_name(overrides, argument):
     with pytest.raises(InvalidInputError) as info:
-        LaneParameters(dt=0.0)
-    assert info.value.argument == "dt"
-    with pytest.raises(InvalidInputError) as info:
-        LaneParameters(start=(0.0, 2.0, 0.0))
-    assert info.value.argument == "start"
-    with pytest.raises(InvalidTypeError):
-        lane_scenario(wheelbase_m=2.0)
+        lane_scenario(**overrides)
+    assert type(info.value) is InvalidInputError
+    assert info.value.argument == argument and argument in str(info.value)
+
+
+def test_an_unknown_parameter_is_refused_by_name():
+    with pytest.raises(InvalidTypeError) as info:
+        lane_scenario(speed=10.0, wheelbase_m=2.0)
+    assert info.value.argument == "wheelbase_m"
+    assert "['wheelbase_m']" in str(info.value) and "'wheelbase'" in str(info.value)

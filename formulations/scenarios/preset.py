@@ -17,12 +17,14 @@ def parameters_from(cls: type[P], overrides: Mapping[str, object], what: str) ->
     Raises
     ------
     TypeError
-        For a keyword that is not a field of ``cls`` (the message lists the known ones).
+        For a keyword that is not a field of ``cls`` (the message lists the known ones;
+        ``argument`` is the first unknown keyword, in sorted order).
     """
     known = {f.name for f in fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(overrides) - known)
     if unknown:
-        raise InvalidTypeError(f"unknown {what} parameter(s) {unknown}; known: {sorted(known)}")
+        raise InvalidTypeError(f"unknown {what} parameter(s) {unknown}; known: {sorted(known)}",
+                               argument=unknown[0])
     return cls(**overrides)
 
 
