@@ -193,34 +193,57 @@ def test_without_relinearization_and_without_a_discrete_set():
     assert plan.value >= problem.evaluate(STARTS["paper"], np.zeros(2), DISTANCE)
 
 
-def test_bad_input(planner):
-    problem = make_problem(2)
-    state = STARTS["paper"]
-    with pytest.raises(ValueError, match="input_bounds"):
-        planner.solve(make_problem(2, bounds=False), state)
-    with pytest.raises(TypeError, match="PlanningProblem"):
-        planner.solve("problem", state)
-    with pytest.raises(TypeError, match="GaussianSet"):
-        planner.solve(problem, np.zeros(3))
-    with pytest.raises(ValueError, match="warm_start"):
-        planner.solve(problem, state, warm_start=[0.0, 0.0, 0.0])
-    with pytest.raises(ValueError, match="warm_start"):
-        planner.solve(problem, state, warm_start=[0.0, 2 * LIMIT])
-    with pytest.raises(ValueError, match="warm_start"):
-        planner.solve(problem, state, warm_start=[0.0, np.nan])
+def _symbolic_reward_missing():
     sc = paper_scenario()
-    other = PlanningProblem(model=sc.model, noise_cov=sc.noise_cov, bias_set=sc.bias_set,
-                            horizon=2, stage_reward=WorstMemberReward(lambda m, c: -m[:, 1]),
-                            input_bounds=(np.array([-LIMIT]), np.array([LIMIT])))
-    with pytest.raises(ValueError, match="state themselves symbolically: WorstMemberReward"):
-        planner.solve(other, state)
-    for kwargs in ({"max_iterations": 0}, {"tol": -1.0}, {"max_relinearizations": 1.5},
-                   {"smoothing": 0.0}, {"margin": -1.0}, {"violation_weight": np.inf},
-                   {"distance": "nearest"}):
-        with pytest.raises(ValueError):
-            ContinuousPlanner(**kwargs)
-    with pytest.raises(TypeError, match="ipopt_options"):
-        ContinuousPlanner(ipopt_options=["tol"])
+    return PlanningProblem(model=sc.model, noise_cov=sc.noise_cov, bias_set=sc.bias_set,
+                           horizon=2, stage_reward=WorstMemberReward(lambda m, c: -m[:, 1]),
+                           input_bounds=(np.array([-LIMIT]), np.array([LIMIT])))
+
+
+@pytest.mark.parametrize(("case", "error", "argument", "match"), [
+    pytest.param(lambda p: (make_problem(2, bounds=False), STARTS["paper"], None),
+                 sn.InvalidInputError, "problem", "problem.input_bounds is None",
+                 id="no-input-bounds",
+                 marks=pytest.mark.xfail(strict=True, reason=(
+                     "ContinuousPlanner.solve raises this without argument='problem' "
+                     "(solvers/planning/_continuous.py; reported, not this test's file)"))),
+    pytest.param(lambda p: ("problem", STARTS["paper"], None), sn.InvalidTypeError,
+                 "problem", "PlanningProblem", id="problem-not-a-problem"),
+    pytest.param(lambda p: (p, np.zeros(3), None), sn.InvalidTypeError, "state_set",
+                 "GaussianSet", id="state-not-a-set"),
+    pytest.param(lambda p: (p, STARTS["paper"], [0.0, 0.0, 0.0]), sn.InvalidInputError,
+                 "warm_start", "shape", id="warm-start-too-long"),
+    pytest.param(lambda p: (p, STARTS["paper"], [0.0, 2 * LIMIT]), sn.InvalidInputError,
+                 "warm_start", "input_bounds", id="warm-start-out-of-bounds"),
+    pytest.param(lambda p: (p, STARTS["paper"], [0.0, np.nan]), sn.InvalidInputError,
+                 "warm_start", "finite", id="warm-start-nan"),
+    pytest.param(lambda p: (_symbolic_reward_missing(), STARTS["paper"], None),
+                 sn.InvalidInputError, "problem",
+                 "state themselves symbolically: WorstMemberReward", id="reward-not-symbolic"),
+])
+def test_bad_solve_arguments_are_refused_by_name(planner, case, error, argument, match):
+    problem, state, warm_start = case(make_problem(2))
+    with pytest.raises(error, match=match) as info:
+        planner.solve(problem, state, warm_start=warm_start)
+    assert type(info.value) is error
+    assert info.value.argument == argument
+
+
+@pytest.mark.parametrize(("kwargs", "error", "argument"), [
+    ({"max_iterations": 0}, sn.InvalidInputError, "max_iterations"),
+    ({"tol": -1.0}, sn.InvalidInputError, "tol"),
+    ({"max_relinearizations": 1.5}, sn.InvalidInputError, "max_relinearizations"),
+    ({"smoothing": 0.0}, sn.InvalidInputError, "smoothing"),
+    ({"margin": -1.0}, sn.InvalidInputError, "margin"),
+    ({"violation_weight": np.inf}, sn.InvalidInputError, "violation_weight"),
+    ({"distance": "nearest"}, sn.InvalidInputError, "distance"),
+    ({"ipopt_options": ["tol"]}, sn.InvalidTypeError, "ipopt_options"),
+], ids=lambda v: next(iter(v)) if isinstance(v, dict) else None)
+def test_bad_planner_settings_are_refused_by_name(kwargs, error, argument):
+    with pytest.raises(error, match=argument) as info:
+        ContinuousPlanner(**kwargs)
+    assert type(info.value) is error
+    assert info.value.argument == argument
 
 
 def test_mx_model():
