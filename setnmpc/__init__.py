@@ -24,6 +24,7 @@ from .densities import GaussianSet as GaussianSet
 from .ellipsoid import Ellipsoid as Ellipsoid
 from .ellipsotope import Ellipsotope as Ellipsotope
 from .errors import BatchError as BatchError
+from .errors import CampaignError as CampaignError
 from .errors import DimensionError as DimensionError
 from .errors import InvalidInputError as InvalidInputError
 from .errors import InvalidTypeError as InvalidTypeError
@@ -59,6 +60,7 @@ __all__ = [
     "BatchUpdate",
     "BiasAugmentedEKF",
     "Box",
+    "CampaignError",
     "Constant",
     "DimensionError",
     "Drift",

@@ -9,7 +9,7 @@ be parsed back out of the message.
 
 from __future__ import annotations
 
-__all__ = ["BatchError", "DimensionError", "InvalidInputError", "InvalidTypeError",
+__all__ = ["BatchError", "CampaignError", "DimensionError", "InvalidInputError", "InvalidTypeError",
            "MissingDependencyError", "PlanningError", "SetnmpcError", "SolverError"]
 
 
@@ -85,7 +85,8 @@ class MissingDependencyError(SetnmpcError, ImportError):
     package : str
         The missing package's import name (``"pandas"``, ``"do_mpc"``).
     extra : str
-        The extra of ``setnmpc`` that installs it (``pip install setnmpc[extra]``).
+        The extra of ``setnmpc`` that installs it (``pip install 'setnmpc[extra]'`` from
+        PyPI, ``pip install ".[extra]"`` in a clone).
 
     Attributes
     ----------
@@ -126,7 +127,8 @@ def require_optional(package: str, extra: str, feature: str) -> object:
         return importlib.import_module(package)
     except ImportError as err:
         raise MissingDependencyError(
-            f"{feature} needs the optional package {package!r}: pip install 'setnmpc[{extra}]'",
+            f"{feature} needs the optional package {package!r}: pip install 'setnmpc[{extra}]' "
+            f"(from PyPI) or pip install \".[{extra}]\" (in a clone of the repository)",
             package=package, extra=extra) from err
 
 
@@ -204,3 +206,29 @@ class PlanningError(SetnmpcError, RuntimeError):
     def __init__(self, message: str, prefix: tuple) -> None:
         super().__init__(f"{message} (input prefix {prefix})")
         self.prefix = prefix
+
+
+class CampaignError(SetnmpcError, RuntimeError):
+    """A campaign cannot run its simulations in worker processes.
+
+    Most often a script that starts a campaign without ``if __name__ == "__main__":``:
+    the local pool's workers are started with ``spawn``, so each one imports the
+    script again, and an unguarded campaign call would run once more in every worker.
+
+    Parameters
+    ----------
+    message : str
+        What happened and how to fix it.
+    reason : {"main-guard", "worker-died"}
+        ``"main-guard"``: the call was made where a worker would repeat it (at the top
+        level of a script, or in a worker while it imports that script);
+        ``"worker-died"``: a worker of the pool ended before returning a result.
+
+    Attributes
+    ----------
+    reason : str
+    """
+
+    def __init__(self, message: str, *, reason: str) -> None:
+        super().__init__(message)
+        self.reason = reason

@@ -30,6 +30,7 @@ import sys
 import time
 from collections.abc import Callable, Generator, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import ExitStack, closing, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,6 +44,7 @@ from . import _closed_loop
 from ._closed_loop import simulate
 from ._controllers import CONTROLLERS, controller_factory, controller_names, make_controller
 from ._files import campaign_lock, write_atomic
+from ._main_guard import broken_pool_error, check_main_guard
 from ._metrics import METRIC_NAMES
 from ._presets import (
     CampaignScenario,
@@ -151,6 +153,17 @@ def campaign_executor(workers: int | None = None, scheduler: str | None = None
         For ``scheduler`` without Dask installed.
     OSError
         When the scheduler cannot be reached.
+    CampaignError
+        For a local pool started from the top level of a script, outside
+        ``if __name__ == "__main__":`` (see Notes).
+
+    Notes
+    -----
+    The local pool starts its workers with ``spawn``: each one imports the script
+    that started the campaign again. A script must therefore call this under
+    ``if __name__ == "__main__":``; without the guard the call is refused with a
+    :class:`~setnmpc.errors.CampaignError` before the pool starts (or, if a worker
+    repeats it anyway, when the pool breaks).
     """
     if workers is not None and scheduler is not None:
         raise InvalidInputError("give workers (a local pool) or scheduler (Dask), not both")
@@ -159,7 +172,8 @@ def campaign_executor(workers: int | None = None, scheduler: str | None = None
             from distributed import Client
         except ImportError as exc:
             raise ImportError("a Dask scheduler needs the optional dependency: "
-                              "pip install 'setnmpc[dask]'") from exc
+                              "pip install 'setnmpc[dask]' (from PyPI) or "
+                              "pip install \".[dask]\" (in a clone)") from exc
         try:
             client = Client(scheduler)
         except OSError as exc:
@@ -171,6 +185,7 @@ def campaign_executor(workers: int | None = None, scheduler: str | None = None
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise InvalidInputError(f"workers must be an integer >= 1, got {workers!r}",
                                 argument='workers')
+    check_main_guard("campaign_executor")
     # "spawn": forking a parent that may hold threads (Dask, BLAS) can deadlock.
     with ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent,
                              mp_context=multiprocessing.get_context("spawn")) as pool:
@@ -242,6 +257,27 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
         scenario (nothing is written then).
     RuntimeError
         When a simulation fails; the rows finished until then are kept.
+    CampaignError
+        (a ``RuntimeError``) For a campaign on the local pool started from the top
+        level of a script, outside ``if __name__ == "__main__":`` (before anything
+        runs or is written), or when a worker of the pool dies (see Notes).
+
+    Notes
+    -----
+    The local pool starts its workers with ``spawn``: each one imports the script
+    that started the campaign again. A script must therefore call ``run_campaign`` under
+    ``if __name__ == "__main__":``; without the guard the call is refused with a
+    :class:`~setnmpc.errors.CampaignError` before the pool starts (or, if a worker
+    repeats it anyway, when the pool breaks).
+
+    Examples
+    --------
+    A script that runs a campaign (``python my_campaign.py``)::
+
+        from solvers.experiments import run_campaign
+
+        if __name__ == "__main__":
+            run_campaign("paper", 100, seed=0, out_dir="out/campaign", workers=4)
     """
     if isinstance(scenario, CampaignScenario):
         sc = scenario
@@ -284,6 +320,8 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
     scenario_factory = resolve_factory(sc.factory)
     todo = [CampaignTask(sc, s, c, factories[c], scenario_factory) for s in seeds
             for c in controllers if (s, c) not in done]
+    if todo and executor is None and scheduler is None:
+        check_main_guard("run_campaign")  # before the dry run: its workers would repeat it
     if todo:
         _dry_run(sc, controllers, factories, seed)
     with ExitStack() as stack:
@@ -424,6 +462,9 @@ def _as_finished(executor: Executor, tasks: Iterable[CampaignTask]) -> Generator
                     yield future.result()
             if failed:
                 task = tasks_of[failed[0]]
+                error = failed[0].exception()
+                if isinstance(error, BrokenProcessPool):
+                    raise broken_pool_error("run_campaign", error) from error
                 raise RuntimeError(f"simulation of seed {task.seed}, controller "
                                    f"{task.controller!r} failed: {failed[0].exception()!r}"
                                    ) from failed[0].exception()

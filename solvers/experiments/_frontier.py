@@ -104,6 +104,10 @@ def run_frontier(scenario: CampaignScenario | str | Path, runs: int, seed: int =
     ValueError
         For a bad sweep (naming the family and knob) before anything runs, or as
         :func:`run_campaign`.
+    CampaignError
+        For a frontier on the local pool started from the top level of a script,
+        outside ``if __name__ == "__main__":`` (the pool's workers import the script
+        again; :func:`run_campaign` has the details), before anything runs.
     """
     sc = scenario if isinstance(scenario, CampaignScenario) else load_scenario(scenario)
     points = sweep_points(DEFAULT_SWEEP if sweep is None else sweep, sc.settings)

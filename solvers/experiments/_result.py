@@ -74,7 +74,8 @@ class CampaignResult:
         Raises
         ------
         MissingDependencyError
-            If pandas is not installed (``pip install 'setnmpc[pandas]'``).
+            If pandas is not installed: ``pip install 'setnmpc[pandas]'`` (from
+            PyPI) or ``pip install ".[pandas]"`` (in a clone of the repository).
         """
         from ._frames import campaign_frame
 
