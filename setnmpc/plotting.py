@@ -1,4 +1,10 @@
-"""Matplotlib helpers: draw ellipsoids (or 2-D projections of n-D ones) on axes."""
+"""Matplotlib helpers: draw mean sets (or 2-D projections of n-D ones) on axes.
+
+Any set that can project itself on two coordinates and trace its 2-D boundary is
+drawn: an :class:`~setnmpc.Ellipsoid` or a structured
+:class:`~setnmpc.Ellipsotope` (whose boundary is traced exactly by its support
+points), so a new set type needs no change here.
+"""
 
 from __future__ import annotations
 
@@ -6,24 +12,26 @@ from typing import Any
 
 import numpy as np
 
-from .ellipsoid import Ellipsoid
 from .errors import InvalidInputError, InvalidTypeError
 
 
-def plot_ellipsoid(ax: Any, ellipsoid: Ellipsoid, dims: tuple[int, int] = (0, 1),
+def plot_ellipsoid(ax: Any, ellipsoid: Any, dims: tuple[int, int] = (0, 1),
                    num: int = 200, center: bool = False, **kwargs: Any) -> Any:
-    """Draw the boundary of ``ellipsoid`` projected on coordinates ``dims``.
+    """Draw the boundary of a mean set projected on coordinates ``dims``.
 
-    The projection ``E(P c, P X Pᵀ)`` is exact, so the curve is the shadow of the
-    n-D ellipsoid on that plane. A rank-1 projection is drawn as a segment and a
-    point-ellipsoid as a marker.
+    The projection is exact (``E(P c, P X Pᵀ)`` for an ellipsoid, ``P M`` term by
+    term for an ellipsotope), so the curve is the shadow of the n-D set on that
+    plane: the set's own ``boundary()`` of the projection, its support points
+    ``argmax_{m ∈ P M} n(θ)ᵀ m`` in angular order. A rank-1 projection is drawn as
+    a segment and a point as a marker.
 
     Parameters
     ----------
     ax : matplotlib.axes.Axes
         Where to draw.
-    ellipsoid : Ellipsoid
-        Any dimension ≥ 2.
+    ellipsoid : Ellipsoid or Ellipsotope
+        Any dimension ≥ 2; any object with ``dim``, ``project(indices)`` and, for
+        the 2-D projection, ``boundary(num)`` and ``center``.
     dims : (int, int)
         The two coordinates to show.
     num : int
@@ -37,8 +45,9 @@ def plot_ellipsoid(ax: Any, ellipsoid: Ellipsoid, dims: tuple[int, int] = (0, 1)
     -------
     list of matplotlib.lines.Line2D
     """
-    if not isinstance(ellipsoid, Ellipsoid):
-        raise InvalidTypeError(f"ellipsoid must be an Ellipsoid, got {type(ellipsoid).__name__}",
+    if not all(hasattr(ellipsoid, name) for name in ("dim", "project", "boundary", "center")):
+        raise InvalidTypeError("ellipsoid must be a set with dim, project() and boundary() "
+                               f"(an Ellipsoid or an Ellipsotope), got {type(ellipsoid).__name__}",
                                argument='ellipsoid')
     if ellipsoid.dim < 2:
         raise InvalidInputError("ellipsoid must have dimension >= 2 to be drawn in a plane",

@@ -125,8 +125,11 @@ def _run(log: ClosedLoopLog, sc: Any, ctrl: Controller, plant: Any,
         if measurements:
             log.measured_steps.append(k + 1)
             prior = getattr(ctrl, "prior", None)
+            posterior = getattr(ctrl, "estimate", None)
             if prior is not None:
                 log.predicted_before_update.append(prior)
+                if posterior is not None:
+                    log.updated_after_measurement.append(posterior)
         _log_state(log, sc, ctrl, x)
         if log.true_distances[-1] <= 0.0:
             log.crashed = True

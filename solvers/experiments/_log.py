@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from setnmpc import Ellipsoid, EstimateLost, GaussianSet
+from setnmpc import Ellipsoid, Ellipsotope, EstimateLost, GaussianSet
 
 _ARRAYS = ("true_states", "centers", "shapes", "covs", "inputs", "true_distances",
            "normal_sigmas", "contained", "true_bias", "plan_seconds", "measured_steps")
@@ -52,6 +52,10 @@ class ClosedLoopLog:
         Times at which measurements arrived.
     predicted_before_update : list of GaussianSet
         The estimate at each of those times before its update.
+    updated_after_measurement : list of GaussianSet
+        The estimate at each of those times after its update, with its exact mean
+        set (an :class:`~setnmpc.Ellipsotope` for a structured filter, which
+        ``shapes`` only bounds by an ellipsoid).
     crashed : bool
         The true position reached a wall.
     estimate_lost : EstimateLost or None
@@ -79,6 +83,7 @@ class ClosedLoopLog:
     planned_sets: list[list[GaussianSet]] = field(default_factory=list)
     measured_steps: list[int] = field(default_factory=list)
     predicted_before_update: list[GaussianSet] = field(default_factory=list)
+    updated_after_measurement: list[GaussianSet] = field(default_factory=list)
     crashed: bool = False
     estimate_lost: EstimateLost | None = None
 
@@ -135,7 +140,8 @@ class ClosedLoopLog:
         Raises
         ------
         MissingDependencyError
-            If pandas is not installed (``pip install 'setnmpc[pandas]'``).
+            If pandas is not installed: ``pip install 'setnmpc[pandas]'`` (from
+            PyPI) or ``pip install ".[pandas]"`` (in a clone of the repository).
         """
         from ._frames import log_frame
 
@@ -166,7 +172,8 @@ class ClosedLoopLog:
         if self.bias_estimates:
             arrays["bias_centers"] = np.array([c for c, _ in self.bias_estimates])
             arrays["bias_half_widths"] = np.array([h for _, h in self.bias_estimates])
-        for prefix, sets in (("prior", self.predicted_before_update),):
+        for prefix, sets in (("prior", self.predicted_before_update),
+                             ("posterior", self.updated_after_measurement)):
             _pack_sets(arrays, prefix, sets)
         lengths = {len(p) for p in self.planned_sets}
         if len(lengths) == 1 and lengths != {0}:
@@ -215,6 +222,7 @@ class ClosedLoopLog:
             log.bias_estimates = list(zip(arrays["bias_centers"], arrays["bias_half_widths"],
                                           strict=True))
         log.predicted_before_update = _unpack_sets(arrays, "prior")
+        log.updated_after_measurement = _unpack_sets(arrays, "posterior")
         if "planned_length" in arrays:
             flat, n = _unpack_sets(arrays, "planned"), int(arrays["planned_length"])
             log.planned_sets = [flat[i:i + n] for i in range(0, len(flat), n)]
@@ -222,18 +230,47 @@ class ClosedLoopLog:
 
 
 def _pack_sets(arrays: dict[str, np.ndarray], prefix: str, sets: list[GaussianSet]) -> None:
-    if sets:
-        arrays[f"{prefix}_centers"] = np.array([s.center for s in sets])
-        arrays[f"{prefix}_shapes"] = np.array([s.mean_set.shape for s in sets])
-        arrays[f"{prefix}_covs"] = np.array([s.cov for s in sets])
+    """Store sets as arrays; structured mean sets keep every generator and term.
+
+    An :class:`~setnmpc.Ellipsotope` ``c + G ξ + Σ_j L_j v_j`` is stored exactly: the
+    columns of every ``G`` side by side with their counts per set, and the columns of
+    every ``L_j`` side by side with the widths of the terms and their counts per set.
+    """
+    if not sets:
+        return
+    arrays[f"{prefix}_centers"] = np.array([s.center for s in sets])
+    arrays[f"{prefix}_shapes"] = np.array([s.mean_set.shape for s in sets])
+    arrays[f"{prefix}_covs"] = np.array([s.cov for s in sets])
+    topes: list[Ellipsotope] = []
+    for s in sets:
+        if not isinstance(s.mean_set, Ellipsotope):
+            return
+        topes.append(s.mean_set)
+    n = sets[0].dim
+    gens = [m.generators for m in topes]
+    terms = [list(m.terms) for m in topes]
+    flat_terms = [t for ts in terms for t in ts]
+    arrays[f"{prefix}_generators"] = np.hstack([np.zeros((n, 0)), *gens])
+    arrays[f"{prefix}_generator_counts"] = np.array([g.shape[1] for g in gens], dtype=int)
+    arrays[f"{prefix}_terms"] = np.hstack([np.zeros((n, 0)), *flat_terms])
+    arrays[f"{prefix}_term_widths"] = np.array([t.shape[1] for t in flat_terms], dtype=int)
+    arrays[f"{prefix}_term_counts"] = np.array([len(ts) for ts in terms], dtype=int)
 
 
 def _unpack_sets(arrays: dict[str, np.ndarray], prefix: str) -> list[GaussianSet]:
     if f"{prefix}_centers" not in arrays:
         return []
-    return [GaussianSet(Ellipsoid(c, x), p) for c, x, p in
-            zip(arrays[f"{prefix}_centers"], arrays[f"{prefix}_shapes"],
-                arrays[f"{prefix}_covs"], strict=True)]
+    centers, shapes, covs = (arrays[f"{prefix}_{k}"] for k in ("centers", "shapes", "covs"))
+    if f"{prefix}_generators" not in arrays:
+        return [GaussianSet(Ellipsoid(c, x), p) for c, x, p in
+                zip(centers, shapes, covs, strict=True)]
+    gens = np.split(arrays[f"{prefix}_generators"],
+                    np.cumsum(arrays[f"{prefix}_generator_counts"])[:-1], axis=1)
+    flat = np.split(arrays[f"{prefix}_terms"],
+                    np.cumsum(arrays[f"{prefix}_term_widths"])[:-1], axis=1)
+    bounds = np.concatenate([[0], np.cumsum(arrays[f"{prefix}_term_counts"])])
+    return [GaussianSet(Ellipsotope(c, g, flat[bounds[i]:bounds[i + 1]]), p)
+            for i, (c, g, p) in enumerate(zip(centers, gens, covs, strict=True))]
 
 
 def _jsonable(value: object) -> object:

@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from formulations.scenarios import FigureStyle
-from setnmpc import Ellipsoid, GaussianSet
+from setnmpc import Ellipsoid, Ellipsotope, GaussianSet
 from setnmpc.errors import InvalidInputError, InvalidTypeError
 from setnmpc.plotting import plot_ellipsoid
 
@@ -148,8 +148,9 @@ def _style(scenario: Any) -> FigureStyle:
 
 
 def _position_uncertainty(estimate: GaussianSet, set_valued: bool, idx: list[int],
-                          scale: np.ndarray) -> Ellipsoid:
-    """The drawn uncertainty, scaled: the mean set, or the 3σ covariance ellipse."""
+                          scale: np.ndarray) -> Ellipsoid | Ellipsotope:
+    """The drawn uncertainty, scaled: the exact mean set (an ellipsoid or a structured
+    ellipsotope), or the 3σ covariance ellipse."""
     if set_valued:
         flat = estimate.mean_set.project(idx)
     else:
@@ -181,10 +182,13 @@ def _trajectory_panel(ax: Any, name: str, log: ClosedLoopLog, color: str,
     idx, scale = list(log.position_indices), np.asarray(style.position_scale, dtype=float)
     ax.plot(truth[:, 0], truth[:, 1], color=_TRUTH_COLOR, lw=1.6, zorder=4)
     ax.plot(centers[:, 0], centers[:, 1], ".", color=color, ms=2.5, zorder=3)
-    for k, predicted in zip(log.measured_steps, log.predicted_before_update, strict=True):
+    exact = len(log.updated_after_measurement) == len(log.predicted_before_update)
+    for i, (k, predicted) in enumerate(zip(log.measured_steps, log.predicted_before_update,
+                                           strict=True)):
         if k >= len(log.centers):
             continue
-        updated = GaussianSet(Ellipsoid(log.centers[k], log.shapes[k]), log.covs[k])
+        updated = (log.updated_after_measurement[i] if exact else
+                   GaussianSet(Ellipsoid(log.centers[k], log.shapes[k]), log.covs[k]))
         plot_ellipsoid(ax, _position_uncertainty(predicted, set_valued, idx, scale),
                        color=color, ls="--", lw=0.9, zorder=2)
         plot_ellipsoid(ax, _position_uncertainty(updated, set_valued, idx, scale),
@@ -194,7 +198,9 @@ def _trajectory_panel(ax: Any, name: str, log: ClosedLoopLog, color: str,
         ax.annotate(f"crash at k = {len(truth) - 1}", (truth[-1, 0], truth[-1, 1]),
                     xytext=(8, 8), textcoords="offset points", fontsize="small",
                     fontweight="bold")
-    kind = "mean sets E(c, X)" if set_valued else f"{_KAPPA:g}σ covariance ellipses"
+    structured = any(isinstance(s.mean_set, Ellipsotope) for s in log.predicted_before_update)
+    kind = ("structured mean sets c + Gξ + ΣLv" if structured else "mean sets E(c, X)"
+            ) if set_valued else f"{_KAPPA:g}σ covariance ellipses"
     m = log.metrics()
     ax.set_title(f"{name}: {kind} — min distance {_CM * m['min_distance']:.1f} cm, "
                  f"{m['violation_steps']} steps below s", loc="left", fontsize="medium")
