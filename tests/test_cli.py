@@ -52,21 +52,28 @@ def test_compare_writes_runs_and_summary(tmp_path, capsys):
     assert json.loads((out / "summary.json").read_text()) == summary
 
 
-@pytest.mark.parametrize("argv", [
-    ["compare", "--runs", "0"],
-    ["compare", "--seed", "1"],
-    ["compare", "--runs", "2", "--workers", "2", "--scheduler", "tcp://localhost:8786"],
-    ["compare", "--runs", "2", "--workers", "two"],
-    ["run", "--seed", "-1"],
-    ["run", "--steps", "0"],
-    ["run", "--scenario", "hardest"],
-    ["fly"],
+@pytest.mark.parametrize(("argv", "named"), [
+    (["compare", "--runs", "0"], "argument --runs: must be >= 1, got 0"),
+    (["compare", "--seed", "1"], "the following arguments are required: --runs"),
+    (["compare", "--runs", "2", "--workers", "2", "--scheduler", "tcp://localhost:8786"],
+     "argument --scheduler: not allowed with argument --workers"),
+    (["compare", "--runs", "2", "--workers", "two"],
+     "argument --workers: expected an integer, got 'two'"),
+    (["run", "--seed", "-1"], "argument --seed: must be >= 0, got -1"),
+    (["run", "--steps", "0"], "argument --steps: must be >= 1, got 0"),
+    (["run", "--scenario", "hardest"], "unknown scenario 'hardest'"),
+    (["fly"], "argument command: invalid choice: 'fly'"),
 ])
-def test_bad_arguments_exit_2_without_traceback(tmp_path, monkeypatch, capsys, argv):
+def test_bad_arguments_exit_2_without_traceback(tmp_path, monkeypatch, capsys, argv, named):
     monkeypatch.chdir(tmp_path)
-    assert main(argv) == 2
+    out = tmp_path / "out-dir"
+    with_out = argv if argv == ["fly"] else [*argv, "--out", str(out)]
+    assert main(with_out) == 2
     err = capsys.readouterr().err
-    assert "error" in err and "Traceback" not in err
+    # the message names the argument and what is wrong with it, on the command's own line
+    prefix = "setnmpc: error: " if argv == ["fly"] else f"setnmpc {argv[0]}: error: "
+    assert prefix + named in err
+    assert "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
 
 
@@ -133,5 +140,20 @@ def test_user_names_reach_the_command_line(tmp_path, monkeypatch, capsys):
                  "--workers", "2", "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert (summary["scenario"], list(summary["controllers"])) == ("narrow", ["straight", "ekf"])
-    assert main(["run", "--scenario", "narrow", "--controller", "nope"]) == 2
-    assert "unknown controller 'nope'" in capsys.readouterr().err
+    capsys.readouterr()
+    # refused by name, before anything is written: not the figures' folder, not the cwd
+    monkeypatch.chdir(tmp_path)
+    before = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
+    figures = tmp_path / "figures"
+    assert main(["run", "--scenario", "narrow", "--controller", "nope",
+                 "--out", str(figures)]) == 2
+    err = capsys.readouterr().err
+    assert "setnmpc run: error: unknown controller 'nope'" in err and "Traceback" not in err
+    assert not figures.exists()
+    assert main(["compare", "--scenario", "narrow", "--controller", "nope", "--runs", "1",
+                 "--out", str(tmp_path / "refused")]) == 2
+    assert "setnmpc compare: error: unknown controller 'nope'" in capsys.readouterr().err
+    assert not (tmp_path / "refused").exists()
+    assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")
+                  if "__pycache__" not in p.parts) == [
+        p for p in before if "__pycache__" not in p.parts]
