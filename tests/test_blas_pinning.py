@@ -1,6 +1,7 @@
 """The command line pins OpenBLAS's kernel so a campaign's numbers do not hang on the CPU."""
 
 import os
+import platform
 import subprocess
 import sys
 
@@ -43,8 +44,14 @@ def test_main_with_arguments_never_restarts(monkeypatch, capsys):
     assert cli.main(["--help"]) == 0
 
 
-@pytest.mark.skipif(not (_blas.needs_pinning() or os.environ.get(_blas.VARIABLE) == _blas.PINNED),
-                    reason="pinning applies to x86-64 POSIX only")
+_PINNED_HERE = os.name == "posix" and platform.machine().lower() in ("x86_64", "amd64")
+
+
+# Whatever OPENBLAS_CORETYPE this process has: the subprocesses run without it.
+@pytest.mark.skipif(not _PINNED_HERE, reason="the command pins OpenBLAS's kernel on x86-64 "
+                    f"POSIX only (this is {os.name} on {platform.machine()})")
+@pytest.mark.skipif(_blas.blas_kernel() is None, reason="the loaded OpenBLAS does not say its "
+                    "kernel (no openblas_get_corename in /proc/self/maps)")
 def test_the_command_runs_with_the_generic_kernel():
     # end to end, read off the loaded OpenBLAS: a plain process runs the CPU's own
     # kernel, `python -m setnmpc` restarts itself with the generic one

@@ -13,7 +13,8 @@ from setnmpc import InvalidInputError, InvalidTypeError, MissingDependencyError,
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")   # do-mpc warns about its optional features on import
-    do_mpc = pytest.importorskip("do_mpc")
+    # the test extra installs do-mpc: a missing package fails here instead of skipping
+    import do_mpc
 
 DT = 1.0
 PARAMS = {"Y_x": 0.45, "S_in": 180.0}

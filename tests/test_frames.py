@@ -7,12 +7,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pandas  # noqa: F401  (the test extra installs it: a missing pandas fails, never skips)
 import pytest
 
 from setnmpc import MissingDependencyError
 from solvers.experiments import CampaignResult, ClosedLoopSettings, simulate
 
-pd = pytest.importorskip("pandas")
 CAMPAIGN = Path(__file__).resolve().parent.parent / "docs" / "results" / "campaign-corridor"
 
 
