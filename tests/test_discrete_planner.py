@@ -9,6 +9,7 @@ import setnmpc as sn
 from formulations.planning import ScheduledMeasurement
 from solvers import DiscreteMaxMinPlanner
 from solvers.planning import PlanningError
+from tests import oracle_planner as oracle
 from tests.planning_cases import halfplane_distance, random_start, robot_problem
 
 
@@ -42,6 +43,36 @@ def test_planner_equals_enumeration(horizon, penalty, use, kappa, prune):
         assert plan.stats["nodes_evaluated"] > 0
         if not prune:
             assert plan.stats["nodes_pruned"] == 0
+
+
+ORACLE_CASES = [("graded", "set", 0.0), ("flat", "set", 0.0), ("graded", "mean", 3.0),
+                ("graded", "set", 2.0)]
+
+
+@pytest.mark.parametrize("horizon", [1, 2, 3, 4])
+@pytest.mark.parametrize(("penalty", "use", "kappa"), ORACLE_CASES)
+def test_planner_equals_enumeration_by_an_independent_oracle(horizon, penalty, use, kappa):
+    """Every sequence scored by tests/oracle_planner.py (numpy only: its own fit,
+    covariance propagation, trace-optimal outer sum and closed-form reward), not by
+    problem.evaluate, which predicts with the planner's own code."""
+    sc, problem = robot_problem(horizon, penalty=penalty, use=use, kappa=kappa)
+    robot = oracle.Robot(sc.parameters.step_size, sc.noise_cov, float(sc.bias_set.center[0]),
+                         float(sc.bias_set.shape[0, 0]))
+    r = problem.stage_reward
+    assert (r.wall.normal.tolist(), r.wall.offset) == ([0.0, 1.0], 0.0)
+    assert (problem.points_per_axis, problem.jacobian_weight, problem.inflate) == (1, 1.0, False)
+    rw = oracle.Reward(r.safety_distance, r.alpha, r.penalty, r.penalty_value, r.heading_cap,
+                       r.use, r.kappa)
+    rng = np.random.default_rng(200 + 10 * horizon + len(penalty) + int(kappa))
+    inputs = np.asarray(problem.inputs, float).reshape(-1)
+    for state in (random_start(rng, near_wall=True), random_start(rng, near_wall=False)):
+        values = oracle.enumerate_values(state.center, state.mean_set.shape, state.cov, inputs,
+                                         horizon, robot, rw)
+        best = max(values.values())
+        for distance in ("auto", halfplane_distance):
+            plan = DiscreteMaxMinPlanner(distance=distance).solve(problem, state)
+            assert plan.value == pytest.approx(best, rel=1e-9, abs=1e-15)
+            assert values[tuple(plan.indices)] == pytest.approx(best, rel=1e-9, abs=1e-15)
 
 
 @pytest.mark.parametrize("method", ["auto", "center", "ball", "sampled"])
