@@ -23,6 +23,7 @@ References
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import accumulate
@@ -39,6 +40,7 @@ from setnmpc.validation import as_bool, as_choice, as_float_array, as_int, as_ps
 
 from .distance import batch_sqrt, distance_socp
 from .geometry import Wall
+from .moving import wall_at
 from .rewards import DistanceFunction, SetReward
 
 #: ``μ`` of :meth:`PlanningProblem.planning_set`: 0 is tight along the direction
@@ -121,6 +123,13 @@ class PlanningProblem:
         Options of :func:`setnmpc.predict_batch`.
     gain, gain_weight
         Gain of the scheduled updates (``"kalman"`` or ``"combined"``) and its ``λ``.
+    time : int
+        The plant's step at which ``S_0`` is given (default 0). The ``i``-th predicted
+        set is scored by the rewards at time ``time + i``
+        (:meth:`stage_reward_at`), which matters for moving walls
+        (:class:`formulations.MovingWall`); a closed loop passes
+        ``dataclasses.replace(problem, time=t)`` at step ``t``. Rewards that do not
+        change with time ignore it.
     blocks : tuple of int or None
         Move blocking: the input of decision ``j`` is held for ``b_j`` steps,
         ``u_t = v_j`` for ``t_j ≤ t < t_j + b_j`` with ``t_j = Σ_{i<j} b_i`` and
@@ -162,6 +171,7 @@ class PlanningProblem:
     gain: Gain = "kalman"
     gain_weight: float = 1.0
     blocks: tuple[int, ...] | None = None
+    time: int = 0
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, Model):
@@ -182,10 +192,12 @@ class PlanningProblem:
                 raise InvalidTypeError(f"{name} must be a SetReward, got {type(rew).__name__}",
                                        argument=name)
             need = getattr(rew, "required_dim", None)
-            if need is not None and need() > self.model.nx:
-                raise InvalidInputError(f"{name} reads state coordinate {need() - 1}, but the "
-                                        "model "
-                                        f"has only {self.model.nx} states", argument=name)
+            if rew is not None and need is not None and need() > self.model.nx:
+                part = _widest_part(rew, self.model.nx)
+                raise DimensionError(f"{name}{part} reads state coordinate {need() - 1}, but "
+                                     f"the model has only {self.model.nx} states",
+                                     argument=name)
+        object.__setattr__(self, "time", as_int(self.time, "time"))
         as_choice(self.gain, "gain", ("kalman", "combined"))
         object.__setattr__(self, "gain_weight", as_real(self.gain_weight, "gain_weight",
                                                         minimum=0.0))
@@ -279,6 +291,105 @@ class PlanningProblem:
     def terminal(self) -> SetReward:
         """The terminal reward ``r_T`` (the stage reward's state part by default)."""
         return self.stage_reward if self.terminal_reward is None else self.terminal_reward
+
+    @property
+    def time_varying(self) -> bool:
+        """Whether a reward changes with the plant's time (a moving wall)."""
+        return self.stage_reward.time_varying or self.terminal.time_varying
+
+    def stage_reward_at(self, step: int) -> SetReward:
+        """The stage reward of ``S_step``: ``stage_reward.at_time(time + step)``.
+
+        Parameters
+        ----------
+        step : int
+            The index of the predicted set, ``0..N−1`` (the planner's step).
+
+        Returns
+        -------
+        SetReward
+            ``stage_reward`` itself when it does not change with time.
+        """
+        return self.stage_reward.at_time(self.time + step)
+
+    def terminal_at(self) -> SetReward:
+        """The terminal reward of ``S_N``: ``terminal.at_time(time + N)``.
+
+        Returns
+        -------
+        SetReward
+            ``terminal`` itself when it does not change with time.
+        """
+        return self.terminal.at_time(self.time + self.horizon)
+
+    def check_initial_set(self, state_set: GaussianSet, *, strict: bool = False,
+                          distance: DistanceFunction | None = None) -> list[str]:
+        """Warn (or raise) when the mean set of ``state_set`` meets a wall the rewards measure.
+
+        Every wall member of the rewards' :meth:`~SetReward.obstacles` (moving ones at
+        :attr:`time`) is measured against the mean set's position projection
+        ``E(Pos c, Pos X Posᵀ)``: a centre inside the member, or a zero distance,
+        is an overlap. A bounding-ball bound decides most members without a solve.
+
+        Parameters
+        ----------
+        state_set : GaussianSet
+            ``S_0`` (a structured set is checked through :meth:`planning_set`).
+        strict : bool
+            Raise instead of warning.
+        distance : DistanceFunction, optional
+            Exact distance for the members the bound does not decide; default
+            :func:`reference_distance`.
+
+        Returns
+        -------
+        list of str
+            One description per overlapping member (empty when the set is clear).
+
+        Warns
+        -----
+        ObstacleOverlapWarning
+            Naming the wall, unless ``strict``.
+
+        Raises
+        ------
+        InvalidInputError
+            With ``strict=True`` (``argument="state_set"``), naming the wall;
+            an :class:`~setnmpc.errors.InvalidTypeError` if ``state_set`` is not a
+            :class:`~setnmpc.GaussianSet` of the model's dimension.
+        """
+        if not isinstance(state_set, GaussianSet) or state_set.dim != self.model.nx:
+            raise InvalidTypeError(f"state_set must be a GaussianSet of dimension "
+                                   f"{self.model.nx}", argument="state_set")
+        dist = reference_distance if distance is None else distance
+        state_set = self.planning_set(state_set)
+        found: list[str] = []
+        seen: set[int] = set()
+        for name, reward in (("stage_reward", self.stage_reward),
+                             ("terminal_reward", self.terminal)):
+            for wall, position in reward.obstacles():
+                idx = list(position)
+                c = state_set.center[idx]
+                x = state_set.mean_set.shape[np.ix_(idx, idx)]
+                radius = float(np.sqrt(max(np.linalg.eigvalsh(x).max(initial=0.0), 0.0)))
+                for member in wall_at(wall, self.time).members:
+                    if id(member) in seen:
+                        continue
+                    seen.add(id(member))
+                    gap = float(member.distance_to(c))
+                    if gap > radius:
+                        continue
+                    if gap > 0 and float(dist(c[None], x[None], member)[0]) > 1e-9 * (
+                            1.0 + radius):
+                        continue
+                    found.append(f"{member!r} (an obstacle of {name}, at time {self.time})")
+        if found:
+            message = ("the initial mean set intersects " + "; ".join(found)
+                       + ": every plan starts in violation")
+            if strict:
+                raise InvalidInputError(message, argument="state_set")
+            warnings.warn(message, ObstacleOverlapWarning, stacklevel=2)
+        return found
 
     def predict_step(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
                      inputs: np.ndarray, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -474,13 +585,31 @@ class PlanningProblem:
         c = np.array([s.center for s in sets])
         x = np.array([s.mean_set.shape for s in sets])
         cov = np.array([s.cov for s in sets])
-        stage = self.stage_reward.state_values(c[:-1], x[:-1], cov[:-1], dist)
+        if self.stage_reward.time_varying:
+            # each S_i against the walls at its own time, time + i
+            stage = np.concatenate([self.stage_reward_at(i).state_values(
+                c[i:i + 1], x[i:i + 1], cov[i:i + 1], dist) for i in range(self.horizon)])
+        else:
+            stage = self.stage_reward.state_values(c[:-1], x[:-1], cov[:-1], dist)
         stage = stage + self.stage_reward.input_values(seq)
-        final = self.terminal.state_values(c[-1:], x[-1:], cov[-1:], dist)
+        final = self.terminal_at().state_values(c[-1:], x[-1:], cov[-1:], dist)
         value = float(np.sum(stage) + final[0])
         if not np.isfinite(value):
             raise InvalidInputError("the reward returned a non-finite value")
         return value
+
+
+class ObstacleOverlapWarning(UserWarning):
+    """The initial mean set meets a wall (:meth:`PlanningProblem.check_initial_set`)."""
+
+
+def _widest_part(reward: SetReward, nx: int) -> str:
+    """`` (part j, Kind)`` for the first part of a sum that reads beyond ``nx`` states."""
+    for j, part in enumerate(getattr(reward, "parts", ())):
+        need = getattr(part, "required_dim", None)
+        if need is not None and need() > nx:
+            return f" (part {j}, {type(part).__name__})"
+    return ""
 
 
 def check_blocks(blocks: object, horizon: int) -> tuple[int, ...]:

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
@@ -34,6 +34,7 @@ from setnmpc.validation import as_float_array, as_indices, as_int, as_real, chec
 
 from . import symbolic_rewards as sym
 from .geometry import HALFSPACE, HYPERPLANE
+from .moving import is_moving, wall_at
 from .symbolic_rewards import NotSymbolic
 from .wall_base import Wall
 
@@ -82,6 +83,75 @@ class SetReward(ABC):
     state_sup: float = np.inf
     #: ``sup_u q(u)``: no input scores higher.
     input_sup: float = np.inf
+    #: The numeric methods :meth:`symbolic` restates: a subclass that overrides one
+    #: of them without restating :meth:`symbolic` is scored numerically by the
+    #: planners (``formulations.reward_algebra.symbolic_mismatch``).
+    symbolic_mirrors: tuple[str, ...] = ("state_values",)
+    #: numpy defers ``w * reward`` to :meth:`__rmul__` instead of broadcasting.
+    __array_ufunc__ = None
+
+    # -- time and the reward algebra ----------------------------------------------
+    @property
+    def time_varying(self) -> bool:
+        """Whether the state reward depends on the plant's time (a moving wall); ``False``."""
+        return False
+
+    def at_time(self, time: float) -> SetReward:
+        """The reward of the sets predicted for the plant's step ``time``.
+
+        Rewards that measure moving walls (:class:`formulations.MovingWall`) return
+        a copy with every wall fixed at that time; the base class (and any reward
+        that does not change with time) returns itself, so time-invariant problems
+        score the very same objects as before. The input part ``q`` and the
+        declared bounds do not change with time.
+
+        Parameters
+        ----------
+        time : float
+            The plant's step (``PlanningProblem.time + i`` for the ``i``-th set).
+
+        Returns
+        -------
+        SetReward
+            ``self``.
+        """
+        return self
+
+    def obstacles(self) -> tuple[tuple[Wall, tuple[int, ...]], ...]:
+        """The walls the reward measures and the state coordinates measured against each.
+
+        :meth:`formulations.PlanningProblem.check_initial_set` asks for them; none here.
+
+        Returns
+        -------
+        tuple of (Wall, tuple of int)
+            ``()``.
+        """
+        return ()
+
+    def __add__(self, other: object) -> SetReward:
+        """``self + other``: a :class:`~formulations.reward_algebra.SumReward`."""
+        from .reward_algebra import SumReward
+
+        return SumReward((self, other))  # type: ignore[arg-type]  # checked there
+
+    def __radd__(self, other: object) -> SetReward:
+        """``other + self``; ``0 + self`` is ``self`` (so ``sum(rewards)`` works)."""
+        if isinstance(other, (int, float)) and not isinstance(other, bool) and other == 0:
+            return self
+        from .reward_algebra import SumReward
+
+        return SumReward((other, self))  # type: ignore[arg-type]  # checked there
+
+    def __mul__(self, weight: object) -> SetReward:
+        """``self * w``: a :class:`~formulations.reward_algebra.ScaledReward`, ``w > 0``."""
+        from .reward_algebra import ScaledReward
+
+        return ScaledReward(self, weight)  # type: ignore[arg-type]  # checked there
+
+    def __rmul__(self, weight: object) -> SetReward:
+        """``w * self``, as :meth:`__mul__`."""
+        return self.__mul__(weight)
 
     def check_state_values(self, values: np.ndarray, argument: str = "stage_reward") -> None:
         """Raise unless every ``r(S) ≤ state_sup`` (up to round-off).
@@ -187,7 +257,10 @@ class SetReward(ABC):
 
         Compiled planners use it (``formulations.symbolic_rewards``); when it
         raises, planners fall back to :meth:`state_values`. The base class has no
-        symbolic form.
+        symbolic form. A reward whose :attr:`time_varying` is true also takes a
+        keyword ``time`` (a CasADi symbol: the plant's step), and planners pass it;
+        planners call it through ``formulations.reward_algebra.symbolic_form``,
+        which refuses a form inherited past an override of :attr:`symbolic_mirrors`.
 
         Parameters
         ----------
@@ -331,6 +404,47 @@ def _depths(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
     return out
 
 
+def measured_positions(centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+                       indices: tuple[int, ...], use: str = "set", kappa: float = 0.0
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Position ellipsoids ``Pos·E ⊕ E(0, κ² C_pos)`` of a batch of sets.
+
+    The projection ``E(P c, P X Pᵀ)`` onto ``indices`` of the mean set
+    (``use="set"``) or of its centre alone (``use="mean"``, shape 0), enlarged by the
+    κ-σ ellipse of the covariance with the trace-optimal outer sum when ``kappa > 0``.
+
+    Parameters
+    ----------
+    centers : numpy.ndarray, shape (B, n)
+        Centres ``cᵦ``.
+    shapes : numpy.ndarray, shape (B, n, n)
+        Mean-set shapes ``Xᵦ``.
+    covs : numpy.ndarray, shape (B, n, n)
+        Covariances ``Cᵦ``.
+    indices : tuple of int
+        The position coordinates (checked by the reward).
+    use : {"set", "mean"}
+        Which ellipsoid is measured.
+    kappa : float
+        ``κ ≥ 0``.
+
+    Returns
+    -------
+    centers : numpy.ndarray, shape (B, k)
+    shapes : numpy.ndarray, shape (B, k, k)
+    """
+    idx = np.asarray(indices)
+    block = (slice(None), idx[:, None], idx[None, :])
+    pos_c = centers[:, idx]
+    if use == "mean":
+        pos_x = np.zeros((len(centers), idx.size, idx.size))
+    else:
+        pos_x = shapes[block]
+    if kappa > 0:
+        pos_x = minkowski_trace_batch(pos_x, kappa**2 * covs[block])
+    return pos_c, pos_x
+
+
 @dataclass(frozen=True)
 class WallFollowingReward(SetReward):
     """The wall-following reward of Hekler et al. (2010), eq. 18, on the worst member.
@@ -402,6 +516,9 @@ class WallFollowingReward(SetReward):
     TypeError
         If ``position_indices`` or ``heading_index`` holds a non-integer.
     """
+
+    symbolic_mirrors = ("state_values", "from_distances", "measured_ellipsoids",
+                        "_heading_excess")
 
     wall: Wall
     safety_distance: float
@@ -513,16 +630,8 @@ class WallFollowingReward(SetReward):
         shapes : numpy.ndarray, shape (B, k, k)
             Their shapes.
         """
-        idx = np.asarray(self.position_indices)
-        block = (slice(None), idx[:, None], idx[None, :])
-        pos_c = centers[:, idx]
-        if self.use == "mean":
-            pos_x = np.zeros((len(centers), idx.size, idx.size))
-        else:
-            pos_x = shapes[block]
-        if self.kappa > 0:
-            pos_x = minkowski_trace_batch(pos_x, self.kappa**2 * covs[block])
-        return pos_c, pos_x
+        return measured_positions(centers, shapes, covs, self.position_indices, self.use,
+                                  self.kappa)
 
     def _heading_excess(self, centers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self.heading_index is None:
@@ -570,7 +679,41 @@ class WallFollowingReward(SetReward):
         d_eff = np.where(violation, d_pen, d)
         return -(d_eff**2 + self.alpha * dev)
 
-    def symbolic(self, center: ca.SX, shape: ca.SX, cov: ca.SX) -> ca.SX:
+    @property
+    def time_varying(self) -> bool:
+        """Whether the wall has a moving member (:class:`formulations.MovingWall`)."""
+        return is_moving(self.wall)
+
+    def at_time(self, time: float) -> SetReward:
+        """The reward with its wall fixed at the plant's step ``time`` (``self`` if it does
+        not move).
+
+        Parameters
+        ----------
+        time : float
+            The plant's step.
+
+        Returns
+        -------
+        SetReward
+            ``dataclasses.replace(self, wall=wall_at(self.wall, time))`` or ``self``.
+        """
+        if not self.time_varying:
+            return self
+        return replace(self, wall=wall_at(self.wall, time))
+
+    def obstacles(self) -> tuple[tuple[Wall, tuple[int, ...]], ...]:
+        """``((wall, position_indices),)``.
+
+        Returns
+        -------
+        tuple of (Wall, tuple of int)
+            The reward's wall and position coordinates.
+        """
+        return ((self.wall, self.position_indices),)
+
+    def symbolic(self, center: ca.SX, shape: ca.SX, cov: ca.SX, *,
+                 time: ca.SX | float | None = None) -> ca.SX:
         """:meth:`from_distances` of the exact wall distance, as one CasADi expression.
 
         Parameters
@@ -581,6 +724,9 @@ class WallFollowingReward(SetReward):
             Shape ``X`` of the mean set.
         cov : casadi.SX, shape (n, n)
             Covariance ``C``.
+        time : casadi.SX or float, optional
+            The plant's step at which moving wall members are measured (``None``:
+            time 0, the walls as given).
 
         Returns
         -------
@@ -600,8 +746,8 @@ class WallFollowingReward(SetReward):
         pos_x = ca.SX.zeros(len(idx), len(idx)) if self.use == "mean" else sym.select(shape, idx)
         if self.kappa > 0:
             pos_x = sym.minkowski_trace(pos_x, self.kappa**2 * sym.select(cov, idx))
-        d = sym.wall_distance(pos_c, pos_x, self.wall)
-        depth = sym.wall_depth(pos_c, pos_x, self.wall)
+        d = sym.wall_distance(pos_c, pos_x, self.wall, time)
+        depth = sym.wall_depth(pos_c, pos_x, self.wall, time)
         if self.heading_index is None:
             dev = excess = ca.SX(0.0)
         else:

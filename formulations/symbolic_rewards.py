@@ -36,6 +36,7 @@ from setnmpc.ellipsoid import RANK_RTOL
 from setnmpc.prediction.symbolic import NotSymbolic, minkowski_trace, sandwich, symmetric
 
 from .geometry import HALFSPACE, HYPERPLANE, Wall
+from .moving import MovingWall
 from .polygon import PlanarView, planar_view
 
 __all__ = ["NotSymbolic", "edges_distance", "minkowski_trace", "sandwich", "select",
@@ -58,19 +59,35 @@ def _gap_and_width(center: ca.SX, shape: ca.SX, member: Wall) -> tuple[ca.SX, ca
     return gap, sigma
 
 
-def wall_distance(center: ca.SX, shape: ca.SX, wall: Wall) -> ca.SX:
-    """Exact ``d(E(c, X), W)`` for half-planes, lines and unions of them.
+def _at_time(member: Wall, center: ca.SX, time: ca.SX | float | None) -> tuple[Wall, ca.SX]:
+    """``(W₀, c − t·v)`` for a moving member (``d(E(c, X), W₀ + t v) = d(E(c − t v, X), W₀)``),
+    ``(member, c)`` for a fixed one; ``time=None`` is time 0."""
+    if isinstance(member, MovingWall):
+        if time is None:
+            return member.wall, center
+        return member.wall, center - time * ca.DM(member.velocity)
+    return member, center
+
+
+def wall_distance(center: ca.SX, shape: ca.SX, wall: Wall,
+                  time: ca.SX | float | None = None) -> ca.SX:
+    """Exact ``d(E(c, X), W)`` for half-planes, lines, bounded 2-D walls and unions of them.
+
+    A moving member (:class:`formulations.MovingWall`) is measured at ``time``
+    (a symbol or a number; ``None`` is time 0) by shifting the centre:
+    ``d(E(c, X), W₀ + t v) = d(E(c − t v, X), W₀)``.
 
     Raises
     ------
     NotSymbolic
-        For a member with no closed form here (segments and polygons: the exact
-        methods for them iterate to a tolerance).
+        For a member with no closed form here (anything but half-spaces,
+        hyperplanes and bounded 2-D walls).
     """
     if not isinstance(wall, Wall):
         raise NotSymbolic(f"the wall is a {type(wall).__name__}, not a formulations wall")
     out = None
-    for member in wall.members:
+    for moving in wall.members:
+        member, c = _at_time(moving, center, time)
         caps = member.capabilities
         if not {HALFSPACE, HYPERPLANE} & caps:
             view = planar_view(member)
@@ -78,10 +95,10 @@ def wall_distance(center: ca.SX, shape: ca.SX, wall: Wall) -> ca.SX:
                 raise NotSymbolic(f"no fixed-iteration exact distance to a {member.dim}-D "
                                   f"{type(member).__name__} wall (closed forms for half-spaces "
                                   "and hyperplanes, the edge method for bounded 2-D walls)")
-            dist = edges_distance(center, shape, view)
+            dist = edges_distance(c, shape, view)
             out = dist if out is None else ca.fmin(out, dist)
             continue
-        gap, sigma = _gap_and_width(center, shape, member)
+        gap, sigma = _gap_and_width(c, shape, member)
         dist = ca.fmax(gap - sigma, 0.0)
         out = dist if out is None else ca.fmin(out, dist)
     if out is None:
@@ -89,21 +106,24 @@ def wall_distance(center: ca.SX, shape: ca.SX, wall: Wall) -> ca.SX:
     return out
 
 
-def wall_depth(center: ca.SX, shape: ca.SX, wall: Wall) -> ca.SX:
+def wall_depth(center: ca.SX, shape: ca.SX, wall: Wall,
+               time: ca.SX | float | None = None) -> ca.SX:
     """Penetration depth of ``E(c, X)`` into ``W``, as ``formulations.rewards.wall_depths``.
 
     ``max(0, σ − (nᵀc − b))`` for a half-space member, ``max(0, σ − |nᵀc − b|)``
     for a hyperplane, the largest over the members; 0 for members without a closed
-    form (the depth only grades the penalty, see ``WallFollowingReward``).
+    form (the depth only grades the penalty, see ``WallFollowingReward``). Moving
+    members are measured at ``time`` as in :func:`wall_distance`.
     """
     out = ca.SX(0.0)
     if not isinstance(wall, Wall):
         return out
-    for member in wall.members:
+    for moving in wall.members:
+        member, c = _at_time(moving, center, time)
         caps = member.capabilities
         if not {HALFSPACE, HYPERPLANE} & caps:
             continue
-        gap, sigma = _gap_and_width(center, shape, member)
+        gap, sigma = _gap_and_width(c, shape, member)
         out = ca.fmax(out, sigma - gap)
     return out
 
@@ -223,3 +243,76 @@ def edges_distance(center: ca.SX, shape: ca.SX, wall: PlanarView) -> ca.SX:
             inside = ca.logic_and(inside, ca.dot(ca.DM(normal), center) <= float(offset))
         best = ca.if_else(inside, 0.0, best)
     return best
+
+
+#: Newton steps of :func:`farthest_squared_distance` (monotone from the left on a
+#: concave secular function; the numpy form stops once converged, steps after that
+#: are zero, so the fixed count reproduces it).
+FARTHEST_STEPS = 60
+
+
+def measured_position(center: ca.SX, shape: ca.SX, cov: ca.SX, indices: tuple[int, ...],
+                      use: str = "set", kappa: float = 0.0) -> tuple[ca.SX, ca.SX]:
+    """``formulations.rewards.measured_positions`` of one set, as CasADi expressions."""
+    pos_c = select(center, indices)
+    k = len(indices)
+    pos_x = ca.SX.zeros(k, k) if use == "mean" else select(shape, indices)
+    if kappa > 0:
+        pos_x = minkowski_trace(pos_x, kappa**2 * select(cov, indices))
+    return pos_c, pos_x
+
+
+def farthest_squared_distance(offset: ca.SX, shape: ca.SX) -> ca.SX:
+    """``max_{‖v‖≤1} ‖a + L v‖²`` (``L Lᵀ = P``) for ``k = 1, 2``, as
+    ``formulations.navigation_rewards.farthest_squared_distances``.
+
+    With the eigenvalues ``λᵢ`` of ``P`` and ``αᵢ`` the coordinates of ``a`` along
+    its axes the value is ``min_{μ ≥ λ_max} μ + Σᵢ αᵢ² μ/(μ − λᵢ)``, the minimiser the
+    root of the secular equation ``Σᵢ λᵢ αᵢ²/(μ − λᵢ)² = 1`` (or ``λ_max`` in the hard
+    case), found by :data:`FARTHEST_STEPS` Newton steps on ``1 − 1/‖p(μ)‖`` from
+    ``μ₀ = maxᵢ (λᵢ + √λᵢ |αᵢ|)``, the closed-form 2 × 2 eigendecomposition.
+
+    Raises
+    ------
+    NotSymbolic
+        For ``k > 2``.
+    """
+    k = offset.size1()
+    if k == 1:
+        return (ca.fabs(offset[0]) + ca.sqrt(ca.fmax(shape[0, 0], 0.0))) ** 2
+    if k != 2:
+        raise NotSymbolic(f"no closed-form farthest point of a {k}-D ellipsoid here "
+                          "(1-D and 2-D positions only)")
+    a, b, d = shape[0, 0], 0.5 * (shape[0, 1] + shape[1, 0]), shape[1, 1]
+    mid, rad = 0.5 * (a + d), ca.sqrt((0.5 * (a - d)) ** 2 + b**2)
+    lam = [ca.fmax(mid + rad, 0.0), ca.fmax(mid - rad, 0.0)]
+    theta = 0.5 * ca.atan2(2.0 * b, a - d)
+    cos, sin = ca.cos(theta), ca.sin(theta)
+    alpha = [cos * offset[0] + sin * offset[1], -sin * offset[0] + cos * offset[1]]
+    return _secular_max(lam, alpha)
+
+
+def _secular_max(lam: list[ca.SX], alpha: list[ca.SX]) -> ca.SX:
+    """The value of :func:`farthest_squared_distance` from eigenvalues and coordinates."""
+    g2 = [li * ai * ai for li, ai in zip(lam, alpha, strict=True)]
+    mu = lam[0] + ca.sqrt(g2[0])
+    for li, gi in zip(lam[1:], g2[1:], strict=True):
+        mu = ca.fmax(mu, li + ca.sqrt(gi))
+    for _ in range(FARTHEST_STEPS):
+        den = [mu - li for li in lam]
+        pos = [ca.logic_and(di > 0, gi > 0) for di, gi in zip(den, g2, strict=True)]
+        safe = [ca.if_else(p, di, 1.0) for p, di in zip(pos, den, strict=True)]
+        p2 = sum(ca.if_else(p, gi / si**2, 0.0) for p, gi, si in zip(pos, g2, safe,
+                                                                     strict=True))
+        q2 = sum(ca.if_else(p, gi / si**3, 0.0) for p, gi, si in zip(pos, g2, safe,
+                                                                     strict=True))
+        ok = ca.logic_and(q2 > 0, p2 > 1.0)
+        step = ca.if_else(ok, p2 / ca.if_else(ok, q2, 1.0) * (ca.sqrt(p2) - 1.0), 0.0)
+        mu = mu + ca.fmax(step, 0.0)
+    value = mu
+    for li, ai in zip(lam, alpha, strict=True):
+        gap = mu - li
+        ratio = ca.if_else(li <= 0, 1.0, ca.if_else(gap > 0, mu / ca.if_else(gap > 0, gap, 1.0),
+                                                    0.0))
+        value = value + ai * ai * ratio
+    return value

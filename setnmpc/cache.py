@@ -24,11 +24,23 @@ from typing import Generic, NamedTuple, TypeVar
 from .errors import InvalidTypeError
 from .validation import as_int
 
-__all__ = ["Cache", "CacheInfo", "cache_stats"]
+__all__ = ["BackgroundCompileWarning", "Cache", "CacheInfo", "cache_stats"]
 
 V = TypeVar("V")
 
 _REGISTRY: weakref.WeakSet[Cache] = weakref.WeakSet()
+
+
+class BackgroundCompileWarning(UserWarning):
+    """A compiled kernel takes a while to build: it builds in the background meanwhile.
+
+    Issued once per process by the planners' kernel cache
+    (``solvers.planning._kernel_cache``) when a C compilation outlasts its short
+    wait; the plans run on the interpreted kernel (same results, slower) until the
+    build is done. ``SETNMPC_COMPILE=0`` or ``kernel="interpreted"`` turns
+    compilation off; ``warnings.simplefilter("ignore", BackgroundCompileWarning)``
+    silences it.
+    """
 
 
 class CacheInfo(NamedTuple):

@@ -30,6 +30,7 @@ from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction, WallFollowingReward
 from setnmpc import GaussianSet
 from setnmpc.errors import InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_bool, as_float_array
 
 from ..distance import CountingDistance, distance_function, is_exact
 from ._continuous_nlp import (
@@ -43,6 +44,7 @@ from ._continuous_nlp import (
 )
 from ._continuous_symbolic import NotSymbolic, check_symbolic, maximise
 from ._discrete import DiscreteMaxMinPlanner, Plan
+from ._ipopt_options import check_ipopt_options
 
 _IPOPT_QUIET = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
 #: Search counts the continuous plan sums from its discrete warm start and its own calls.
@@ -88,7 +90,9 @@ class ContinuousPlanner:
         ``max_iter`` with the start 6.5–8 cm from the wall, against 38–78 at 1e-3).
     ipopt_options : dict, optional
         Extra ``nlpsol`` options (``"ipopt.*"`` keys; a key without a prefix is
-        taken as an IPOPT option).
+        taken as an IPOPT option, except CasADi's ``print_time`` and ``expand``).
+        Checked here: IPOPT must know every name and accept every value
+        (``solvers.planning._ipopt_options``).
     input_tol : float
         The re-linearization stops when ``max_i ‖u_i⁺ − u_i‖_∞ < input_tol``.
     violation_weight : float
@@ -115,7 +119,13 @@ class ContinuousPlanner:
         ``violation_weight`` is not a finite
         number ``> 0``, ``margin`` is negative, or ``distance`` names no method.
     TypeError
-        If ``ipopt_options`` is not a dict.
+        If ``relinearize`` is not a bool, or
+        ``ipopt_options`` is not a dict, has a key that is not a string, or a
+        value of a type its option does not take (an
+        :class:`~setnmpc.InvalidTypeError` with ``argument="ipopt_options"``).
+    InvalidInputError
+        If IPOPT has no option of a name in ``ipopt_options`` or refuses its value
+        (``argument="ipopt_options"``; the message names the option).
 
     Notes
     -----
@@ -145,8 +155,9 @@ class ContinuousPlanner:
             raise InvalidTypeError("ipopt_options must be a dict, got "
                                    f"{type(ipopt_options).__name__}",
                                    argument='ipopt_options')
+        user_options = check_ipopt_options(ipopt_options)
         self.max_iterations, self.tol = int(max_iterations), float(tol)
-        self.relinearize = bool(relinearize)
+        self.relinearize = as_bool(relinearize, "relinearize")
         self.max_relinearizations = int(max_relinearizations)
         self.smoothing, self.input_tol = float(smoothing), float(input_tol)
         self.root_smoothing = float(root_smoothing)
@@ -155,9 +166,7 @@ class ContinuousPlanner:
         self._distance = distance_function(distance)
         self._options = {**_IPOPT_QUIET, "ipopt.max_iter": self.max_iterations,
                          "ipopt.tol": self.tol}
-        for key, val in (ipopt_options or {}).items():
-            full = key if "." in key or key in ("print_time", "expand") else f"ipopt.{key}"
-            self._options[full] = val
+        self._options.update(user_options)
         self._cache = NLPCache()
 
     # -- checks ------------------------------------------------------------------
@@ -189,7 +198,7 @@ class ContinuousPlanner:
     @staticmethod
     def _box_sequence(problem: PlanningProblem, seq: ArrayLike, name: str) -> np.ndarray:
         lo, hi = problem.input_bounds  # type: ignore[misc]
-        arr = np.asarray(seq, dtype=float)
+        arr = as_float_array(seq, name)
         n, nu = problem.horizon, problem.model.nu
         if arr.ndim == 1 and nu == 1:
             arr = arr.reshape(-1, 1)
@@ -380,8 +389,8 @@ class ContinuousPlanner:
         safety = heading = 0.0
         for i, s in enumerate(predicted[1:]):
             # solve() comes here with wall-following rewards only
-            reward = cast(WallFollowingReward, problem.terminal if i == problem.horizon - 1
-                          else problem.stage_reward)
+            reward = cast(WallFollowingReward, problem.terminal_at() if i == problem.horizon - 1
+                          else problem.stage_reward_at(i + 1))
             pos_c, pos_x = reward.measured_ellipsoids(s.center[None], s.mean_set.shape[None],
                                                       s.cov[None])
             d = float(dist(pos_c, pos_x, reward.wall)[0])

@@ -231,8 +231,10 @@ def build_nlp(problem: PlanningProblem, smoothing: float, violation_weight: floa
         u_i = u_all[int(block_of[i]) * nu:(int(block_of[i]) + 1) * nu]
         c = dynamics(x=c, u=u_i, w=ca.DM.zeros(model.nw), d=d_hat)["x_next"] \
             + offsets[i * n:(i + 1) * n]
-        reward = cast(WallFollowingReward,  # build_nlp serves wall-following rewards only
-                      problem.terminal if i == horizon - 1 else problem.stage_reward)
+        # build_nlp serves wall-following rewards only; S_{i+1} against the walls at
+        # the plant's time + i + 1 (moving walls; the rewards themselves otherwise)
+        reward = cast(WallFollowingReward, problem.terminal_at() if i == horizon - 1
+                      else problem.stage_reward_at(i + 1))
         members = reward.wall.members
         pos = ca.vertcat(*[c[j] for j in reward.position_indices])
         k = len(reward.position_indices)
@@ -292,9 +294,15 @@ class NLPCache:
     @staticmethod
     def key(problem: PlanningProblem) -> tuple:
         """The structure the NLP depends on (the model is compared by identity)."""
-        return (id(problem.model.dynamics_function), problem.horizon, problem.block_lengths,
-                problem.model.nu, reward_key(cast(WallFollowingReward, problem.stage_reward)),
-                reward_key(cast(WallFollowingReward, problem.terminal)))
+        key = (id(problem.model.dynamics_function), problem.horizon, problem.block_lengths,
+               problem.model.nu, reward_key(cast(WallFollowingReward, problem.stage_reward)),
+               reward_key(cast(WallFollowingReward, problem.terminal)))
+        if not problem.time_varying:
+            return key
+        # moving walls are constants of the NLP: one NLP per start time
+        stages = [problem.stage_reward_at(i + 1) for i in range(problem.horizon - 1)]
+        stages.append(problem.terminal_at())
+        return (*key, tuple(reward_key(cast(WallFollowingReward, r)) for r in stages))
 
     def get(self, problem: PlanningProblem, build: object) -> tuple[BuiltNLP, bool]:
         """The cached NLP for ``problem`` (``build(problem)`` on a miss) and whether it hit."""

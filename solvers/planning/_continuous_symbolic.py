@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from formulations.planning import PlanningProblem
+from formulations.reward_algebra import symbolic_form, symbolic_input_form
 from formulations.symbolic_rewards import NotSymbolic
 from setnmpc import GaussianSet
 from setnmpc.cache import Cache
@@ -44,12 +45,14 @@ class SymbolicNLP:
 
 
 def check_symbolic(problem: PlanningProblem) -> None:
-    """Raise :class:`NotSymbolic` unless both rewards state themselves symbolically."""
+    """Raise :class:`NotSymbolic` unless both rewards state themselves symbolically
+    (through ``symbolic_form``, which refuses a form inherited past an override)."""
     n = problem.model.nx
     c, x, cov = ca.SX.sym("c", n), ca.SX.sym("X", n, n), ca.SX.sym("C", n, n)
+    t = ca.SX.sym("t")
     for reward in (problem.stage_reward, problem.terminal):
-        reward.symbolic(c, x, cov)
-        reward.symbolic_input(ca.SX.sym("u", problem.model.nu))
+        symbolic_form(reward, c, x, cov, t)
+        symbolic_input_form(reward, ca.SX.sym("u", problem.model.nu))
 
 
 def build(problem: PlanningProblem, options: dict) -> SymbolicNLP:
@@ -63,6 +66,9 @@ def build(problem: PlanningProblem, options: dict) -> SymbolicNLP:
     c0, d_hat = sym.sym("c0", n), sym.sym("d_hat", model.nd)
     offsets = sym.sym("offsets", horizon * n)
     frozen = sym.sym("frozen", horizon * 2 * n * n)
+    # the plant's step of S_0, a parameter (one NLP for every closed-loop step); only
+    # for rewards that change with time, so other NLPs are what they were
+    clock = [sym.sym("t0", 1)] if problem.time_varying else []
     c = c0
     total: ca.SX | int = 0
     for i in range(horizon):
@@ -72,8 +78,10 @@ def build(problem: PlanningProblem, options: dict) -> SymbolicNLP:
         block = frozen[i * 2 * n * n:(i + 1) * 2 * n * n]
         x_i, cov_i = ca.reshape(block[:n * n], n, n), ca.reshape(block[n * n:], n, n)
         reward = problem.terminal if i == horizon - 1 else problem.stage_reward
-        total += reward.symbolic(c, x_i, cov_i) + problem.stage_reward.symbolic_input(u_i)
-    params = ca.vertcat(c0, d_hat, offsets, frozen)
+        when = clock[0] + (i + 1) if clock else None
+        total += symbolic_form(reward, c, x_i, cov_i, when) \
+            + symbolic_input_form(problem.stage_reward, u_i)
+    params = ca.vertcat(c0, d_hat, offsets, frozen, *clock)
     solver = ca.nlpsol("symbolic_reward", "ipopt", {"x": u_all, "p": params, "f": -total},
                        options)
     return SymbolicNLP(solver)
@@ -101,7 +109,8 @@ def parameters(problem: PlanningProblem, state_set: GaussianSet, u: np.ndarray) 
     nominal = problem.model.step_batch(c[:-1], u, None, d_hat)
     frozen = [np.concatenate([s.mean_set.shape.ravel(order="F"), s.cov.ravel(order="F")])
               for s in sets[1:]]
-    return np.concatenate([c[0], d_hat, (c[1:] - nominal).ravel(), *frozen])
+    clock = [np.array([float(problem.time)])] if problem.time_varying else []
+    return np.concatenate([c[0], d_hat, (c[1:] - nominal).ravel(), *frozen, *clock])
 
 
 def maximise(problem: PlanningProblem, state_set: GaussianSet, start: np.ndarray,

@@ -11,10 +11,22 @@ Without a compiler, or when compilation fails, the interpreted function is used
 and a one-line notice is printed once per process (to stderr). ``SETNMPC_COMPILE=0``
 turns compilation off (the test suite does that; its compiled-path tests ask for
 compilation explicitly).
+
+No plan waits on the compiler for long: a compilation runs in a background thread
+(its own ``cc`` process); :func:`compiled` waits at most :data:`COMPILE_WAIT`
+seconds for it and otherwise hands back the interpreted function with the reason
+(the planner's ``Plan.stats["fallback_reason"]``), warning once per process with a
+:class:`setnmpc.cache.BackgroundCompileWarning` that says how to turn compilation
+off. :func:`ready` gives the compiled function once the build is done, so a
+caller swaps it in between plans. ``force=True`` (``kernel="compiled"``) waits
+for the build. Large generated sources (over :data:`LARGE_SOURCE_BYTES`, e.g.
+a polygon reward's edge method) are compiled with :data:`LARGE_CFLAGS`, which
+gcc finishes in a fraction of the ``-O2`` time.
 """
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import os
 import shutil
@@ -22,18 +34,65 @@ import subprocess
 import sys
 import tempfile
 import threading
+import time
+import warnings
 from pathlib import Path
 
 import casadi as ca
 
+from setnmpc.cache import BackgroundCompileWarning
+
 #: Flags of the C compiler (part of the cache key).
 CFLAGS = ("-O2", "-fPIC", "-shared")
+#: Flags for a generated source larger than :data:`LARGE_SOURCE_BYTES` (gcc's ``-O2``
+#: on a 2.8 MB kernel runs for minutes; ``-O1`` without the costly passes finishes in
+#: a fraction of that).
+LARGE_CFLAGS = ("-O1", "-fno-var-tracking", "-fPIC", "-shared")
+#: Generated C beyond this size is compiled with :data:`LARGE_CFLAGS`.
+LARGE_SOURCE_BYTES = 500_000
 #: Seconds one compilation may take before it counts as failed.
 COMPILE_TIMEOUT = 300.0
+#: Seconds :func:`compiled` waits for a build before it returns the interpreted
+#: function and lets the build finish in the background.
+COMPILE_WAIT = 3.0
 
 _LOCK = threading.Lock()
 _NOTICES: set[str] = set()
 _LOADED: dict[str, ca.Function] = {}
+_JOBS: dict[str, _Job] = {}
+_RUNNING: set[subprocess.Popen] = set()
+_WARNED: list[bool] = []
+
+
+class _Job:
+    """One background build of a shared library (a thread running the C compiler)."""
+
+    def __init__(self, function: ca.Function, library: Path) -> None:
+        self.function, self.library = function, library
+        self.reason: str | None = None
+        self.started = time.monotonic()
+        self.done = threading.Event()
+        self.thread = threading.Thread(target=self._run, name=f"setnmpc-cc-{library.stem}",
+                                       daemon=True)
+        self.thread.start()
+
+    def _run(self) -> None:
+        try:
+            self.reason = _build(self.function, self.library)
+        except Exception as err:  # reported as the reason, never lost
+            self.reason = f"compiling the planner kernel failed: {err}"
+        finally:
+            self.done.set()
+
+
+@atexit.register
+def _stop_compilers() -> None:
+    """End the compiler processes this process started that are still running."""
+    with _LOCK:
+        running = list(_RUNNING)
+    for proc in running:
+        if proc.poll() is None:
+            proc.kill()
 
 
 def cache_dir() -> Path:
@@ -102,10 +161,26 @@ def compiled(function: ca.Function, force: bool = False
         return hit, "compiled", None
     library = cache_dir() / f"{name}_{key}.so"
     if not library.exists():
-        reason = _build(function, library)
-        if reason is not None:
-            _notice(f"{reason}; the planner kernel runs interpreted (slower, same results)")
+        with _LOCK:
+            job = _JOBS.get(key)
+            if job is None or (job.done.is_set() and job.reason is None
+                               and not library.exists()):
+                job = _JOBS[key] = _Job(function, library)
+        if not job.done.wait(COMPILE_TIMEOUT + 5.0 if force else COMPILE_WAIT):
+            reason = (f"the kernel {name} is compiling in the background "
+                      f"({time.monotonic() - job.started:.0f} s so far); plans run "
+                      "interpreted until it is ready")
+            _warn_background(name)
             return function, "interpreted", reason
+        if job.reason is not None:
+            _notice(f"{job.reason}; the planner kernel runs interpreted (slower, same results)")
+            return function, "interpreted", job.reason
+    return _load(function, key, library)
+
+
+def _load(function: ca.Function, key: str, library: Path
+          ) -> tuple[ca.Function, str, str | None]:
+    name = function.name()
     try:
         loaded = ca.external(name, str(library))
     except RuntimeError as err:
@@ -115,6 +190,65 @@ def compiled(function: ca.Function, force: bool = False
     with _LOCK:
         _LOADED[key] = loaded
     return loaded, "compiled", None
+
+
+def ready(function: ca.Function) -> ca.Function | None:
+    """The compiled ``function`` if its (background) build has finished, else ``None``.
+
+    Never waits: ``None`` while the build runs, after it failed, or when nothing
+    was built for it.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        The function handed to :func:`compiled`.
+
+    Returns
+    -------
+    casadi.Function or None
+        The loaded shared library.
+    """
+    key = function_key(function)
+    with _LOCK:
+        hit = _LOADED.get(key)
+        job = _JOBS.get(key)
+    if hit is not None:
+        return hit
+    if job is None or not job.done.is_set() or job.reason is not None:
+        return None
+    loaded, path, _ = _load(function, key, job.library)
+    return loaded if path == "compiled" else None
+
+
+def wait_for_builds(timeout: float | None = None) -> bool:
+    """Wait for every background build of this process; whether all finished.
+
+    Parameters
+    ----------
+    timeout : float, optional
+        Seconds to wait for each (``None``: as long as they take).
+
+    Returns
+    -------
+    bool
+        ``True`` when no build is still running.
+    """
+    with _LOCK:
+        jobs = list(_JOBS.values())
+    return all(job.done.wait(timeout) for job in jobs)
+
+
+def _warn_background(name: str) -> None:
+    """Say once per process that a kernel compiles in the background, and how to stop it."""
+    with _LOCK:
+        if _WARNED:
+            return
+        _WARNED.append(True)
+    warnings.warn(f"setnmpc: the planner kernel {name} takes a while to compile; it compiles "
+                  "in the background and the plans run on the interpreted kernel (same "
+                  "results, slower) until it is ready. Set SETNMPC_COMPILE=0 or use "
+                  "DiscreteMaxMinPlanner(kernel='interpreted') to turn compilation off.",
+                  BackgroundCompileWarning, stacklevel=4)
 
 
 def _build(function: ca.Function, library: Path) -> str | None:
@@ -131,17 +265,31 @@ def _build(function: ca.Function, library: Path) -> str | None:
         gen = ca.CodeGenerator(source, {"with_header": False})
         gen.add(function)
         gen.generate(tmp + os.sep)
-        partial = library.parent / f".{library.name}.{os.getpid()}.tmp"
-        cmd = [compiler, *CFLAGS, "-o", str(partial), os.path.join(tmp, source), "-lm"]
+        path = os.path.join(tmp, source)
+        flags = LARGE_CFLAGS if os.path.getsize(path) > LARGE_SOURCE_BYTES else CFLAGS
+        partial = library.parent / f".{library.name}.{os.getpid()}.{threading.get_ident()}.tmp"
+        cmd = [compiler, *flags, "-o", str(partial), path, "-lm"]
         try:
-            done = subprocess.run(cmd, capture_output=True, text=True, timeout=COMPILE_TIMEOUT,
-                                  check=False)
-        except (OSError, subprocess.TimeoutExpired) as err:
+            proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                    text=True)
+        except OSError as err:
             return f"compiling the planner kernel failed: {err}"
-        if done.returncode != 0:
-            lines = (done.stderr or done.stdout).strip().splitlines()
+        with _LOCK:
+            _RUNNING.add(proc)
+        try:
+            out, err_text = proc.communicate(timeout=COMPILE_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
+            return (f"compiling the planner kernel failed: {compiler} ran longer than "
+                    f"{COMPILE_TIMEOUT:.0f} s")
+        finally:
+            with _LOCK:
+                _RUNNING.discard(proc)
+        if proc.returncode != 0:
+            lines = (err_text or out).strip().splitlines()
             errors = [line for line in lines if "error" in line] or lines or [
-                f"exit status {done.returncode}"]
+                f"exit status {proc.returncode}"]
             return f"compiling the planner kernel failed: {errors[0].strip()}"
         os.replace(partial, library)
     return None

@@ -35,6 +35,7 @@ import casadi as ca
 import numpy as np
 
 from formulations.planning import PlanningProblem
+from formulations.reward_algebra import symbolic_form
 from setnmpc import GaussianSet
 from setnmpc.cache import Cache
 from setnmpc.errors import InvalidInputError
@@ -48,6 +49,7 @@ from setnmpc.prediction.symbolic import (
     symbolic_fit,
 )
 
+from ._kernel_cache import ready
 from ._named_kernel import NamedKernel, named, prepared
 
 #: How many built kernels are kept per process (least recently used are dropped).
@@ -78,14 +80,28 @@ class _Rewards:
     reason: str | None
 
 
-def _rewards(problem: PlanningProblem, c: ca.SX, x: ca.SX, cov: ca.SX) -> _Rewards:
+def _rewards(problem: PlanningProblem, c: ca.SX, x: ca.SX, cov: ca.SX,
+             t: ca.SX | None = None) -> _Rewards:
+    """The symbolic rewards of a set, through ``symbolic_form`` (which refuses a form
+    inherited past an overridden numeric one); ``t`` the plant's step, for rewards
+    that change with time."""
     try:
-        stage = problem.stage_reward.symbolic(c, x, cov)
+        stage = symbolic_form(problem.stage_reward, c, x, cov, t)
         term = stage if problem.terminal is problem.stage_reward else \
-            problem.terminal.symbolic(c, x, cov)
+            symbolic_form(problem.terminal, c, x, cov, t)
     except NotSymbolic as err:
         return _Rewards(None, None, err.reason)
     return _Rewards(stage, term, None)
+
+
+def _time_symbol(problem: PlanningProblem) -> dict[str, ca.SX]:
+    """``{"t": symbol}`` for a problem whose rewards change with time, else ``{}``.
+
+    The plant's step is a row input of the kernel (not a constant), so one kernel
+    serves every closed-loop step; a time-invariant problem's kernel has no such
+    input and stays what it was.
+    """
+    return {"t": ca.SX.sym("t", 1)} if problem.time_varying else {}
 
 
 #: Names of one node's inputs (:func:`_set_symbols`) and of the shared inputs.
@@ -128,7 +144,10 @@ def _node(problem: PlanningProblem) -> tuple[ca.Function, str | None]:
         raise KernelUnavailable(err.reason) from err
     # prediction_node's inputs in its documented order, named here
     ins = dict(zip(SET_INPUTS, _set_symbols(n), strict=True))
-    ins.update(sd=ca.SX.sym("sd", nd), u=ca.SX.sym("u", model.nu))
+    ins.update(sd=ca.SX.sym("sd", nd))
+    clock = _time_symbol(problem)
+    ins.update(clock)
+    ins.update(u=ca.SX.sym("u", model.nu))
     # The bias set and the noise covariance are shared inputs (not graph constants):
     # an estimator may move the bias bound every step without a new kernel.
     shared = dict(d_hat=ca.SX.sym("d_hat", nd), D_axes=ca.SX.sym("D_axes", nd * nd),
@@ -138,7 +157,7 @@ def _node(problem: PlanningProblem) -> tuple[ca.Function, str | None]:
     ins.update(shared)  # the shared inputs last, as NamedKernel maps them
     shape_next = ca.reshape(pred["X_next"], n, n)
     cov_next = ca.reshape(pred["C_next"], n, n)
-    rewards = _rewards(problem, pred["c_next"], shape_next, cov_next)
+    rewards = _rewards(problem, pred["c_next"], shape_next, cov_next, clock.get("t"))
     return (named("setnmpc_node", ins, _outputs(pred["c_next"], shape_next, cov_next, rewards)),
             rewards.reason)
 
@@ -193,8 +212,10 @@ def update_function(problem: PlanningProblem, index: int) -> ca.Function:
     shape_post = sandwich(ikh, x_mat)
     if r_bias is not None:
         shape_post = minkowski_trace(shape_post, sandwich(gain, r_bias))
-    rewards = _rewards(problem, c, shape_post, cov_post)
+    clock = _time_symbol(problem)
+    rewards = _rewards(problem, c, shape_post, cov_post, clock.get("t"))
     ins = dict(zip(SET_INPUTS, (c, xf, cf, vf, sx), strict=True))
+    ins.update(clock)
     return named(f"setnmpc_update{index}", ins, _outputs(c, shape_post, cov_post, rewards))
 
 
@@ -203,6 +224,8 @@ class KernelInputs(NamedTuple):
 
     bias_eigenvalues: np.ndarray
     shared: dict[str, np.ndarray]
+    #: The plant's step of the problem's ``S_0`` (``PlanningProblem.time``).
+    time: int = 0
 
 
 class LevelKernel:
@@ -222,12 +245,15 @@ class LevelKernel:
     def __init__(self, problem: PlanningProblem, compile: bool | str = True) -> None:
         self.n = problem.model.nx
         self.k = len(input_set(problem))
+        self.timed = problem.time_varying
         pred, self.reward_reason = predict_function(problem)
         updates = [update_function(problem, i) for i in range(len(problem.measurements))]
-        built = [prepared(fun, compile, SHARED_NAMES if index == 0 else ())
+        self._pending: dict[str, tuple[ca.Function, tuple[str, ...]]] = {}
+        self._paths: dict[str, str] = {}
+        self._reasons: dict[str, str | None] = {}
+        built = [self._prepare(f"update{index - 1}" if index else "predict", fun, compile,
+                               SHARED_NAMES if index == 0 else ())
                  for index, fun in enumerate([pred, *updates])]
-        self.path = "compiled" if all(p == "compiled" for _, p, _ in built) else "interpreted"
-        self.compile_reason = next((r for _, _, r in built if r is not None), None)
         self._predict, self._updates = built[0][0], [k for k, _, _ in built[1:]]
         self._steps = [meas.step for meas in problem.measurements]
         self._problem, self._compile = problem, compile
@@ -235,18 +261,62 @@ class LevelKernel:
         self._reward: NamedKernel | None = None
         if self.has_rewards:
             c, xf, cf, _, _ = _set_symbols(self.n)
-            r = problem.stage_reward.symbolic(c, ca.reshape(xf, self.n, self.n),
-                                              ca.reshape(cf, self.n, self.n))
-            self._reward = NamedKernel(named("setnmpc_reward", {"c": c, "X": xf, "C": cf},
+            clock = _time_symbol(problem)
+            r = symbolic_form(problem.stage_reward, c, ca.reshape(xf, self.n, self.n),
+                              ca.reshape(cf, self.n, self.n), clock.get("t"))
+            self._reward = NamedKernel(named("setnmpc_reward",
+                                             {"c": c, "X": xf, "C": cf, **clock},
                                              {"stage_reward": r}))
 
-    def reward(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray) -> np.ndarray:
-        """The symbolic stage reward of ``B`` sets (interpreted; for the root)."""
+    @property
+    def path(self) -> str:
+        """``"compiled"`` when every function runs compiled, else ``"interpreted"``."""
+        return "compiled" if all(p == "compiled" for p in self._paths.values()) \
+            else "interpreted"
+
+    @property
+    def compile_reason(self) -> str | None:
+        """Why a function runs interpreted (the first reason), or ``None``."""
+        return next((r for r in self._reasons.values() if r is not None), None)
+
+    def _prepare(self, role: str, fun: ca.Function, compile: bool | str,
+                 shared: tuple[str, ...]) -> tuple[NamedKernel, str, str | None]:
+        """``fun`` compiled or interpreted and mapped; a build still running is remembered
+        under ``role`` and swapped in by :meth:`refresh`."""
+        kernel, path, reason = prepared(fun, compile, shared)
+        self._paths[role], self._reasons[role] = path, reason
+        if compile and path == "interpreted" and reason is not None \
+                and "in the background" in reason:
+            self._pending[role] = (fun, shared)
+        return kernel, path, reason
+
+    def refresh(self) -> None:
+        """Swap in every function whose background build has finished (between plans)."""
+        for role, (fun, shared) in list(self._pending.items()):
+            loaded = ready(fun)
+            if loaded is None:
+                continue
+            kernel = NamedKernel(loaded, shared)
+            if role == "predict":
+                self._predict = kernel
+            elif role == "held":
+                self._held = kernel
+            else:
+                self._updates[int(role[len("update"):])] = kernel
+            self._paths[role], self._reasons[role] = "compiled", None
+            del self._pending[role]
+
+    def reward(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
+               time: int = 0) -> np.ndarray:
+        """The symbolic stage reward of ``B`` sets at the plant's step ``time``
+        (interpreted; for the root)."""
         if self._reward is None:
             raise InvalidInputError("the kernel has no symbolic reward (has_rewards is False)")
         bsz = len(centers)
-        out = self._reward({"c": centers, "X": shapes.reshape(bsz, -1),
-                            "C": covs.reshape(bsz, -1)})
+        rows = {"c": centers, "X": shapes.reshape(bsz, -1), "C": covs.reshape(bsz, -1)}
+        if self.timed:
+            rows["t"] = np.full((bsz, 1), float(time))
+        out = self._reward(rows)
         return out["stage_reward"][:, 0]
 
     @property
@@ -265,7 +335,7 @@ class LevelKernel:
         shared = dict(zip(SHARED_NAMES, (bias.center, vec.T.ravel(), bias.shape.ravel(),
                                          np.asarray(problem.noise_cov, dtype=float).ravel()),
                           strict=True))
-        return KernelInputs(np.clip(val, 0.0, None), shared)
+        return KernelInputs(np.clip(val, 0.0, None), shared, problem.time)
 
     def factor(self, shapes: np.ndarray, inputs: KernelInputs
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -281,8 +351,8 @@ class LevelKernel:
         and terminal rewards of each child. ``factors`` are :meth:`factor`'s rows,
         ``inputs`` :meth:`bind`'s values for the problem being solved.
         """
-        rows = self._rows(centers, shapes, covs, factors)
-        return self._finish(self._predict(rows, inputs.shared), step)
+        rows = self._rows(centers, shapes, covs, factors, inputs.time + step)
+        return self._finish(self._predict(rows, inputs.shared), step, inputs.time + step)
 
     def held(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
              factors: tuple[np.ndarray, np.ndarray, np.ndarray], step: int,
@@ -295,19 +365,25 @@ class LevelKernel:
         """
         if self._held is None:
             node, _ = _node(self._problem)
-            self._held = prepared(node, self._compile, SHARED_NAMES)[0]
-        rows = {**self._rows(centers, shapes, covs, factors), "u": u}
-        return self._finish(self._held(rows, inputs.shared), step)
+            self._held = self._prepare("held", node, self._compile, SHARED_NAMES)[0]
+        rows = {**self._rows(centers, shapes, covs, factors, inputs.time + step), "u": u}
+        return self._finish(self._held(rows, inputs.shared), step, inputs.time + step)
 
     def _rows(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
-              factors: tuple[np.ndarray, np.ndarray, np.ndarray]) -> dict[str, np.ndarray]:
+              factors: tuple[np.ndarray, np.ndarray, np.ndarray],
+              time: int = 0) -> dict[str, np.ndarray]:
         bsz, n = centers.shape
         axes, semi, semi_d = factors
-        return {"c": centers, "X": shapes.reshape(bsz, n * n), "C": covs.reshape(bsz, n * n),
+        rows = {"c": centers, "X": shapes.reshape(bsz, n * n), "C": covs.reshape(bsz, n * n),
                 "V": axes, "s": semi, "sd": semi_d}
+        if self.timed:
+            rows["t"] = np.full((bsz, 1), float(time))
+        return rows
 
-    def _finish(self, outs: dict[str, np.ndarray], step: int) -> tuple[np.ndarray, ...]:
-        """The kernel's named outputs as sets, after the updates scheduled at ``step``."""
+    def _finish(self, outs: dict[str, np.ndarray], step: int,
+                time: int = 0) -> tuple[np.ndarray, ...]:
+        """The kernel's named outputs as sets, after the updates scheduled at ``step``
+        (the plant's step ``time``)."""
         n = self.n
         size = outs["c_next"].size // n
         outs = {name: o.reshape(size, -1) for name, o in outs.items()}
@@ -315,8 +391,11 @@ class LevelKernel:
             if at != step:
                 continue
             axes_u, semi_u, _ = factor(outs["X_next"].reshape(size, n, n))
-            upd = self._updates[index]({"c": outs["c_next"], "X": outs["X_next"],
-                                        "C": outs["C_next"], "V": axes_u, "s": semi_u})
+            rows = {"c": outs["c_next"], "X": outs["X_next"], "C": outs["C_next"],
+                    "V": axes_u, "s": semi_u}
+            if self.timed:
+                rows["t"] = np.full((size, 1), float(time))
+            upd = self._updates[index](rows)
             outs = {name: o.reshape(size, -1) for name, o in upd.items()}
         sets = (outs["c_next"], outs["X_next"].reshape(size, n, n),
                 outs["C_next"].reshape(size, n, n))
@@ -385,5 +464,8 @@ def level_kernel(problem: PlanningProblem, compile: bool | str = True) -> LevelK
     reason = batched_only(problem)
     if reason is not None:
         raise KernelUnavailable(reason)
-    return _CACHE.get_or_build(_structure_key(problem, compile),
-                               lambda: LevelKernel(problem, compile=compile), owner=problem.model)
+    kernel = _CACHE.get_or_build(_structure_key(problem, compile),
+                                 lambda: LevelKernel(problem, compile=compile),
+                                 owner=problem.model)
+    kernel.refresh()
+    return kernel

@@ -38,6 +38,7 @@ from setnmpc.validation import as_choice, as_float_array, as_int, check_finite
 from ..distance import CountingDistance, distance_function, is_exact
 from ._discrete import Plan, check_tree_arguments
 from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel, trusted_set
+from ._ties import first_best
 
 #: Aggregations over the branches of a stage.
 AGGREGATIONS = ("mean", "worst")
@@ -203,7 +204,8 @@ class MultiStagePlanner:
         root = _Node(state_set.center[None], state_set.mean_set.shape[None],
                      state_set.cov[None], np.full(1, -1))
         if scored:
-            root.stage = kernel.reward(root.c, root.x, root.cov)  # type: ignore[union-attr]
+            root.stage = kernel.reward(root.c, root.x, root.cov,  # type: ignore[union-attr]
+                                       problem.time)
         levels = [root]
         for depth in range(problem.horizon):
             par = levels[-1]
@@ -261,7 +263,7 @@ class MultiStagePlanner:
         q = np.asarray(problem.stage_reward.input_values(inputs), dtype=float)
         leaf = levels[n]
         value = (leaf.terminal if leaf.terminal is not None
-                 else problem.terminal.state_values(leaf.c, leaf.x, leaf.cov, dist))
+                 else problem.terminal_at().state_values(leaf.c, leaf.x, leaf.cov, dist))
         choices: list[np.ndarray] = [np.empty(0, dtype=int)] * n
         root_q = np.empty(0)
         for depth in range(n - 1, -1, -1):
@@ -273,10 +275,13 @@ class MultiStagePlanner:
             else:
                 child = value.reshape(m, k_in)
             qval = child + q[None, :]
-            choices[depth] = np.argmax(qval, axis=1)
+            # ties (TIE_RTOL) go to the first input in U's order
+            choices[depth] = first_best(qval, axis=1)
+            # S_depth against the walls at the plant's time + depth (moving walls)
             own = (node.stage if node.stage is not None
-                   else problem.stage_reward.state_values(node.c, node.x, node.cov, dist))
-            value = own + qval.max(axis=1)
+                   else problem.stage_reward_at(depth).state_values(node.c, node.x, node.cov,
+                                                                    dist))
+            value = own + np.take_along_axis(qval, choices[depth][:, None], axis=1)[:, 0]
             if depth == 0:
                 root_q = qval[0]
         if not np.all(np.isfinite(value)):
