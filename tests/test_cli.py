@@ -2,6 +2,11 @@
 
 import csv
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
 
 import pytest
 
@@ -157,3 +162,142 @@ def test_user_names_reach_the_command_line(tmp_path, monkeypatch, capsys):
     assert sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*")
                   if "__pycache__" not in p.parts) == [
         p for p in before if "__pycache__" not in p.parts]
+
+
+FAILING_MODULE = '''
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from formulations.scenarios import corridor_scenario
+from solvers.experiments import register_controller, register_scenario, CampaignScenario
+from solvers.experiments import ClosedLoopSettings
+
+
+class Boom:
+    """Fails at the second step of seed 1 (the campaign's dry run uses the first seed)."""
+    name = "boom"
+
+    def reset(self, seed):
+        self.seed = seed
+
+    def act(self, step, measurements):
+        if self.seed == 1 and step >= 1:
+            raise RuntimeError("boom at step 1")
+        return np.array([0.02, 0.0])
+
+
+class Slow:
+    """Says it started (a marker file), then takes its time."""
+    name = "slow"
+
+    def reset(self, seed):
+        pass
+
+    def act(self, step, measurements):
+        Path(os.environ["SETNMPC_TEST_MARKER"]).touch()
+        time.sleep(0.3)
+        return np.array([0.02, 0.0])
+
+
+def boom(scenario, settings):
+    return Boom()
+
+
+def slow(scenario, settings):
+    return Slow()
+
+
+register_controller("boom", boom)
+register_controller("slow", slow)
+register_scenario(CampaignScenario("short-corridor", {"width": 0.8},
+                                   ClosedLoopSettings(steps=3), corridor_scenario))
+'''
+
+
+@pytest.fixture
+def failing_module(tmp_path, monkeypatch):
+    """The controllers above importable here and in the campaign's worker processes."""
+    (tmp_path / "failing_experiments.py").write_text(FAILING_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    return tmp_path
+
+
+def test_a_failed_simulation_exits_1_and_keeps_the_finished_runs(failing_module, capsys):
+    from solvers.experiments.cli import EXIT_FAILED
+
+    out = failing_module / "campaign"
+    code = main(["compare", "--import", "failing_experiments", "--scenario", "short-corridor",
+                 "--controller", "boom", "--runs", "2", "--workers", "1", "--out", str(out)])
+    assert code == EXIT_FAILED == 1
+    err = capsys.readouterr().err
+    assert "setnmpc compare: simulation of seed 1, controller 'boom' failed" in err
+    assert "boom at step 1" in err and "Traceback" not in err
+    assert f"finished runs are kept in {out / 'runs.csv'}" in err
+    with (out / "runs.csv").open(newline="") as handle:
+        assert [(r["seed"], r["controller"]) for r in csv.DictReader(handle)] == [("0", "boom")]
+    assert not (out / "summary.json").exists()
+
+
+def test_a_failed_frontier_point_exits_1(failing_module, capsys):
+    spec = failing_module / "sweep.toml"
+    spec.write_text('[boom]\nmargin_kappa = [1.0]\n')
+    out = failing_module / "frontier"
+    code = main(["frontier", "--import", "failing_experiments", "--scenario", "short-corridor",
+                 "--sweep", str(spec), "--runs", "2", "--workers", "1", "--out", str(out)])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "setnmpc frontier: " in err and "boom at step 1" in err and "Traceback" not in err
+    assert f"finished runs are kept under {out}" in err
+    assert not (out / "frontier.json").exists()
+
+
+def _interrupted(command, failing_module, extra):
+    """Run ``setnmpc COMMAND`` in a subprocess and Ctrl-C it once a simulation has started
+    (the slow controller's marker file exists); the exit code, stderr and out folder."""
+    marker = failing_module / "started"
+    env = {**os.environ, "PYTHONPATH": str(failing_module), "SETNMPC_TEST_MARKER": str(marker)}
+    out = failing_module / command
+    proc = subprocess.Popen(
+        [sys.executable, "-c", "import sys; from solvers.experiments.cli import main; "
+                               "sys.exit(main(sys.argv[1:]))",
+         command, "--import", "failing_experiments", "--scenario", "short-corridor",
+         "--runs", "3", "--workers", "1", "--out", str(out), *extra],
+        cwd=failing_module, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        text=True)
+    try:
+        for _ in range(1200):  # up to two minutes for the worker to start
+            if marker.exists() or proc.poll() is not None:
+                break
+            time.sleep(0.1)
+        assert marker.exists(), proc.communicate(timeout=60)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return proc.returncode, stderr, out
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a process: POSIX")
+def test_ctrl_c_of_a_campaign_exits_130_and_says_how_to_resume(failing_module):
+    code, err, out = _interrupted("compare", failing_module, ["--controller", "slow"])
+    assert code == 130, err
+    assert f"interrupted: finished runs are kept in {out / 'runs.csv'}; run the same " \
+           "command again to resume" in err
+    assert "Traceback" not in err
+    assert not (out / "summary.json").exists()
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="SIGINT to a process: POSIX")
+def test_ctrl_c_of_a_frontier_exits_130(failing_module):
+    spec = failing_module / "sweep.toml"
+    spec.write_text('[slow]\nmargin_kappa = [1.0]\n')
+    code, err, out = _interrupted("frontier", failing_module, ["--sweep", str(spec)])
+    assert code == 130, err
+    assert f"interrupted: finished runs are kept under {out}" in err
+    assert "Traceback" not in err
+    assert not (out / "frontier.json").exists()
