@@ -266,7 +266,8 @@ class DiscreteMaxMinPlanner:
         computed: the distance bounds may decide or cut a row first.
         """
         terminal = step == problem.horizon
-        reward = problem.terminal if terminal else problem.stage_reward
+        # the rewards at the plant's time of S_step (moving walls; itself otherwise)
+        reward = problem.terminal_at() if terminal else problem.stage_reward_at(step)
         remaining = self._remaining_sup(problem, step)
         keep = np.ones(len(acc), dtype=bool)
         c, x, cov = sets
@@ -299,9 +300,9 @@ class DiscreteMaxMinPlanner:
         x = state_set.mean_set.shape[None]
         cov = state_set.cov[None]
         if self._active is not None and self._kernel_rewards:
-            r0 = self._active.reward(c, x, cov)
+            r0 = self._active.reward(c, x, cov, problem.time)
         else:
-            r0 = problem.stage_reward.state_values(c, x, cov, dist)
+            r0 = problem.stage_reward_at(0).state_values(c, x, cov, dist)
         if not np.all(np.isfinite(r0)):
             raise PlanningError("the reward of the current set is not finite", ())
         return Level(np.zeros((1, 0), dtype=int), c, x, cov, r0)
