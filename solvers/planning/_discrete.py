@@ -12,12 +12,17 @@ upper bound of everything it could still collect,
 
     acc + (N − d)·sup q + (N − d − 1)·sup r + sup r_T,
 
-does not beat the best complete sequence found so far (the incumbent: the shifted
-previous plan or, for large trees, the best leaf of a best-first beam dive), so a
-subtree is cut before its children are predicted. ``sup r``, ``sup q`` and
-``sup r_T`` are the bounds the rewards declare (:attr:`SetReward.state_sup`; the
-wall-following reward's is ``−s²``, a user reward's default ``+∞`` means none),
-checked on every evaluated set: a value above its bound raises
+cannot reach the tie band ``V* − TIE_RTOL·|V*|`` of the best complete sequence
+found so far ``V*`` (the incumbent: the shifted previous plan or, for large trees,
+the best leaf of a best-first beam dive), so a subtree is cut before its children
+are predicted. Of the sequences whose value ties with the best (within
+:data:`solvers.planning._ties.TIE_RTOL`, 1e-9 relative), the plan is the first in
+the input set's order (lexicographic in the indices into ``U``), so a decision does
+not hang on the last bit of a reward (another BLAS kernel, another compiler).
+``sup r``, ``sup q`` and ``sup r_T`` are the bounds the rewards declare
+(:attr:`SetReward.state_sup`; the wall-following reward's is ``−s²``, a user
+reward's default ``+∞`` means none), checked on every evaluated set: a value above
+its bound raises
 :class:`formulations.rewards.RewardBoundError` naming the reward. Cheap distance
 bounds (bounding ball below, sampled boundary above) bound each new node's reward
 before any exact distance is solved, so exact solves are spent only on nodes that
@@ -59,6 +64,7 @@ from setnmpc.validation import as_bool, as_choice, as_int
 from ..distance import CountingDistance, distance_function, is_exact
 from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel
 from ._plan import Plan, check_tree_arguments
+from ._ties import tie_band
 from ._tree_level import Level, Sets, count_pruned, path_sets, prefix
 
 #: Kernel modes of :class:`DiscreteMaxMinPlanner`.
@@ -276,7 +282,7 @@ class DiscreteMaxMinPlanner:
             bounds = reward.state_bounds(c, x, cov, self._lower, self._upper)
             if bounds is not None:
                 lo, hi = bounds
-                keep = acc + hi + remaining > incumbent
+                keep = acc + hi + remaining >= incumbent - tie_band(incumbent)
                 known = keep & (lo == hi)
                 values[known] = lo[known]
                 stats["bound_decided"] += int(np.count_nonzero(known))
@@ -291,7 +297,7 @@ class DiscreteMaxMinPlanner:
                                   problem.terminal_reward is not None else "stage_reward")
         acc = acc + np.where(keep, values, 0.0)
         if self.prune and np.isfinite(incumbent):
-            keep &= acc + remaining > incumbent
+            keep &= acc + remaining >= incumbent - tie_band(incumbent)
         return acc, keep
 
     def _root(self, problem: PlanningProblem, state_set: GaussianSet,
@@ -405,9 +411,12 @@ class DiscreteMaxMinPlanner:
                 break
         leaves = levels[-1]
         if len(leaves.acc) and leaves.paths.shape[1] == n:
-            i = int(np.argmax(leaves.acc))
-            if leaves.acc[i] > best:
-                best_seq, best = leaves.paths[i], float(leaves.acc[i])
+            # the first leaf (in the input set's order) that ties with the best value:
+            # every sequence within the band survived the cuts above
+            top = max(best, float(np.max(leaves.acc)))
+            tied = np.flatnonzero(leaves.acc >= top - tie_band(top))
+            if tied.size:
+                best_seq, best = leaves.paths[tied[0]], float(leaves.acc[tied[0]])
         stats["exact_solves"] += dist.count
         if not self._distance_exact:
             stats["approximate_evaluations"] += stats["exact_solves"]
