@@ -411,7 +411,8 @@ class Ellipsotope:
         out = float(np.sum(p[keep])) * (mat @ mat.T)
         return 0.5 * (out + out.T)
 
-    def fold(self, window: int, keep: int = 0) -> Ellipsotope:
+    def fold(self, window: int, keep: int = 0, rows: np.ndarray | None = None
+             ) -> Ellipsotope:
         """Keep at most ``window`` terms: fold the smallest into one outer ellipsoid.
 
         Parameters
@@ -421,6 +422,11 @@ class Ellipsotope:
         keep : int, optional
             The first ``keep`` terms are never folded (persistent errors, e.g. a
             disc-shaped constant offset); default 0.
+        rows : numpy.ndarray, optional
+            Rank the terms and weigh the outer sum by the Frobenius norms of these
+            rows only (a term zero on them weighs ``1e-12`` of its full norm): the
+            fold's shape on ``rows`` is then what folding the projection gives
+            (sound for any positive weights); default all rows.
 
         Returns
         -------
@@ -436,6 +442,9 @@ class Ellipsotope:
         if len(foldable) <= window:
             return self
         norms = np.array([np.sqrt(np.sum(t * t)) for t in foldable])
+        if rows is not None:
+            part = np.array([np.sqrt(np.sum(t[rows] * t[rows])) for t in foldable])
+            norms = np.where(part > 0.0, part, 1e-12 * norms)
         order = np.argsort(norms, kind="stable")
         count = len(foldable) - window + 1
         fold_idx = {int(i) for i in order[:count]}

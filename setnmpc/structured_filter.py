@@ -19,11 +19,14 @@ from .estimation import (
     _validity_limits,
     validity_loss,
 )
+from .learnability import unobserved_constants
+from .learning import Learned, Over, learned_view, theta_columns
 from .linearization import check_fit_options, check_model
 from .model import Model
 from .structured_models import Layout, dynamics_model, layout, measurement_model
 from .structured_prediction import (
     Gain,
+    Moments,
     StructuredState,
     predict_structured,
     update_structured,
@@ -41,30 +44,47 @@ def initial_structured_state(initial_set: GaussianSet, lay: Layout) -> Structure
 
     Box-bounded constants and drifts become generators ``Π`` at their rows,
     ellipsoid-bounded constants persistent terms; the prior's own generators and
-    terms keep their ``x`` rows. ``C = blkdiag(C₀, 0)``.
+    terms keep their ``x`` rows. ``C = blkdiag(C₀, 0)``. Learned constants add
+    ``lay.n_learned`` accumulator rows after ``z`` (all zero: nothing learned yet).
     """
-    size, n = lay.size, lay.n
+    size, n, total = lay.size, lay.n, lay.total
     ms = initial_set.mean_set
     prior = ms if isinstance(ms, Ellipsotope) else Ellipsotope.from_ellipsoid(ms)
-    center = np.zeros(size)
+    center = np.zeros(total)
     center[:n] = prior.center
-    gens = [np.vstack([prior.generators, np.zeros((size - n, prior.generators.shape[1]))])]
+    gens = [np.vstack([prior.generators, np.zeros((total - n, prior.generators.shape[1]))])]
     persistent: list[np.ndarray] = []
+    learned_gens: list[int] = []
+    learned_terms: list[tuple[int, int]] = []
+    n_gen = prior.generators.shape[1]
     for block in lay.constants:
         center[block.rows] = block.center
-        col = np.zeros((size, block.root.shape[1]))
+        col = np.zeros((total, block.root.shape[1]))
         col[block.rows] = block.root
+        if block.learn and block.box:
+            learned_gens += range(n_gen, n_gen + col.shape[1])
+        elif block.learn:
+            learned_terms.append((len(persistent), col.shape[1]))
+        if block.box:
+            n_gen += col.shape[1]
         (gens if block.box else persistent).append(col)
     for rows, _, drift in lay.drifts:
         center[rows] = drift.center
-        col = np.zeros((size, rows.size))
+        col = np.zeros((total, rows.size))
         col[rows] = np.diag(drift.bound.half_widths)
         gens.append(col)
-    terms = [np.vstack([t, np.zeros((size - n, t.shape[1]))]) for t in prior.terms]
+    terms = [np.vstack([t, np.zeros((total - n, t.shape[1]))]) for t in prior.terms]
     cov = np.zeros((size, size))
     cov[:n, :n] = initial_set.cov
+    learned, moments = None, None
+    if lay.n_learned:
+        learned = Learned(size, np.array(learned_gens, dtype=int),
+                          tuple(j for j, _ in learned_terms),
+                          tuple(k for _, k in learned_terms))
+        r = lay.n_learned
+        moments = Moments(np.zeros((r, r)), np.zeros((n, r)))
     return StructuredState(Ellipsotope._new(center, np.hstack(gens), [*persistent, *terms]),
-                           cov, len(persistent))
+                           cov, len(persistent), learned, moments)
 
 
 class StructuredSetFilter:
@@ -103,13 +123,23 @@ class StructuredSetFilter:
         exceeded an :class:`EstimateLost` is recorded (``lost``) and a warning given.
     validity_kappa : float
         ``κ`` of the validity check.
+    learning_confidence : float
+        ``1 − α`` in ``(0, 1)`` of the learned constants' sets (default 0.999; used
+        only with ``Constant(..., learn=True)``, see :mod:`setnmpc.learning`).
+    confidence_over : {"run", "step"}
+        ``"run"`` (default): the truth lies in the learned set at every step of the
+        run with probability ``≥ 1 − α`` (union bound, ``α_k = 6α/(π²k²)`` at the
+        ``k``-th update); ``"step"``: at each step with probability ``≥ 1 − α``.
 
     Raises
     ------
     TypeError, ValueError
         For arguments of the wrong type, dimension or value, each naming the
         argument: a model with parameters but no ``parameters`` bound, error
-        models that do not cover ``model.nd``, a window below 1, ...
+        models that do not cover ``model.nd``, a window below 1, a
+        ``learning_confidence`` outside ``(0, 1)`` or a learned constant no
+        measurement depends on (nothing to learn from; ``argument`` names
+        ``errors`` or ``parameters``), ...
 
     Notes
     -----
@@ -126,7 +156,8 @@ class StructuredSetFilter:
                  gain: Gain = "combined", lam: float = 1.0, window: int = DEFAULT_WINDOW,
                  points_per_axis: int = 1, jacobian_weight: float = 1.0, inflate: bool = True,
                  validity_limits: Mapping[int, float] | None = None,
-                 validity_kappa: float = 3.0) -> None:
+                 validity_kappa: float = 3.0, learning_confidence: float = 0.999,
+                 confidence_over: Over = "run") -> None:
         self.model = check_model(model)
         if not isinstance(initial_set, GaussianSet):
             raise InvalidTypeError("initial_set must be a GaussianSet, got "
@@ -153,7 +184,24 @@ class StructuredSetFilter:
         self.layout = layout(model, self.errors, self.parameters)
         self._dyn = dynamics_model(model, self.errors, self.layout)
         self._meas = measurement_model(model, self.layout)
+        self.learning_confidence = as_real(learning_confidence, "learning_confidence",
+                                           minimum=0.0, strict=True)
+        if self.learning_confidence >= 1.0:
+            raise InvalidInputError("learning_confidence must be < 1 (a level 1 - alpha), got "
+                                    f"{self.learning_confidence!r}",
+                                    argument="learning_confidence")
+        self.confidence_over: Over = cast(Over, as_choice(confidence_over, "confidence_over",
+                                                          ("run", "step")))
+        if self.layout.n_learned:
+            blind = unobserved_constants(self._dyn, self._meas, self.layout,
+                                         initial_set.mean_set.center, model.nu)
+            if blind:
+                raise InvalidInputError(
+                    f"learn=True on constant(s) {blind} of {blind[0][0]} that no measurement "
+                    "depends on: there is nothing to learn them from", argument=blind[0][0])
         self._state = initial_structured_state(initial_set, self.layout)
+        self.updates = 0
+        self._view: tuple[StructuredState, Ellipsotope] | None = None
         self.validity_limits = _validity_limits(validity_limits, model.nx)
         self.validity_kappa = as_real(validity_kappa, "validity_kappa", minimum=0.0)
         self.last_residual = 0.0
@@ -180,18 +228,67 @@ class StructuredSetFilter:
             start += m.dim
         return Ellipsoid._new(center, shape)
 
+    def _mean_set(self) -> Ellipsotope:
+        """The mean set over ``z``: the carried one, or its learned view (cached)."""
+        s = self._state
+        if s.learned is None:
+            return s.mean_set
+        if self._view is None or self._view[0] is not s:
+            noise = np.zeros((0, 0)) if s.moments is None else s.moments.noise
+            self._view = (s, learned_view(s.mean_set, s.learned, noise,
+                                          self.learning_confidence, self.confidence_over,
+                                          self.updates, np.arange(self.model.nx)))
+        return self._view[1]
+
     @property
     def augmented_state(self) -> GaussianSet:
-        """The set over ``z = (x, e_c, e_r, p)`` the filter carries."""
-        s = self._state
-        return GaussianSet._new_structured(s.mean_set, s.cov)
+        """The set over ``z = (x, e_c, e_r, p)`` (with learned constants: learned)."""
+        return GaussianSet._new_structured(self._mean_set(), self._state.cov)
 
     @property
     def state(self) -> GaussianSet:
         """The exact projection onto ``x``: ``(proj_x M, C_xx)``."""
         n = self.model.nx
+        return GaussianSet._new_structured(self._mean_set()._project(np.arange(n)),
+                                           self._state.cov[:n, :n])
+
+    @property
+    def learned(self) -> Learned | None:
+        """Where the learned constants live in the carried set (``None``: none)."""
+        return self._state.learned
+
+    def constant_set(self, index: int) -> Ellipsotope:
+        """The set of one constant block (learned when it was declared ``learn=True``).
+
+        Parameters
+        ----------
+        index : int
+            The block's position in ``layout.constants`` (the constants of
+            ``errors`` in order, then those of ``parameters``).
+
+        Returns
+        -------
+        Ellipsotope
+            The projection of :attr:`augmented_state`'s mean set onto the block's rows.
+        """
+        block = self.layout.constants[as_int(index, "index", minimum=0,
+                                             maximum=len(self.layout.constants) - 1)]
+        return self._mean_set()._project(block.rows)
+
+    def information(self) -> np.ndarray:
+        """``M_k`` of the learned coordinates ``θ`` (``p = p₀ + Π θ``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (r, r)
+            ``Σ_i S_iᵀ Σ_i⁻¹ S_i`` (zero before the first update; ``(0, 0)`` without
+            learned constants).
+        """
         s = self._state
-        return GaussianSet._new_structured(s.mean_set._project(np.arange(n)), s.cov[:n, :n])
+        if s.learned is None:
+            return np.zeros((0, 0))
+        rows = theta_columns(s.mean_set, s.learned)[s.learned.start:]
+        return 0.5 * (rows + rows.T)
 
     def half_widths(self) -> np.ndarray:
         """Half-widths of the mean set along every state coordinate.
@@ -201,7 +298,7 @@ class StructuredSetFilter:
         numpy.ndarray, shape (nx,)
             ``‖G_i‖₁ + Σ_j ‖L_j[i]‖`` for each state row ``i`` (exact supports).
         """
-        return self._state.mean_set.half_widths()[:self.model.nx]
+        return self._mean_set().half_widths()[:self.model.nx]
 
     def _check_validity(self) -> None:
         if self.lost is not None:
@@ -268,5 +365,6 @@ class StructuredSetFilter:
         self._state, self.last_gain = update_structured(
             self._state, z_vec, names, self._meas, self.layout, r_cov, r_bias, self.gain,
             self.lam, self._m, self._weight, self._inflate, self.window)
+        self.updates += 1
         self._check_validity()
         return self.state

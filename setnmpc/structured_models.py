@@ -40,6 +40,8 @@ class ConstantBlock:
     root: np.ndarray
     box: bool
     """Box bounds are carried as generators, ellipsoidal ones as a persistent term."""
+    learn: bool = False
+    """Whether the block is learned from the data (``Constant(..., learn=True)``)."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,16 @@ class Layout:
     def size(self) -> int:
         """Size of ``z``."""
         return self.n_dyn + self.n_parameters
+
+    @property
+    def n_learned(self) -> int:
+        """Number of learned coordinates ``θ`` (the accumulator rows after ``z``)."""
+        return sum(b.root.shape[1] for b in self.constants if b.learn)
+
+    @property
+    def total(self) -> int:
+        """Rows of the carried mean set: ``z`` and the learning accumulator."""
+        return self.size + self.n_learned
 
     @property
     def measured_rows(self) -> np.ndarray:
@@ -121,7 +133,8 @@ def layout(model: Model, errors: tuple[ErrorModel, ...],
             col += m.dim
         elif isinstance(m, Constant):
             rows = np.arange(n + row_c, n + row_c + m.dim)
-            constants.append(ConstantBlock(rows, m.center, m.root(), isinstance(m.bound, Box)))
+            constants.append(ConstantBlock(rows, m.center, m.root(), isinstance(m.bound, Box),
+                                           m.learn))
             row_c += m.dim
         else:
             rows = np.arange(n + n_c + row_r, n + n_c + row_r + m.dim)
@@ -135,7 +148,8 @@ def layout(model: Model, errors: tuple[ErrorModel, ...],
                                     "measurement error is a measurement_bias), got "
                                     f"{type(m).__name__}", argument="parameters")
         rows = np.arange(row_p, row_p + m.dim)
-        constants.append(ConstantBlock(rows, m.center, m.root(), isinstance(m.bound, Box)))
+        constants.append(ConstantBlock(rows, m.center, m.root(), isinstance(m.bound, Box),
+                                       m.learn))
         row_p += m.dim
     return Layout(n, n_c, n_r, n_p, tuple(step_models), tuple(constants), tuple(drifts),
                   max(1, n_s + n_r))

@@ -30,6 +30,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 
 from .ellipsotope import Ellipsotope
+from .learning import Learned, information_gain, moments_update, theta_columns
 from .model import Model
 from .prediction import _predict_batch
 from .structured_models import Layout
@@ -45,6 +46,31 @@ class StructuredState(NamedTuple):
     cov: np.ndarray
     persistent: int
     """The first ``persistent`` terms are constant errors (never folded)."""
+    learned: Learned | None = None
+    """Where the learned constants live (their accumulator rows follow ``z``)."""
+    moments: Moments | None = None
+    """The covariance of the learning's Gaussian part (with learned constants)."""
+
+
+class Moments(NamedTuple):
+    """Second moments of the Gaussian part ``g_k = Σ_i J_i n_i`` of ``y_k``.
+
+    ``noise = Cov(g_k)`` (``Q_k``) and ``cross = Cov(ε, g_k)`` with ``ε`` the member's
+    state error (shape ``(n, r)``). With the Kalman gain the innovations are white and
+    ``Q_k = M_k``; with any other gain they are not, and the recursion of
+    :func:`setnmpc.learning.moments_update` keeps ``Q_k`` exact.
+    """
+
+    noise: np.ndarray
+    cross: np.ndarray
+
+
+def _fold(ms: Ellipsotope, state: StructuredState, window: int) -> Ellipsotope:
+    """Fold to ``window`` terms (ranked and weighed on ``z``: its rows fold as without
+    learning, the accumulator rows are carried along soundly)."""
+    if state.learned is None:
+        return ms.fold(window, keep=state.persistent)
+    return ms.fold(window, keep=state.persistent, rows=np.arange(state.learned.start))
 
 
 def _segments(matrix: np.ndarray, scales: np.ndarray) -> list[np.ndarray]:
@@ -65,21 +91,21 @@ def predict_structured(state: StructuredState, u: np.ndarray, dyn: Model, lay: L
         The fit's largest residual.
     """
     ms = state.mean_set
-    nd = lay.n_dyn
+    nd, total = lay.n_dyn, ms.dim
     dyn_rows = np.arange(nd)
     box = ms._project(dyn_rows).bounding_ellipsoid()
     bias = lay.step_bias_set()
     out = _predict_batch(box.center[None], box.shape[None], state.cov[None, :nd, :nd],
                           u[None], dyn, c_w, bias, m, weight, inflate)
-    a_full = np.eye(lay.size)
+    a_full = np.eye(total)
     a_full[:nd, :nd] = out.A[0]
-    b_step = np.zeros((lay.size, lay.n_step))
+    b_step = np.zeros((total, lay.n_step))
     b_step[:nd] = out.B_d[0]
     # the error states' own dynamics are known exactly (e_c⁺ = e_c, e_r⁺ = e_r + δ):
     # write them in instead of their least-squares fit, so a constant keeps its bound
     # bit for bit
     n = lay.n
-    a_full[n:nd] = np.eye(lay.size)[n:nd]
+    a_full[n:nd] = np.eye(total)[n:nd]
     b_step[n:nd] = 0.0
     for rows, cols, _ in lay.drifts:
         b_step[rows, cols] = 1.0
@@ -93,13 +119,16 @@ def predict_structured(state: StructuredState, u: np.ndarray, dyn: Model, lay: L
     for _, cols, drift in lay.drifts:
         terms += _segments(b_step[:, cols], drift.rate)
     if out.remainders is not None:
-        terms += _segments(np.eye(lay.size)[:, :n], out.remainders[0][:n])
+        terms += _segments(np.eye(total)[:, :n], out.remainders[0][:n])
     cov = np.zeros((lay.size, lay.size))
     cov[:n, :n] = out.covs[0][:n, :n]
     new = Ellipsotope._new(center, a_full @ ms.generators, terms)
     new = clamp_drift(new, lay)
-    return (StructuredState(new.fold(window, keep=state.persistent), cov, state.persistent),
-            float(out.residuals[0]))
+    moments = state.moments
+    if moments is not None:
+        moments = Moments(moments.noise, out.A[0][:n, :n] @ moments.cross)
+    return (StructuredState(_fold(new, state, window), cov, state.persistent, state.learned,
+                            moments), float(out.residuals[0]))
 
 
 def clamp_drift(ms: Ellipsotope, lay: Layout) -> Ellipsotope:
@@ -177,6 +206,7 @@ def update_structured(state: StructuredState, z: np.ndarray, names: list[str], m
     k = r_cov.shape[0]
     H = np.zeros((k, lay.size))
     H[:, rows] = fit.H[0]
+    total = ms.dim
     bias_root = None
     if r_bias is not None and np.any(r_bias):
         val, vec = np.linalg.eigh(0.5 * (r_bias + r_bias.T))
@@ -185,18 +215,31 @@ def update_structured(state: StructuredState, z: np.ndarray, names: list[str], m
     r_e = np.zeros((k, k)) if bias_root is None else bias_root @ bias_root.T
     if remainder is not None:
         r_e = r_e + np.diag(remainder ** 2)
-    weight_cov = state.cov if gain == "kalman" else state.cov + lam * ms.spread
+    weight_cov = state.cov if gain == "kalman" else state.cov + lam * ms.spread[
+        :lay.size, :lay.size]
     K = gain_matrix(weight_cov[None], H[None], (r_cov + (lam * r_e if gain == "combined"
                                                             else 0.0))[None])[0]
     K[lay.n:] = 0.0                               # error states are considered only
-    ikh = np.eye(lay.size) - K @ H
-    center = ms.center + K @ (z - fit.h0[0])
+    k_full, h_full, moments = K, H, state.moments
+    if state.learned is not None and moments is not None:
+        # the accumulator rows: J = S_kᵀ Σ_k⁻¹ (setnmpc.learning); with K_full = [K; −J]
+        # one map I − K_full H_full adds J H (member − centre) to every column's rows,
+        # −J ν_k to the centre's and [K; −J] to the bias and remainder terms
+        info = information_gain(H, state.cov, r_cov,
+                                theta_columns(ms, state.learned)[:lay.size])
+        k_full = np.vstack([K, -info])
+        n = lay.n
+        moments = Moments(*moments_update(moments.noise, moments.cross, state.cov[:n, :n],
+                                          H[:, :n], K[:n], r_cov, info))
+        h_full = np.hstack([H, np.zeros((k, total - lay.size))])
+    ikh = np.eye(total) - k_full @ h_full
+    center = ms.center + k_full @ (z - fit.h0[0])
     terms = [ikh @ t for t in ms.terms]
     if bias_root is not None:
-        terms.append(K @ bias_root)                # the ball E(0, R_s) through K
+        terms.append(k_full @ bias_root)           # the ball E(0, R_s) through K
     if remainder is not None:
-        terms += _segments(K, remainder)           # the box |ε_k| ≤ r_k, one segment each
+        terms += _segments(k_full, remainder)      # the box |ε_k| ≤ r_k, one segment each
     cov = joseph(state.cov[None], K[None], H[None], r_cov[None])[0]
     new = Ellipsotope._new(center, ikh @ ms.generators, terms)
-    return (StructuredState(new.fold(window, keep=state.persistent), 0.5 * (cov + cov.T),
-                            state.persistent), K)
+    return (StructuredState(_fold(new, state, window), 0.5 * (cov + cov.T),
+                            state.persistent, state.learned, moments), K)
