@@ -11,7 +11,7 @@ from weakref import WeakKeyDictionary
 import numpy as np
 from numpy.typing import ArrayLike
 
-from setnmpc.errors import InvalidInputError
+from setnmpc.errors import DimensionError, InvalidInputError
 from setnmpc.validation import as_matrix, as_vector
 
 from .wall_base import GEOMETRY_RTOL, INEQUALITIES, VERTICES, Wall, _as_points
@@ -124,16 +124,20 @@ class Polygon(Wall):
         ------
         ValueError
             If a row of ``A`` is zero, the sizes disagree, the set is empty,
-            unbounded or has no interior, or the data hold NaN/inf.
+            unbounded or has no interior, or the data hold NaN/inf; an empty ``A``
+            is a :class:`~setnmpc.DimensionError` naming it.
         """
         from scipy.optimize import linprog
         from scipy.spatial import HalfspaceIntersection
 
         a = as_matrix(A, "A")
+        if a.size == 0:
+            raise DimensionError(f"A must hold at least one inequality of k >= 1 columns, got "
+                                 f"shape {a.shape}", argument="A")
         bb = as_vector(b, "b", dim=a.shape[0])
         norms = np.linalg.norm(a, axis=1)
         if np.any(norms == 0.0):
-            raise InvalidInputError("A must have no zero rows")
+            raise InvalidInputError("A must have no zero rows", argument="A")
         a, bb = a / norms[:, None], bb / norms
         k = a.shape[1]
         # HiGHS's tolerances are absolute (~1e-7), so the LPs run in a frame where the

@@ -10,6 +10,7 @@ from .validation import (  # noqa: F401
     as_indices,
     as_int,
     as_matrix,
+    as_points,
     as_positive,
     as_psd,
     as_real,

@@ -13,7 +13,7 @@ from math import gamma, isfinite, pi
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import InvalidInputError
+from .errors import DimensionError, InvalidInputError
 from .validation import (
     as_float_array,
     as_indices,
@@ -77,7 +77,9 @@ class Ellipsoid:
     ------
     ValueError
         If ``shape`` is not square, not symmetric, has a clearly negative
-        eigenvalue, does not match ``center`` or either holds NaN/inf.
+        eigenvalue, does not match ``center`` or either holds NaN/inf, or
+        ``center`` is empty (a :class:`~setnmpc.DimensionError`: an ellipsoid has
+        dimension ``n >= 1``; :meth:`zero_dimensional` is the one exception).
     """
 
     __slots__ = ("__dict__", "_center", "_shape")
@@ -87,6 +89,11 @@ class Ellipsoid:
         if fast is None:  # the general checks, with their error messages
             c = as_vector(center, "center")
             fast = c, as_psd(shape, "shape", dim=c.size)
+            if c.size == 0:  # a slip (an empty list of coordinates), unless asked for
+                raise DimensionError("an Ellipsoid needs dimension >= 1: center is empty "
+                                     "(the bias set of a model without systematic error, "
+                                     "nd = 0, is Ellipsoid.zero_dimensional())",
+                                     argument="center")
         self._center, self._shape = fast
         self._center.setflags(write=False)
         self._shape.setflags(write=False)
@@ -106,6 +113,21 @@ class Ellipsoid:
         out._center.setflags(write=False)
         out._shape.setflags(write=False)
         return out
+
+    @classmethod
+    def zero_dimensional(cls) -> Ellipsoid:
+        """The ellipsoid of dimension 0 (one point, the origin of ``R⁰``).
+
+        The bias set of a model without systematic error (``model.nd == 0``):
+        predictions and filters of such a model take it as ``bias_set``. The
+        constructor refuses an empty centre, which elsewhere is a slip.
+
+        Returns
+        -------
+        Ellipsoid
+            ``E((), ())``, with ``dim == 0``.
+        """
+        return cls._new(np.zeros(0), np.zeros((0, 0)))
 
     @classmethod
     def ball(cls, center: object, radius: float) -> Ellipsoid:

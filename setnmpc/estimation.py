@@ -93,6 +93,11 @@ def _validity_limits(limits: object, n: int) -> np.ndarray:
                 or not 0 <= index < n):
             raise InvalidInputError(f"validity_limits keys must be state indices in 0..{n - 1}, "
                                     f"got {index!r}", argument='validity_limits')
+        is_number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+            value, (bool, np.bool_))
+        if not is_number:
+            raise InvalidTypeError(f"validity_limits[{index}] must be a number > 0, got {value!r}",
+                                   argument='validity_limits')
         limit = float(value)
         if not limit > 0.0:
             raise InvalidInputError(f"validity_limits[{index}] must be > 0, got {value!r}",
@@ -510,7 +515,8 @@ class BiasAugmentedEKF:
         if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))):
             raise InvalidInputError(f"the EKF {step} gave a non-finite estimate (the model or "
                                     "its Jacobians returned NaN/inf at the current mean); the "
-                                    "previous estimate is kept")
+                                    "previous estimate is kept",
+                                    argument="measurement" if step == "update" else "u")
         self.mean, self.cov = mean, cov
 
     def update(self, z: object, measurement: str | Sequence[str] | None = None) -> np.ndarray:

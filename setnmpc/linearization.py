@@ -197,6 +197,8 @@ def check_psd_batch(mats: np.ndarray, name: str, rtol: float = 1e-8) -> np.ndarr
 
 def check_finite_batch(arr: np.ndarray, name: str) -> np.ndarray:
     """Raise :class:`~setnmpc.errors.BatchError` at the first batch index holding NaN/inf."""
+    if arr.size == 0:  # an empty batch (or items of size 0): nothing to check
+        return arr
     finite = np.all(np.isfinite(arr.reshape(arr.shape[0], -1)), axis=1)
     if not np.all(finite):
         idx = int(np.flatnonzero(~finite)[0])

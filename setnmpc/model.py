@@ -99,6 +99,14 @@ def _function(fname: str, inputs: list, outputs: list, arg: str, out_names: Sequ
     return ca.Function(fname, inputs, outputs, *names)
 
 
+def _one_point(method: str, batched: str, **values: object) -> None:
+    """Refuse a matrix (a batch, an empty one included) where one point belongs."""
+    for name, val in values.items():
+        if val is not None and as_float_array(val, name).ndim > 1:
+            raise InvalidInputError(f"{name} must be a vector for {method}(); use {batched}()",
+                                    argument=name)
+
+
 def padded_size(size: int) -> int:
     """The batch size a mapped call uses for ``size`` points (at most 25 % larger).
 
@@ -197,8 +205,8 @@ class Model:
         If a symbol or expression is not CasADi, or SX and MX are mixed.
     ValueError
         On non-vector symbols, a dynamics expression whose size is not the state
-        dimension, an expression depending on undeclared symbols, or a measurement
-        depending on anything but ``x``.
+        dimension, an expression depending on undeclared symbols, a measurement
+        depending on anything but ``x``, or a measurement of no rows or an empty name.
 
     Notes
     -----
@@ -230,6 +238,9 @@ class Model:
         for i, (key, expr) in enumerate(self._named_measurements(measurements).items()):
             label = f"measurements[{key!r}]"
             h = _check_expression(expr, label, kind, None)
+            if h.size1() == 0:
+                raise InvalidInputError(f"{label} measures nothing (an expression of 0 rows)",
+                                        argument=label)
             if par is not None and par.numel():
                 # h(x, p) for the structured filter; h(x, 0) for everything else
                 outs_p = [ca.densify(h), ca.densify(ca.jacobian(h, syms[0])),
@@ -287,6 +298,9 @@ class Model:
                     raise InvalidTypeError("measurements keys must be str, got "
                                            f"{type(key).__name__}",
                                            argument='measurements')
+                if not key:
+                    raise InvalidInputError("measurements keys must be non-empty names",
+                                            argument='measurements')
             return dict(measurements)
         if isinstance(measurements, (ca.SX, ca.MX)):
             return {"z": measurements}
@@ -499,10 +513,7 @@ class Model:
             If an argument is not finite or its shape does not match the model
             (a matrix argument: use :meth:`step_batch`).
         """
-        for name, val in (("x", x), ("u", u), ("w", w), ("d", d)):
-            if val is not None and np.ndim(val) > 1:
-                raise InvalidInputError(f"{name} must be a vector for step(); use step_batch()",
-                                        argument=name)
+        _one_point("step", "step_batch", x=x, u=u, w=w, d=d)
         return self.step_batch(x, u, w, d)[0]
 
     def step_batch(self, x: ArrayLike, u: ArrayLike, w: ArrayLike | None = None,
@@ -565,6 +576,7 @@ class Model:
         ValueError
             If an argument is not finite or its shape does not match the model.
         """
+        _one_point("jacobians", "evaluate_batch", x=x, u=u, w=w, d=d)
         _, a_x, a_d, a_w = self.evaluate_batch(x, u, w, d)
         return a_x[0], a_d[0], a_w[0]
 
@@ -628,9 +640,7 @@ class Model:
             If ``x`` is not a finite vector of length ``n``, ``name`` is unknown, or
             ``name`` is omitted and the model has not exactly one measurement.
         """
-        if np.ndim(x) > 1:
-            raise InvalidInputError("x must be a vector for measure(); use measure_batch()",
-                                    argument='x')
+        _one_point("measure", "measure_batch", x=x)
         return self.measure_batch(x, name)[0][0]
 
     def measure_batch(self, x: ArrayLike, name: str | None = None

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
-from .errors import DimensionError, InvalidInputError, InvalidTypeError
+from .errors import BatchError, DimensionError, InvalidInputError, InvalidTypeError
 from .linearization import (
     axis_points_batch,
     check_batch_sets,
@@ -90,6 +90,10 @@ def measurement_names(model: Model, measurement: str | Sequence[str] | None) -> 
         return list(model.measurement_names)
     names = ([measurement] if isinstance(measurement, str) or not isinstance(measurement, Sequence)
              else list(measurement))
+    if not names:
+        raise InvalidInputError("measurement must name at least one measurement (or row), got "
+                                f"{measurement!r}; the model has "
+                                f"{list(model.measurement_names)}", argument='measurement')
     for name in names:
         if not isinstance(name, str):
             # a float row index (1.5, or 1.0 among integers) would be truncated
@@ -190,13 +194,15 @@ def update_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, model: 
     -------
     BatchUpdate
         The posterior ``(centers, shapes, covs)`` and the update's diagnostics
-        (``gains``, ``H``, ``h0``, ``residuals``, ``remainders``).
+        (``gains``, ``H``, ``h0``, ``residuals``, ``remainders``); for ``B = 0``
+        (no set) every field has a batch size of 0.
 
     Raises
     ------
     TypeError, ValueError
-        On bad arguments (non-PSD ``R``, wrong sizes, NaN); ``ValueError`` naming
-        the batch index when a result is not finite or not PSD.
+        On bad arguments (non-PSD ``R``, wrong sizes, NaN, an empty list of
+        measurements: ``argument="measurement"``); ``ValueError`` naming the batch
+        index when a result is not finite or not PSD.
 
     Notes
     -----
@@ -230,6 +236,10 @@ def update_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, model: 
         if z_arr.ndim != 2 or z_arr.shape[1] != k or z_arr.shape[0] not in (1, bsz):
             raise DimensionError(f"z must have shape ({bsz}, {k}) or ({k},), got {np.shape(z)}",
                                  argument="z")
+    if bsz == 0:  # no set: an empty posterior (as the distances' empty batches)
+        return BatchUpdate(np.zeros((0, n)), np.zeros((0, n, n)), np.zeros((0, n, n)),
+                           np.zeros((0, n, k)), np.zeros((0, k, n)), np.zeros((0, k)),
+                           np.zeros(0), np.zeros((0, k)) if inflate else None)
     return _update_batch(c, x_shape, cov, mdl, names, rows, r_cov, r_bias, z_arr, gain,
                          lam_val, m, weight, bool(inflate))
 
@@ -281,7 +291,9 @@ def _update_batch(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, mdl: Mode
     Raises
     ------
     BatchError
-        Naming the batch index of a posterior set that is not finite or not PSD.
+        Naming the batch index of a posterior set that is not finite or not PSD, or
+        (``argument="measurement"``) of a set over which the measurement has no
+        affine model: ``h`` or ``∂h/∂x`` is not finite at one of its points.
     """
     bsz, n = c.shape
     k = r_cov.shape[0]
@@ -290,6 +302,15 @@ def _update_batch(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, mdl: Mode
     values, jac = _measure(mdl, names, rows, samples.points.reshape(-1, n))
     values, jac = values.reshape(bsz, n_pts, k), jac.reshape(bsz, n_pts, k, n)
     h0, H, residual = fit_affine(samples, values, jac, weight)
+    # h or ∂h/∂x not finite somewhere on the set (a range at its landmark): no affine
+    # model exists, and every later step (gain, remainder box) would meet NaN
+    singular = ~(np.isfinite(H).all(axis=(1, 2)) & np.isfinite(h0).all(axis=1))
+    if singular.any():
+        idx = int(np.flatnonzero(singular)[0])
+        raise BatchError(f"measurement {' + '.join(names)} cannot be linearized over the set at "
+                         f"batch index {idx}: h or its Jacobian is not finite at a point of "
+                         "the mean set (singular geometry, e.g. a range measured at its "
+                         "landmark)", batch_index=idx, argument="measurement")
 
     # Bounded errors in measurement space: the measurement bias and, with ``inflate``,
     # the linearization error of h over the mean set (a box, see setnmpc.remainder).
@@ -382,13 +403,32 @@ def update(state_set: GaussianSet, model: Model, z: ArrayLike, measurement: Meas
            inflate: bool = True) -> GaussianSet:
     """Measurement update of one set of densities: :func:`update_batch` with ``B = 1``.
 
+    Parameters
+    ----------
+    state_set : GaussianSet
+        The prior set of densities (dimension ``model.nx``).
+    model, z, measurement, R
+        As :func:`update_batch`.
+    measurement_bias, gain, lam, points_per_axis, jacobian_weight, inflate
+        As :func:`update_batch`.
+
     Returns
     -------
     GaussianSet
         ``(E(c + K (z − h₀), (I−KH) X (I−KH)ᵀ [⊕ K R_s Kᵀ]), (I−KH) C (I−KH)ᵀ + K R Kᵀ)``.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``state_set`` is not a :class:`GaussianSet` or ``model`` not a :class:`Model`.
+    DimensionError
+        If ``state_set`` does not have the model's ``nx`` (``argument="state_set"``)
+        or ``z`` the measurement's size.
+    InvalidInputError
+        For the other arguments, as :func:`update_batch`.
     """
-    s = _check_set(state_set)
     mdl = check_model(model)
+    s = _check_set(state_set, mdl.nx)
     z_vec = as_vector(z, "z", measurement_rows(mdl, measurement)[2])
     out = update_batch(s.center[None], s.mean_set.shape[None], s.cov[None], mdl, measurement,
                        R, z_vec, measurement_bias=measurement_bias, gain=gain, lam=lam,

@@ -29,6 +29,7 @@ __all__ = [
     "as_indices",
     "as_int",
     "as_matrix",
+    "as_points",
     "as_positive",
     "as_psd",
     "as_real",
@@ -58,12 +59,16 @@ def as_float_array(value: object, name: str) -> np.ndarray:
     Raises
     ------
     InvalidTypeError
-        If ``value`` cannot be read as an array of numbers.
+        If ``value`` cannot be read as an array of numbers (a string, ``None``, a
+        ragged nested list: rows of different lengths).
     """
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as err:
-        raise InvalidTypeError(f"{name} must be an array of numbers, got {type(value).__name__}",
+        ragged = "inhomogeneous" in str(err)
+        got = ("a ragged nested sequence (rows of different lengths)" if ragged
+               else type(value).__name__)
+        raise InvalidTypeError(f"{name} must be an array of numbers, got {got}",
                                argument=name) from err
     return arr
 
@@ -166,6 +171,36 @@ def as_matrix(value: object, name: str, rows: int | None = None,
         raise DimensionError(f"{name} must have {cols} columns, got shape {arr.shape}",
                              argument=name)
     return check_finite(arr, name)
+
+
+def as_points(value: object, name: str, dim: int | None = None) -> np.ndarray:
+    """A non-empty list of finite points, one a row: shape ``(L, dim)`` with ``L >= 1``.
+
+    Parameters
+    ----------
+    value, name : object, str
+        What the caller passed (a sequence of points), and the argument's name.
+    dim : int, optional
+        The points' required dimension.
+
+    Returns
+    -------
+    numpy.ndarray, shape (L, dim)
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``value`` is not an array of numbers (a ragged nested list included).
+    DimensionError
+        If it is not a matrix of ``dim`` columns, or has no point.
+    InvalidInputError
+        If it holds NaN or inf.
+    """
+    arr = as_matrix(value, name, cols=dim)
+    if arr.shape[0] == 0 or arr.shape[1] == 0:
+        raise DimensionError(f"{name} must hold at least one point, got shape {arr.shape}",
+                             argument=name)
+    return arr
 
 
 #: Dimensions that :func:`small_definite` checks without an eigendecomposition.

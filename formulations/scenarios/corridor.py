@@ -28,7 +28,8 @@ import casadi as ca
 import numpy as np
 
 from setnmpc import Ellipsoid, GaussianSet, Model
-from setnmpc.errors import InvalidInputError
+from setnmpc.errors import InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_float_array, as_points, as_positive, as_real, check_finite
 
 from ..geometry import HalfPlane, Polygon, Walls
 from ..planning import PlanningProblem
@@ -103,22 +104,32 @@ class CorridorParameters:
     def __post_init__(self) -> None:
         for name in ("width", "range_sigma", "bearing_sigma", "sigma_position", "sigma_heading",
                      "initial_sigma_position", "initial_sigma_heading", "safety_distance"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value <= 0:
-                raise InvalidInputError(f"{name} must be a finite number > 0, got {value!r}",
-                                        argument=name)
+            as_positive(getattr(self, name), name)
         if not isinstance(self.horizon, int) or self.horizon < 1:
             raise InvalidInputError(f"horizon must be an integer >= 1, got {self.horizon!r}",
                                     argument='horizon')
         if not isinstance(self.measurement_period, int) or self.measurement_period < 1:
             raise InvalidInputError("measurement_period must be an integer >= 1",
                                     argument='measurement_period')
-        if len(self.start) != 3:
+        for name in ("bias_bound", "initial_bound_position", "alpha", "progress_weight",
+                     "heading_cap_deg", "ekf_bias_walk_factor"):
+            as_real(getattr(self, name), name, minimum=0.0)
+        if isinstance(self.start, str) or as_float_array(self.start, "start").shape != (3,):
             raise InvalidInputError(f"start must be (x, y, θ), got {self.start!r}",
                                     argument='start')
-        if not self.speeds or not self.turn_rates_deg:
-            raise InvalidInputError("speeds and turn_rates_deg must be non-empty",
-                                    argument='speeds')
+        check_finite(np.asarray(self.start, dtype=float), "start")
+        for name in ("speeds", "turn_rates_deg"):
+            values = as_float_array(getattr(self, name), name)
+            if values.ndim != 1 or values.size == 0:
+                raise InvalidInputError(f"{name} must be a non-empty sequence of numbers, "
+                                        f"got {getattr(self, name)!r}", argument=name)
+            check_finite(values, name)
+        for name in ("obstacle", "beacons"):
+            points = as_float_array(getattr(self, name), name)
+            if points.ndim != 2 or points.shape[1:] != (2,) or len(points) == 0:
+                raise InvalidInputError(f"{name} must be a non-empty sequence of (x, y) points, "
+                                        f"got {getattr(self, name)!r}", argument=name)
+            check_finite(points, name)
 
 
 def unicycle_model(beacons: object) -> Model:
@@ -140,11 +151,11 @@ def unicycle_model(beacons: object) -> Model:
         components, a scalar turn-rate error and the ``2L`` values of ``"beacons"``
         (the ``L`` ranges, then the ``L`` bearings).
     """
+    marks = as_points(beacons, "beacons", 2)
     x, u, w, d = ca.SX.sym("x", 3), ca.SX.sym("u", 2), ca.SX.sym("w", 3), ca.SX.sym("d")
     heading = x[2] + u[1] + d
     dynamics = ca.vertcat(x[0] + u[0] * ca.cos(heading) + w[0],
                           x[1] + u[0] * ca.sin(heading) + w[1], heading + w[2])
-    marks = np.asarray(beacons, dtype=float)
     ranges = [ca.sqrt((x[0] - bx) ** 2 + (x[1] - by) ** 2) for bx, by in marks]
     bearings = [ca.atan2(by - x[1], bx - x[0]) - x[2] for bx, by in marks]
     return Model(x, u, w, d, dynamics, {"beacons": ca.vertcat(*ranges, *bearings)},
@@ -163,11 +174,26 @@ class ProgressReward(SetReward):
         ``β``.
     max_speed : float
         The largest speed (the bound of the input part for pruning).
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``state_reward`` is not a :class:`~formulations.SetReward`, or ``weight``
+        or ``max_speed`` is not a real number.
+    InvalidInputError
+        If ``weight`` or ``max_speed`` is negative or not finite.
     """
 
     state_reward: SetReward
     weight: float
     max_speed: float
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.state_reward, SetReward):
+            raise InvalidTypeError("state_reward must be a SetReward, got "
+                                   f"{type(self.state_reward).__name__}", argument="state_reward")
+        as_real(self.weight, "weight", minimum=0.0)
+        as_real(self.max_speed, "max_speed", minimum=0.0)
 
     @property
     def state_sup(self) -> float:  # type: ignore[override]

@@ -34,6 +34,7 @@ import numpy as np
 
 from setnmpc import Ellipsoid, GaussianSet, Model
 from setnmpc.errors import InvalidInputError
+from setnmpc.validation import as_float_array, as_positive, as_real, check_finite
 
 from ..geometry import HalfPlane, Walls
 from ..planning import PlanningProblem
@@ -112,23 +113,25 @@ class LaneParameters:
                      "sensor_bias_bound", "lateral_sigma", "heading_sigma", "velocity_sigma",
                      "yaw_rate_sigma", "initial_sigma_position", "initial_sigma_heading",
                      "initial_bound_position", "safety_distance"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value <= 0:
-                raise InvalidInputError(f"{name} must be a finite number > 0, got {value!r}",
-                                        argument=name)
-        if not np.isfinite(self.sensor_bias_walk) or self.sensor_bias_walk < 0:
-            raise InvalidInputError("sensor_bias_walk must be a finite number >= 0",
-                                    argument="sensor_bias_walk")
+            as_positive(getattr(self, name), name)
+        as_real(self.sensor_bias_walk, "sensor_bias_walk", minimum=0.0)
         for name in ("horizon", "substeps"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 1:
                 raise InvalidInputError(f"{name} must be an integer >= 1, got {value!r}",
                                         argument=name)
-        if len(self.start) != 3 or not abs(self.start[1]) < self.half_width:
+        for name in ("alpha", "heading_cap_deg", "ekf_bias_walk_factor"):
+            as_real(getattr(self, name), name, minimum=0.0)
+        start = (None if isinstance(self.start, str)
+                 else check_finite(as_float_array(self.start, "start"), "start"))
+        if start is None or start.shape != (3,) or not abs(start[1]) < self.half_width:
             raise InvalidInputError(f"start must be (X, Y, ψ) with |Y| < half_width, got "
                                     f"{self.start!r}", argument="start")
-        if not self.steering_deg:
-            raise InvalidInputError("steering_deg must be non-empty", argument="steering_deg")
+        steering = as_float_array(self.steering_deg, "steering_deg")
+        if steering.ndim != 1 or steering.size == 0:
+            raise InvalidInputError("steering_deg must be a non-empty sequence of angles, "
+                                    f"got {self.steering_deg!r}", argument="steering_deg")
+        check_finite(steering, "steering_deg")
 
 
 def bicycle_model(speed: float = 8.0, wheelbase: float = 2.7, dt: float = 0.25,
@@ -152,7 +155,15 @@ def bicycle_model(speed: float = 8.0, wheelbase: float = 2.7, dt: float = 0.25,
         SX :class:`setnmpc.OdeModel`: states ``(X, Y, ψ)``, input ``δ``, three held
         noise components, the steering offset ``d``; measurement ``"lane"`` =
         ``(Y, ψ)`` (the plant adds the sensor bias).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``speed`` or ``wheelbase`` is not a finite number ``> 0`` (an
+        :class:`~setnmpc.InvalidTypeError` for a non-number), or as
+        :meth:`setnmpc.Model.from_ode` for ``dt`` and ``substeps``.
     """
+    speed, wheelbase = as_positive(speed, "speed"), as_positive(wheelbase, "wheelbase")
     x, u, w, d = ca.SX.sym("x", 3), ca.SX.sym("u"), ca.SX.sym("w", 3), ca.SX.sym("d")
     rhs = ca.vertcat(speed * ca.cos(x[2]) + w[0], speed * ca.sin(x[2]) + w[1],
                      speed / wheelbase * ca.tan(u + d) + w[2])

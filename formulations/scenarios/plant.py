@@ -27,8 +27,8 @@ from setnmpc import (
     SetOfDensitiesFilter,
     StructuredSetFilter,
 )
-from setnmpc.errors import InvalidInputError, InvalidTypeError
-from setnmpc.validation import as_psd
+from setnmpc.errors import DimensionError, InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_float_array, as_psd
 
 # FigureStyle lives in .figure; kept importable from here for walking_robot's import
 from .figure import FigureStyle as FigureStyle
@@ -64,7 +64,7 @@ class Sensor:
         if not isinstance(self.period, (int, np.integer)) or self.period < 1:
             raise InvalidInputError(f"sensor {self.name!r}: period must be an integer >= 1, "
                                     f"got {self.period!r}", argument='sensor')
-        cov = np.atleast_2d(np.asarray(self.noise_cov, dtype=float))
+        cov = np.atleast_2d(as_float_array(self.noise_cov, f"sensor {self.name!r} noise_cov"))
         object.__setattr__(self, "noise_cov", as_psd(cov, f"sensor {self.name!r} noise_cov"))
 
     @property
@@ -142,8 +142,9 @@ class SimulatedPlant:
         If ``model``, ``initial_set`` or ``bias_set`` is not of its type.
     ValueError
         If ``bias_jump`` is not two integers ``1 <= lo <= hi``, ``noise_cov`` is not
-        PSD of size ``nw``, or ``fixed_bias`` has the wrong length, is not finite
-        or lies outside ``bias_set``.
+        PSD of size ``nw``, ``fixed_bias`` has the wrong length, is not finite
+        or lies outside ``bias_set``, or ``initial_set``/``bias_set`` does not have
+        the model's ``nx``/``nd`` (a :class:`~setnmpc.DimensionError` naming it).
     """
 
     def __init__(self, model: Model, initial_set: GaussianSet, noise_cov: object,
@@ -159,6 +160,12 @@ class SimulatedPlant:
         if not isinstance(bias_set, Ellipsoid):
             raise InvalidTypeError(f"bias_set must be an Ellipsoid, got {type(bias_set).__name__}",
                                    argument='bias_set')
+        if initial_set.dim != model.nx:
+            raise DimensionError(f"initial_set must have dimension {model.nx} (model.nx), "
+                                 f"got {initial_set.dim}", argument="initial_set")
+        if bias_set.dim != model.nd:
+            raise DimensionError(f"bias_set must have dimension {model.nd} (model.nd), "
+                                 f"got {bias_set.dim}", argument="bias_set")
         lo, hi = bias_jump
         if not (isinstance(lo, (int, np.integer)) and isinstance(hi, (int, np.integer))
                 and 1 <= lo <= hi):
@@ -172,7 +179,7 @@ class SimulatedPlant:
         self.bias_jump = (int(lo), int(hi))
         self.fixed_bias: np.ndarray | None = None
         if fixed_bias is not None:
-            value = np.atleast_1d(np.asarray(fixed_bias, dtype=float))
+            value = np.atleast_1d(as_float_array(fixed_bias, "fixed_bias"))
             if value.shape != (model.nd,) or not np.all(np.isfinite(value)):
                 raise InvalidInputError(f"fixed_bias must be a finite vector of length {model.nd}, "
                                         f"got {fixed_bias!r}", argument='fixed_bias')

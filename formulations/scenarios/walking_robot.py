@@ -41,6 +41,7 @@ from setnmpc import (
 )
 from setnmpc.errors import InvalidInputError
 from setnmpc.systematic import ErrorModel
+from setnmpc.validation import as_float_array, as_points, as_positive, as_real, check_finite
 
 from ..geometry import HalfPlane
 from ..planning import PlanningProblem, check_blocks
@@ -157,33 +158,29 @@ class WalkingRobotParameters:
     def __post_init__(self) -> None:
         for name in ("step_size", "sigma_position", "sigma_heading", "initial_sigma_position",
                      "initial_sigma_heading", "range_sigma"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value <= 0:
-                raise InvalidInputError(f"{name} must be a finite number > 0, got {value!r}",
-                                        argument=name)
+            as_positive(getattr(self, name), name)
         for name in ("initial_bound_position", "bias_bound", "ekf_bias_walk_factor",
                      "landmark_offset_bound"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value < 0:
-                raise InvalidInputError(f"{name} must be a finite number >= 0, got {value!r}",
-                                        argument=name)
+            as_real(getattr(self, name), name, minimum=0.0)
         if not isinstance(self.measurement_period, int) or self.measurement_period < 1:
             raise InvalidInputError("measurement_period must be an integer >= 1, "
                                     f"got {self.measurement_period!r}",
                                     argument='measurement_period')
-        if np.shape(self.landmarks)[1:] != (2,) or len(self.landmarks) == 0:
+        marks = as_float_array(self.landmarks, "landmarks")
+        if marks.ndim != 2 or marks.shape[1:] != (2,) or len(marks) == 0:
             raise InvalidInputError(f"landmarks must be a non-empty sequence of (x, y) pairs, "
                                     f"got {self.landmarks!r}", argument='landmarks')
-        if not np.all(np.isfinite(np.asarray(self.landmarks, dtype=float))):
+        if not np.all(np.isfinite(marks)):
             raise InvalidInputError(f"landmarks must be finite, got {self.landmarks!r}",
                                     argument='landmarks')
-        inputs = np.asarray(self.inputs_deg, dtype=float)
+        inputs = as_float_array(self.inputs_deg, "inputs_deg")
         if inputs.ndim != 1 or inputs.size == 0 or not np.all(np.isfinite(inputs)):
             raise InvalidInputError("inputs_deg must be a non-empty sequence of finite angles, "
                                     f"got {self.inputs_deg!r}", argument='inputs_deg')
-        if len(self.start) != 3:
+        if isinstance(self.start, str) or as_float_array(self.start, "start").shape != (3,):
             raise InvalidInputError(f"start must be (x, y, φ), got {self.start!r}",
                                     argument='start')
+        check_finite(np.asarray(self.start, dtype=float), "start")
         if self.symbolic not in ("SX", "MX"):
             raise InvalidInputError(f"symbolic must be 'SX' or 'MX', got {self.symbolic!r}",
                                     argument='symbolic')
@@ -211,16 +208,13 @@ class WalkingRobotParameters:
             raise InvalidInputError(f"penalty must be 'graded' or 'flat', got {self.penalty!r}",
                                     argument='penalty')
         for name in ("safety_distance", "alpha"):
-            value = getattr(self, name)
-            if not np.isfinite(value) or value < 0:
-                raise InvalidInputError(f"{name} must be a finite number >= 0, got {value!r}",
-                                        argument=name)
-        if not np.isfinite(self.penalty_value) or self.penalty_value <= self.safety_distance:
+            as_real(getattr(self, name), name, minimum=0.0)
+        if as_real(self.penalty_value, "penalty_value") <= self.safety_distance:
             raise InvalidInputError("penalty_value must be finite and larger than safety_distance",
                                     argument='penalty_value')
         for name in ("heading_cap_deg", "heading_validity_deg"):
             value = getattr(self, name)
-            if value is not None and not 0 < value < 180:
+            if value is not None and not 0 < as_real(value, name) < 180:
                 raise InvalidInputError(f"{name} must lie in (0, 180) or be None, got {value!r}",
                                         argument=name)
 
@@ -248,14 +242,22 @@ def walking_robot_model(step_size: float, landmarks: object, symbolic: str = "SX
     Model
         States ``(x, y, φ)``, one input, three noise components and a scalar
         steering error (and ``2 L`` parameters with ``landmark_parameters``).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``step_size`` is not a finite number ``> 0`` or ``landmarks`` is not a
+        non-empty list of finite ``(x, y)`` points (an
+        :class:`~setnmpc.InvalidTypeError` for a non-number or a ragged list).
     """
+    step_size = as_positive(step_size, "step_size")
+    marks = as_points(landmarks, "landmarks", 2)
     sym: Any = ca.SX if symbolic == "SX" else ca.MX  # SX or MX: setnmpc.model.Symbolic
     x, u, w, d = sym.sym("x", 3), sym.sym("u"), sym.sym("w", 3), sym.sym("d")
     heading = x[2] + u + d
     dynamics = ca.vertcat(x[0] + step_size * ca.cos(heading) + w[0],
                           x[1] + step_size * ca.sin(heading) + w[1],
                           heading + w[2])
-    marks = np.asarray(landmarks, dtype=float)
     if not landmark_parameters:
         ranges = ca.vertcat(*[ca.sqrt((x[0] - lx) ** 2 + (x[1] - ly) ** 2) for lx, ly in marks])
         return Model(x, u, w, d, dynamics, {"ranges": ranges}, name="walking robot")

@@ -22,10 +22,14 @@ from .reference import predict_reference
 from .result import BatchPrediction
 
 
-def _check_set(state_set: object) -> GaussianSet:
+def _check_set(state_set: object, dim: int | None = None, what: str = "model.nx") -> GaussianSet:
+    """``state_set`` if it is a :class:`GaussianSet` (of dimension ``dim``, if given)."""
     if not isinstance(state_set, GaussianSet):
         raise InvalidTypeError(f"state_set must be a GaussianSet, got {type(state_set).__name__}",
                                argument='state_set')
+    if dim is not None and state_set.dim != dim:
+        raise DimensionError(f"state_set must have dimension {dim} ({what}), got {state_set.dim}",
+                             argument='state_set')
     return state_set
 
 
@@ -113,7 +117,8 @@ def predict_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, inputs
     noise_cov : array_like, shape (nw, nw)
         ``C_w`` of the zero-mean Gaussian noise ``w``.
     bias_set : Ellipsoid
-        ``E(d̂, D)``, the bound of the systematic error ``d``.
+        ``E(d̂, D)``, the bound of the systematic error ``d``
+        (:meth:`Ellipsoid.zero_dimensional` for a model without one, ``nd = 0``).
     points_per_axis : int
         ``m``, the points per principal semi-axis of the joint ellipsoid.
     jacobian_weight : float
@@ -130,6 +135,7 @@ def predict_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, inputs
     Returns
     -------
     BatchPrediction
+        For ``B = 0`` (no set) every field has a batch size of 0.
 
     Raises
     ------
@@ -161,7 +167,17 @@ def predict_batch(centers: ArrayLike, shapes: ArrayLike, covs: ArrayLike, inputs
     check_finite(u, "inputs")
     c_w, m, weight, infl = _check_options(mdl, noise_cov, bias_set, points_per_axis,
                                           jacobian_weight, inflate)
+    if bsz == 0:  # an empty batch has an empty prediction (as the distances' batches)
+        return _empty_prediction(mdl, infl)
     return _predict_batch(c, x_shape, cov, u, mdl, c_w, bias_set, m, weight, infl)
+
+
+def _empty_prediction(mdl: Model, inflate: bool) -> BatchPrediction:
+    """The prediction of no set: every field with a batch size of 0."""
+    n = mdl.nx
+    return BatchPrediction(np.zeros((0, n)), np.zeros((0, n, n)), np.zeros((0, n, n)),
+                           np.zeros(0), np.zeros((0, n, n)), np.zeros((0, n, mdl.nd)),
+                           np.zeros((0, n, mdl.nw)), np.zeros((0, n)) if inflate else None)
 
 
 def _check_options(mdl: Model, noise_cov: object, bias_set: object, points_per_axis: object,
@@ -271,9 +287,20 @@ def predict(state_set: GaussianSet, model: Model, u: ArrayLike, noise_cov: objec
         ``(E(c⁺, X⁺), C⁺)``. The fit's diagnostics (fitted ``A``, ``B_d``, ``B_w``,
         residuals, remainder bounds) are fields of :func:`predict_batch`'s result,
         whose :meth:`BatchPrediction.state_set` gives this set.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``state_set`` is not a :class:`GaussianSet`, ``model`` not a
+        :class:`Model` or ``bias_set`` not an :class:`Ellipsoid`.
+    DimensionError
+        If ``state_set`` does not have the model's ``nx`` (``argument="state_set"``),
+        ``u`` its ``nu`` or ``bias_set`` its ``nd``.
+    InvalidInputError
+        For a bad ``noise_cov`` or fit option, as :func:`predict_batch`.
     """
-    s = _check_set(state_set)
     mdl = check_model(model)
+    s = _check_set(state_set, mdl.nx)
     u_vec = as_vector(u, "u", mdl.nu)
     c_w, m, weight, infl = _check_options(mdl, noise_cov, bias_set, points_per_axis,
                                           jacobian_weight, inflate)

@@ -17,7 +17,8 @@ import numpy as np
 
 from formulations.geometry import Wall
 from setnmpc.ellipsoid import Ellipsoid
-from setnmpc.errors import InvalidInputError, InvalidTypeError
+from setnmpc.errors import DimensionError, InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_float_array
 
 from .._markdown import markdown_table
 from ._api import approximate_distance_batch, exact_distance_batch
@@ -115,8 +116,15 @@ def random_ellipsoids(n: int, rng: object = None, dim: int = 2, box: float = 4.0
 
 def _as_batch(ellipsoids: object) -> tuple[np.ndarray, np.ndarray]:
     if isinstance(ellipsoids, tuple) and len(ellipsoids) == 2:
-        return np.asarray(ellipsoids[0], float), np.asarray(ellipsoids[1], float)
-    items = list(ellipsoids)  # type: ignore[call-overload]
+        centers = as_float_array(ellipsoids[0], "ellipsoids")
+        if centers.ndim != 2 or len(centers) == 0:
+            raise DimensionError("ellipsoids must hold at least one ellipsoid: centers of shape "
+                                 f"(B, k), B >= 1, got {centers.shape}", argument="ellipsoids")
+        return centers, as_float_array(ellipsoids[1], "ellipsoids")
+    if isinstance(ellipsoids, (str, bytes)) or not hasattr(ellipsoids, "__iter__"):
+        raise InvalidTypeError("ellipsoids must be a non-empty sequence of Ellipsoid or a "
+                               "(centers, shapes) pair", argument='ellipsoids')
+    items = list(ellipsoids)
     if not items or not all(isinstance(e, Ellipsoid) for e in items):
         raise InvalidTypeError("ellipsoids must be a non-empty sequence of Ellipsoid or a "
                                "(centers, shapes) pair", argument='ellipsoids')
@@ -152,6 +160,8 @@ def compare_distances(ellipsoids: object, walls: Sequence[Wall],
     TypeError
         If ``walls`` is empty or holds a non-wall, or ``options`` has a keyword no
         approximate method takes.
+    DimensionError
+        If ``ellipsoids`` holds no ellipsoid (``argument="ellipsoids"``).
     ValueError
         If ``repeats`` is not an integer ``>= 1`` or ``exact`` names no exact method.
     """

@@ -6,6 +6,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from setnmpc.validation import as_real
+
 if TYPE_CHECKING:
     from ._log import ClosedLoopLog
 
@@ -54,7 +56,14 @@ def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float 
     dict of str to float, int or bool
         The metrics above, plus ``steps`` (the run's number of inputs); the
         distances are those after the start (``k ≥ 1``) when the run has any.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``deep_kappa`` is not a finite number ``>= 0`` (an
+        :class:`~setnmpc.InvalidTypeError` for a non-number).
     """
+    deep_kappa = as_real(deep_kappa, "deep_kappa", minimum=0.0)
     d = np.asarray(log.true_distances[1:]) if len(log.true_distances) > 1 else \
         np.asarray(log.true_distances)
     sigma = np.asarray(log.normal_sigmas[1:]) if len(log.normal_sigmas) > 1 else \

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
+from setnmpc.errors import InvalidInputError
+
 from .._markdown import markdown_table
 from ._stats import curve_comparison, operating_points
 
@@ -54,7 +56,15 @@ def summary_table(summary: Mapping[str, object]) -> str:
     -------
     str
         A GitHub markdown table.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``summary`` is not a mapping with a ``"controllers"`` mapping.
     """
+    if not isinstance(summary, Mapping) or not isinstance(summary.get("controllers"), Mapping):
+        raise InvalidInputError("summary must be a campaign summary (what summarize returns): a "
+                                "mapping with a 'controllers' mapping", argument="summary")
     header = ("controller", "runs", "crashes", "runs with violation", "deep-violation runs",
               "violation steps", "min distance [cm]", "mean distance [cm]", "containment",
               "ms per plan")

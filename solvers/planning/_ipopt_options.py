@@ -16,6 +16,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 from functools import cache
+from typing import Any
 
 import casadi as ca
 
@@ -117,8 +118,9 @@ def _refuse(argument: str, key: str, value: object, reason: str) -> None:
 def _trial(items: tuple[tuple[str, object], ...]) -> str | None:
     """Build a one-variable IPOPT solver with these options: ``None``, or why it failed."""
     x = ca.SX.sym("x")
+    opts: dict[str, Any] = {**_QUIET, **dict(items)}
     try:
-        ca.nlpsol("ipopt_options_check", "ipopt", {"x": x, "f": x * x}, {**_QUIET, **dict(items)})
+        ca.nlpsol("ipopt_options_check", "ipopt", {"x": x, "f": x * x}, opts)
     except RuntimeError as err:
         # CasADi's lines start with the C++ source position: ".../file.cpp:123: "
         lines = [re.sub(r"^\.\.\./\S+?:\d+: ", "", line.strip())
