@@ -411,7 +411,7 @@ class Ellipsotope:
         out = float(np.sum(p[keep])) * (mat @ mat.T)
         return 0.5 * (out + out.T)
 
-    def fold(self, window: int, keep: int = 0, rows: np.ndarray | None = None
+    def fold(self, window: int, keep: int = 0, weigh: np.ndarray | None = None
              ) -> Ellipsotope:
         """Keep at most ``window`` terms: fold the smallest into one outer ellipsoid.
 
@@ -422,11 +422,12 @@ class Ellipsotope:
         keep : int, optional
             The first ``keep`` terms are never folded (persistent errors, e.g. a
             disc-shaped constant offset); default 0.
-        rows : numpy.ndarray, optional
-            Rank the terms and weigh the outer sum by the Frobenius norms of these
-            rows only (a term zero on them weighs ``1e-12`` of its full norm): the
-            fold's shape on ``rows`` is then what folding the projection gives
-            (sound for any positive weights); default all rows.
+        weigh : numpy.ndarray, shape (m, n), optional
+            Rank the terms and weigh the outer sum by ``‖W L_j‖_F`` (a term with
+            ``W L_j = 0`` weighs ``1e-12 ‖L_j‖_F``) instead of ``‖L_j‖_F``: the sum is
+            sound for any positive weights, and with ``W`` the rows that matter
+            (e.g. a projection) the fold is tight where it is read; default the
+            identity.
 
         Returns
         -------
@@ -442,8 +443,8 @@ class Ellipsotope:
         if len(foldable) <= window:
             return self
         norms = np.array([np.sqrt(np.sum(t * t)) for t in foldable])
-        if rows is not None:
-            part = np.array([np.sqrt(np.sum(t[rows] * t[rows])) for t in foldable])
+        if weigh is not None:
+            part = np.array([np.linalg.norm(weigh @ t) for t in foldable])
             norms = np.where(part > 0.0, part, 1e-12 * norms)
         order = np.argsort(norms, kind="stable")
         count = len(foldable) - window + 1

@@ -66,11 +66,16 @@ class Moments(NamedTuple):
 
 
 def _fold(ms: Ellipsotope, state: StructuredState, window: int) -> Ellipsotope:
-    """Fold to ``window`` terms (ranked and weighed on ``z``: its rows fold as without
-    learning, the accumulator rows are carried along soundly)."""
+    """Fold to ``window`` terms, ranked and weighed on the rows of ``z`` only: those fold
+    exactly as without learning (so the carried set is the ``learn=False`` one and the
+    reported set never wider), the accumulator rows are carried along soundly. (Weighing
+    by each term's image in the learned set instead was measured worse on
+    ``landmark-bias``: y 5.98 against 5.04 cm at step 300, steering bias 0.5 mm.)"""
     if state.learned is None:
         return ms.fold(window, keep=state.persistent)
-    return ms.fold(window, keep=state.persistent, rows=np.arange(state.learned.start))
+    size = state.learned.start
+    return ms.fold(window, keep=state.persistent,
+                   weigh=np.eye(size, ms.dim))
 
 
 def _segments(matrix: np.ndarray, scales: np.ndarray) -> list[np.ndarray]:
