@@ -2,7 +2,9 @@
 documented commands name, and every generated block of the page and the README line is
 rendered from them (``docs/fresh.py``)."""
 
+import functools
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +13,7 @@ import pytest
 from solvers.experiments._frontier import frontier_record
 from solvers.experiments._sweep import SweepPoint, load_sweep, sweep_points
 
+from . import page_numbers as pn
 from .scripts import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -176,3 +179,143 @@ def test_the_nominal_words_match_the_files(fresh):
     assert f"{100 * fresh.containment('switching', op):.1f} % of the steps" in text
     assert {f"{100 * fresh.containment('switching', w):.1f}" for w in walk} == {"98.7"}
     assert "**a tie**. The combined-gain" in text and "**lost to the EKF tuned" in text
+
+
+# -- every number of the generated tables re-derived from the points' runs.csv files
+# (tests/page_numbers.py: csv and numpy), not through docs/fresh.py or the frontier code;
+# frontier.json only says which folder holds which (curve, knobs) point
+
+SCENARIO_BLOCKS = ("landmark-bias", "adversarial", "drift", "paper", "switching")
+HALTED_AT_MOST = 10          # 5 % of 200 runs: the page's "at most 5 % of its runs halted"
+
+
+@functools.cache
+def curve_points(scenario, curve):
+    """knob label -> the counted runs of every point of the page's curve ``curve``."""
+    walk = re.fullmatch(r"(.*) \(sigma_b=0\.(\d\d) d_max\)", curve)
+    folder = f"fresh-{scenario}" + (f"-walk0{walk.group(2)}" if walk else "")
+    return _points(RESULTS / folder, walk.group(1) if walk else curve)
+
+
+@functools.cache
+def _points(folder, curve):
+    record = json.loads((folder / "frontier.json").read_text(encoding="utf-8"))
+    out = {}
+    for p in record["points"]:
+        if p["curve"] != curve:
+            continue
+        knob = ", ".join(f"{k}={v}" for k, v in p["knobs"].items() if f"{k}={v}" not in curve)
+        rows = [r for r in pn.runs(folder / p["folder"] / "runs.csv")
+                if r["controller"] == p["controller"]]
+        assert len(rows) == record["runs"] == 200
+        out[knob] = pn.counted(rows)
+    assert out, (folder, curve)
+    return out
+
+
+def page_curves(scenario):
+    return list(dict.fromkeys(r["curve"] for r in pn.table(pn.block(PAGE, f"fresh-{scenario}"))))
+
+
+def operating(scenario, curve):
+    """The curve's least conservative point with at most 5 % of its runs below s (and
+    at most 5 % halted), or None."""
+    ok = {k: c for k, c in curve_points(scenario, curve).items()
+          if c["below_s"][0] <= 0.05 * c["runs"] and c["estimates_lost"] <= HALTED_AT_MOST}
+    return min(ok, key=lambda k: ok[k]["mean_distance"][0]) if ok else None
+
+
+def assert_point_row(row, c):
+    assert pn.same(row["runs below s [%]"], *c["below_s"][1:]), row
+    assert pn.same(row["deep-violation runs [%]"], *c["deep_violation"][1:]), row
+    assert pn.same(row["crashes"], c["crash"][0]), row
+    assert pn.same(row["estimate lost (halted)"], c["estimates_lost"]), row
+    assert pn.mean_interval_ok(row["mean distance [cm]"], *c["mean_distance"]), row
+    assert pn.mean_interval_ok(row["mean of run minima [cm]"], *c["mean_min_distance"]), row
+
+
+@pytest.mark.parametrize("scenario", SCENARIO_BLOCKS)
+def test_each_frontier_table_is_what_the_runs_give(scenario):
+    rows = pn.table(pn.block(PAGE, f"fresh-{scenario}"))
+    for row in rows:
+        assert_point_row(row, curve_points(scenario, row["curve"])[row["knob"]])
+    # every point of every curve is on the page
+    assert sorted((r["curve"], r["knob"]) for r in rows) == sorted(
+        (curve, k) for curve in page_curves(scenario) for k in curve_points(scenario, curve))
+
+
+def test_the_operating_points_and_their_containment_are_what_the_runs_give():
+    rows = pn.table(pn.block(PAGE, "fresh-operating"))
+    contained = pn.table(pn.block(PAGE, "fresh-containment"))
+    assert [(r["scenario"], r["curve"]) for r in rows] == [
+        (r["scenario"], r["curve"]) for r in contained]
+    assert {r["scenario"] for r in rows} == set(SCENARIO_BLOCKS)
+    for row, share in zip(rows, contained, strict=True):
+        op = operating(row["scenario"], row["curve"])
+        if op is None:
+            assert row["knob"] == share["its ≤ 5 % point"] == "none ≤ 5 %"
+            continue
+        c = curve_points(row["scenario"], row["curve"])[op]
+        assert row["knob"] == op
+        assert_point_row(row, c)
+        assert share["its ≤ 5 % point"].startswith(op)
+        assert pn.same(share["truth in own 3σ set"], 100 * c["containment"][0])
+
+
+def test_the_goal_table_is_what_the_runs_give():
+    for row in pn.table(pn.block(PAGE, "fresh-goal")):
+        sc, curve = row["scenario"], row["set curve"]
+        op = operating(sc, curve)
+        c = curve_points(sc, curve)[op]
+        assert row["its ≤ 5 % point"].startswith(op)
+        assert pn.same(row["runs below s [%]"], c["below_s"][1])
+        assert pn.same(row["mean distance [cm]"], 100 * c["mean_distance"][0])
+        assert pn.same(row["truth in own 3σ set"], 100 * c["containment"][0])
+        gaps = dict(part.split(": ") for part in
+                    row["its distance minus each baseline's ≤ 5 % point [cm]"].split("; "))
+        baselines = [b for b in page_curves(sc) if not b.startswith("sets-of-densities")]
+        assert sorted(gaps) == sorted(baselines)
+        for base, cell in gaps.items():
+            base_op = operating(sc, base)
+            if base_op is None:
+                assert cell == "–"
+                continue
+            gap = 100 * (c["mean_distance"][0]
+                         - curve_points(sc, base)[base_op]["mean_distance"][0])
+            assert pn.same(cell, gap) and cell[0] == ("+" if gap > 0 else "-"), (sc, base)
+
+
+@pytest.mark.parametrize("scenario", SCENARIO_BLOCKS)
+def test_the_comparisons_at_equal_distance_are_what_the_runs_give(scenario):
+    for rows in pn.tables(pn.block(PAGE, f"fresh-{scenario}-comparisons")):
+        first, _, _, against, _ = rows[0]
+        set_curve = first.removesuffix(": knob")
+        base = against.removesuffix(" at that distance [%]")
+        mine, theirs = curve_points(scenario, set_curve), curve_points(scenario, base)
+        ok = sorted((c for c in theirs.values() if c["estimates_lost"] <= HALTED_AT_MOST),
+                    key=lambda c: c["mean_distance"][0])
+        d = np.array([c["mean_distance"][0] for c in ok])
+        inside = [k for k, c in mine.items() if c["estimates_lost"] <= HALTED_AT_MOST
+                  and d[0] <= c["mean_distance"][0] <= d[-1]]
+        assert sorted(r[first] for r in rows) == sorted(inside)
+        for row in rows:
+            c = mine[row[first]]
+            x = c["mean_distance"][0]
+            assert pn.mean_interval_ok(row["mean distance [cm]"], *c["mean_distance"])
+            assert pn.same(row["runs below s [%]"], *c["below_s"][1:])
+            at = [np.interp(x, d, [o["below_s"][i] for o in ok]) for i in (1, 2, 3)]
+            assert pn.same(row[against], *at), (row, at)
+            want = ("safer" if c["below_s"][3] < at[1] else
+                    "less safe" if c["below_s"][2] > at[2] else "overlap")
+            assert row["verdict"] == want
+
+
+def test_the_nominal_table_is_what_the_runs_give():
+    for row in pn.table(pn.block(PAGE, "fresh-nominal")):
+        sc, curve, knob = row["scenario"], row["set curve"], row["knob"]
+        fresh_point = curve_points(sc, curve)[knob]
+        tuning = _points(RESULTS / f"frontier-{sc}", curve)[knob]
+        assert pn.same(row["runs below s [%], seeds 40000–"], *fresh_point["below_s"][1:])
+        assert pn.same(row["same knob, seeds 20000–"], *tuning["below_s"][1:])
+        assert pn.same(row["mean distance [cm], 40000– / 20000–"],
+                       100 * fresh_point["mean_distance"][0], 100 * tuning["mean_distance"][0])
