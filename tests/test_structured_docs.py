@@ -5,8 +5,10 @@ here from the same files."""
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from . import page_numbers as pn
 from .scripts import load_script
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -114,3 +116,59 @@ def test_drift_sentences_match_the_campaigns():
             f"below in {m['runs_with_violation']} at {100 * m['mean_distance']:.2f} cm") in TEXT
     assert (f"on {100 * s['containment_rate']:.2f} % of the steps, ekf-margin's on "
             f"{100 * m['containment_rate']:.1f} %") in TEXT
+
+
+# -- the tables' numbers re-derived here from the raw files with csv and numpy
+# (tests/page_numbers.py), not through docs/structured_tables.py
+
+def test_the_filter_only_table_is_what_the_runs_give():
+    record = json.loads((RESULTS / "structured-filter-only.json").read_text(encoding="utf-8"))
+    rows = pn.table(pn.block(PAGE, "filter only"))
+    assert [r["filter"] for r in rows] == ["structured", "ellipsoidal"]
+    for row in rows:
+        runs = record["filters"][row["filter"]]["runs"]
+        lost = [r["lost_step"] for r in runs if r["lost_step"] >= 0]
+        assert pn.same(row["runs"], len(runs)) and pn.same(row["estimate lost"], len(lost))
+        assert row["lost at step"] == (f"{min(lost)}–{max(lost)}" if lost else "–")
+        widths = row["heading half-width at 100 / 200 / 300 [°, median]"].split(" / ")
+        for step, cell in zip(("100", "200", "300"), widths, strict=True):
+            alive = [r["widths"][step]["heading_deg"] for r in runs
+                     if step in r["widths"] and not 0 <= r["lost_step"] <= int(step)]
+            if cell == "lost":
+                assert len(alive) < len(runs) / 2, (row["filter"], step)
+            else:
+                assert pn.same(cell, float(np.median(alive))), (row["filter"], step)
+        assert pn.same(row["truth in 3σ set (worst run)"],
+                       100 * min(r["containment"] for r in runs))
+
+
+CAMPAIGN_TABLES = ("landmark-bias", "adversarial", "drift")
+
+
+@pytest.mark.parametrize("scenario", CAMPAIGN_TABLES)
+def test_the_campaign_tables_are_what_the_runs_give(scenario):
+    rows = pn.table(pn.block(PAGE, f"campaign {scenario}"))
+    assert len(rows) == 4
+    for row in rows:
+        runs = [r for r in pn.runs(RESULTS / row["campaign"] / "runs.csv")
+                if r["controller"] == row["controller"]]
+        c = pn.counted(runs)
+        assert pn.same(row["runs"], c["runs"]) and c["runs"] == 200
+        assert pn.same(row["runs below s [%]"], *c["below_s"][1:]), row
+        assert pn.same(row["crashes"], c["crash"][0]), row
+        assert pn.same(row["halted"], c["estimates_lost"]), row
+        assert pn.mean_interval_ok(row["mean distance [cm]"], *c["mean_distance"]), row
+        assert pn.same(row["truth in own 3σ set"], 100 * c["containment"][0]), row
+
+
+def test_the_speed_table_is_what_the_benchmark_gives():
+    cases = json.loads((ROOT / "benchmarks" / "results" / "structured.json")
+                       .read_text(encoding="utf-8"))["cases"]
+    rows = pn.table(pn.block(PAGE, "speed"))
+    assert [r["call"] for r in rows] == list(cases)
+    for row in rows:
+        case = cases[row["call"]]
+        assert pn.same(row["structured [ms]"], case["structured_ms"])
+        assert pn.same(row["ellipsoid [ms]"], case["ellipsoid_ms"])
+        assert pn.same(row["structured / ellipsoid"],
+                       case["structured_ms"] / case["ellipsoid_ms"])
