@@ -55,19 +55,19 @@ def numbers(cell: str) -> list[float]:
     return [float(m.replace("−", "-").replace(",", "")) for m in NUMBER.findall(cell)]
 
 
-def decimals(cell: str) -> int:
-    """Decimal places of the first number of ``cell``."""
-    first = NUMBER.findall(cell)[0]
-    return len(first.split(".")[1]) if "." in first else 0
+def decimals(cell: str) -> list[int]:
+    """Decimal places of each number of ``cell``."""
+    return [len(m.split(".")[1]) if "." in m else 0 for m in NUMBER.findall(cell)]
 
 
 def same(cell: str, *derived: float) -> bool:
-    """Whether the numbers printed in ``cell`` are ``derived`` at the printed precision."""
+    """Whether the numbers printed in ``cell`` are ``derived``, each at its printed
+    precision (half a unit of its last digit)."""
     printed = numbers(cell)
     if len(printed) != len(derived):
         return False
-    half = 0.5 * 10.0 ** -decimals(cell) + 1e-9
-    return all(abs(p - d) <= half for p, d in zip(printed, derived, strict=True))
+    return all(abs(p - d) <= 0.5 * 10.0 ** -k + 1e-9
+               for p, d, k in zip(printed, derived, decimals(cell), strict=True))
 
 
 def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
@@ -113,7 +113,7 @@ def mean_interval_ok(cell: str, mean: float, se: float, scale: float = 100.0) ->
     printed precision, and each end lies within 15 % of the normal interval's half-width
     (plus the rounding) of ``mean ± 1.96·se`` — a bootstrap cannot be re-drawn here."""
     v, lo, hi = numbers(cell)
-    half = 0.5 * 10.0 ** -decimals(cell) + 1e-9
+    half = 0.5 * 10.0 ** -decimals(cell)[0] + 1e-9
     width = Z95 * se * scale
     return (abs(v - scale * mean) <= half
             and abs(lo - (scale * mean - width)) <= 0.15 * width + half
