@@ -70,9 +70,10 @@ def trace_sum(x1: np.ndarray, x2: np.ndarray) -> np.ndarray:
     return (1.0 + 1.0 / p) * x1 + (1.0 + p) * x2
 
 
-def predict(center: np.ndarray, shape: np.ndarray, cov: np.ndarray, u: float, robot: Robot,
-            weight: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One prediction step of the set ``(E(center, shape), cov)`` under input ``u``."""
+def fit(center: np.ndarray, shape: np.ndarray, u: float, robot: Robot, weight: float = 1.0
+        ) -> tuple[np.ndarray, np.ndarray, float]:
+    """The value-and-Jacobian fit ``a ≈ b + F (z − ẑ)`` over the joint ellipsoid:
+    ``b`` (3,), ``F`` (3, 4) and the largest residual ``max_j ‖a(z_j) − b − F (z_j − ẑ)‖``."""
     z_c = np.append(center, robot.bias_center)
     joint = np.zeros((4, 4))
     joint[:3, :3], joint[3, 3] = shape, robot.bias_var
@@ -95,7 +96,16 @@ def predict(center: np.ndarray, shape: np.ndarray, cov: np.ndarray, u: float, ro
             rows.append(row)
             rhs.append(weight * jac[:, col])
     theta, *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
-    b, fitted = theta[0], theta[1:].T                       # (3,), (3, 4)
+    b, fitted = theta[0], theta[1:].T
+    residual = max(float(np.linalg.norm(value - b - fitted @ (z - z_c)))
+                   for z, (value, _) in zip(points, evals, strict=True))
+    return b, fitted, residual
+
+
+def predict(center: np.ndarray, shape: np.ndarray, cov: np.ndarray, u: float, robot: Robot,
+            weight: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One prediction step of the set ``(E(center, shape), cov)`` under input ``u``."""
+    b, fitted, _ = fit(center, shape, u, robot, weight)
     a_mat, b_d = fitted[:, :3], fitted[:, 3:]
     cov_next = a_mat @ cov @ a_mat.T + robot.noise_cov      # B_w = ∂a/∂w = I
     shape_next = trace_sum(a_mat @ shape @ a_mat.T, robot.bias_var * (b_d @ b_d.T))

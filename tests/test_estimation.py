@@ -168,6 +168,27 @@ def test_filter_with_measurement_bias_and_several_names():
     assert flt.last_residual < 1e-12
 
 
+def test_the_filter_reports_the_fit_residual_of_its_prediction():
+    """last_residual is the largest residual of the value-and-Jacobian fit over the axis
+    points, recomputed by the independent numpy fit of tests/oracle_planner.py."""
+    from tests import oracle_planner as oracle
+
+    robot = oracle.Robot(PAR.step_size, SC.noise_cov, float(SC.bias_set.center[0]),
+                         float(SC.bias_set.shape[0, 0]))
+    rng = np.random.default_rng(4)
+    f = rng.normal(size=(3, 3)) * np.array([[0.02], [0.02], [0.2]])
+    start = sn.GaussianSet(sn.Ellipsoid(SC.start_state, f @ f.T), SC.initial_set.cov)
+    flt = sn.SetOfDensitiesFilter(SC.model, start, SC.noise_cov, SC.bias_set,
+                                  SC.measurement_noise_cov)
+    for u in (0.05, -0.07):
+        before = flt.state
+        flt.predict(u)
+        b, _, residual = oracle.fit(before.center, before.mean_set.shape, u, robot)
+        assert residual > 1e-7                       # a curved fit: the residual is a number
+        assert flt.last_residual == pytest.approx(residual, rel=1e-6)
+        assert np.allclose(flt.state.center, b, rtol=0, atol=1e-12)
+
+
 def test_bad_filter_arguments_name_them():
     with pytest.raises(TypeError, match="model"):
         sn.SetOfDensitiesFilter(None, SC.initial_set, SC.noise_cov, SC.bias_set,
