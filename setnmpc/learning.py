@@ -254,17 +254,29 @@ def learned_view(ms: Ellipsotope, learned: Learned, noise: np.ndarray, confidenc
     ratio = np.where(seen, (chi_r * spread + bounded) / safe / np.maximum(prior, 1e-300),
                      np.inf)
     order = [int(i) for i in np.argsort(ratio) if ratio[i] < 1.0]
-    best = ms._project(np.arange(size))
-    best_score = _score(best, score_rows)
+    carried = ms._project(np.arange(size))
+    if not order:
+        return carried
+    # score every candidate on the scored rows only (the substitution is row-wise)
+    rows = np.concatenate([score_rows, np.arange(size, ms.dim)])
+    small = ms._project(rows)
+    small_learned = Learned(score_rows.size, learned.generators, learned.terms,
+                            learned.term_sizes)
+    best_count, best_score = 0, _score(carried, score_rows)
     for count in range(1, len(order) + 1):
         chosen = np.zeros(r, dtype=bool)
         chosen[order[:count]] = True
-        view = _substitute(ms, learned, theta, vec, lam, chosen, noise, gen_mask,
-                           confidence_radius(confidence, over, updates, count))
-        score = _score(view, score_rows)
+        view = _substitute(small, small_learned, theta[rows], vec, lam, chosen, noise,
+                           gen_mask, confidence_radius(confidence, over, updates, count))
+        score = _score(view, np.arange(score_rows.size))
         if score < best_score:
-            best, best_score = view, score
-    return best
+            best_count, best_score = count, score
+    if best_count == 0:
+        return carried
+    chosen = np.zeros(r, dtype=bool)
+    chosen[order[:best_count]] = True
+    return _substitute(ms, learned, theta, vec, lam, chosen, noise, gen_mask,
+                       confidence_radius(confidence, over, updates, best_count))
 
 
 def _score(view: Ellipsotope, rows: np.ndarray) -> float:

@@ -20,9 +20,14 @@ constant over the interval (zero-order hold). Two discretizations:
   step, for stiff models). The model is then MX; its Jacobians are CasADi's
   forward sensitivities of the integrator.
 
-Uncertain parameters ``p`` are appended to the systematic error: the model's
-``d`` is ``vertcat(d, p)`` and :attr:`OdeModel.parameter_slice` says which of its
-components are the parameters.
+Uncertain parameters ``p`` of the right-hand side are appended to the systematic
+error: the model's ``d`` is ``vertcat(d, p)`` and :attr:`OdeModel.parameter_slice`
+says which of its components are the parameters (bind them with a
+:class:`~setnmpc.Constant` error model for a constant). Parameters the
+*measurements* use (a sensor offset, a landmark's position error) become the model's
+measurement parameters instead (``h(x, p)``, :attr:`~setnmpc.Model.n_parameters`),
+bound by ``StructuredSetFilter(..., parameters=Constant(bound, learn=...))``; ``p``
+may not enter both.
 """
 
 from __future__ import annotations
@@ -176,9 +181,11 @@ def from_ode(x: Any, u: Any, w: Any, d: Any, rhs: object, dt: float,
     measurements : expression, sequence or mapping of expressions, optional
         ``h(x)`` as in :class:`~setnmpc.Model`.
     p : casadi.SX or casadi.MX, optional
-        Uncertain parameters, constant over a run. The model's systematic error becomes
-        ``vertcat(d, p)`` (``p`` after ``d``); :attr:`OdeModel.parameter_slice` is
-        ``slice(nd, nd + np)``.
+        Uncertain parameters, constant over a run. Used by ``rhs``: the model's
+        systematic error becomes ``vertcat(d, p)`` (``p`` after ``d``) and
+        :attr:`OdeModel.parameter_slice` is ``slice(nd, nd + np)``. Used by the
+        measurements: they are the model's measurement parameters (``h(x, p)``,
+        ``n_parameters = np``, ``parameter_slice`` empty), not part of ``d``.
     method : {"rk4", "cvodes", "idas"}
         Fixed-step RK4 (the model keeps the symbols' kind) or CasADi's
         ``integrator`` (the model is MX).
@@ -210,7 +217,9 @@ def from_ode(x: Any, u: Any, w: Any, d: Any, rhs: object, dt: float,
         If a symbol or expression is not CasADi or kinds are mixed, or ``dt``,
         ``substeps`` or ``method`` has the wrong type.
     InvalidInputError
-        If ``rhs`` does not have ``n`` rows or depends on an undeclared symbol,
+        If ``p`` enters both ``rhs`` and the measurements (``argument="p"``; write the
+        dynamics' constant in ``d`` with a ``Constant`` error model, or split ``p``),
+        ``rhs`` does not have ``n`` rows or depends on an undeclared symbol,
         ``dt <= 0``, ``substeps < 1``, ``method`` or ``noise`` is unknown, or the
         ``"additive"`` noise does not fit.
     """
@@ -228,7 +237,15 @@ def from_ode(x: Any, u: Any, w: Any, d: Any, rhs: object, dt: float,
     if xs.numel() == 0:
         raise InvalidInputError("x must have at least one element", argument="x")
     f_expr = _check_expression(rhs, "rhs", kind, xs.size1())
-    dp = ca.vertcat(ds, ps)
+    in_meas = ps.numel() > 0 and any(
+        isinstance(e, (ca.SX, ca.MX)) and ca.depends_on(e, ps)
+        for e in Model._named_measurements(measurements).values())
+    if in_meas and ca.depends_on(f_expr, ps):
+        raise InvalidInputError("p enters both rhs and the measurements; write the "
+                                "dynamics' constant in d (with a Constant error model) and "
+                                "keep p for the measurements, or split p", argument="p")
+    meas_p = ps if in_meas else None
+    dp = ds if in_meas else ca.vertcat(ds, ps)
     # p is appended to d (OdeModel.parameter_slice), so the right-hand side's inputs are x, u, w, d
     f = _function("rhs", [xs, us, ws, dp], [f_expr], "rhs", ("xdot",),
                   allowed=("x", "u", "w", "d"))
@@ -251,21 +268,29 @@ def from_ode(x: Any, u: Any, w: Any, d: Any, rhs: object, dt: float,
         dae = {"x": xs, "p": ca.vertcat(us, ws, dp), "ode": f_expr}
         flow = ca.integrator("flow", method, dae, 0.0, step, options)
         x_next = flow(x0=syms[0], p=ca.vertcat(*syms[1:]))["xf"]
-        meas = _to_mx(measurements, xs, syms[0])
+        p_mx = None if meas_p is None else ca.MX.sym("p", ps.size1())
+        meas = _to_mx(measurements, xs, syms[0], meas_p, p_mx)
+        meas_p = p_mx
     if noise == "additive":
         x_next = x_next + syms[2]
-    model = OdeModel(syms[0], syms[1], syms[2], syms[3], x_next, meas, name=label)
+    model = OdeModel(syms[0], syms[1], syms[2], syms[3], x_next, meas, name=label, p=meas_p)
     nd = ds.size1()
-    return _describe(model, slice(nd, nd + ps.size1()), names, step, method)
+    return _describe(model, slice(nd, nd) if in_meas else slice(nd, nd + ps.size1()), names,
+                     step, method)
 
 
-def _to_mx(measurements: object, x: Any, x_mx: ca.MX) -> dict[str, ca.MX]:
-    """The measurement expressions in ``x`` rewritten in the MX symbol ``x_mx``."""
+def _to_mx(measurements: object, x: Any, x_mx: ca.MX, p: Any = None,
+           p_mx: ca.MX | None = None) -> dict[str, ca.MX]:
+    """The measurement expressions in ``x`` (and ``p``) rewritten in MX symbols."""
     out = {}
     for i, (key, expr) in enumerate(Model._named_measurements(measurements).items()):
         label = f"measurements[{key!r}]"
         h = _check_expression(expr, label, type(x), None)
-        out[key] = _function(f"h{i}", [x], [h], label, ("y",), allowed=("x",))(x_mx)
+        if p is None:
+            out[key] = _function(f"h{i}", [x], [h], label, ("y",), allowed=("x",))(x_mx)
+        else:
+            out[key] = _function(f"h{i}", [x, p], [h], label, ("y",),
+                                 allowed=("x", "p"))(x_mx, p_mx)
     return out
 
 

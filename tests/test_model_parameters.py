@@ -50,3 +50,50 @@ def test_a_parameter_must_be_a_symbol_of_the_models_kind():
     with pytest.raises((InvalidTypeError, InvalidInputError)) as err:
         Model(x, u, w, d, x + w, {"r": x[0]}, p=2 * ca.SX.sym("p", 1))
     assert err.value.argument == "p"
+
+
+@pytest.mark.parametrize("method", ["rk4", "cvodes"])
+def test_from_ode_parameters_in_the_measurements_are_measurement_parameters(method):
+    """p used by the measurements only: h(x, p) (against the formula), not part of d;
+    a structured filter binds it with a learned Constant and learns it."""
+    import setnmpc as sn
+
+    x, u, w, d, p = (ca.SX.sym(n, k) for n, k in (("x", 2), ("u", 1), ("w", 2), ("d", 1),
+                                                   ("p", 1)))
+    rhs = ca.vertcat(x[1], u + d) + w
+    m = Model.from_ode(x, u, w, d, rhs, 0.1, {"z": ca.vertcat(x[0] + p, x[1])}, p=p,
+                       method=method)
+    assert m.n_parameters == 1 and m.nd == 1
+    assert m.parameter_slice == slice(1, 1)
+    xs, ps = np.array([[0.3, -0.2]]), np.array([[0.05]])
+    values, _, jac_p = m.measure_parametric_batch(xs, ps, "z")
+    np.testing.assert_allclose(values[0], [0.35, -0.2], atol=1e-12)
+    np.testing.assert_allclose(jac_p[0], [[1.0], [0.0]], atol=1e-12)
+    # x₁'s start known to 1 mm: otherwise it and p are one unknown (z₁ = x₁ + p)
+    init = sn.GaussianSet(sn.Ellipsoid(np.zeros(2), np.diag([1e-6, 0.01])), 1e-6 * np.eye(2))
+    filt = sn.StructuredSetFilter(m, init, 1e-6 * np.eye(2),
+                                  sn.PerStep(sn.Ellipsoid([0.0], [[1e-6]])), 1e-6 * np.eye(2),
+                                  parameters=sn.Constant(sn.Box([0.0], [0.1]), learn=True))
+    truth, offset = np.zeros(2), 0.04
+    for k in range(12):
+        truth = m.step(truth, [np.sin(k)], None, [0.0])
+        filt.predict([np.sin(k)])
+        filt.update(np.array([truth[0] + offset, truth[1]]))
+    learned = filt.constant_set(0)
+    assert learned.contains([offset], tol=1e-12)
+    assert learned.half_widths()[0] < 0.5 * 0.1         # learned, not carried
+
+
+def test_from_ode_parameter_in_rhs_and_measurements_is_refused():
+    x, u, w, d, p = (ca.SX.sym(n, k) for n, k in (("x", 1), ("u", 1), ("w", 1), ("d", 1),
+                                                   ("p", 1)))
+    with pytest.raises(InvalidInputError) as info:
+        Model.from_ode(x, u, w, d, u + p + w, 0.1, x + p, p=p)
+    assert info.value.argument == "p"
+
+
+def test_from_ode_parameter_in_rhs_only_is_appended_to_d():
+    x, u, w, d, p = (ca.SX.sym(n, k) for n, k in (("x", 1), ("u", 1), ("w", 1), ("d", 1),
+                                                   ("p", 1)))
+    m = Model.from_ode(x, u, w, d, u + p + w, 0.1, x, p=p)
+    assert m.nd == 2 and m.n_parameters == 0 and m.parameter_slice == slice(1, 2)
