@@ -286,7 +286,7 @@ def _to_mx(measurements: object, x: Any, x_mx: ca.MX, p: Any = None,
     for i, (key, expr) in enumerate(Model._named_measurements(measurements).items()):
         label = f"measurements[{key!r}]"
         h = _check_expression(expr, label, type(x), None)
-        if p is None:
+        if p is None or p_mx is None:
             out[key] = _function(f"h{i}", [x], [h], label, ("y",), allowed=("x",))(x_mx)
         else:
             out[key] = _function(f"h{i}", [x, p], [h], label, ("y",),
