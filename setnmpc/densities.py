@@ -8,7 +8,7 @@ from .ellipsoid import Ellipsoid
 from .ellipsotope import Ellipsotope
 from .errors import InvalidInputError, InvalidTypeError
 from .minkowski import Method, minkowski_sum
-from .validation import as_int, as_psd, as_rng, as_vector
+from .validation import as_int, as_psd, as_real, as_rng, as_vector
 
 
 class GaussianSet:
@@ -198,10 +198,10 @@ class GaussianSet:
         ------
         ValueError
             If ``kappa`` is negative or not finite, or ``method`` is not one of the above.
+        TypeError
+            If ``kappa`` is not a real number (an :class:`~setnmpc.InvalidTypeError`).
         """
-        if not np.isfinite(kappa) or kappa < 0:
-            raise InvalidInputError(f"kappa must be finite and >= 0, got {kappa!r}",
-                                    argument='kappa')
+        kappa = as_real(kappa, "kappa", minimum=0.0)
         sigma = Ellipsoid(np.zeros(self.dim), kappa**2 * self._cov)
         if isinstance(self._mean_set, Ellipsotope):
             # exact: the κσ ellipse is one more term (an Ellipsotope, not an Ellipsoid)

@@ -197,15 +197,20 @@ class PlanningError(SetnmpcError, RuntimeError):
         What failed; ``(input prefix …)`` is appended.
     prefix : tuple
         The input prefix (values of the inputs) whose prediction or reward failed.
+    argument : str, optional
+        The argument at fault, when one is (``"stage_reward"`` for a reward that
+        returned a value that is not finite).
 
     Attributes
     ----------
     prefix : tuple
+    argument : str or None
     """
 
-    def __init__(self, message: str, prefix: tuple) -> None:
+    def __init__(self, message: str, prefix: tuple, *, argument: str | None = None) -> None:
         super().__init__(f"{message} (input prefix {prefix})")
         self.prefix = prefix
+        self.argument = argument
 
 
 class CampaignError(SetnmpcError, RuntimeError):

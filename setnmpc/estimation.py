@@ -223,6 +223,10 @@ class SetOfDensitiesFilter:
                                  f"got {bias_set.dim}", argument="bias_set")
         self.bias_set = bias_set
         self._noise = _noise_by_name(model, measurement_noise)
+        if measurement_bias is not None and not isinstance(measurement_bias, Mapping):
+            raise InvalidTypeError("measurement_bias must be a mapping from measurement name to "
+                                   f"its bound's shape, got {type(measurement_bias).__name__}",
+                                   argument="measurement_bias")
         self._bias = ({} if measurement_bias is None
                       else _noise_by_name(model, dict(measurement_bias)))
         self.gain: Gain = cast(Gain, as_choice(gain, "gain", ("kalman", "combined")))

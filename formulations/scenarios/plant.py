@@ -60,12 +60,17 @@ class Sensor:
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
-            raise InvalidInputError(f"a sensor name must be a non-empty string, got {self.name!r}")
-        if not isinstance(self.period, (int, np.integer)) or self.period < 1:
+            raise InvalidInputError(f"a sensor name must be a non-empty string, got {self.name!r}",
+                                    argument="name")
+        if (not isinstance(self.period, (int, np.integer)) or isinstance(self.period, bool)
+                or self.period < 1):
             raise InvalidInputError(f"sensor {self.name!r}: period must be an integer >= 1, "
-                                    f"got {self.period!r}", argument='sensor')
-        cov = np.atleast_2d(as_float_array(self.noise_cov, f"sensor {self.name!r} noise_cov"))
-        object.__setattr__(self, "noise_cov", as_psd(cov, f"sensor {self.name!r} noise_cov"))
+                                    f"got {self.period!r}", argument="period")
+        try:
+            cov = as_psd(np.atleast_2d(as_float_array(self.noise_cov, "noise_cov")), "noise_cov")
+        except InvalidInputError as err:  # the same error, saying which sensor
+            raise type(err)(f"sensor {self.name!r}: {err}", argument="noise_cov") from None
+        object.__setattr__(self, "noise_cov", cov)
 
     @property
     def dim(self) -> int:
@@ -139,7 +144,8 @@ class SimulatedPlant:
     Raises
     ------
     TypeError
-        If ``model``, ``initial_set`` or ``bias_set`` is not of its type.
+        If ``model``, ``initial_set`` or ``bias_set`` is not of its type, or
+        ``sensors`` holds anything but :class:`Sensor` objects.
     ValueError
         If ``bias_jump`` is not two integers ``1 <= lo <= hi``, ``noise_cov`` is not
         PSD of size ``nw``, ``fixed_bias`` has the wrong length, is not finite
@@ -166,6 +172,13 @@ class SimulatedPlant:
         if bias_set.dim != model.nd:
             raise DimensionError(f"bias_set must have dimension {model.nd} (model.nd), "
                                  f"got {bias_set.dim}", argument="bias_set")
+        if isinstance(bias_jump, (str, bytes)) or not hasattr(bias_jump, "__len__") or len(
+                bias_jump) != 2:
+            raise InvalidInputError(f"bias_jump must be two integers 1 <= lo <= hi, got "
+                                    f"{bias_jump!r}", argument='bias_jump')
+        if isinstance(sensors, (str, bytes)) or not all(isinstance(s, Sensor) for s in sensors):
+            raise InvalidTypeError(f"sensors must be a sequence of Sensor, got {sensors!r}",
+                                   argument="sensors")
         lo, hi = bias_jump
         if not (isinstance(lo, (int, np.integer)) and isinstance(hi, (int, np.integer))
                 and 1 <= lo <= hi):
