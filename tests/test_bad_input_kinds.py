@@ -10,7 +10,8 @@ IPOPT (or accepted), each over the public entry points that take that kind of va
 * singular geometry: a measurement that has no affine model over the set (a range
   measured at its landmark, whose Jacobian is NaN there);
 * ragged nested lists;
-* IPOPT options (an unknown name, a value of the wrong type, a refused setting);
+* IPOPT options (an unknown name, a value of the wrong type, a refused setting) and
+  the other options mappings (keywords a scenario forwards to a problem or a filter);
 * an empty ``Ellipsoid``;
 * a reward returning ``-inf``.
 
@@ -53,6 +54,8 @@ from formulations.scenarios import (
     unicycle_model,
     walking_robot_model,
 )
+from formulations.scenarios.drifting_sensor import DriftingSensorPlant
+from formulations.scenarios.survey_error import SurveyErrorPlant
 from setnmpc.errors import SetnmpcError
 from setnmpc.validation import as_float_array, as_points
 
@@ -324,6 +327,36 @@ for label, options in [
 ]:
     case(f"ContinuousPlanner(ipopt_options={label})",
          lambda options=options: pl.ContinuousPlanner(ipopt_options=options), "ipopt_options")
+
+# --- other options mappings: keywords a scenario method forwards ------------------------
+for label, call, argument in [
+    ("WalkingRobot.problem(bogus=1)", lambda: SC.problem(bogus=1), "bogus"),
+    ("WalkingRobot.problem(inputs=...) set by the scenario", lambda: SC.problem(inputs=None),
+     "inputs"),
+    ("WalkingRobot.set_filter(bogus=1)", lambda: SC.set_filter(bogus=1), "bogus"),
+    ("WalkingRobot.set_filter(bogus=1), structured",
+     lambda: paper_scenario(bias_model="constant").set_filter(bogus=1), "bogus"),
+    ("LaneScenario.problem(bogus=1)", lambda: lane_scenario().problem(bogus=1), "bogus"),
+    ("LaneScenario.set_filter(bogus=1)", lambda: lane_scenario().set_filter(bogus=1), "bogus"),
+    ("CorridorScenario.problem(bogus=1)", lambda: corridor_scenario().problem(bogus=1), "bogus"),
+    ("compare_distances(bogus=1)",
+     lambda: sd.compare_distances(sd.random_ellipsoids(2), [WALL], bogus=1), "bogus"),
+    ("approximate_distance(bogus=1)",
+     lambda: sd.approximate_distance(E2, WALL, "sampled", bogus=1), "distance"),
+]:
+    case(label, call, argument)
+
+# --- the plants of the scenarios --------------------------------------------------------
+PLANT = (SC.model, S0, SC.noise_cov, SC.bias_set, (), (40, 120))
+case("SurveyErrorPlant(offset_bound='x')",
+     lambda: SurveyErrorPlant(*PLANT, [[0.0, 1.0]], "x"), "offset_bound")
+case("SurveyErrorPlant(landmarks=ragged)",
+     lambda: SurveyErrorPlant(*PLANT, RAGGED, 0.01), "landmarks")
+case("SurveyErrorPlant(landmarks=[])", lambda: SurveyErrorPlant(*PLANT, [], 0.01), "landmarks")
+case("DriftingSensorPlant(bias_bound='x')", lambda: DriftingSensorPlant(*PLANT, "x", 0.01),
+     "bias_bound")
+case("DriftingSensorPlant(bias_walk=-1)", lambda: DriftingSensorPlant(*PLANT, 0.1, -1.0),
+     "bias_walk")
 
 # --- an empty Ellipsoid -----------------------------------------------------------------
 case("Ellipsoid(center=zeros(0), shape=zeros((0, 0)))",

@@ -36,7 +36,7 @@ from ..planning import PlanningProblem
 from ..rewards import DistanceFunction, SetReward, WallFollowingReward
 from .figure import FigureStyle
 from .plant import RangeSensingExperiment, planar_pose_set
-from .preset import ScenarioPreset, parameters_from
+from .preset import ScenarioPreset, check_options, parameters_from
 
 _DEG = np.pi / 180.0
 
@@ -355,6 +355,9 @@ class CorridorScenario(RangeSensingExperiment):
             wall-following one; the input grid, and its bounding box for
             continuous planners.
         """
+        check_options(options, PlanningProblem, "PlanningProblem",
+                      taken=("model", "noise_cov", "bias_set", "horizon", "stage_reward",
+                             "terminal_reward", "inputs", "input_bounds"))
         par = self.parameters
         wall_reward = WallFollowingReward(
             wall=self.wall, safety_distance=par.safety_distance, alpha=par.alpha,

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from setnmpc import Ellipsoid, GaussianSet, Model
+from setnmpc.validation import as_real
 
 from .plant import Sensor, SimulatedPlant
 
@@ -35,6 +36,13 @@ class DriftingSensorPlant(SimulatedPlant):
     sensor_name : str
         The sensor whose first value drifts.
 
+    Raises
+    ------
+    InvalidInputError
+        As :class:`~formulations.scenarios.plant.SimulatedPlant`, or if
+        ``bias_bound`` or ``bias_walk`` is not a finite number ``>= 0`` (an
+        :class:`~setnmpc.InvalidTypeError` for a non-number).
+
     Notes
     -----
     The drift is drawn from ``numpy.random.default_rng([seed, 24])``, so every
@@ -45,8 +53,8 @@ class DriftingSensorPlant(SimulatedPlant):
                  bias_set: Ellipsoid, sensors: Sequence[Sensor], bias_jump: tuple[int, int],
                  bias_bound: float, bias_walk: float, sensor_name: str = "lane") -> None:
         super().__init__(model, initial_set, noise_cov, bias_set, sensors, bias_jump)
-        self.bias_bound = float(bias_bound)
-        self.bias_walk = float(bias_walk)
+        self.bias_bound = as_real(bias_bound, "bias_bound", minimum=0.0)
+        self.bias_walk = as_real(bias_walk, "bias_walk", minimum=0.0)
         self.sensor_name = sensor_name
         self._drift = np.zeros(0)
 

@@ -42,7 +42,7 @@ from ..rewards import WallFollowingReward
 from .drifting_sensor import DriftingSensorPlant
 from .figure import FigureStyle
 from .plant import RangeSensingExperiment, planar_pose_set
-from .preset import ScenarioPreset, parameters_from
+from .preset import ScenarioPreset, check_options, parameters_from
 
 _DEG = np.pi / 180.0
 
@@ -284,6 +284,9 @@ class LaneScenario(RangeSensingExperiment):
             The wall-following reward (heading along the lane, the parameters'
             heading cap) as stage and terminal reward over the steering grid.
         """
+        check_options(options, PlanningProblem, "PlanningProblem",
+                      taken=("model", "noise_cov", "bias_set", "horizon", "stage_reward",
+                             "terminal_reward", "inputs", "input_bounds"))
         par = self.parameters
         reward = WallFollowingReward(
             wall=self.wall, safety_distance=par.safety_distance, alpha=par.alpha,

@@ -32,6 +32,7 @@ from setnmpc.validation import as_float_array, as_psd
 
 # FigureStyle lives in .figure; kept importable from here for walking_robot's import
 from .figure import FigureStyle as FigureStyle
+from .preset import check_options
 
 
 @dataclass(frozen=True)
@@ -414,7 +415,15 @@ class RangeSensingExperiment:
         -------
         SetOfDensitiesFilter
             The filter with the scenario's model, noise, bias set and sensor.
+
+        Raises
+        ------
+        TypeError
+            For an option the filter does not take, or one this method sets (an
+            :class:`~setnmpc.InvalidTypeError` naming it).
         """
+        check_options(options, SetOfDensitiesFilter, "set filter",
+                      taken=("model", "initial_set", "noise_cov", "bias_set", "measurement_noise"))
         bias = self.measurement_bias_shape
         if bias is not None:
             options.setdefault("measurement_bias", {self.sensor_name: bias})

@@ -28,6 +28,40 @@ def parameters_from(cls: type[P], overrides: Mapping[str, object], what: str) ->
     return cls(**overrides)
 
 
+def check_options(options: Mapping[str, object], target: Callable[..., Any], what: str,
+                  taken: tuple[str, ...] = ()) -> None:
+    """Refuse keywords ``target`` does not take, before ``target(**options)`` runs.
+
+    Parameters
+    ----------
+    options : mapping
+        The keywords a scenario method forwards.
+    target : callable
+        The class or function they are forwarded to.
+    what : str
+        What the keywords are (for the message).
+    taken : tuple of str
+        Keywords of ``target`` the method sets itself (refused too).
+
+    Raises
+    ------
+    TypeError
+        An :class:`~setnmpc.InvalidTypeError` whose ``argument`` is the first unknown
+        keyword (in sorted order); the message lists the known ones.
+    """
+    import inspect
+
+    params = inspect.signature(target).parameters
+    known = {n for n, p in params.items()
+             if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)} - set(taken)
+    unknown = sorted(set(options) - known)
+    if unknown:
+        own = [n for n in unknown if n in taken]
+        why = (f"{own} are set by the scenario" if own == unknown
+               else f"unknown {what} option(s) {unknown}")
+        raise InvalidTypeError(f"{why}; the options are {sorted(known)}", argument=unknown[0])
+
+
 @dataclass(frozen=True)
 class ScenarioPreset:
     """A named experiment: a scenario factory, keyword overrides for it, run settings.

@@ -19,7 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from setnmpc import Ellipsoid, GaussianSet, Model
-from setnmpc.errors import InvalidInputError
+from setnmpc.validation import as_points, as_real
 
 from .plant import Sensor, SimulatedPlant
 
@@ -40,6 +40,14 @@ class SurveyErrorPlant(SimulatedPlant):
     position_indices : (int, int)
         State coordinates of the position ``p``.
 
+    Raises
+    ------
+    InvalidInputError
+        As :class:`~formulations.scenarios.plant.SimulatedPlant`, or if ``landmarks``
+        is not a non-empty list of finite ``(x, y)`` points or ``offset_bound`` not a
+        finite number ``>= 0`` (an :class:`~setnmpc.InvalidTypeError` for a
+        non-number or a ragged list).
+
     Notes
     -----
     The offsets are drawn from ``numpy.random.default_rng([seed, 1])``, uniformly
@@ -54,17 +62,9 @@ class SurveyErrorPlant(SimulatedPlant):
                  ) -> None:
         super().__init__(model, initial_set, noise_cov, bias_set, sensors, bias_jump,
                          fixed_bias)
-        marks = np.asarray(landmarks, dtype=float)
-        if marks.ndim != 2 or marks.shape[1] != 2 or not np.all(np.isfinite(marks)):
-            raise InvalidInputError("landmarks must be finite (x, y) rows, got shape "
-                                    f"{marks.shape}",
-                                    argument='landmarks')
-        if not np.isfinite(offset_bound) or offset_bound < 0:
-            raise InvalidInputError("offset_bound must be a finite number >= 0, got "
-                                    f"{offset_bound!r}",
-                                    argument='offset_bound')
+        marks = as_points(landmarks, "landmarks", 2)
         self.landmarks = marks
-        self.offset_bound = float(offset_bound)
+        self.offset_bound = as_real(offset_bound, "offset_bound", minimum=0.0)
         self.sensor_name = sensor_name
         self.position_indices = tuple(position_indices)
         self.offsets = np.zeros_like(marks)

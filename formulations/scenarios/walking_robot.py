@@ -48,7 +48,7 @@ from ..planning import PlanningProblem, check_blocks
 from ..rewards import WallFollowingReward
 from .drift_bias import DriftPlant
 from .plant import FigureStyle, RangeSensingExperiment, SimulatedPlant, planar_pose_set
-from .preset import ScenarioPreset, parameters_from
+from .preset import ScenarioPreset, check_options, parameters_from
 from .survey_error import SurveyErrorPlant
 
 _DEG = np.pi / 180.0
@@ -364,7 +364,16 @@ class WalkingRobot(RangeSensingExperiment):
         PlanningProblem
             The stage reward of :meth:`reward` (also the terminal one), the discrete
             inputs and the box ``|u| ≤ max |inputs|`` for continuous planners.
+
+        Raises
+        ------
+        TypeError
+            For an option that is not a field of the problem, or one this method
+            sets (an :class:`~setnmpc.InvalidTypeError` naming it).
         """
+        check_options(options, PlanningProblem, "PlanningProblem",
+                      taken=("model", "noise_cov", "bias_set", "horizon", "stage_reward",
+                             "inputs", "input_bounds", "blocks"))
         rows = np.asarray(self.inputs, dtype=float).reshape(len(self.inputs), -1)
         max_u = np.max(np.abs(rows), axis=0)  # one bound per input: vector inputs work too
         if blocks is None and horizon is None:
@@ -520,7 +529,16 @@ class WalkingRobot(RangeSensingExperiment):
             :class:`setnmpc.StructuredSetFilter` when :attr:`structured` (the
             survey error then carried as constant landmark offsets in discs of
             radius ``b`` when ``landmark_model="constant"``).
+
+        Raises
+        ------
+        TypeError
+            For an option the filter does not take, or one this method sets (an
+            :class:`~setnmpc.InvalidTypeError` naming it).
         """
+        check_options(options, StructuredSetFilter if self.structured else SetOfDensitiesFilter,
+                      "set filter", taken=("model", "initial_set", "noise_cov", "bias_set",
+                                           "errors", "measurement_noise", "parameters"))
         limit = self.parameters.heading_validity_deg
         options.setdefault("validity_limits",
                            None if limit is None else {self.heading_index: limit * _DEG})

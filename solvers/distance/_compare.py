@@ -182,7 +182,7 @@ def compare_distances(ellipsoids: object, walls: Sequence[Wall],
     unknown = sorted(set(options) - known)
     if unknown:
         raise InvalidTypeError(f"unknown option(s) {unknown}; the approximate methods take "
-                               f"{sorted(known)}")
+                               f"{sorted(known)}", argument=unknown[0])
 
     def run(method: str, wall: Wall) -> np.ndarray:
         if method in approx:
