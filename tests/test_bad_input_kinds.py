@@ -548,3 +548,32 @@ def test_the_missing_extra_hint_gives_both_install_lines(monkeypatch):
     assert "pip install 'setnmpc[pandas]' (from PyPI)" in message
     assert 'pip install ".[pandas]" (in a clone' in message
     assert (info.value.package, info.value.extra) == ("pandas", "pandas")
+
+
+@pytest.mark.parametrize("body, argument, kind", [
+    ('[scenario]\nstep_size = "x"', "step_size", sn.InvalidTypeError),
+    ('[scenario]\nbias_bound_deg = "x"', "bias_bound_deg", sn.InvalidTypeError),
+    ('[scenario]\nheading_cap_deg = "x"', "heading_cap_deg", sn.InvalidTypeError),
+    ('[simulation]\nset_kappa = "x"', "set_kappa", sn.InvalidTypeError),
+    ('[scenario]\nlandmarks = [[0.0, 1.0], [1.0]]', "landmarks", sn.InvalidTypeError),
+    ('[scenario]\nstart = ["a", "b", "c"]', "start", sn.InvalidTypeError),
+    ('[scenario]\ninputs_deg = [[1.0], [2.0, 3.0]]', "inputs_deg", sn.InvalidTypeError),
+    ('base = "lane"\n[scenario]\nsteering_deg = [[1.0], [2.0, 3.0]]', "steering_deg",
+     sn.InvalidTypeError),
+    ('base = "corridor"\n[scenario]\nobstacle = [[1.0], [2.0, 3.0]]', "obstacle",
+     sn.InvalidTypeError),
+    ("[scenario]\nlandmarks = []", "landmarks", sn.InvalidInputError),
+    ("[scenario]\nstep_size = -0.01", "step_size", sn.InvalidInputError),
+    ("[scenario]\nbogus = 1", "bogus", sn.InvalidInputError),
+    ("[simulation]\nsteps = 0", "steps", sn.InvalidInputError),
+], ids=lambda v: v if isinstance(v, str) and "\n" not in v else None)
+def test_a_scenario_file_names_the_key_at_fault(tmp_path, body, argument, kind):
+    folder = tmp_path / "inputs"
+    folder.mkdir()
+    path = folder / "bad.toml"
+    path.write_text(f'name = "bad"\n{body}\n', encoding="utf-8")
+    with pytest.raises(kind) as info:
+        ex.load_scenario(path).build()
+    assert info.value.argument == argument, str(info.value)
+    assert str(path) in str(info.value)
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["bad.toml", "inputs"]

@@ -7,7 +7,7 @@ import types
 import typing
 from dataclasses import fields
 
-from setnmpc.errors import InvalidInputError
+from setnmpc.errors import InvalidInputError, InvalidTypeError
 
 _DEG = math.pi / 180.0
 
@@ -29,7 +29,7 @@ def parameter_overrides(table: dict[str, object], ptype: type | None) -> dict[st
         if deg_key in table:
             if angle in table:
                 raise InvalidInputError(f"[scenario] {deg_key}: give {angle} (radians) or "
-                                        f"{deg_key} (degrees), not both")
+                                        f"{deg_key} (degrees), not both", argument=deg_key)
             value = _coerce(table.pop(deg_key), float, f"[scenario] {deg_key}")
             table[angle] = value * _DEG  # type: ignore[operator]
     return overrides(table, ptype, "[scenario]")
@@ -42,7 +42,8 @@ def overrides(table: dict[str, object], cls: type, where: str) -> dict[str, obje
     for key, value in table.items():
         if key not in names:
             extra = [f"{a}_deg" for a in getattr(cls, "angle_fields", ())]
-            raise InvalidInputError(f"{where} {key}: unknown key; known: {sorted(names + extra)}")
+            raise InvalidInputError(f"{where} {key}: unknown key; known: {sorted(names + extra)}",
+                                    argument=key)
         out[key] = _coerce(value, hints[key], f"{where} {key}")
     return out
 
@@ -62,7 +63,8 @@ def _describe(hint: object) -> str:
 
 
 def _coerce(value: object, hint: object, key: str) -> object:
-    """``value`` as the field type ``hint`` (TOML lists become tuples), or ValueError."""
+    """``value`` as the field type ``hint`` (TOML lists become tuples), or an
+    :class:`~setnmpc.InvalidTypeError` (a ``ValueError`` and a ``TypeError``) naming the field."""
     origin, args = typing.get_origin(hint), typing.get_args(hint)
     ok = True
     if origin in (typing.Union, types.UnionType) and type(None) in args:
@@ -93,5 +95,8 @@ def _coerce(value: object, hint: object, key: str) -> object:
     else:  # a field type without a check here: the dataclass validates the value
         return value
     if not ok:
-        raise InvalidInputError(f"{key}: expected {_describe(hint)}, got {value!r}")
+        # the field's name (``[scenario] start[0]`` → ``start``), as the dataclass names it
+        field_name = key.rsplit(" ", 1)[-1].split("[", 1)[0]
+        raise InvalidTypeError(f"{key}: expected {_describe(hint)}, got {value!r}",
+                               argument=field_name)
     return value

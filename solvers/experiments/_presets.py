@@ -361,7 +361,7 @@ def load_scenario(name_or_path: str | Path) -> CampaignScenario:
     except UnregisteredReferenceError as exc:
         raise UnregisteredReferenceError(f"{path}: {exc}", exc.reference, "factory") from None
     except ValueError as exc:
-        raise InvalidInputError(f"{path}: {exc}") from None
+        raise _keyed(f"{path}: ", exc) from None
 
 
 def scenario_from_dict(data: dict[str, object], default_name: str = "custom"
@@ -405,11 +405,11 @@ def scenario_from_dict(data: dict[str, object], default_name: str = "custom"
         settings = replace(base.settings if base is not None else ClosedLoopSettings(),
                            **simulation)
     except (ValueError, TypeError) as exc:
-        raise InvalidInputError(f"[simulation] {exc}") from None
+        raise _keyed("[simulation] ", exc) from None
     try:
         distance_function(settings.distance)
     except ValueError as exc:
-        raise InvalidInputError(f"[simulation] {exc}") from None
+        raise _keyed("[simulation] ", exc) from None
     return _validated(CampaignScenario(name, parameters, settings, factory))
 
 
@@ -417,5 +417,11 @@ def _validated(scenario: CampaignScenario) -> CampaignScenario:
     try:
         scenario.check()
     except (ValueError, TypeError) as exc:
-        raise InvalidInputError(f"[scenario] {exc}") from None
+        raise _keyed("[scenario] ", exc) from None
     return scenario
+
+
+def _keyed(prefix: str, exc: Exception) -> InvalidInputError:
+    """``exc`` said again with where it comes from; its ``argument`` (and a TypeError) kept."""
+    kind = InvalidTypeError if isinstance(exc, TypeError) else InvalidInputError
+    return kind(f"{prefix}{exc}", argument=getattr(exc, "argument", None))
