@@ -20,8 +20,8 @@ seconds for it and otherwise hands back the interpreted function with the reason
 off. :func:`ready` gives the compiled function once the build is done, so a
 caller swaps it in between plans. ``force=True`` (``kernel="compiled"``) waits
 for the build. Large generated sources (over :data:`LARGE_SOURCE_BYTES`, e.g.
-a polygon reward's edge method) are compiled with :data:`LARGE_CFLAGS`, which
-gcc finishes in a fraction of the ``-O2`` time.
+a polygon reward's edge method) are compiled with :data:`LARGE_CFLAGS` (``-O0``),
+which gcc finishes in a fraction of the ``-O2`` time.
 """
 
 from __future__ import annotations
@@ -44,10 +44,11 @@ from setnmpc.cache import BackgroundCompileWarning
 
 #: Flags of the C compiler (part of the cache key).
 CFLAGS = ("-O2", "-fPIC", "-shared")
-#: Flags for a generated source larger than :data:`LARGE_SOURCE_BYTES` (gcc's ``-O2``
-#: on a 2.8 MB kernel runs for minutes; ``-O1`` without the costly passes finishes in
-#: a fraction of that).
-LARGE_CFLAGS = ("-O1", "-fno-var-tracking", "-fPIC", "-shared")
+#: Flags for a generated source larger than :data:`LARGE_SOURCE_BYTES`. Measured on
+#: the 2.7 MB kernel of a goal + clearance reward with three polygon and half-plane
+#: walls (five inputs): gcc ``-O1 -fno-var-tracking`` 211 s, ``-O0`` 31 s (``-O2``
+#: outlasts the 300 s timeout).
+LARGE_CFLAGS = ("-O0", "-fPIC", "-shared")
 #: Generated C beyond this size is compiled with :data:`LARGE_CFLAGS`.
 LARGE_SOURCE_BYTES = 500_000
 #: Seconds one compilation may take before it counts as failed.
