@@ -36,7 +36,16 @@ from numpy.typing import ArrayLike
 
 from .ellipsoid import Ellipsoid
 from .errors import DimensionError, InvalidInputError, InvalidTypeError
-from .validation import as_float_array, as_indices, as_int, as_real, as_rng, as_vector
+from .folding import FOLD_METHODS, fold_adjacent, fold_smallest
+from .validation import (
+    as_choice,
+    as_float_array,
+    as_indices,
+    as_int,
+    as_real,
+    as_rng,
+    as_vector,
+)
 
 #: Directions of the containment test of sets of dimension 2.
 CONTAIN_DIRECTIONS = 1024
@@ -411,9 +420,9 @@ class Ellipsotope:
         out = float(np.sum(p[keep])) * (mat @ mat.T)
         return 0.5 * (out + out.T)
 
-    def fold(self, window: int, keep: int = 0, weigh: np.ndarray | None = None
-             ) -> Ellipsotope:
-        """Keep at most ``window`` terms: fold the smallest into one outer ellipsoid.
+    def fold(self, window: int, keep: int = 0, weigh: np.ndarray | None = None,
+             method: str = "smallest") -> Ellipsotope:
+        """Keep at most ``window`` terms: fold some into outer ellipsoids.
 
         Parameters
         ----------
@@ -428,17 +437,20 @@ class Ellipsotope:
             sound for any positive weights, and with ``W`` the rows that matter
             (e.g. a projection) the fold is tight where it is read; default the
             identity.
+        method : {"smallest", "adjacent"}
+            Which terms are folded (:mod:`setnmpc.folding`): the smallest into one
+            (default), or neighbouring ones in arrival order.
 
         Returns
         -------
         Ellipsotope
-            The same set when it has at most ``window + keep`` terms; otherwise the
-            foldable terms with the smallest Frobenius norms, enough of them to
-            leave ``window`` terms, replaced by one term whose shape is their
-            trace-optimal outer sum (a superset). Generators are never folded.
+            The same set when it has at most ``window + keep`` terms; otherwise a
+            superset with ``window`` foldable terms (each fold the trace-optimal
+            outer sum of the terms it replaces). Generators are never folded.
         """
         window = as_int(window, "window", minimum=1)
         keep = as_int(keep, "keep", minimum=0, maximum=len(self._terms))
+        method = as_choice(method, "method", FOLD_METHODS)
         foldable = list(self._terms[keep:])
         if len(foldable) <= window:
             return self
@@ -446,23 +458,9 @@ class Ellipsotope:
         if weigh is not None:
             part = np.array([np.linalg.norm(weigh @ t) for t in foldable])
             norms = np.where(part > 0.0, part, 1e-12 * norms)
-        order = np.argsort(norms, kind="stable")
-        count = len(foldable) - window + 1
-        fold_idx = {int(i) for i in order[:count]}
-        chosen = sorted(i for i in fold_idx if norms[i] > 0.0)
-        mat = (np.hstack([foldable[i] / np.sqrt(norms[i]) for i in chosen]) if chosen
-               else np.zeros((self.dim, 1)))
-        # the trace-optimal sum (Σ ‖L_i‖_F)(Σ L_i L_iᵀ / ‖L_i‖_F) has the root
-        # √(Σ ‖L_i‖_F) [L_i / √‖L_i‖_F]; reduce it to at most n columns (an exact
-        # change of root: same L Lᵀ)
-        root = np.sqrt(float(norms[chosen].sum()) if chosen else 0.0) * mat
-        if root.shape[1] > self.dim:
-            u, sv, _ = np.linalg.svd(root, full_matrices=False)
-            root = u * sv
-        rest = [t for i, t in enumerate(foldable) if i not in fold_idx]
-        folded = [root] if np.any(root) else []
-        return Ellipsotope._new(self._center, self._generators,
-                                    [*self._terms[:keep], *folded, *rest])
+        kept = (fold_smallest(foldable, window, norms, self.dim) if method == "smallest"
+                else fold_adjacent(foldable, window, norms, self.dim, weigh))
+        return Ellipsotope._new(self._center, self._generators, [*self._terms[:keep], *kept])
 
     # --- points -----------------------------------------------------------------------
 

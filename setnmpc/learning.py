@@ -71,6 +71,7 @@ References
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -172,6 +173,7 @@ def moments_update(noise: np.ndarray, cross: np.ndarray, cov: np.ndarray, H: np.
     return 0.5 * (noise + noise.T), cross
 
 
+@lru_cache(maxsize=4096)
 def confidence_radius(confidence: float, over: Over, updates: int, df: int) -> float:
     """``χ`` with ``P(χ²_df ≤ χ²) = 1 − α_k`` (``α = 1 − confidence``).
 
@@ -262,7 +264,7 @@ def learned_view(ms: Ellipsotope, learned: Learned, noise: np.ndarray, confidenc
     small = ms._project(rows)
     small_learned = Learned(score_rows.size, learned.generators, learned.terms,
                             learned.term_sizes)
-    best_count, best_score = 0, _score(carried, score_rows)
+    best_count, best_score = 0, _score(small, np.arange(score_rows.size))
     for count in range(1, len(order) + 1):
         chosen = np.zeros(r, dtype=bool)
         chosen[order[:count]] = True

@@ -19,6 +19,7 @@ from .estimation import (
     _validity_limits,
     validity_loss,
 )
+from .folding import FOLD_METHODS
 from .learnability import unobserved_constants
 from .learning import Learned, Over, learned_view, theta_columns
 from .linearization import check_fit_options, check_model
@@ -116,6 +117,11 @@ class StructuredSetFilter:
     window : int
         The most foldable terms kept exactly (``>= 1``; default
         ``DEFAULT_WINDOW``); constant errors are never folded.
+    fold : {"smallest", "adjacent"}
+        Which terms a full window folds (:mod:`setnmpc.folding`): ``"smallest"``
+        (default, today's results) or ``"adjacent"`` (neighbours in arrival order;
+        on a double integrator ×1.44 of the exact per-step part after 2,000
+        predictions at window 40, against ×9.7 for ``"smallest"``).
     points_per_axis, jacobian_weight, inflate
         The fit options, as for :class:`setnmpc.SetOfDensitiesFilter`.
     validity_limits : mapping of int to float, optional
@@ -157,7 +163,7 @@ class StructuredSetFilter:
                  points_per_axis: int = 1, jacobian_weight: float = 1.0, inflate: bool = True,
                  validity_limits: Mapping[int, float] | None = None,
                  validity_kappa: float = 3.0, learning_confidence: float = 0.999,
-                 confidence_over: Over = "run") -> None:
+                 confidence_over: Over = "run", fold: str = "smallest") -> None:
         self.model = check_model(model)
         if not isinstance(initial_set, GaussianSet):
             raise InvalidTypeError("initial_set must be a GaussianSet, got "
@@ -179,6 +185,7 @@ class StructuredSetFilter:
         self.gain: Gain = cast(Gain, as_choice(gain, "gain", ("kalman", "combined")))
         self.lam = as_real(lam, "lam", minimum=0.0)
         self.window = as_int(window, "window", minimum=1)
+        self.fold = as_choice(fold, "fold", FOLD_METHODS)
         self._m, self._weight = check_fit_options(points_per_axis, jacobian_weight)
         self._inflate = as_bool(inflate, "inflate")
         self.layout = layout(model, self.errors, self.parameters)
@@ -325,7 +332,7 @@ class StructuredSetFilter:
         u_vec = as_vector(u, "u", self.model.nu)
         self._state, self.last_residual = predict_structured(
             self._state, u_vec, self._dyn, self.layout, self.noise_cov, self._m,
-            self._weight, self._inflate, self.window)
+            self._weight, self._inflate, self.window, self.fold)
         self.steps += 1
         self._check_validity()
         return self.state
@@ -364,7 +371,7 @@ class StructuredSetFilter:
             r_bias = _stacked_noise({**zero, **self._bias}, names)
         self._state, self.last_gain = update_structured(
             self._state, z_vec, names, self._meas, self.layout, r_cov, r_bias, self.gain,
-            self.lam, self._m, self._weight, self._inflate, self.window)
+            self.lam, self._m, self._weight, self._inflate, self.window, self.fold)
         self.updates += 1
         self._check_validity()
         return self.state

@@ -65,17 +65,16 @@ class Moments(NamedTuple):
     cross: np.ndarray
 
 
-def _fold(ms: Ellipsotope, state: StructuredState, window: int) -> Ellipsotope:
+def _fold(ms: Ellipsotope, state: StructuredState, window: int, method: str) -> Ellipsotope:
     """Fold to ``window`` terms, ranked and weighed on the rows of ``z`` only: those fold
     exactly as without learning (so the carried set is the ``learn=False`` one and the
     reported set never wider), the accumulator rows are carried along soundly. (Weighing
     by each term's image in the learned set instead was measured worse on
     ``landmark-bias``: y 5.98 against 5.04 cm at step 300, steering bias 0.5 mm.)"""
     if state.learned is None:
-        return ms.fold(window, keep=state.persistent)
+        return ms.fold(window, keep=state.persistent, method=method)
     size = state.learned.start
-    return ms.fold(window, keep=state.persistent,
-                   weigh=np.eye(size, ms.dim))
+    return ms.fold(window, keep=state.persistent, weigh=np.eye(size, ms.dim), method=method)
 
 
 def _segments(matrix: np.ndarray, scales: np.ndarray) -> list[np.ndarray]:
@@ -85,7 +84,7 @@ def _segments(matrix: np.ndarray, scales: np.ndarray) -> list[np.ndarray]:
 
 def predict_structured(state: StructuredState, u: np.ndarray, dyn: Model, lay: Layout,
                        c_w: np.ndarray, m: int, weight: float, inflate: bool,
-                       window: int) -> tuple[StructuredState, float]:
+                       window: int, fold: str = "smallest") -> tuple[StructuredState, float]:
     """One prediction of a structured set (checked arguments; see the module notes).
 
     Returns
@@ -132,7 +131,8 @@ def predict_structured(state: StructuredState, u: np.ndarray, dyn: Model, lay: L
     moments = state.moments
     if moments is not None:
         moments = Moments(moments.noise, out.A[0][:n, :n] @ moments.cross)
-    return (StructuredState(_fold(new, state, window), cov, state.persistent, state.learned,
+    return (StructuredState(_fold(new, state, window, fold), cov, state.persistent,
+                            state.learned,
                             moments), float(out.residuals[0]))
 
 
@@ -186,7 +186,8 @@ def clamp_drift(ms: Ellipsotope, lay: Layout) -> Ellipsotope:
 def update_structured(state: StructuredState, z: np.ndarray, names: list[str], meas: Model,
                       lay: Layout, r_cov: np.ndarray, r_bias: np.ndarray | None, gain: Gain,
                       lam: float, m: int, weight: float, inflate: bool,
-                      window: int) -> tuple[StructuredState, np.ndarray]:
+                      window: int, fold: str = "smallest"
+                      ) -> tuple[StructuredState, np.ndarray]:
     """One measurement update of a structured set (checked arguments; module notes).
 
     The combined gain minimizes ``tr C'_xx + λ tr S'_xx`` with the spread
@@ -246,5 +247,5 @@ def update_structured(state: StructuredState, z: np.ndarray, names: list[str], m
         terms += _segments(k_full, remainder)      # the box |ε_k| ≤ r_k, one segment each
     cov = joseph(state.cov[None], K[None], H[None], r_cov[None])[0]
     new = Ellipsotope._new(center, ikh @ ms.generators, terms)
-    return (StructuredState(_fold(new, state, window), 0.5 * (cov + cov.T),
+    return (StructuredState(_fold(new, state, window, fold), 0.5 * (cov + cov.T),
                             state.persistent, state.learned, moments), K)
