@@ -224,6 +224,15 @@ case("compare_distances(ellipsoids=no ellipsoid)",
      lambda: sd.compare_distances((np.zeros((0, 2)), np.zeros((0, 2, 2))), [WALL]), "ellipsoids")
 case("compare_distances(ellipsoids=[])", lambda: sd.compare_distances([], [WALL]), "ellipsoids")
 case("summary_table(summary={})", lambda: ex.summary_table({}), "summary")
+case("summary_table(summary without the columns)",
+     lambda: ex.summary_table({"controllers": {"ekf": {}}}), "summary")
+case("runs_table(metrics='x')", lambda: ex.runs_table("x"), "metrics")
+case("runs_table(metrics without the columns)", lambda: ex.runs_table({"ekf": {"crash": 1}}),
+     "metrics")
+case("DiscreteMaxMinPlanner.solve(warm_start=ragged)",
+     lambda: pl.DiscreteMaxMinPlanner().solve(SC.problem(horizon=2), S0, warm_start=RAGGED),
+     "warm_start", blocked="solvers/planning/_discrete.py: solve(warm_start=) reaches "
+                           "np.asarray (as_float_array(warm_start, 'warm_start'))")
 case("SimulatedPlant(bias_jump=())",
      lambda: SimulatedPlant(SC.model, S0, SC.noise_cov, SC.bias_set, bias_jump=()), "bias_jump")
 case("SimulatedPlant(sensors='ranges')",

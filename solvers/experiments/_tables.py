@@ -22,6 +22,18 @@ def _ms(seconds: object) -> str:
     return "–" if seconds is None else f"{1000 * float(seconds):.1f}"  # type: ignore[arg-type]
 
 
+def _check_rows(rows: object, argument: str, columns: tuple[str, ...]) -> None:
+    """Refuse rows that are not ``{name: mapping}`` holding every column of a table."""
+    if not isinstance(rows, Mapping) or not all(isinstance(m, Mapping) for m in rows.values()):
+        raise InvalidInputError(f"{argument} must map each controller name to its metrics, got "
+                                f"{type(rows).__name__}", argument=argument)
+    for name, m in rows.items():
+        missing = [c for c in columns if c not in m]
+        if missing:
+            raise InvalidInputError(f"{argument}: the metrics of {name!r} lack {missing}",
+                                    argument=argument)
+
+
 def runs_table(metrics: Mapping[str, Mapping[str, object]]) -> str:
     """One closed-loop run per controller: ``{controller: log.metrics()}`` as a table.
 
@@ -34,9 +46,18 @@ def runs_table(metrics: Mapping[str, Mapping[str, object]]) -> str:
     -------
     str
         A GitHub markdown table, one row per controller.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``metrics`` is not a mapping of controller names to metrics that hold the
+        table's columns (``argument="metrics"``).
     """
     header = ("controller", "crash", "violation steps", "deep violation steps",
               "min distance [cm]", "mean distance [cm]", "containment", "ms per plan")
+    _check_rows(metrics, "metrics", ("crash", "violation_steps", "deep_violation_steps",
+                                     "min_distance", "mean_distance", "containment_rate",
+                                     "mean_plan_seconds"))
     rows = [(name, "yes" if m["crash"] else "no", m["violation_steps"],
              m["deep_violation_steps"], _cm(m["min_distance"]), _cm(m["mean_distance"]),
              _pct(m["containment_rate"]), _ms(m["mean_plan_seconds"]))
@@ -60,11 +81,16 @@ def summary_table(summary: Mapping[str, object]) -> str:
     Raises
     ------
     InvalidInputError
-        If ``summary`` is not a mapping with a ``"controllers"`` mapping.
+        If ``summary`` is not a mapping with a ``"controllers"`` mapping of the
+        table's columns per controller.
     """
     if not isinstance(summary, Mapping) or not isinstance(summary.get("controllers"), Mapping):
         raise InvalidInputError("summary must be a campaign summary (what summarize returns): a "
                                 "mapping with a 'controllers' mapping", argument="summary")
+    _check_rows(summary["controllers"], "summary",
+                ("runs", "crashes", "runs_with_violation", "deep_violation_runs",
+                 "violation_steps", "min_distance", "mean_distance", "containment_rate",
+                 "mean_plan_seconds"))
     header = ("controller", "runs", "crashes", "runs with violation", "deep-violation runs",
               "violation steps", "min distance [cm]", "mean distance [cm]", "containment",
               "ms per plan")
