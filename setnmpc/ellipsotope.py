@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .ellipsoid import Ellipsoid
+from .ellipsotope_distance import MAX_ITERATIONS, distance_bounds
 from .errors import DimensionError, InvalidInputError, InvalidTypeError
 from .folding import FOLD_METHODS, fold_adjacent, fold_smallest
 from .validation import (
@@ -50,8 +51,8 @@ from .validation import (
 #: Directions of the containment test of sets of dimension 2.
 CONTAIN_DIRECTIONS = 1024
 
-#: Iterations of the projected-gradient distance of :meth:`Ellipsotope.distance_to`.
-DISTANCE_ITERATIONS = 500
+#: Most iterations of the projected-gradient distance of :meth:`Ellipsotope.distance_to`.
+DISTANCE_ITERATIONS = MAX_ITERATIONS
 
 
 def outer_sum_shape(shapes: Sequence[np.ndarray], weights: np.ndarray | None = None
@@ -549,54 +550,48 @@ class Ellipsotope:
         """Euclidean distance from points to ``M``, with a certified lower bound.
 
         Minimizes ``‖c + G ξ + Σ_j L_j v_j − x‖`` over the box and balls by
-        accelerated projected gradient (FISTA, step ``1/‖[G, L_1, …]‖₂²``); the
-        separating direction ``a = (x − y)/‖x − y‖`` of the last iterate ``y`` gives
-        the lower bound ``aᵀx − h(a)`` (weak duality), so ``lower ≤ dist ≤ upper``.
+        accelerated projected gradient with restart
+        (:func:`setnmpc.ellipsotope_distance.distance_bounds`); the separating
+        direction ``a = (x − y)/‖x − y‖`` of the iterate ``y`` gives the lower bound
+        ``aᵀx − h(a)`` (weak duality), so ``lower ≤ dist ≤ upper``; a point stops once
+        the two are ``1e-10 · scale`` apart.
 
         Parameters
         ----------
         points : array_like, shape (k, n) or (n,)
             The points.
         iterations : int
-            Iterations (default ``DISTANCE_ITERATIONS``).
+            The most iterations per point (default ``DISTANCE_ITERATIONS``).
 
         Returns
         -------
         upper, lower : numpy.ndarray, shape (k,)
-            ``‖x − y‖`` at the final iterate ``y ∈ M`` and the dual bound (``≥ 0``).
+            ``‖x − y‖`` at the best iterate ``y ∈ M`` and the dual bound (``≥ 0``).
 
         Raises
         ------
         DimensionError
             When ``points`` does not have ``n`` columns.
         """
+        x = self._points(points)
+        iterations = as_int(iterations, "iterations", minimum=1)
+        return self._distance(x, iterations, None)
+
+    def _points(self, points: ArrayLike) -> np.ndarray:
         x = np.atleast_2d(as_float_array(points, "points"))
         if x.ndim != 2 or x.shape[1] != self.dim:
             raise DimensionError(f"points must have {self.dim} columns, got shape "
                                  f"{np.shape(points)}", argument="points")
-        iterations = as_int(iterations, "iterations", minimum=1)
+        return x
+
+    def _distance(self, x: np.ndarray, iterations: int, decide: float | None
+                  ) -> tuple[np.ndarray, np.ndarray]:
         blocks = [self._generators, *self._terms]
-        mat = np.hstack(blocks) if blocks else np.zeros((self.dim, 0))
-        if mat.shape[1] == 0:
+        if sum(b.shape[1] for b in blocks) == 0:
             gap = np.linalg.norm(x - self._center, axis=1)
             return gap, gap
-        lip = max(float(np.linalg.norm(mat, 2)) ** 2, 1e-300)
-        sizes = [b.shape[1] for b in blocks]
-        z = np.zeros((x.shape[0], mat.shape[1]))
-        yk, t = z.copy(), 1.0
-        target = x - self._center
-        for _ in range(iterations):
-            grad = (yk @ mat.T - target) @ mat
-            z_new = _project_blocks(yk - grad / lip, sizes)
-            t_new = 0.5 * (1.0 + np.sqrt(1.0 + 4.0 * t * t))
-            yk = z_new + ((t - 1.0) / t_new) * (z_new - z)
-            z, t = z_new, t_new
-        resid = target - z @ mat.T
-        upper = np.linalg.norm(resid, axis=1)
-        safe = np.where(upper > 0, upper, 1.0)
-        a = resid / safe[:, None]
-        lower = np.where(upper > 0, np.einsum("kn,kn->k", a, x) - self._support_rows(a), 0.0)
-        return upper, np.maximum(lower, 0.0)
+        return distance_bounds(self._center, blocks, self._support_rows, x, iterations,
+                               decide)
 
     def contains(self, points: ArrayLike, tol: float = 1e-9) -> np.ndarray | bool:
         """Whether points lie in ``M`` (within ``tol``), from :meth:`distance_to`.
@@ -620,7 +615,7 @@ class Ellipsotope:
         if self.dim <= 2:
             out = self._gap_2d(np.atleast_2d(as_float_array(points, "points"))) <= tol
         else:
-            _, lower = self.distance_to(points)
+            _, lower = self._distance(self._points(points), DISTANCE_ITERATIONS, tol)
             out = lower <= tol
         return bool(out[0]) if single else out
 
@@ -685,18 +680,3 @@ def _columns(value: object, name: str, rows: int | None) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise InvalidInputError(f"{name} must be finite (no NaN/inf)", argument=name)
     return arr.copy()
-
-
-def _project_blocks(z: np.ndarray, sizes: list[int]) -> np.ndarray:
-    """Project each row: the first block onto the box ``[−1, 1]``, the others onto balls."""
-    out = np.empty_like(z)
-    start = 0
-    for j, size in enumerate(sizes):
-        part = z[:, start:start + size]
-        if j == 0:
-            out[:, start:start + size] = np.clip(part, -1.0, 1.0)
-        else:
-            norm = np.linalg.norm(part, axis=1, keepdims=True)
-            out[:, start:start + size] = part / np.maximum(norm, 1.0)
-        start += size
-    return out
