@@ -227,6 +227,11 @@ case("summary_table(summary={})", lambda: ex.summary_table({}), "summary")
 case("summary_table(summary without the columns)",
      lambda: ex.summary_table({"controllers": {"ekf": {}}}), "summary")
 case("runs_table(metrics='x')", lambda: ex.runs_table("x"), "metrics")
+case("CampaignResult.load(path=no campaign)",
+     lambda: ex.CampaignResult.load(ROOT / "docs" / "no-such-campaign"), "path")
+case("CampaignResult.plot(metric='bogus')",
+     lambda: ex.CampaignResult.load(ROOT / "docs" / "results" / "campaign-paper").plot(
+         metric="bogus"), "metric")
 case("runs_table(metrics without the columns)", lambda: ex.runs_table({"ekf": {"crash": 1}}),
      "metrics")
 case("DiscreteMaxMinPlanner.solve(warm_start=ragged)",

@@ -122,13 +122,20 @@ class CampaignResult:
         Raises
         ------
         ValueError
-            When ``path`` holds no ``summary.json``.
+            When ``path`` holds no readable ``summary.json`` (``argument="path"``).
         """
         folder = Path(path)
         file = folder / "summary.json"
         if not file.is_file():
-            raise InvalidInputError(f"{folder} holds no summary.json (not a finished campaign)")
-        return cls(folder, json.loads(file.read_text(encoding="utf-8")))
+            raise InvalidInputError(f"{folder} holds no summary.json (not a finished campaign)",
+                                    argument="path")
+        try:
+            summary = json.loads(file.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise InvalidInputError(f"{file}: unreadable ({exc})", argument="path") from None
+        if not isinstance(summary, dict):
+            raise InvalidInputError(f"{file}: not a campaign summary", argument="path")
+        return cls(folder, summary)
 
     def plot(self, ax: Any = None, metric: str = "min_distance") -> Any:
         """Each run's ``metric`` per controller, one dot per seed.
@@ -147,9 +154,15 @@ class CampaignResult:
 
         Raises
         ------
-        KeyError
-            When ``metric`` is not a column of ``runs.csv``.
+        InvalidInputError
+            When ``metric`` is not a numeric column of ``runs.csv`` (one of
+            :data:`~solvers.experiments.METRIC_NAMES`; ``argument="metric"``).
         """
+        from ._metrics import METRIC_NAMES
+
+        if not isinstance(metric, str) or metric not in METRIC_NAMES:
+            raise InvalidInputError(f"metric must be one of {list(METRIC_NAMES)}, got {metric!r}",
+                                    argument="metric")
         if ax is None:
             from matplotlib.figure import Figure
 
