@@ -21,8 +21,11 @@ against the batch least-squares oracle (``oracle_ratio``: the learned set's supp
 over the oracle's ``χ √(uᵀ M_oracle⁻¹ u)`` along the oracle's observable
 eigenvectors, worst direction; the oracle is the information of the stacked
 linearized range equations about the offsets, see :func:`oracle_ratio`) and
-whether the true offsets lie in the learned set at every step. (Only ``learned`` and
-``preset`` were run for the committed file: ``--kinds learned,preset``.)
+whether the true offsets lie in the learned set at every step, the eigenvalues of
+``M`` at step 300 and ``ideal_y_cm``: the y half-width if all directions of ``M`` but
+the ``k`` weakest (``k = 0, 1, 2``) were known exactly — the floor of any sound set
+that keeps the prior along the directions the ranges cannot see. (Only ``learned``
+and ``preset`` were run for the committed file: ``--kinds learned,preset``.)
 
 Run: ``python docs/learned_filter_only.py [--seeds 50]``; writes
 ``docs/results/learned-filter-only.json``.
@@ -40,8 +43,8 @@ import numpy as np
 from formulations.scenarios import paper_scenario
 from formulations.scenarios.reference_path import reference_path
 from formulations.scenarios.walking_robot import walking_robot_model
-from setnmpc import Constant, Ellipsoid, StructuredSetFilter
-from setnmpc.learning import confidence_radius
+from setnmpc import Constant, Ellipsoid, Ellipsotope, StructuredSetFilter
+from setnmpc.learning import _substitute, confidence_radius, theta_columns
 
 OUT = Path(__file__).parent / "results" / "learned-filter-only.json"
 REPORT_STEPS = (100, 200, 300)
@@ -115,6 +118,8 @@ def run(kind: str, seed: int, steps: int = 300) -> dict:
     if learn:
         out["offsets_inside_every_step"] = bool(all(p_in))
         out["oracle_ratio"] = oracle_ratio(filt, jac_rows, sc.measurement_noise_cov)
+        out["information_eigenvalues"] = np.linalg.eigvalsh(filt.information()).tolist()
+        out["ideal_y_cm"] = {str(k): ideal_y_cm(filt, k) for k in (0, 1, 2)}
     return out
 
 
@@ -157,6 +162,32 @@ def oracle_ratio(filt: StructuredSetFilter, jac_rows: list[np.ndarray],
     return max(ratios) if ratios else float("nan")
 
 
+def ideal_y_cm(filt: StructuredSetFilter, unlearned: int) -> float:
+    """y half-width [cm] if every direction of ``M`` but the ``unlearned`` weakest were
+    known exactly (no noise, no image of the bounded errors): the floor of any sound
+    learned set that keeps the prior on those directions (``setnmpc.learning``'s
+    substitution with ``Q = 0`` and the accumulator rows of the other terms zeroed)."""
+    s = filt._state
+    ms, lay = s.mean_set, s.learned
+    size, r = lay.start, lay.dim
+    theta = theta_columns(ms, lay)
+    lam, vec = np.linalg.eigh(0.5 * (theta[size:] + theta[size:].T))
+    keep = set(lay.terms)
+    clean = Ellipsotope._new(ms.center, np.vstack([ms.generators[:size],
+                                                   np.zeros((r, ms.generators.shape[1]))]),
+                             [t if j in keep else np.vstack([t[:size], np.zeros((r, t.shape[1]))])
+                              for j, t in enumerate(ms.terms)])
+    chosen = np.zeros(r, dtype=bool)
+    chosen[unlearned:] = True
+    if not np.any(chosen):
+        return float(100 * clean._project(np.arange(size)).half_widths()[1])
+    gens = np.ones(ms.generators.shape[1], dtype=bool)
+    gens[lay.generators] = False
+    view = _substitute(clean, lay, theta_columns(clean, lay), vec, lam, chosen,
+                       np.zeros((r, r)), gens, 0.0)
+    return float(100 * view.half_widths()[1])
+
+
 def summary(runs: list[dict]) -> dict:
     """Counts and medians over runs of one filter."""
     out: dict = {"runs": len(runs), "lost": sum(r["lost_step"] >= 0 for r in runs),
@@ -172,6 +203,8 @@ def summary(runs: list[dict]) -> dict:
         out["oracle_ratio"] = {"median": float(np.nanmedian(ratios)),
                                "max": float(np.nanmax(ratios))}
         out["offsets_inside_every_step"] = sum(r["offsets_inside_every_step"] for r in runs)
+        out["ideal_y_cm_median"] = {k: float(np.median([r["ideal_y_cm"][k] for r in runs]))
+                                    for k in ("0", "1", "2")}
     return out
 
 
