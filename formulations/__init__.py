@@ -39,10 +39,9 @@ from .planning import PlanningProblem as PlanningProblem
 from .planning import ScheduledMeasurement as ScheduledMeasurement
 from .polygon import PlanarView as PlanarView
 from .polygon import planar_view as planar_view
-from .reward_algebra import ScaledReward as ScaledReward
-from .reward_algebra import SumReward as SumReward
-from .reward_algebra import symbolic_form as symbolic_form
-from .reward_algebra import symbolic_mismatch as symbolic_mismatch
+from .reward_base import SumReward as SumReward
+from .reward_forms import symbolic_form as symbolic_form
+from .reward_forms import symbolic_mismatch as symbolic_mismatch
 from .rewards import SetReward as SetReward
 from .rewards import WallFollowingReward as WallFollowingReward
 from .rewards import WorstMemberReward as WorstMemberReward

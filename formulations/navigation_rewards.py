@@ -11,7 +11,7 @@ branch and bound prunes with:
   :class:`~formulations.WallFollowingReward` otherwise.
 
 They add and scale (``goal + clearance``, ``2 * goal``;
-:mod:`formulations.reward_algebra`). The planners predict one bounding ellipsoid
+:mod:`formulations.reward_base`). The planners predict one bounding ellipsoid
 of a structured mean set (:meth:`formulations.PlanningProblem.planning_set`), so
 the ellipsoid is what is scored; it contains the structured set, so the goal
 reward's farthest member and the clearance's nearest are conservative for it.
@@ -360,8 +360,7 @@ class ClearanceReward(SetReward):
         return is_moving(self.walls)
 
     def at_time(self, time: float) -> SetReward:
-        """The reward with the walls fixed at the plant's step ``time`` (``self`` if none
-        moves).
+        """The reward with the walls fixed at the plant's step ``time`` (``self`` if fixed).
 
         Parameters
         ----------
@@ -442,8 +441,9 @@ class ClearanceReward(SetReward):
 
     def state_values(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
                      distance: DistanceFunction) -> np.ndarray:
-        """:meth:`from_distances` of ``distance`` to the walls (at time 0 for a moving wall:
-        planners score :meth:`at_time`).
+        """:meth:`from_distances` of ``distance`` to the walls (a moving wall at time 0).
+
+        Planners score :meth:`at_time` of the plant's step.
 
         Parameters
         ----------

@@ -9,7 +9,9 @@ one numpy call.
 A reward splits as ``g(S, u) = r(S) + q(u)``: :meth:`formulations.SetReward.state_values` gives
 ``r`` and :meth:`SetReward.input_values` gives ``q``. Distances to walls are not
 computed here (that is the solvers' job): a reward asks a *distance function*
-``distance(centers, shapes, wall) -> (B,)`` for the ellipsoids it needs.
+``distance(centers, shapes, wall) -> (B,)`` for the ellipsoids it needs. The contract
+:class:`SetReward`, its sums and multiples are in :mod:`formulations.reward_base`
+(re-exported here).
 
 References
 ----------
@@ -21,7 +23,6 @@ References
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, Literal, cast
@@ -35,310 +36,14 @@ from setnmpc.validation import as_float_array, as_indices, as_int, as_real, chec
 from . import symbolic_rewards as sym
 from .geometry import HALFSPACE, HYPERPLANE
 from .moving import is_moving, wall_at
+from .reward_base import DistanceFunction as DistanceFunction
+from .reward_base import RewardBoundError as RewardBoundError
+from .reward_base import SetReward as SetReward
 from .symbolic_rewards import NotSymbolic
 from .wall_base import Wall
 
 if TYPE_CHECKING:
     import casadi as ca
-
-#: ``distance(centers (B, k), shapes (B, k, k), wall) -> distances (B,)``.
-DistanceFunction = Callable[[np.ndarray, np.ndarray, Wall], np.ndarray]
-
-
-class RewardBoundError(InvalidInputError):
-    """A reward scored a set (or an input) above the bound it declares.
-
-    The tree planners prune with :attr:`SetReward.state_sup` and
-    :attr:`SetReward.input_sup`; a value above them would make the pruning cut the
-    optimum, so it is an error in the reward, not a result.
-
-    Attributes
-    ----------
-    reward : str
-        The reward's class name.
-    bound : float
-        The declared bound.
-    value : float
-        The largest value that exceeds it.
-    """
-
-    def __init__(self, message: str, *, reward: str, bound: float, value: float,
-                 argument: str | None = None) -> None:
-        super().__init__(message, argument=argument)
-        self.reward, self.bound, self.value = reward, bound, value
-
-
-class SetReward(ABC):
-    """Base class of batched set rewards ``g(S, u) = r(S) + q(u)``.
-
-    Subclasses implement :meth:`state_values`; :meth:`input_values` defaults to 0.
-    :attr:`state_sup` and :attr:`input_sup` are upper bounds of ``r`` and ``q`` over
-    all sets and inputs that a reward may declare; the planner's branch and bound
-    uses them to prune (the default ``+inf``, no bound, disables pruning, which is
-    always correct) and checks them on every set it evaluates
-    (:meth:`check_state_values`).
-    """
-
-    #: ``sup_S r(S)``: no set scores higher.
-    state_sup: float = np.inf
-    #: ``sup_u q(u)``: no input scores higher.
-    input_sup: float = np.inf
-    #: The numeric methods :meth:`symbolic` restates: a subclass that overrides one
-    #: of them without restating :meth:`symbolic` is scored numerically by the
-    #: planners (``formulations.reward_algebra.symbolic_mismatch``).
-    symbolic_mirrors: tuple[str, ...] = ("state_values",)
-    #: numpy defers ``w * reward`` to :meth:`__rmul__` instead of broadcasting.
-    __array_ufunc__ = None
-
-    # -- time and the reward algebra ----------------------------------------------
-    @property
-    def time_varying(self) -> bool:
-        """Whether the state reward depends on the plant's time (a moving wall); ``False``."""
-        return False
-
-    def at_time(self, time: float) -> SetReward:
-        """The reward of the sets predicted for the plant's step ``time``.
-
-        Rewards that measure moving walls (:class:`formulations.MovingWall`) return
-        a copy with every wall fixed at that time; the base class (and any reward
-        that does not change with time) returns itself, so time-invariant problems
-        score the very same objects as before. The input part ``q`` and the
-        declared bounds do not change with time.
-
-        Parameters
-        ----------
-        time : float
-            The plant's step (``PlanningProblem.time + i`` for the ``i``-th set).
-
-        Returns
-        -------
-        SetReward
-            ``self``.
-        """
-        return self
-
-    def obstacles(self) -> tuple[tuple[Wall, tuple[int, ...]], ...]:
-        """The walls the reward measures and the state coordinates measured against each.
-
-        :meth:`formulations.PlanningProblem.check_initial_set` asks for them; none here.
-
-        Returns
-        -------
-        tuple of (Wall, tuple of int)
-            ``()``.
-        """
-        return ()
-
-    def __add__(self, other: object) -> SetReward:
-        """``self + other``: a :class:`~formulations.reward_algebra.SumReward`."""
-        from .reward_algebra import SumReward
-
-        return SumReward((self, other))  # type: ignore[arg-type]  # checked there
-
-    def __radd__(self, other: object) -> SetReward:
-        """``other + self``; ``0 + self`` is ``self`` (so ``sum(rewards)`` works)."""
-        if isinstance(other, (int, float)) and not isinstance(other, bool) and other == 0:
-            return self
-        from .reward_algebra import SumReward
-
-        return SumReward((other, self))  # type: ignore[arg-type]  # checked there
-
-    def __mul__(self, weight: object) -> SetReward:
-        """``self * w``: a :class:`~formulations.reward_algebra.ScaledReward`, ``w > 0``."""
-        from .reward_algebra import ScaledReward
-
-        return ScaledReward(self, weight)  # type: ignore[arg-type]  # checked there
-
-    def __rmul__(self, weight: object) -> SetReward:
-        """``w * self``, as :meth:`__mul__`."""
-        return self.__mul__(weight)
-
-    def check_state_values(self, values: np.ndarray, argument: str = "stage_reward") -> None:
-        """Raise unless every ``r(S) ≤ state_sup`` (up to round-off).
-
-        Parameters
-        ----------
-        values : numpy.ndarray
-            State rewards of evaluated sets.
-        argument : str
-            Where the reward sits (``"stage_reward"``, ``"terminal_reward"``).
-
-        Raises
-        ------
-        RewardBoundError
-            Naming the reward, its bound and the offending value.
-        """
-        _check_sup(self, values, float(self.state_sup), "state_sup", argument)
-
-    def check_input_values(self, values: np.ndarray, argument: str = "stage_reward") -> None:
-        """Raise unless every ``q(u) ≤ input_sup`` (up to round-off).
-
-        Parameters
-        ----------
-        values : numpy.ndarray
-            Input rewards ``q(u)`` of the inputs a planner may apply.
-        argument : str
-            Where the reward sits (``"stage_reward"``).
-
-        Raises
-        ------
-        RewardBoundError
-            Naming the reward, its bound and the offending value.
-        """
-        _check_sup(self, values, float(self.input_sup), "input_sup", argument)
-
-    @abstractmethod
-    def state_values(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
-                     distance: DistanceFunction) -> np.ndarray:
-        """``r(Sᵦ)`` for the sets ``(E(cᵦ, Xᵦ), Cᵦ)``.
-
-        Parameters
-        ----------
-        centers : numpy.ndarray, shape (B, n)
-            Centres ``cᵦ`` of the mean sets.
-        shapes : numpy.ndarray, shape (B, n, n)
-            Shapes ``Xᵦ`` of the mean sets.
-        covs : numpy.ndarray, shape (B, n, n)
-            Covariances ``Cᵦ``.
-        distance : DistanceFunction
-            ``distance(centers (B, k), shapes (B, k, k), wall) -> (B,)``, the distance
-            from each ellipsoid to a wall (exact, or an approximation).
-
-        Returns
-        -------
-        numpy.ndarray, shape (B,)
-            The state part ``r`` of the reward of each set.
-        """
-
-    def input_values(self, inputs: np.ndarray) -> np.ndarray:
-        """``q(uᵦ)`` for a batch of inputs; zero unless a subclass says otherwise.
-
-        Parameters
-        ----------
-        inputs : numpy.ndarray, shape (B, nu)
-            The inputs, one per row.
-
-        Returns
-        -------
-        numpy.ndarray, shape (B,)
-            The input part ``q`` of the reward of each input.
-        """
-        return np.zeros(len(inputs))
-
-    def state_bounds(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
-                     lower: DistanceFunction, upper: DistanceFunction
-                     ) -> tuple[np.ndarray, np.ndarray] | None:
-        """Cheap bounds ``r_lo ≤ r ≤ r_hi`` from distance bounds, or ``None`` if unknown.
-
-        The base class knows none; the planner's branch and bound then computes
-        the exact values.
-
-        Parameters
-        ----------
-        centers : numpy.ndarray, shape (B, n)
-            Centres ``cᵦ`` of the mean sets.
-        shapes : numpy.ndarray, shape (B, n, n)
-            Shapes ``Xᵦ`` of the mean sets.
-        covs : numpy.ndarray, shape (B, n, n)
-            Covariances ``Cᵦ``.
-        lower, upper : DistanceFunction
-            Distance functions that bound the exact distance from below and above
-            (for instance the bounding ball and the sampled boundary).
-
-        Returns
-        -------
-        tuple of numpy.ndarray, shape (B,), or None
-            ``(r_lo, r_hi)``, or ``None`` when the reward cannot bound itself.
-        """
-        return None
-
-    def symbolic(self, center: ca.SX, shape: ca.SX, cov: ca.SX) -> ca.SX:
-        """``r(S)`` as a CasADi expression of the set's centre, shape and covariance.
-
-        Compiled planners use it (``formulations.symbolic_rewards``); when it
-        raises, planners fall back to :meth:`state_values`. The base class has no
-        symbolic form. A reward whose :attr:`time_varying` is true also takes a
-        keyword ``time`` (a CasADi symbol: the plant's step), and planners pass it;
-        planners call it through ``formulations.reward_algebra.symbolic_form``,
-        which refuses a form inherited past an override of :attr:`symbolic_mirrors`.
-
-        Parameters
-        ----------
-        center : casadi.SX, shape (n, 1)
-            Centre ``c`` of the mean set.
-        shape : casadi.SX, shape (n, n)
-            Shape ``X`` of the mean set.
-        cov : casadi.SX, shape (n, n)
-            Covariance ``C``.
-
-        Returns
-        -------
-        casadi.SX
-            The scalar ``r(S)``.
-
-        Raises
-        ------
-        NotSymbolic
-            With the reason, when the reward has no exact symbolic form.
-        """
-        raise NotSymbolic(f"{type(self).__name__} does not state itself symbolically "
-                          "(no symbolic() method)")
-
-    def tight_direction(self, center: np.ndarray) -> np.ndarray | None:
-        """The state direction along which a structured set should be bounded tightly.
-
-        Planners bound a structured mean set by one ellipsoid
-        (``PlanningProblem.planning_set``); a reward that depends mostly on one
-        direction (a wall's normal) names it here. The base class names none
-        (the trace-optimal ellipsoid is used).
-
-        Parameters
-        ----------
-        center : numpy.ndarray, shape (n,)
-            The set's centre.
-
-        Returns
-        -------
-        numpy.ndarray, shape (n,), or None
-            A direction, or ``None``.
-        """
-        return None
-
-    def symbolic_input(self, u: ca.SX) -> ca.SX | float:
-        """``q(u)`` as a CasADi expression: zero unless overridden.
-
-        Parameters
-        ----------
-        u : casadi.SX, shape (nu, 1)
-            The input.
-
-        Returns
-        -------
-        casadi.SX or float
-            The scalar ``q(u)``; ``0.0`` when the class keeps the zero
-            :meth:`input_values`.
-
-        Raises
-        ------
-        NotSymbolic
-            When a subclass overrides :meth:`input_values` but not this method.
-        """
-        if type(self).input_values is SetReward.input_values:
-            return 0.0
-        raise NotSymbolic(f"{type(self).__name__} overrides input_values but not "
-                          "symbolic_input")
-
-
-def _check_sup(reward: SetReward, values: np.ndarray, bound: float, name: str,
-               argument: str) -> None:
-    if bound == np.inf or values.size == 0:
-        return
-    top = float(np.max(values))
-    if top > bound + 1e-9 * max(1.0, abs(bound)):
-        kind = type(reward).__name__
-        raise RewardBoundError(f"{argument} ({kind}) scored {top!r}, above its declared "
-                               f"{name} = {bound!r}: the planner's pruning would be wrong",
-                               reward=kind, bound=bound, value=top, argument=argument)
 
 
 def wall_depths(centers: np.ndarray, shapes: np.ndarray, wall: Wall) -> np.ndarray:
@@ -685,8 +390,7 @@ class WallFollowingReward(SetReward):
         return is_moving(self.wall)
 
     def at_time(self, time: float) -> SetReward:
-        """The reward with its wall fixed at the plant's step ``time`` (``self`` if it does
-        not move).
+        """The reward with its wall fixed at the plant's step ``time`` (``self`` if fixed).
 
         Parameters
         ----------

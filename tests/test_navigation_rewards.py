@@ -220,8 +220,9 @@ def test_sums_and_multiples_are_the_sums_of_their_parts():
     value = total.state_values(c, x, cov, EXACT)
     assert np.all(lo <= value + 1e-12) and np.all(value <= hi + 1e-12)
     assert sum([goal, clear]) == goal + clear
-    assert (3.0 * (2.0 * goal)).weight == 6.0
-    assert (np.float64(2.0) * goal).weight == 2.0
+    assert (3.0 * (2.0 * goal)).weights == (6.0,)
+    assert (np.float64(2.0) * goal).weights == (2.0,)
+    assert (2.0 * (goal + 3.0 * goal)).weights == (2.0, 6.0)
 
 
 def test_a_sum_is_symbolic_only_when_every_part_is():

@@ -24,7 +24,7 @@ import casadi as ca
 import numpy as np
 
 from formulations.planning import PlanningProblem
-from formulations.reward_algebra import symbolic_form, symbolic_input_form
+from formulations.reward_forms import symbolic_form, symbolic_input_form
 from formulations.symbolic_rewards import NotSymbolic
 from setnmpc import GaussianSet
 from setnmpc.cache import Cache

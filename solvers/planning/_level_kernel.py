@@ -35,7 +35,7 @@ import casadi as ca
 import numpy as np
 
 from formulations.planning import PlanningProblem
-from formulations.reward_algebra import symbolic_form
+from formulations.reward_forms import symbolic_form
 from setnmpc import GaussianSet
 from setnmpc.cache import Cache
 from setnmpc.errors import InvalidInputError
