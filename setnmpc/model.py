@@ -452,10 +452,10 @@ class Model:
     def _check_name(self, name: object) -> str:
         if not isinstance(name, str):
             raise InvalidTypeError(f"measurement name must be a str, got {type(name).__name__}",
-                                   argument='measurement')
+                                   argument='name')
         if name not in self._meas:
             raise InvalidInputError(f"unknown measurement {name!r}; this model has "
-                                    f"{list(self._meas) or 'none'}")
+                                    f"{list(self._meas) or 'none'}", argument='name')
         return name
 
     def _rows(self, value: ArrayLike | None, name: str, dim: int, count: int | None) -> np.ndarray:

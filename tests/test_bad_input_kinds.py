@@ -367,6 +367,19 @@ case("SurveyErrorPlant(offset_bound='x')",
 case("SurveyErrorPlant(landmarks=ragged)",
      lambda: SurveyErrorPlant(*PLANT, RAGGED, 0.01), "landmarks")
 case("SurveyErrorPlant(landmarks=[])", lambda: SurveyErrorPlant(*PLANT, [], 0.01), "landmarks")
+def _reset_plant():
+    plant = SC.plant()
+    plant.reset(0, 5)
+    return plant
+
+
+case("SimulatedPlant.bias(step='x')", lambda: _reset_plant().bias("x"), "step")
+case("SimulatedPlant.step(step=1.0)", lambda: _reset_plant().step(1.0, [0.0]), "step")
+case("SimulatedPlant.measurements(step=5) of a 5-step run",
+     lambda: _reset_plant().measurements(5), "step")
+case("SimulatedPlant.step(step=0) before reset", lambda: SC.plant().step(0, [0.0]), "step")
+case("Model.measurement_dim(name=3)", lambda: SC.model.measurement_dim(3), "name")
+case("Model.measure(name='bogus')", lambda: SC.model.measure(S0.center, "bogus"), "name")
 case("DriftingSensorPlant(bias_bound='x')", lambda: DriftingSensorPlant(*PLANT, "x", 0.01),
      "bias_bound")
 case("DriftingSensorPlant(bias_walk=-1)", lambda: DriftingSensorPlant(*PLANT, 0.1, -1.0),

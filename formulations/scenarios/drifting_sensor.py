@@ -96,8 +96,13 @@ class DriftingSensorPlant(SimulatedPlant):
         -------
         float
             The bias, within ``±bias_bound``.
+
+        Raises
+        ------
+        InvalidInputError
+            For a ``step`` as :meth:`SimulatedPlant.bias` refuses.
         """
-        return float(self._drift[step])
+        return float(self._drift[self._step_index(step)])
 
     def measurements(self, step: int) -> dict[str, np.ndarray]:
         """:meth:`SimulatedPlant.measurements` with the drift added to ``sensor_name``.

@@ -28,7 +28,7 @@ from setnmpc import (
     StructuredSetFilter,
 )
 from setnmpc.errors import DimensionError, InvalidInputError, InvalidTypeError
-from setnmpc.validation import as_float_array, as_psd
+from setnmpc.validation import as_float_array, as_int, as_psd
 
 # FigureStyle lives in .figure; kept importable from here for walking_robot's import
 from .figure import FigureStyle as FigureStyle
@@ -271,8 +271,21 @@ class SimulatedPlant:
         -------
         numpy.ndarray, shape (nd,)
             ``d_step`` (a copy).
+
+        Raises
+        ------
+        InvalidInputError
+            If ``step`` is not an integer step of the last :meth:`reset` (an
+            :class:`~setnmpc.InvalidTypeError` for a non-integer).
         """
-        return self._bias[step].copy()
+        return self._bias[self._step_index(step)].copy()
+
+    def _step_index(self, step: object) -> int:
+        """``step`` checked against the steps drawn by the last :meth:`reset`."""
+        if not len(self._w):
+            raise InvalidInputError("the plant has no drawn steps: call reset(seed, steps) "
+                                    "first", argument="step")
+        return as_int(step, "step", minimum=0, maximum=len(self._w) - 1)
 
     def step(self, step: int, u: ArrayLike) -> np.ndarray:
         """Apply ``u`` during step ``step``: ``x ← a(x, u, w_step, d_step)``.
@@ -289,7 +302,13 @@ class SimulatedPlant:
         -------
         numpy.ndarray, shape (nx,)
             The new true state (a copy).
+
+        Raises
+        ------
+        InvalidInputError
+            For a ``step`` as :meth:`bias` refuses, or a ``u`` the model refuses.
         """
+        step = self._step_index(step)
         self._x = self.model.step(self._x, u, self._w[step], self._bias[step])
         return self._x.copy()
 
@@ -306,7 +325,13 @@ class SimulatedPlant:
         dict of str to numpy.ndarray
             ``h_name(x) + v`` of the current true state for every sensor that
             measures at time ``step + 1``, keyed by sensor name (empty when none does).
+
+        Raises
+        ------
+        InvalidInputError
+            For a ``step`` as :meth:`bias` refuses.
         """
+        step = self._step_index(step)
         out = {}
         start = 0
         for sensor in self.sensors:
