@@ -20,13 +20,14 @@ it is also *learned*, as in the two-stage estimator (Friedland [1]_, Ignagni [2]
   ``[[I − K H, 0], [J H, I]]`` with ``J = S_kᵀ Σ_k⁻¹`` and adds ``[K; −J] R_s^{1/2}``
   and ``[K; −J] r_i e_i``): the accumulator rows of the ``θ`` columns are ``M_k``,
   those of every other column ``A`` its image in ``y``, the centre's ``−y_k``. So
-  ``y_k = M_k θ + Σ A ζ + g_k`` with ``g_k ~ N(0, M_k)`` and ``ζ`` the other
+  ``y_k = M_k θ + Σ A ζ + g_k`` with ``g_k ~ N(0, Q_k)`` and ``ζ`` the other
   columns' unit coordinates, exactly (for a linear model), folding included (a
   fold is an outer bound of the joint rows);
 - :func:`learned_view` solves for ``θ`` along the eigenvectors ``u_i`` of
   ``M_k = U Λ Uᵀ`` that the data see better than the prior (``O``, below):
-  ``P_O θ = W (y − Σ A ζ − g)``, ``W = U_O Λ_O⁻¹ U_Oᵀ``, ``‖Λ_O^{-1/2} U_Oᵀ g‖ ≤ χ``
-  with probability ``χ²_{|O|}`` at ``χ²``; the other directions keep the prior:
+  ``P_O θ = W (y − Σ A ζ − g)``, ``W = U_O Λ_O⁻¹ U_Oᵀ``, and ``W g ~ N(0, W Q W)``
+  lies in ``{(W Q W)^{1/2} s : ‖s‖ ≤ χ}`` with probability ``F_{χ²_{|O|}}(χ²)``;
+  the other directions keep the prior:
   ``P_⊥ θ ∈ P_⊥ Θ`` (``θ = P_O θ + P_⊥ θ``). Substituting into every member,
 
       c' = c + T W y,   Z' = Z − T W A (every other generator and term),
@@ -48,17 +49,33 @@ wider (in that measure) than the carried one. Directions with ``λ_i = 0`` (unob
 prior along the directions it does not improve; the slab cuts along the others are
 not taken).
 
-**What "sound" means.** For a linear-Gaussian model, the true ``θ`` (and every
-state the carried set contains) lies in the learned set at update ``k`` with
-probability at least ``1 − α_k``: ``α_k = α`` per step (``confidence_over="step"``),
+**What "sound" means.** For a linear-Gaussian model, the true ``θ`` and the true
+member's mean (the one the truth's density is centred on) lie in the learned set
+at update ``k`` with probability at least ``1 − α_k`` (the event ``‖(WQW)^{-1/2}
+W g_k‖ ≤ χ``): ``α_k = α`` per step (``confidence_over="step"``),
 or ``α_k = 6 α / (π² k²)`` so that it lies in it at *every* step of the run with
 probability ``≥ 1 − Σ_k α_k = 1 − α`` (``"run"``, a union bound). Between
 updates the information does not change and the set is mapped exactly. For a
 nonlinear model the statement holds for the linearized model (the fit's remainder
 boxes are carried as bounded errors). A noise-free plant (``g = 0``) is inside at
-every level. A :class:`~setnmpc.Drift` is not learned: what the data
-say about it ages by ``rate`` per step, so an estimate from ``L`` updates is worth
-no more than ``L · rate`` and the carried amplitude box stays the bound.
+every level.
+
+**Drift is not learned** (decided). A drift moves by up to ``L · rate`` over ``L``
+steps, so an estimate from a window of ``L`` updates of information ``i`` each is
+worth ``χ/√(i L) + L · rate``, best at ``L* = (χ² / (4 i rate²))^{1/3}``; it beats
+the carried amplitude box ``h`` only when that sum is well below ``h``, and the
+window's per-step bookkeeping (one accumulator per window, ``L*`` of them) costs
+more than the rest of the filter. The carried set already refines the drift by
+set membership (its increment terms and the amplitude clamp, as in
+arXiv:1909.13473), so a drift keeps that.
+
+**Measured** (``docs/learned_adversarial.py``, ``docs/learned_filter_only.py``,
+``docs/learned_coverage.py``): on ``adversarial`` (a constant steering bias, no
+other per-step error) the learned set is markedly narrower than the carried one;
+on ``landmark-bias`` it is the carried one: the weakest direction of ``M`` (the
+common shift of all landmarks, ``λ ≈ 0.07`` against ``≈ 280`` for the best after
+300 steps) carries most of the y half-width, and with every other direction known
+exactly the y half-width would still be ≈ 5.7–6.0 cm.
 
 References
 ----------

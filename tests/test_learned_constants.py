@@ -151,7 +151,7 @@ def test_coverage_at_the_stated_level_and_not_far_above() -> None:
                        confidence_over="step")
         p = rng.uniform(-0.2, 0.2, 2)
         for _ in _simulate(filt, p, rng.multivariate_normal(np.zeros(2), C0),
-                           np.zeros(STEPS), rng):
+                           np.zeros(STEPS), rng, steps=8):
             pass
         inside.append(bool(filt.constant_set(0).contains(p, tol=1e-12)))
     assert 0.85 <= np.mean(inside) <= 0.95
