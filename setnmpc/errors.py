@@ -224,10 +224,12 @@ class CampaignError(SetnmpcError, RuntimeError):
     ----------
     message : str
         What happened and how to fix it.
-    reason : {"main-guard", "worker-died"}
+    reason : {"main-guard", "main-file", "worker-died"}
         ``"main-guard"``: the call was made where a worker would repeat it (at the top
         level of a script, or in a worker while it imports that script);
-        ``"worker-died"``: a worker of the pool ended before returning a result.
+        ``"main-file"``: the main module's file does not exist, so no worker can
+        import it; ``"worker-died"``: a worker of the pool ended before returning a
+        result.
 
     Attributes
     ----------

@@ -2,8 +2,9 @@
 
 The local pool's workers are spawned and import the script again; an unguarded
 campaign call would run once more in each of them. The parent refuses it before
-anything runs (naming the script's line), a worker that gets there anyway refuses
-it while it imports the script, and a pool that breaks anyway says why.
+anything runs (naming the script's line), and a main module whose file does not
+exist (a script on standard input); a worker that gets there anyway refuses it
+while it imports the script, and a pool that breaks anyway says why.
 """
 
 import multiprocessing
@@ -54,6 +55,18 @@ def test_a_guarded_script_runs_its_campaign_on_the_pool(tmp_path):
     assert proc.stdout.strip() == "finished"
     rows = (tmp_path / "out" / "campaign" / "runs.csv").read_text().splitlines()
     assert len(rows) == 1 + 2
+
+
+def test_a_script_on_standard_input_is_refused_before_anything_runs(tmp_path):
+    """``python - < script.py``: the workers could not import a main module without a file."""
+    proc = subprocess.run([sys.executable, "-"], input=HEADER + CALL + "\n", cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 1, proc.stderr
+    last = proc.stderr.strip().splitlines()[-1]
+    assert last.startswith("setnmpc.errors.CampaignError: run_campaign cannot start its pool's "
+                           "workers"), last
+    assert "'<stdin>' does not exist" in last and "BrokenProcessPool" not in proc.stderr
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_a_worker_importing_the_script_refuses_the_call(tmp_path, monkeypatch):

@@ -11,6 +11,8 @@ the parent sees a ``BrokenProcessPool``. Three checks turn that into a
   campaign is not inside an ``if __name__ == "__main__":`` block (read from the
   script's source with :mod:`ast`; a script without a source file, an interactive
   session or a notebook is not checked, as its workers do not import it);
+* in the parent, before the pool starts: the main module names a file that does
+  not exist (a script piped to ``python -``), so no worker could import it;
 * in a worker, while it imports the script (``multiprocessing``'s own test for a
   process that has not finished bootstrapping);
 * in the parent, when the pool breaks anyway.
@@ -48,13 +50,22 @@ def check_main_guard(what: str) -> None:
     CampaignError
         With ``reason="main-guard"`` in a spawned worker that is still importing the
         main script, or when the main script calls ``what`` from a line outside an
-        ``if __name__ == "__main__":`` block.
+        ``if __name__ == "__main__":`` block; with ``reason="main-file"`` when the main
+        module names a file that does not exist (``python - < script.py``), which no
+        worker could import.
     """
     if getattr(multiprocessing.current_process(), "_inheriting", False):
         raise CampaignError(
             f"{what} was called in a worker process of a campaign while the worker imported "
             f"the script that started the campaign, which calls it at its top level: {FIX}",
             reason="main-guard")
+    main_file = getattr(sys.modules.get("__main__"), "__file__", None)
+    if isinstance(main_file, str) and not Path(main_file).is_file():
+        raise CampaignError(
+            f"{what} cannot start its pool's workers: they import the main module, and its "
+            f"file {main_file!r} does not exist (a script read from standard input, say); "
+            "run the campaign from a script file, or give an executor of your own",
+            reason="main-file")
     line = _unguarded_main_line()
     if line is not None:
         path, number = line
