@@ -1,4 +1,4 @@
-"""Ready-made problems and experiments: the walking robot, the corridor and the lane.
+"""Ready-made problems and experiments: the walking robot, the corridor, the lane, the room.
 
 The walking robot is the experiment of Hekler et al. [1]_ (its dynamics are the
 paper's eq. 3, its reward the paper's eq. 18); the corridor is this toolkit's own.
@@ -13,6 +13,7 @@ References
 
 from . import corridor as _corridor
 from . import lane as _lane
+from . import room as _room
 from . import walking_robot as _walking_robot
 from .corridor import CorridorParameters as CorridorParameters
 from .corridor import CorridorScenario as CorridorScenario
@@ -28,6 +29,10 @@ from .plant import RangeSensingExperiment as RangeSensingExperiment
 from .plant import Sensor as Sensor
 from .plant import SimulatedPlant as SimulatedPlant
 from .preset import ScenarioPreset as ScenarioPreset
+from .room import RoomParameters as RoomParameters
+from .room import RoomScenario as RoomScenario
+from .room import room_model as room_model
+from .room import room_scenario as room_scenario
 from .walking_robot import Scenario as Scenario  # the former name of WalkingRobot
 from .walking_robot import WalkingRobot as WalkingRobot
 from .walking_robot import WalkingRobotParameters as WalkingRobotParameters
@@ -36,7 +41,7 @@ from .walking_robot import walking_robot_model as walking_robot_model
 
 #: Every shipped preset by name; ``solvers.experiments`` registers them.
 PRESETS: dict[str, ScenarioPreset] = {**_walking_robot.PRESETS, **_corridor.PRESETS,
-                                        **_lane.PRESETS}
+                                        **_lane.PRESETS, **_room.PRESETS}
 #: The preset used when none is named.
 DEFAULT_PRESET = "paper"
 
@@ -50,6 +55,8 @@ __all__ = [
            "LaneScenario",
            "ProgressReward",
            "RangeSensingExperiment",
+           "RoomParameters",
+           "RoomScenario",
            "ScenarioPreset",
            "Sensor",
            "SimulatedPlant",
@@ -59,6 +66,8 @@ __all__ = [
            "corridor_scenario",
            "lane_scenario",
            "paper_scenario",
+           "room_model",
+           "room_scenario",
            "unicycle_model",
            "walking_robot_model",
 ]

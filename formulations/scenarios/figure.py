@@ -26,6 +26,9 @@ class FigureStyle:
     view : ((float, float), (float, float)) or None
         Fixed limits ``((x_lo, x_hi), (y_lo, y_hi))`` in model units; ``None`` fits
         the trajectories.
+    equal_aspect : bool
+        Draw the position plane to scale (one metre the same length on both axes),
+        as a map of a room should be; requires ``position_scale`` equal on both axes.
     """
 
     position_scale: tuple[float, float] = (1.0, 1.0)
@@ -33,3 +36,4 @@ class FigureStyle:
     bias_scale: float = 1.0
     bias_label: str = "systematic error d"
     view: tuple[tuple[float, float], tuple[float, float]] | None = None
+    equal_aspect: bool = False

@@ -39,13 +39,14 @@ from typing import Any, TextIO
 import numpy as np
 
 from setnmpc.errors import InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_bool
 
 from . import _closed_loop
 from ._closed_loop import simulate
 from ._controllers import CONTROLLERS, controller_factory, controller_names, make_controller
 from ._files import campaign_lock, write_atomic
 from ._main_guard import broken_pool_error, check_main_guard
-from ._metrics import METRIC_NAMES
+from ._metrics import METRIC_NAMES, OPTIONAL_METRICS
 from ._presets import (
     CampaignScenario,
     factory_reference,
@@ -126,7 +127,7 @@ def _dry_run(sc: CampaignScenario, controllers: Sequence[str],
             raise InvalidInputError(f"controller {name!r} cannot run scenario {sc.name!r}: "
                                     f"{type(exc).__name__}: {exc}", argument='controller') from exc
         bad = [k for k in METRIC_NAMES
-               if isinstance(metrics[k], float) and not np.isfinite(metrics[k])]
+               if isinstance(metrics[k], float) and not np.isfinite(metrics[k])]  # type: ignore[arg-type]
         if bad:
             raise InvalidInputError(f"controller {name!r} on scenario {sc.name!r}: a first step "
                                     f"gives non-finite {bad}", argument='controller')
@@ -292,6 +293,10 @@ def run_campaign(scenario: CampaignScenario | str | Path | Callable[..., Any], r
     _check_count(runs, "runs", 1)
     _check_count(seed, "seed", 0)
     runs, seed = int(runs), int(seed)
+    if not isinstance(out_dir, (str, os.PathLike)):
+        raise InvalidTypeError(f"out_dir must be a folder path, got {type(out_dir).__name__}",
+                               argument="out_dir")
+    progress = as_bool(progress, "progress")
     built = sc.check()
     specs = tuple(built.controllers if controllers is None else controllers)
     names = tuple(_controller_name(c, built, sc.settings) for c in specs)
@@ -484,7 +489,9 @@ def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
     ``input_variation``, ``heading_variation``, ``mean_plan_seconds`` (means of
     the per-run values); ``crash_seeds`` and ``deep_violation_seeds`` (to rerun
     with ``setnmpc run --seed``); ``non_finite_values`` (metric cells that are empty
-    or not finite, left out of the means). Rows are sorted by seed first, so the numbers do
+    or not finite, left out of the means; the optional ``goal_step`` not counted);
+    for a scenario with a goal, ``goal_reached_runs`` and ``mean_goal_step`` (over
+    the runs that reached it). Rows are sorted by seed first, so the numbers do
     not depend on the order runs finished in; a repeated (seed, controller) row
     counts once (the first). Means of no runs are ``None``. ``controllers``
     defaults to those in the rows (registered ones in registry order, then the rest
@@ -512,8 +519,9 @@ def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
     Raises
     ------
     InvalidInputError
-        If ``rows`` is not an iterable of row mappings (an
-        :class:`~setnmpc.InvalidTypeError`) or ``runs``/``seed`` are not integers.
+        If ``rows`` is not an iterable of row mappings or ``controllers`` not a
+        sequence of names (an :class:`~setnmpc.InvalidTypeError`), or
+        ``runs``/``seed`` are not integers.
     """
     _check_count(runs, "runs", 1)
     _check_count(seed, "seed", 0)
@@ -523,6 +531,10 @@ def summarize(rows: Iterable[Row], scenario: str, runs: int, seed: int,
     rows = list(rows)
     if not all(isinstance(r, Mapping) for r in rows):
         raise InvalidTypeError("rows must hold mappings (read_runs rows)", argument="rows")
+    if controllers is not None and (isinstance(controllers, (str, bytes)) or not all(
+            isinstance(c, str) for c in controllers)):
+        raise InvalidTypeError("controllers must be a sequence of controller names, got "
+                               f"{controllers!r}", argument="controllers")
     seeds = range(seed, seed + runs)
     unique: dict[tuple[object, object], Row] = {}
     for r in rows:
@@ -555,7 +567,14 @@ def _controller_summary(rows: list[Row]) -> dict[str, object]:
         vals = values(key)
         return float(vals.mean()) if vals.size else None
 
-    non_finite = sum(1 for r in rows for k in METRIC_NAMES if _missing(r[k]))
+    non_finite = sum(1 for r in rows for k in METRIC_NAMES
+                     if k not in OPTIONAL_METRICS and _missing(r[k]))
+    # a scenario with a goal: how many runs reached it, and when (steps)
+    goal = [r["goal_step"] for r in rows if r.get("goal_step") is not None]
+    reached = np.array([g for g in goal if isinstance(g, int) and g >= 0], dtype=float)
+    goal_keys: dict[str, object] = {} if not goal else {
+        "goal_reached_runs": int(reached.size),
+        "mean_goal_step": float(reached.mean()) if reached.size else None}
 
     return {
         "runs": len(rows),
@@ -576,4 +595,5 @@ def _controller_summary(rows: list[Row]) -> dict[str, object]:
         "crash_seeds": [r["seed"] for r in rows if r["crash"]],
         "deep_violation_seeds": [r["seed"] for r in rows if r["deep_violation"]],
         "non_finite_values": non_finite,
+        **goal_keys,
     }

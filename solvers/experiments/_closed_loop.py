@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from formulations.moving import wall_at
 from formulations.wall_base import Wall
 from setnmpc import EstimateLostWarning, GaussianSet
 from setnmpc.errors import InvalidInputError, InvalidTypeError
@@ -92,7 +93,11 @@ def simulate(scenario: object, controller: object, seed: int,
     ctrl.reset(seed)
     log = ClosedLoopLog(ctrl.name, seed, float(sc.safety_distance), str(sc.name),
                         tuple(int(i) for i in sc.position_indices), sc.heading_index)
-    _log_state(log, sc, ctrl, x)
+    goal = getattr(sc, "goal", None)
+    if goal is not None:
+        log.goal = tuple(float(g) for g in np.asarray(goal, dtype=float).reshape(-1))
+        log.goal_radius = float(getattr(sc, "goal_radius", 0.0))
+    _log_state(log, sc, ctrl, x, 0)
     with warnings.catch_warnings():
         # the log records the event (log.estimate_lost); campaigns count it
         warnings.simplefilter("ignore", EstimateLostWarning)
@@ -130,7 +135,7 @@ def _run(log: ClosedLoopLog, sc: Any, ctrl: Controller, plant: Any,
                 log.predicted_before_update.append(prior)
                 if posterior is not None:
                     log.updated_after_measurement.append(posterior)
-        _log_state(log, sc, ctrl, x)
+        _log_state(log, sc, ctrl, x, k + 1)
         if log.true_distances[-1] <= 0.0:
             log.crashed = True
             if cfg.stop_on_crash:
@@ -156,10 +161,12 @@ def true_distance(wall: Wall, position: np.ndarray) -> tuple[float, np.ndarray]:
     return d, unit
 
 
-def _log_state(log: ClosedLoopLog, scenario: Any, ctrl: Controller, x: np.ndarray) -> None:
+def _log_state(log: ClosedLoopLog, scenario: Any, ctrl: Controller, x: np.ndarray,
+               time: int) -> None:
+    """Log the state at ``time``, its distance measured to the walls at that time."""
     idx = list(log.position_indices)
     pos = x[idx]
-    d, normal = true_distance(scenario.wall, pos)
+    d, normal = true_distance(wall_at(scenario.wall, time), pos)
     log.true_states.append(x.copy())
     log.true_distances.append(d)
     est: GaussianSet | None = getattr(ctrl, "estimate", None)

@@ -159,7 +159,8 @@ class MaxMinController:
         """Observe, plan from the estimate, return the plan's first input.
 
         The estimator may replace the problem's bias set
-        (``planning_bias_set()``); with ``measurement_aware`` the sensors that
+        (``planning_bias_set()``); a problem whose rewards change with time (moving
+        walls) is planned at ``time = step``; with ``measurement_aware`` the sensors that
         measure within the horizon become the problem's scheduled measurements.
         ``last_plan`` and ``plan_seconds`` record the plan.
 
@@ -178,9 +179,14 @@ class MaxMinController:
         """
         self.observe(step, measurements)
         problem = self.problem
+        changes: dict[str, object] = {}
         bias = getattr(self.estimator, "planning_bias_set", lambda: None)()
         if bias is not None:
-            problem = replace(problem, bias_set=bias)
+            changes["bias_set"] = bias
+        if problem.time_varying:
+            changes["time"] = step  # moving walls: S_i is measured at time step + i
+        if changes:
+            problem = replace(problem, **changes)  # type: ignore[arg-type]
         if self.measurement_aware:
             sched = tuple(ScheduledMeasurement(j, s.name, s.noise_cov)
                           for j in range(1, problem.horizon + 1) for s in self.sensors
@@ -195,8 +201,16 @@ class MaxMinController:
         return u.copy()
 
 
-def _planner(settings: ClosedLoopSettings) -> Callable[[], DiscreteMaxMinPlanner]:
-    return lambda: DiscreteMaxMinPlanner(distance=settings.distance)
+def _planner(settings: ClosedLoopSettings, scenario: Any = None
+             ) -> Callable[[], DiscreteMaxMinPlanner]:
+    """The tree planner of the built-in controllers.
+
+    A scenario may name further :class:`~solvers.DiscreteMaxMinPlanner` options in an
+    optional ``planner_options`` mapping (the kernel a scenario's rewards run best
+    on, say).
+    """
+    options = dict(getattr(scenario, "planner_options", None) or {})
+    return lambda: DiscreteMaxMinPlanner(distance=settings.distance, **options)
 
 
 def sets_of_densities(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:
@@ -205,14 +219,14 @@ def sets_of_densities(scenario: Any, settings: ClosedLoopSettings) -> MaxMinCont
         "sets-of-densities",
         lambda: scenario.set_filter(gain=settings.filter_gain, lam=settings.filter_gain_weight,
                                     inflate=settings.filter_inflate),
-        scenario.problem(use="set", kappa=settings.set_kappa), _planner(settings),
+        scenario.problem(use="set", kappa=settings.set_kappa), _planner(settings, scenario),
         getattr(scenario, "sensors", ()), settings.measurement_aware)
 
 
 def ekf(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:
     """The bias-augmented EKF and the predicted means."""
     return MaxMinController("ekf", scenario.bias_ekf, scenario.problem(use="mean", kappa=0.0),
-                            _planner(settings), getattr(scenario, "sensors", ()),
+                            _planner(settings, scenario), getattr(scenario, "sensors", ()),
                             settings.measurement_aware)
 
 
@@ -220,7 +234,7 @@ def ekf_margin(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:
     """The bias-augmented EKF and the predicted means, distances shrunk by ``κσ``."""
     return MaxMinController("ekf-margin", scenario.bias_ekf,
                             scenario.problem(use="mean", kappa=settings.margin_kappa),
-                            _planner(settings), getattr(scenario, "sensors", ()),
+                            _planner(settings, scenario), getattr(scenario, "sensors", ()),
                             settings.measurement_aware)
 
 
@@ -240,7 +254,7 @@ def ekf_offsets(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController
     make()  # refuses a scenario without survey error before any run
     return MaxMinController("ekf-offsets", make,
                             scenario.problem(use="mean", kappa=settings.margin_kappa),
-                            _planner(settings), getattr(scenario, "sensors", ()),
+                            _planner(settings, scenario), getattr(scenario, "sensors", ()),
                             settings.measurement_aware)
 
 

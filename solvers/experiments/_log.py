@@ -56,6 +56,10 @@ class ClosedLoopLog:
         The estimate at each of those times after its update, with its exact mean
         set (an :class:`~setnmpc.Ellipsotope` for a structured filter, which
         ``shapes`` only bounds by an ellipsoid).
+    goal : tuple of float or None
+        The scenario's goal position (``None``: the scenario has no goal).
+    goal_radius : float
+        The goal counts as reached within this distance of ``goal``.
     crashed : bool
         The true position reached a wall.
     estimate_lost : EstimateLost or None
@@ -84,6 +88,8 @@ class ClosedLoopLog:
     measured_steps: list[int] = field(default_factory=list)
     predicted_before_update: list[GaussianSet] = field(default_factory=list)
     updated_after_measurement: list[GaussianSet] = field(default_factory=list)
+    goal: tuple[float, ...] | None = None
+    goal_radius: float = 0.0
     crashed: bool = False
     estimate_lost: EstimateLost | None = None
 
@@ -93,7 +99,7 @@ class ClosedLoopLog:
         return (f"ClosedLoopLog(controller={self.controller!r}, scenario={self.scenario!r}, "
                 f"seed={self.seed}, steps={steps}, crashed={self.crashed}{low})")
 
-    def metrics(self) -> dict[str, float | int | bool]:
+    def metrics(self) -> dict[str, float | int | bool | None]:
         """Per-run metrics (see :func:`solvers.experiments.run_metrics`).
 
         Returns
@@ -184,6 +190,8 @@ class ClosedLoopLog:
                 "safety_distance": float(self.safety_distance), "scenario": self.scenario,
                 "position_indices": [int(i) for i in self.position_indices],
                 "heading_index": self.heading_index, "crashed": bool(self.crashed),
+                "goal": None if self.goal is None else [float(g) for g in self.goal],
+                "goal_radius": float(self.goal_radius),
                 "plan_stats": _jsonable(self.plan_stats),
                 "estimate_lost": (None if self.estimate_lost is None
                                   else _jsonable(asdict(self.estimate_lost)))}
@@ -211,6 +219,8 @@ class ClosedLoopLog:
         log = cls(meta["controller"], meta["seed"], meta["safety_distance"], meta["scenario"],
                   tuple(meta["position_indices"]), meta["heading_index"],
                   crashed=meta["crashed"], plan_stats=meta["plan_stats"],
+                  goal=None if meta.get("goal") is None else tuple(meta["goal"]),
+                  goal_radius=float(meta.get("goal_radius", 0.0)),
                   estimate_lost=(None if meta.get("estimate_lost") is None
                                  else EstimateLost(**meta["estimate_lost"])))
         for name in _ARRAYS:

@@ -15,7 +15,11 @@ if TYPE_CHECKING:
 METRIC_NAMES = ("steps", "crash", "crash_step", "violation", "violation_steps",
                 "deep_violation", "deep_violation_steps", "min_distance", "mean_distance",
                 "input_variation", "heading_variation", "containment_rate",
-                "estimate_lost_step", "mean_plan_seconds")
+                "estimate_lost_step", "mean_plan_seconds", "goal_step")
+
+#: Metrics that only a scenario with a goal has: an empty cell (``None``) otherwise, and
+#: absent from the ``runs.csv`` of campaigns made before they existed.
+OPTIONAL_METRICS = ("goal_step",)
 
 #: Units of the metrics in the scenario's units (metres, radians, seconds for the
 #: shipped scenarios); ``runs.csv`` headers carry them as ``name [unit]``.
@@ -24,7 +28,8 @@ METRIC_UNITS = {"min_distance": "m", "mean_distance": "m",
                 "containment_rate": "fraction", "mean_plan_seconds": "s"}
 
 
-def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float | int | bool]:
+def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0
+                ) -> dict[str, float | int | bool | None]:
     """Metrics of one run.
 
     * ``crash`` — the true position reached the wall (``d ≤ 0``); ``crash_step``
@@ -43,6 +48,9 @@ def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float 
     * ``estimate_lost_step`` — the filter step at which the set-of-densities
       estimate left its validity limits (:class:`setnmpc.EstimateLost`), −1 if never.
     * ``mean_plan_seconds`` — wall-clock time per plan.
+    * ``goal_step`` — for a scenario with a goal (``log.goal``), the first time ``k``
+      with ``‖Pos x_k − goal‖ ≤ goal_radius`` (the time to the goal in steps), −1
+      if never; ``None`` for a scenario without a goal.
 
     Parameters
     ----------
@@ -90,4 +98,14 @@ def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0) -> dict[str, float 
         "containment_rate": float(np.mean(log.contained)),
         "estimate_lost_step": -1 if log.estimate_lost is None else log.estimate_lost.step,
         "mean_plan_seconds": float(np.mean(log.plan_seconds)) if log.plan_seconds else 0.0,
+        "goal_step": _goal_step(log),
     }
+
+
+def _goal_step(log: ClosedLoopLog) -> int | None:
+    """``min { k : ‖Pos x_k − g‖ ≤ r }``, −1 if never reached, ``None`` without a goal."""
+    if log.goal is None:
+        return None
+    pos = np.asarray(log.true_states, dtype=float)[:, list(log.position_indices)]
+    near = np.flatnonzero(np.linalg.norm(pos - np.asarray(log.goal), axis=1) <= log.goal_radius)
+    return int(near[0]) if near.size else -1

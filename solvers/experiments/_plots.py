@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from formulations.moving import is_moving, wall_at
 from formulations.scenarios import FigureStyle
 from setnmpc import Ellipsoid, Ellipsotope, GaussianSet
 from setnmpc.errors import InvalidInputError, InvalidTypeError
@@ -88,19 +89,30 @@ def plot_closed_loop(logs: Mapping[str, ClosedLoopLog], scenario: Any,
     colors = _controller_colors(logs)
     style = _style(scenario)
 
-    fig = Figure(figsize=(11.0, 0.6 + 2.5 * len(logs)), layout="constrained")
-    axes = fig.subplots(len(logs), 1, sharex=True, sharey=True, squeeze=False)[:, 0]
+    if style.equal_aspect:  # a map: panels side by side, one metre as long on both axes
+        fig = Figure(figsize=(0.6 + 4.4 * len(logs), 4.4), layout="constrained")
+        axes = fig.subplots(1, len(logs), sharex=True, sharey=True, squeeze=False)[0, :]
+    else:
+        fig = Figure(figsize=(11.0, 0.6 + 2.5 * len(logs)), layout="constrained")
+        axes = fig.subplots(len(logs), 1, sharex=True, sharey=True, squeeze=False)[:, 0]
     for ax, (name, log) in zip(axes, logs.items(), strict=True):
         _trajectory_panel(ax, name, log, colors[name], style)
     _set_view(axes, logs, scenario, style)
+    steps = max(len(log.true_states) for log in logs.values()) - 1
     for ax in axes:
-        _draw_wall(ax, scenario, style)
+        _draw_wall(ax, scenario, style, steps)
+        _draw_goal(ax, scenario, style)
+        if style.equal_aspect:
+            ax.set_aspect("equal", adjustable="box")
     scaled = style.position_scale[0] != style.position_scale[1]
     axes[-1].set_xlabel(style.position_labels[0] + ("    (the axes are not to scale; "
                                                     if scaled else "    (")
                         + "ellipses at the measurement steps)")
-    for ax in axes:
+    for ax in axes[:1] if style.equal_aspect else axes:
         ax.set_ylabel(style.position_labels[1])
+    if style.equal_aspect:
+        for ax in axes[1:]:
+            ax.set_xlabel(style.position_labels[0])
     fig.legend(handles=_trajectory_legend(), loc="outside upper center", ncols=7,
                fontsize="small", frameon=False)
     trajectories = out / "trajectories.png"
@@ -201,9 +213,14 @@ def _trajectory_panel(ax: Any, name: str, log: ClosedLoopLog, color: str,
     structured = any(isinstance(s.mean_set, Ellipsotope) for s in log.predicted_before_update)
     kind = ("structured mean sets c + Gξ + ΣLv" if structured else "mean sets E(c, X)"
             ) if set_valued else f"{_KAPPA:g}σ covariance ellipses"
-    m = log.metrics()
-    ax.set_title(f"{name}: {kind} — min distance {_CM * m['min_distance']:.1f} cm, "
-                 f"{m['violation_steps']} steps below s", loc="left", fontsize="medium")
+    m: dict[str, Any] = log.metrics()
+    goal = "" if m["goal_step"] is None else (
+        f", goal at k = {m['goal_step']}" if m["goal_step"] >= 0 else ", goal not reached")
+    title = (f"{name}: {kind} — min distance {_CM * m['min_distance']:.1f} cm, "
+             f"{m['violation_steps']} steps below s{goal}")
+    if style.equal_aspect:  # narrow map panels: the kind of set on a line of its own
+        title = title.replace(" — ", "\n", 1)
+    ax.set_title(title, loc="left", fontsize="medium")
 
 
 def _trajectory_legend() -> list[Any]:
@@ -239,23 +256,61 @@ def _set_view(axes: Any, logs: Mapping[str, ClosedLoopLog], scenario: Any,
     axes[0].set_ylim(scale[1] * (lo[1] - pad[1]), scale[1] * (hi[1] + pad[1]))
 
 
-def _draw_wall(ax: Any, scenario: Any, style: FigureStyle) -> None:
+def _draw_wall(ax: Any, scenario: Any, style: FigureStyle, steps: int = 0) -> None:
     """Hatch the walls and draw the safety-distance curve, for any wall shape.
 
     Both come from the walls' exact point distance on a grid over the view, so
-    polygons, segments and unions are drawn as faithfully as the half-plane.
+    polygons, segments and unions are drawn as faithfully as the half-plane. Moving
+    walls (:class:`formulations.MovingWall`) are drawn where they stand at time 0;
+    their outlines at the middle and the end of the run (``steps``) are dotted and
+    labelled with the time.
     """
     sx, sy = style.position_scale
     (x_lo, x_hi), (y_lo, y_hi) = ax.get_xlim(), ax.get_ylim()
     gx, gy = np.meshgrid(np.linspace(x_lo, x_hi, 300) / sx, np.linspace(y_lo, y_hi, 300) / sy)
-    dist = np.asarray(scenario.wall.distance_to(np.column_stack([gx.ravel(), gy.ravel()])))
-    dist = dist.reshape(gx.shape)
+    grid = np.column_stack([gx.ravel(), gy.ravel()])
+
+    def distances(time: int) -> np.ndarray:
+        wall = wall_at(scenario.wall, time)
+        return np.asarray(wall.distance_to(grid)).reshape(gx.shape)
+
+    dist = distances(0)
     ax.contourf(sx * gx, sy * gy, dist, levels=[-1.0, 1e-12], colors=["0.85"],
                 hatches=["///"], zorder=1)
     ax.contour(sx * gx, sy * gy, dist, levels=[scenario.safety_distance], colors="k",
                linestyles="--", linewidths=1.0, zorder=1)
+    if is_moving(scenario.wall) and steps > 0:
+        for time in sorted({steps // 2, steps}):
+            ax.contour(sx * gx, sy * gy, distances(time), levels=[1e-12], colors="0.35",
+                       linestyles=":", linewidths=1.0, zorder=1)
+            for member in scenario.wall.members:
+                if not is_moving(member):
+                    continue
+                vertices = getattr(wall_at(member, time), "vertices", None)
+                if vertices is None:
+                    continue
+                corner = np.max(np.asarray(vertices, dtype=float), axis=0)
+                if np.all(np.isfinite(corner)):
+                    ax.annotate(f"k = {time}", (sx * corner[0], sy * corner[1]),
+                                fontsize="x-small", color="0.3")
     ax.set_xlim(x_lo, x_hi)
     ax.set_ylim(y_lo, y_hi)
+
+
+def _draw_goal(ax: Any, scenario: Any, style: FigureStyle) -> None:
+    """Mark a scenario's goal (and the circle within which it counts as reached)."""
+    goal = getattr(scenario, "goal", None)
+    if goal is None:
+        return
+    from matplotlib.patches import Ellipse
+
+    sx, sy = style.position_scale
+    g = np.asarray(goal, dtype=float).reshape(-1)
+    r = float(getattr(scenario, "goal_radius", 0.0))
+    ax.add_patch(Ellipse((sx * g[0], sy * g[1]), 2 * sx * r, 2 * sy * r, fill=False,
+                         color="k", lw=1.0, zorder=5))
+    ax.plot(sx * g[0], sy * g[1], marker="*", color="gold", mec="k", ms=12, ls="none",
+            zorder=6)
 
 
 def _distance_panel(ax: Any, logs: Mapping[str, ClosedLoopLog], scenario: Any,

@@ -34,7 +34,7 @@ import numpy as np
 from setnmpc.errors import InvalidInputError
 
 from ._blas import PINNED, VARIABLE, blas_kernel
-from ._metrics import METRIC_NAMES
+from ._metrics import METRIC_NAMES, OPTIONAL_METRICS
 from ._presets import CampaignScenario, factory_reference, resolve_factory
 from ._runs_csv import Row, read_runs
 from ._schema import SCHEMA_VERSION, differences, record_schema, upgrade_record
@@ -169,7 +169,9 @@ def compare_rows(committed: Row, rerun: Row, rtol: float = DEFAULT_RTOL) -> dict
     """
     diff = {}
     for name in COMPARED_METRICS:
-        a, b = committed[name], rerun[name]
+        # an optional metric (goal_step) may be absent from a row: an empty cell
+        a, b = ((committed.get(name), rerun.get(name)) if name in OPTIONAL_METRICS
+                else (committed[name], rerun[name]))
         if isinstance(a, float) and isinstance(b, float) and not isinstance(a, bool):
             same = abs(a - b) <= rtol * max(abs(a), abs(b))
         else:

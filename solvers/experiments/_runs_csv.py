@@ -22,10 +22,12 @@ import numpy as np
 
 from setnmpc.errors import InvalidInputError
 
-from ._metrics import METRIC_NAMES, METRIC_UNITS
+from ._metrics import METRIC_NAMES, METRIC_UNITS, OPTIONAL_METRICS
 
 #: Columns of ``runs.csv`` (the keys of a row).
 RUN_COLUMNS = ("scenario", "seed", "controller", *METRIC_NAMES)
+#: The columns of campaigns made before the optional metrics existed (read as empty).
+LEGACY_COLUMNS = tuple(c for c in RUN_COLUMNS if c not in OPTIONAL_METRICS)
 #: The identity column (last), absent from files of older campaigns.
 IDENTITY_COLUMN = "campaign"
 #: The header line of ``runs.csv``: the columns with their units, then the identity.
@@ -51,6 +53,8 @@ Row = dict[str, object]
 
 
 def _format(value: object) -> str:
+    if value is None:  # a metric the scenario does not have: an empty cell
+        return ""
     if isinstance(value, (bool, np.bool_)):
         return str(bool(value))
     if isinstance(value, (int, np.integer)):
@@ -82,6 +86,7 @@ def _appender(path: Path, identity: str | None = None) -> Iterator:
     campaign, without the identity column, is continued in its own format.
     """
     legacy = False
+    columns: tuple[str, ...] = RUN_COLUMNS
     if path.exists():
         text = path.read_text(encoding="utf-8")
         if text and not text.endswith("\n"):
@@ -89,6 +94,8 @@ def _appender(path: Path, identity: str | None = None) -> Iterator:
             path.write_text(text, encoding="utf-8")
         first = text.split("\n", 1)[0]
         legacy = bool(first) and not first.rstrip("\r").endswith("," + IDENTITY_COLUMN)
+        if first and f",{OPTIONAL_METRICS[0]}," not in f",{first},":
+            columns = LEGACY_COLUMNS  # continued in its own columns
     new = not path.exists() or path.stat().st_size == 0
     with path.open("a", newline="", encoding="utf-8") as handle:
         writer = csv.writer(handle)
@@ -97,7 +104,7 @@ def _appender(path: Path, identity: str | None = None) -> Iterator:
             handle.flush()
 
         def append(row: Row) -> None:
-            cells = [_format(row[c]) for c in RUN_COLUMNS]
+            cells = [_format(row[c]) for c in columns]
             writer.writerow(cells if legacy else [*cells, identity or ""])
             handle.flush()
 
@@ -140,7 +147,8 @@ def read_runs(path: str | Path) -> list[Row]:
     if header is None:
         return []
     names = tuple(h.split(" [", 1)[0] for h in header)
-    if names not in (RUN_COLUMNS, (*RUN_COLUMNS, IDENTITY_COLUMN)):
+    columns = names[:-1] if names and names[-1] == IDENTITY_COLUMN else names
+    if columns not in (RUN_COLUMNS, LEGACY_COLUMNS):
         raise InvalidInputError(f"{path}: columns {header} are not {list(RUN_HEADER)}; "
                                 "use another directory")
     rows = []
@@ -150,9 +158,11 @@ def read_runs(path: str | Path) -> list[Row]:
                                     f"expected {len(names)}")
         try:
             row: Row = {c: (v if c in ("scenario", "controller") else _parse(v))
-                        for c, v in zip(RUN_COLUMNS, values, strict=False)}
+                        for c, v in zip(columns, values, strict=False)}
+            for c in OPTIONAL_METRICS:
+                row.setdefault(c, None)
         except ValueError as exc:
             raise InvalidInputError(f"{path}, line {number}: {exc}") from None
-        row[IDENTITY_COLUMN] = values[-1] or None if len(names) > len(RUN_COLUMNS) else None
+        row[IDENTITY_COLUMN] = values[-1] or None if len(names) > len(columns) else None
         rows.append(row)
     return rows
