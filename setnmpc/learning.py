@@ -47,7 +47,9 @@ wider (in that measure) than the carried one. Directions with ``λ_i = 0`` (unob
 ``P``'s bound exactly: their support is ``h_Θ``. The set is an outer bound of
 ``Θ ∩ {θ : ‖Λ_O^{-1/2} U_Oᵀ (M θ + Σ A ζ − y)‖ ≤ χ}`` (the ellipsoid is cut by the
 prior along the directions it does not improve; the slab cuts along the others are
-not taken).
+not taken: cutting the weakly seen directions by ``Θ`` and the learned slabs, by the
+weak-duality bound ``u_iᵀθ ≤ h_Θ(u_i − U_O μ) + μᵀĉ + |μ|ᵀw``, was tried and changed
+no width on ``landmark-bias`` or the linear test system, so it was left out).
 
 **What "sound" means.** For a linear-Gaussian model, the true ``θ`` and the true
 member's mean (the one the truth's density is centred on) lie in the learned set
