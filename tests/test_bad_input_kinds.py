@@ -227,6 +227,18 @@ case("summary_table(summary={})", lambda: ex.summary_table({}), "summary")
 case("summary_table(summary without the columns)",
      lambda: ex.summary_table({"controllers": {"ekf": {}}}), "summary")
 case("runs_table(metrics='x')", lambda: ex.runs_table("x"), "metrics")
+case("run_metrics(log of no step)", lambda: ex.run_metrics(ex.ClosedLoopLog("ekf", 0, 0.05)),
+     "log")
+case("ClosedLoopLog.load(path=no file)",
+     lambda: ex.ClosedLoopLog.load(ROOT / "docs" / "no-such-log.npz"), "path")
+case("ClosedLoopLog.load(path=3)", lambda: ex.ClosedLoopLog.load(3), "path")
+case("make_controller(settings='x')", lambda: ex.make_controller("ekf", SC, "x"), "settings")
+case("run_campaign(out_dir=3)", lambda: ex.run_campaign("paper", 1, out_dir=3), "out_dir")
+case("run_campaign(progress='no')",
+     lambda: ex.run_campaign("paper", 1, out_dir=ROOT / "docs" / "no-such-campaign",
+                             progress="no"), "progress")
+case("summarize(controllers='ekf')", lambda: ex.summarize([], "paper", 1, 0, "ekf"),
+     "controllers")
 case("CampaignResult.load(path=no campaign)",
      lambda: ex.CampaignResult.load(ROOT / "docs" / "no-such-campaign"), "path")
 case("CampaignResult.plot(metric='bogus')",

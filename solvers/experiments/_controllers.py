@@ -391,8 +391,12 @@ def make_controller(spec: object, scenario: Any, settings: ClosedLoopSettings) -
     UnknownNameError
         For a name that is not registered.
     TypeError
-        When a factory returns something that is not a :class:`Controller`.
+        When a factory returns something that is not a :class:`Controller`, or
+        ``settings`` is not a :class:`ClosedLoopSettings` (``argument="settings"``).
     """
+    if not isinstance(settings, ClosedLoopSettings):
+        raise InvalidTypeError(f"settings must be a ClosedLoopSettings, got "
+                               f"{type(settings).__name__}", argument="settings")
     made = controller_factory(spec)
     if not isinstance(made, Controller):
         made = made(scenario, settings)

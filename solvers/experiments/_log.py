@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -10,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from setnmpc import Ellipsoid, Ellipsotope, EstimateLost, GaussianSet
+from setnmpc.errors import InvalidInputError, InvalidTypeError
 
 _ARRAYS = ("true_states", "centers", "shapes", "covs", "inputs", "true_distances",
            "normal_sigmas", "contained", "true_bias", "plan_seconds", "measured_steps")
@@ -212,10 +214,22 @@ class ClosedLoopLog:
         Returns
         -------
         ClosedLoopLog
+
+        Raises
+        ------
+        InvalidInputError
+            If ``path`` is not a readable log file (``argument="path"``).
         """
-        with np.load(Path(path), allow_pickle=False) as data:
-            arrays = {name: data[name] for name in data.files}
-        meta = json.loads(str(arrays.pop("meta")))
+        if not isinstance(path, (str, os.PathLike)):
+            raise InvalidTypeError(f"path must be a file path, got {type(path).__name__}",
+                                   argument="path")
+        try:
+            with np.load(Path(path), allow_pickle=False) as data:
+                arrays = {name: data[name] for name in data.files}
+            meta = json.loads(str(arrays.pop("meta")))
+        except (OSError, ValueError, KeyError) as exc:
+            raise InvalidInputError(f"{path}: not a readable closed-loop log ({exc})",
+                                    argument="path") from None
         log = cls(meta["controller"], meta["seed"], meta["safety_distance"], meta["scenario"],
                   tuple(meta["position_indices"]), meta["heading_index"],
                   crashed=meta["crashed"], plan_stats=meta["plan_stats"],

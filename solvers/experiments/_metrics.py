@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from setnmpc.errors import InvalidInputError
 from setnmpc.validation import as_real
 
 if TYPE_CHECKING:
@@ -69,9 +70,13 @@ def run_metrics(log: ClosedLoopLog, deep_kappa: float = 3.0
     ------
     InvalidInputError
         If ``deep_kappa`` is not a finite number ``>= 0`` (an
-        :class:`~setnmpc.InvalidTypeError` for a non-number).
+        :class:`~setnmpc.InvalidTypeError` for a non-number), or ``log`` holds no
+        distance (a run of no step: ``argument="log"``).
     """
     deep_kappa = as_real(deep_kappa, "deep_kappa", minimum=0.0)
+    if not len(log.true_distances):
+        raise InvalidInputError("log has no distances: metrics need a run of at least the "
+                                "start state", argument="log")
     d = np.asarray(log.true_distances[1:]) if len(log.true_distances) > 1 else \
         np.asarray(log.true_distances)
     sigma = np.asarray(log.normal_sigmas[1:]) if len(log.normal_sigmas) > 1 else \
