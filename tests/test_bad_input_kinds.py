@@ -616,3 +616,18 @@ def test_a_scenario_file_names_the_key_at_fault(tmp_path, body, argument, kind):
     assert info.value.argument == argument, str(info.value)
     assert str(path) in str(info.value)
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["bad.toml", "inputs"]
+
+
+@pytest.mark.parametrize("factory, name", [
+    (paper_scenario, "horizon"), (paper_scenario, "measurement_period"),
+    (paper_scenario, "drift_period"), (lane_scenario, "substeps"), (lane_scenario, "horizon"),
+    (corridor_scenario, "measurement_period"), (corridor_scenario, "horizon")])
+def test_a_numpy_integer_is_an_integer(factory, name):
+    """Not a false rejection: ``np.int64(3)`` is an integer field's value (kept as an int)."""
+    default = next(f.default for f in dataclasses.fields(factory(**{}).parameters)
+                   if f.name == name)
+    value = getattr(factory(**{name: np.int64(default)}).parameters, name)
+    assert type(value) is int and value == default
+    with pytest.raises(sn.InvalidTypeError) as info:
+        factory(**{name: float(default)})
+    assert info.value.argument == name

@@ -36,7 +36,7 @@ from ..planning import PlanningProblem
 from ..rewards import DistanceFunction, SetReward, WallFollowingReward
 from .figure import FigureStyle
 from .plant import RangeSensingExperiment, planar_pose_set
-from .preset import ScenarioPreset, check_options, parameters_from
+from .preset import ScenarioPreset, check_options, integer_fields, parameters_from
 
 _DEG = np.pi / 180.0
 
@@ -105,12 +105,7 @@ class CorridorParameters:
         for name in ("width", "range_sigma", "bearing_sigma", "sigma_position", "sigma_heading",
                      "initial_sigma_position", "initial_sigma_heading", "safety_distance"):
             as_positive(getattr(self, name), name)
-        if not isinstance(self.horizon, int) or self.horizon < 1:
-            raise InvalidInputError(f"horizon must be an integer >= 1, got {self.horizon!r}",
-                                    argument='horizon')
-        if not isinstance(self.measurement_period, int) or self.measurement_period < 1:
-            raise InvalidInputError("measurement_period must be an integer >= 1",
-                                    argument='measurement_period')
+        integer_fields(self, {"horizon": 1, "measurement_period": 1})
         for name in ("bias_bound", "initial_bound_position", "alpha", "progress_weight",
                      "heading_cap_deg", "ekf_bias_walk_factor"):
             as_real(getattr(self, name), name, minimum=0.0)

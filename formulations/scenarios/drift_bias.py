@@ -17,6 +17,7 @@ import numpy as np
 
 from setnmpc import Ellipsoid, GaussianSet, Model
 from setnmpc.errors import InvalidInputError
+from setnmpc.validation import as_int
 
 from .plant import Sensor, SimulatedPlant
 
@@ -68,10 +69,7 @@ class DriftPlant(SimulatedPlant):
         if bias_set.dim != 1:
             raise InvalidInputError(f"bias_set must be 1-D for a drifting bias, got dimension "
                                     f"{bias_set.dim}", argument="bias_set")
-        if not isinstance(period, int) or period < 2:
-            raise InvalidInputError(f"period must be an integer >= 2, got {period!r}",
-                                    argument="period")
-        self.period = period
+        self.period = as_int(period, "period", minimum=2)
 
     def reset(self, seed: int, steps: int) -> np.ndarray:
         """Draw the disturbances of :class:`SimulatedPlant`, then the drift's phase."""

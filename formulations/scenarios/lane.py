@@ -42,7 +42,7 @@ from ..rewards import WallFollowingReward
 from .drifting_sensor import DriftingSensorPlant
 from .figure import FigureStyle
 from .plant import RangeSensingExperiment, planar_pose_set
-from .preset import ScenarioPreset, check_options, parameters_from
+from .preset import ScenarioPreset, check_options, integer_fields, parameters_from
 
 _DEG = np.pi / 180.0
 
@@ -115,11 +115,7 @@ class LaneParameters:
                      "initial_bound_position", "safety_distance"):
             as_positive(getattr(self, name), name)
         as_real(self.sensor_bias_walk, "sensor_bias_walk", minimum=0.0)
-        for name in ("horizon", "substeps"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or value < 1:
-                raise InvalidInputError(f"{name} must be an integer >= 1, got {value!r}",
-                                        argument=name)
+        integer_fields(self, {"horizon": 1, "substeps": 1})
         for name in ("alpha", "heading_cap_deg", "ekf_bias_walk_factor"):
             as_real(getattr(self, name), name, minimum=0.0)
         start = (None if isinstance(self.start, str)

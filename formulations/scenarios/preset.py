@@ -28,6 +28,22 @@ def parameters_from(cls: type[P], overrides: Mapping[str, object], what: str) ->
     return cls(**overrides)
 
 
+def integer_fields(params: object, minima: Mapping[str, int]) -> None:
+    """Check the integer fields of a frozen parameter dataclass (numpy integers become ints).
+
+    Raises
+    ------
+    InvalidInputError
+        An :class:`~setnmpc.InvalidTypeError` for a field that is not an integer
+        (a float or a bool included), an :class:`~setnmpc.InvalidInputError` for one
+        below its minimum; ``argument`` is the field's name.
+    """
+    from setnmpc.validation import as_int
+
+    for name, least in minima.items():
+        object.__setattr__(params, name, as_int(getattr(params, name), name, minimum=least))
+
+
 def check_options(options: Mapping[str, object], target: Callable[..., Any], what: str,
                   taken: tuple[str, ...] = ()) -> None:
     """Refuse keywords ``target`` does not take, before ``target(**options)`` runs.

@@ -48,7 +48,7 @@ from ..planning import PlanningProblem, check_blocks
 from ..rewards import WallFollowingReward
 from .drift_bias import DriftPlant
 from .plant import FigureStyle, RangeSensingExperiment, SimulatedPlant, planar_pose_set
-from .preset import ScenarioPreset, check_options, parameters_from
+from .preset import ScenarioPreset, check_options, integer_fields, parameters_from
 from .survey_error import SurveyErrorPlant
 
 _DEG = np.pi / 180.0
@@ -162,10 +162,7 @@ class WalkingRobotParameters:
         for name in ("initial_bound_position", "bias_bound", "ekf_bias_walk_factor",
                      "landmark_offset_bound"):
             as_real(getattr(self, name), name, minimum=0.0)
-        if not isinstance(self.measurement_period, int) or self.measurement_period < 1:
-            raise InvalidInputError("measurement_period must be an integer >= 1, "
-                                    f"got {self.measurement_period!r}",
-                                    argument='measurement_period')
+        integer_fields(self, {"measurement_period": 1, "horizon": 1, "drift_period": 2})
         marks = as_float_array(self.landmarks, "landmarks")
         if marks.ndim != 2 or marks.shape[1:] != (2,) or len(marks) == 0:
             raise InvalidInputError(f"landmarks must be a non-empty sequence of (x, y) pairs, "
@@ -184,9 +181,6 @@ class WalkingRobotParameters:
         if self.symbolic not in ("SX", "MX"):
             raise InvalidInputError(f"symbolic must be 'SX' or 'MX', got {self.symbolic!r}",
                                     argument='symbolic')
-        if not isinstance(self.horizon, int) or self.horizon < 1:
-            raise InvalidInputError(f"horizon must be an integer >= 1, got {self.horizon!r}",
-                                    argument='horizon')
         if self.blocks is not None:
             object.__setattr__(self, "blocks", check_blocks(self.blocks, self.horizon))
         if self.bias_profile not in ("jumping", "toward-wall", "drift"):
@@ -201,9 +195,6 @@ class WalkingRobotParameters:
         if self.landmark_model == "constant" and self.landmark_offset_bound == 0:
             raise InvalidInputError("landmark_model='constant' needs a survey error to carry: "
                                     "landmark_offset_bound is 0", argument='landmark_model')
-        if not isinstance(self.drift_period, int) or self.drift_period < 2:
-            raise InvalidInputError("drift_period must be an integer >= 2, "
-                                    f"got {self.drift_period!r}", argument='drift_period')
         if self.penalty not in ("graded", "flat"):
             raise InvalidInputError(f"penalty must be 'graded' or 'flat', got {self.penalty!r}",
                                     argument='penalty')
