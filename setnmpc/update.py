@@ -22,8 +22,9 @@ from numpy.typing import ArrayLike
 
 from .densities import GaussianSet
 from .ellipsoid import Ellipsoid
-from .errors import BatchError, DimensionError, InvalidInputError, InvalidTypeError
+from .errors import BatchError, DimensionError, InvalidInputError, InvalidTypeError, SetnmpcError
 from .linearization import (
+    AxisPoints,
     axis_points_batch,
     check_batch_sets,
     check_finite_batch,
@@ -302,16 +303,30 @@ def _update_batch(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, mdl: Mode
     values, jac = _measure(mdl, names, rows, samples.points.reshape(-1, n))
     values, jac = values.reshape(bsz, n_pts, k), jac.reshape(bsz, n_pts, k, n)
     h0, H, residual = fit_affine(samples, values, jac, weight)
-    # h or ∂h/∂x not finite somewhere on the set (a range at its landmark): no affine
-    # model exists, and every later step (gain, remainder box) would meet NaN
-    singular = ~(np.isfinite(H).all(axis=(1, 2)) & np.isfinite(h0).all(axis=1))
-    if singular.any():
+    try:
+        return _posterior_update(c, x_shape, cov, mdl, names, rows, r_cov, r_bias, z_arr, gain,
+                                 lam_val, inflate, samples, values, jac, h0, H, residual)
+    except (np.linalg.LinAlgError, SetnmpcError):
+        # only once it failed (no check on the hot path): is the affine model itself
+        # not finite (h or ∂h/∂x NaN on the set, a range at its landmark)? Say so.
+        singular = ~(np.isfinite(H).all(axis=(1, 2)) & np.isfinite(h0).all(axis=1))
+        if not singular.any():
+            raise
         idx = int(np.flatnonzero(singular)[0])
         raise BatchError(f"measurement {' + '.join(names)} cannot be linearized over the set at "
                          f"batch index {idx}: h or its Jacobian is not finite at a point of "
                          "the mean set (singular geometry, e.g. a range measured at its "
-                         "landmark)", batch_index=idx, argument="measurement")
+                         "landmark)", batch_index=idx, argument="measurement") from None
 
+
+def _posterior_update(c: np.ndarray, x_shape: np.ndarray, cov: np.ndarray, mdl: Model,
+                      names: list[str], rows: np.ndarray | None, r_cov: np.ndarray,
+                      r_bias: np.ndarray | None, z_arr: np.ndarray | None, gain: Gain,
+                      lam_val: float, inflate: bool, samples: AxisPoints, values: np.ndarray,
+                      jac: np.ndarray, h0: np.ndarray, H: np.ndarray, residual: np.ndarray
+                      ) -> BatchUpdate:
+    """The rest of :func:`_update_batch` from the fitted ``h0``, ``H``: gain and posterior."""
+    bsz, k = c.shape[0], r_cov.shape[0]
     # Bounded errors in measurement space: the measurement bias and, with ``inflate``,
     # the linearization error of h over the mean set (a box, see setnmpc.remainder).
     bounds = None
