@@ -367,6 +367,9 @@ for label, call, argument in [
     ("CorridorScenario.problem(bogus=1)", lambda: corridor_scenario().problem(bogus=1), "bogus"),
     ("compare_distances(bogus=1)",
      lambda: sd.compare_distances(sd.random_ellipsoids(2), [WALL], bogus=1), "bogus"),
+    ("backend_names(exact='x')", lambda: sd.backend_names(exact="x"), "exact"),
+    ("exact_backends_for(wall='x')", lambda: sd.exact_backends_for("x"), "wall"),
+    ("CountingDistance(function='x')", lambda: sd.CountingDistance("x"), "function"),
     ("approximate_distance(bogus=1)",
      lambda: sd.approximate_distance(E2, WALL, "sampled", bogus=1), "distance"),
 ]:

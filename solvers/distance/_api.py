@@ -42,10 +42,10 @@ from ._backends import (
     OPTIMAL,
     DistanceBackend,
     Ellipsoids,
+    _exact_backends_for,
     backend,
     backend_names,
     closed_form_ranks_first,
-    exact_backends_for,
 )
 
 #: A method argument: a registered name (``"auto"`` included) or a backend instance.
@@ -186,7 +186,7 @@ def _reproducer(batch: Ellipsoids, i: int, wall: Wall, method: str) -> str:
 
 def _exact_convex(batch: Ellipsoids, wall: Wall, method: Method,
                   fallback: bool) -> DistanceBatch:
-    candidates = exact_backends_for(wall)
+    candidates = _exact_backends_for(wall)
     b = _resolve(method, wall, candidates)
     if not b.exact:
         raise InvalidInputError(f"method {b.name!r} is an approximation; use approximate_distance",

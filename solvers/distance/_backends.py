@@ -265,7 +265,15 @@ def backend_names(exact: bool | None = None) -> list[str]:
     -------
     list of str
         The names, in the order they were registered (installed or not).
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``exact`` is neither ``None`` nor a bool.
     """
+    if exact is not None and not isinstance(exact, (bool, np.bool_)):
+        raise InvalidTypeError(f"exact must be True, False or None, got {exact!r}",
+                               argument="exact")
     return [n for n, c in _REGISTRY.items() if exact is None or c.exact == exact]
 
 
@@ -286,7 +294,20 @@ def exact_backends_for(wall: Wall) -> list[str]:
         The names of the exact backends whose modules are importable and that
         :meth:`~DistanceBackend.accepts` the wall, ordered by ``cost``; empty when
         none does.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``wall`` is not a :class:`~formulations.Wall`.
     """
+    if not isinstance(wall, Wall):
+        raise InvalidTypeError(f"wall must be a formulations Wall, got {type(wall).__name__}",
+                               argument="wall")
+    return _exact_backends_for(wall)
+
+
+def _exact_backends_for(wall: Wall) -> list[str]:
+    """The kernel of :func:`exact_backends_for`: ``wall`` is a :class:`Wall` (not checked)."""
     ranked = sorted(_REGISTRY.items(), key=lambda item: item[1].cost)  # stable
     return [n for n, cls in ranked
             if cls.exact and cls.is_installed() and cls().accepts(wall)]

@@ -146,9 +146,18 @@ class CountingDistance:
     function : callable
         ``(centers, shapes, wall) -> distances``, the function counted; the number
         of distances it evaluated is in the attribute ``count``.
+
+    Raises
+    ------
+    InvalidTypeError
+        If ``function`` is not callable.
     """
 
     def __init__(self, function: DistanceFunction) -> None:
+        if not callable(function):
+            raise InvalidTypeError("function must be a distance function (centers, shapes, wall) "
+                                   f"-> distances, got {type(function).__name__}",
+                                   argument="function")
         self.function = function
         self.count = 0
 
