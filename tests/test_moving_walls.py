@@ -285,3 +285,29 @@ def test_the_wall_following_nlp_uses_the_walls_at_their_times():
         assert plan.value == pytest.approx(problem.evaluate(state, plan.inputs,
                                                             distance=AUTO), rel=1e-9)
         assert plan.value >= DiscreteMaxMinPlanner().solve(problem, state).value - 1e-9
+
+
+def test_time_changes_nothing_for_fixed_walls(kernel_cache_dir):
+    # the same objects are scored and the kernel has no time input: fixed problems are
+    # planned exactly as before the field existed
+    reward = WallFollowingReward(FLOOR, 0.05)
+    state = _start(5)
+    plans = [DiscreteMaxMinPlanner(kernel="interpreted").solve(_problem(reward, 3, time=t),
+                                                               state) for t in (0, 9)]
+    assert plans[0].value == plans[1].value
+    np.testing.assert_array_equal(plans[0].indices, plans[1].indices)
+    problem = _problem(reward, 3, time=9)
+    assert problem.stage_reward_at(2) is reward and problem.terminal_at() is reward
+    seq = problem.inputs[[0, 2, 4]]
+    assert problem.evaluate(state, seq) == _problem(reward, 3).evaluate(state, seq)
+    from solvers.planning._level_kernel import predict_function
+    names = predict_function(problem)[0].name_in()
+    assert "t" not in names
+    assert "t" in predict_function(_problem(REWARDS["sum-moving-floor"], 3))[0].name_in()
+
+
+def test_a_bad_time_is_refused_by_name():
+    from setnmpc.errors import InvalidTypeError
+    with pytest.raises(InvalidTypeError) as err:
+        _problem(REWARDS["goal"], 2, time=1.5)
+    assert err.value.argument == "time"
