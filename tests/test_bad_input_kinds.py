@@ -232,6 +232,21 @@ case("run_metrics(log of no step)", lambda: ex.run_metrics(ex.ClosedLoopLog("ekf
 case("ClosedLoopLog.load(path=no file)",
      lambda: ex.ClosedLoopLog.load(ROOT / "docs" / "no-such-log.npz"), "path")
 case("ClosedLoopLog.load(path=3)", lambda: ex.ClosedLoopLog.load(3), "path")
+case("check_scenario(scenario='x')", lambda: ex.check_scenario("x"), "scenario")
+case("MaxMinController(name=3)",
+     lambda: ex.MaxMinController(3, SC.set_filter, SC.problem()), "name")
+case("MaxMinController(estimator=3)", lambda: ex.MaxMinController("x", 3, SC.problem()),
+     "estimator")
+case("MaxMinController(measurement_aware='no')",
+     lambda: ex.MaxMinController("x", SC.set_filter, SC.problem(), measurement_aware="no"),
+     "measurement_aware")
+case("MaxMinController.reset(seed='x')",
+     lambda: ex.make_controller("ekf", SC, ex.ClosedLoopSettings()).reset("x"), "seed")
+case("MaxMinController.act(step='x')",
+     lambda: ex.make_controller("ekf", SC, ex.ClosedLoopSettings()).act("x", {}), "step")
+case("MaxMinController.act(measurements='x')",
+     lambda: ex.make_controller("ekf", SC, ex.ClosedLoopSettings()).act(0, "x"),
+     "measurements")
 case("make_controller(settings='x')", lambda: ex.make_controller("ekf", SC, "x"), "settings")
 case("run_campaign(out_dir=3)", lambda: ex.run_campaign("paper", 1, out_dir=3), "out_dir")
 case("run_campaign(progress='no')",

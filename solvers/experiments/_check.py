@@ -60,7 +60,7 @@ def check_scenario(scenario: Any, settings: Any = None) -> Plant:
                                "heading_index", "controllers", "plant")
                    if not hasattr(scenario, m)]
         raise InvalidTypeError(f"{type(scenario).__name__} is not a Scenario: it has no "
-                               f"{', '.join(missing)}")
+                               f"{', '.join(missing)}", argument="scenario")
     model = scenario.model
     plant = scenario.plant(settings)
     if not isinstance(plant, Plant):

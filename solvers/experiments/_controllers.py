@@ -27,7 +27,7 @@ otherwise) with the scenario's reward, built from what the scenario offers
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from functools import partial
 from typing import Any
@@ -37,6 +37,7 @@ import numpy as np
 from formulations.planning import PlanningProblem, ScheduledMeasurement
 from setnmpc import GaussianSet
 from setnmpc.errors import InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_bool, as_int
 
 from ..planning import DiscreteMaxMinPlanner, MultiStagePlanner, Plan, branch_values
 from ._estimators import as_estimator
@@ -75,8 +76,10 @@ class MaxMinController:
     Raises
     ------
     TypeError
-        If ``problem`` is not a :class:`~formulations.planning.PlanningProblem`, or
-        ``estimator()`` returns no estimator.
+        If ``problem`` is not a :class:`~formulations.planning.PlanningProblem`,
+        ``name`` is not a non-empty string, ``estimator`` (or ``planner``) is not
+        callable, ``measurement_aware`` is not a bool, or ``estimator()`` returns no
+        estimator (each an :class:`~setnmpc.InvalidTypeError` naming the argument).
     """
 
     def __init__(self, name: str, estimator: Callable[[], object], problem: PlanningProblem,
@@ -86,6 +89,14 @@ class MaxMinController:
             raise InvalidTypeError("problem must be a PlanningProblem, got "
                                    f"{type(problem).__name__}",
                                    argument='problem')
+        if not isinstance(name, str) or not name:
+            raise InvalidTypeError(f"name must be a non-empty string, got {name!r}",
+                                   argument="name")
+        for arg, factory in (("estimator", estimator), ("planner", planner)):
+            if factory is not None and not callable(factory):
+                raise InvalidTypeError(f"{arg} must be a callable that builds one, got "
+                                       f"{type(factory).__name__}", argument=arg)
+        measurement_aware = as_bool(measurement_aware, "measurement_aware")
         self.name = name
         self.problem = problem
         self._make_estimator = estimator
@@ -100,8 +111,15 @@ class MaxMinController:
         Parameters
         ----------
         seed : int
-            Unused: nothing here is random.
+            Unused: nothing here is random (checked: an integer ``>= 0``).
+
+        Raises
+        ------
+        InvalidInputError
+            If ``seed`` is not an integer ``>= 0`` (an
+            :class:`~setnmpc.InvalidTypeError` for a non-integer).
         """
+        as_int(seed, "seed", minimum=0)
         self.estimator = as_estimator(self._make_estimator())
         self.planner = self._make_planner()
         self._time = 0
@@ -144,7 +162,17 @@ class MaxMinController:
             The current time step ``k``.
         measurements : Measurements
             What was measured at time ``step``, by measurement name (may be empty).
+
+        Raises
+        ------
+        InvalidInputError
+            If ``step`` is not an integer ``>= 0`` or ``measurements`` not a mapping
+            (an :class:`~setnmpc.InvalidTypeError`), or as the estimator's update.
         """
+        step = as_int(step, "step", minimum=0)
+        if not isinstance(measurements, Mapping):
+            raise InvalidTypeError("measurements must map measurement names to values, got "
+                                   f"{type(measurements).__name__}", argument="measurements")
         if step <= self._time and self._pending is None:
             return
         if self._pending is not None:
