@@ -4,4 +4,7 @@ import sys
 
 from solvers.experiments.cli import main
 
-sys.exit(main())
+# Guarded: a campaign's spawned workers import this module again (as ``__mp_main__``)
+# and must not start the command a second time.
+if __name__ == "__main__":
+    sys.exit(main())
