@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 
     from .reward_base import SetReward
 
-__all__ = ["symbolic_form", "symbolic_input_form", "symbolic_mismatch"]
+__all__ = ["overridden_past", "symbolic_form", "symbolic_input_form", "symbolic_mismatch"]
 
 
 def _owner(cls: type, name: str) -> type | None:
@@ -54,17 +54,42 @@ def symbolic_mismatch(reward: SetReward) -> str | None:
         The reason, naming the classes and the method; ``None`` when the forms agree
         by construction (or the symbolic form is the base class's, which raises).
     """
+    return (overridden_past(reward, "symbolic")
+            or overridden_past(reward, "symbolic_input", ("input_values",)))
+
+
+def overridden_past(reward: SetReward, form: str,
+                    mirrors: tuple[str, ...] | None = None) -> str | None:
+    """Why ``reward``'s ``form`` (a symbolic form, a declared bound) is inherited past an
+    override of a numeric method it stands for, or ``None``.
+
+    Parameters
+    ----------
+    reward : SetReward
+        The reward.
+    form : str
+        The attribute that restates the numeric methods (``"symbolic"``, ``"state_sup"``).
+    mirrors : tuple of str, optional
+        The numeric methods; default the reward's ``symbolic_mirrors``.
+
+    Returns
+    -------
+    str or None
+        The reason, naming the classes; ``None`` when ``form`` is defined at least as
+        far down the method resolution order as every mirror (or is the root
+        definition of ``form``).
+    """
     cls = type(reward)
-    pairs = [("symbolic", name) for name in getattr(reward, "symbolic_mirrors", ())]
-    pairs.append(("symbolic_input", "input_values"))
-    for form, numeric in pairs:
-        sym_owner, num_owner = _owner(cls, form), _owner(cls, numeric)
-        if sym_owner is None or num_owner is None or _is_root(sym_owner, form):
-            continue
-        if num_owner is not sym_owner and issubclass(num_owner, sym_owner):
+    names = getattr(reward, "symbolic_mirrors", ()) if mirrors is None else mirrors
+    owner = _owner(cls, form)
+    if owner is None or _is_root(owner, form):
+        return None
+    for numeric in names:
+        num_owner = _owner(cls, numeric)
+        if num_owner is not None and num_owner is not owner and issubclass(num_owner, owner):
             return (f"{cls.__name__} overrides {numeric}() (in {num_owner.__name__}) but "
-                    f"inherits {form}() from {sym_owner.__name__}: that form scores "
-                    f"{sym_owner.__name__}'s reward, not this one")
+                    f"inherits {form}() from {owner.__name__}: that form scores "
+                    f"{owner.__name__}'s reward, not this one")
     return None
 
 

@@ -39,6 +39,7 @@ from .moving import is_moving, wall_at
 from .reward_base import DistanceFunction as DistanceFunction
 from .reward_base import RewardBoundError as RewardBoundError
 from .reward_base import SetReward as SetReward
+from .reward_forms import overridden_past
 from .symbolic_rewards import NotSymbolic
 from .wall_base import Wall
 
@@ -270,7 +271,14 @@ class WallFollowingReward(SetReward):
     # -- the pieces ------------------------------------------------------------
     @property
     def state_sup(self) -> float:  # type: ignore[override]
-        """``−s²``: the best a set can score (at the safety distance, heading along the wall)."""
+        """``−s²``: the best a set can score (at the safety distance, heading along the wall).
+
+        ``inf`` (no bound: the planner does not prune with it) for a subclass that
+        overrides a numeric form (``from_distances``, …) and not this bound: ``−s²``
+        bounds this class's reward, not necessarily the subclass's.
+        """
+        if overridden_past(self, "state_sup") is not None:
+            return np.inf
         return -float(self.safety_distance) ** 2
 
     @property
@@ -491,12 +499,14 @@ class WallFollowingReward(SetReward):
 
     def state_bounds(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
                      lower: DistanceFunction, upper: DistanceFunction
-                     ) -> tuple[np.ndarray, np.ndarray]:
+                     ) -> tuple[np.ndarray, np.ndarray] | None:
         """Bounds of ``r`` from ``d_lo ≤ d ≤ d_hi`` (e.g. bounding ball and sampled boundary).
 
         ``r`` as a function of ``d`` rises up to ``d = s`` and falls after it, so
         over ``[d_lo, d_hi]`` its minimum is at an end and its maximum at an end or
-        at ``s``.
+        at ``s``. ``None`` (no bounds) for a subclass that overrides a numeric form
+        (``from_distances``, …) and not this method: the shape argument is this
+        class's.
 
         Parameters
         ----------
@@ -515,6 +525,8 @@ class WallFollowingReward(SetReward):
         r_lo, r_hi : numpy.ndarray, shape (B,)
             Lower and upper bounds of :meth:`state_values` with the exact distance.
         """
+        if overridden_past(self, "state_bounds") is not None:
+            return None
         pos_c, pos_x = self.measured_ellipsoids(centers, shapes, covs)
         d_lo = np.maximum(lower(pos_c, pos_x, self.wall), 0.0)
         d_hi = np.maximum(upper(pos_c, pos_x, self.wall), d_lo)

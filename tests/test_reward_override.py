@@ -26,18 +26,23 @@ AUTO = distance_function("auto")
 
 
 class KeepTwentyCentimetres(WallFollowingReward):
-    """The user's override from the issue: its own distance term, the parent's symbolic()."""
-
-    @property
-    def state_sup(self):  # the parent's −s² no longer bounds it (the planner checks)
-        return 0.0
+    """The user's override from the issue: its own distance term, the parent's symbolic()
+    (and the parent's bounds, which no longer hold for it)."""
 
     def from_distances(self, distances, centers, depths=None):
         return -((np.asarray(distances, dtype=float) - 0.2) ** 2) - 10.0 * (
             np.asarray(distances, dtype=float) < self.safety_distance)
 
 
-class KeepTwentyRestated(KeepTwentyCentimetres):
+class KeepTwentyDeclared(KeepTwentyCentimetres):
+    """The same override with a bound of its own: the planner prunes with it."""
+
+    @property
+    def state_sup(self):
+        return 0.0
+
+
+class KeepTwentyRestated(KeepTwentyDeclared):
     """The same override with its symbolic form restated: the kernel may score it."""
 
     def symbolic(self, center, shape, cov, *, time=None):
@@ -92,9 +97,21 @@ def _enumerate(problem, state):
     return max(values.values())
 
 
+def test_inherited_bounds_are_dropped_for_the_override():
+    # −s² bounds the wall-following reward, not the override: no bound, no pruning with it
+    plain = WallFollowingReward(wall=WALL, safety_distance=0.05)
+    override = KeepTwentyCentimetres(wall=WALL, safety_distance=0.05)
+    assert plain.state_sup == -0.05**2 and override.state_sup == np.inf
+    assert KeepTwentyDeclared(wall=WALL, safety_distance=0.05).state_sup == 0.0
+    c, x = np.array([[0.0, 0.3, 0.0]]), np.eye(3)[None] * 1e-4
+    assert override.state_bounds(c, x, x, AUTO, AUTO) is None
+    assert plain.state_bounds(c, x, x, AUTO, AUTO) is not None
+
+
+@pytest.mark.parametrize("cls", [KeepTwentyCentimetres, KeepTwentyDeclared])
 @pytest.mark.parametrize("horizon", [1, 2, 3])
-def test_the_override_is_scored_on_every_path(horizon, kernel_cache_dir):
-    problem = _override_problem(horizon)
+def test_the_override_is_scored_on_every_path(cls, horizon, kernel_cache_dir):
+    problem = _override_problem(horizon, cls)
     rng = np.random.default_rng(10 + horizon)
     for state in (random_start(rng, near_wall=True), random_start(rng, near_wall=False)):
         best = _enumerate(problem, state)
@@ -106,6 +123,9 @@ def test_the_override_is_scored_on_every_path(horizon, kernel_cache_dir):
             if kernel != "batched":
                 assert plan.stats["path"] == f"{kernel}+batched"
                 assert "overrides from_distances" in plan.stats["fallback_reason"]
+        socp = DiscreteMaxMinPlanner(distance="socp", distance_bounds=True).solve(problem,
+                                                                                 state)
+        assert socp.value == pytest.approx(best, rel=1e-7)
         multi = MultiStagePlanner(branches=problem.bias_set.center[None]).solve(problem, state)
         assert multi.value == pytest.approx(
             DiscreteMaxMinPlanner(kernel="batched").solve(
