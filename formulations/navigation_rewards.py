@@ -31,6 +31,7 @@ from setnmpc.validation import as_float_array, as_indices, as_real
 from . import symbolic_rewards as sym
 from .geometry import Walls
 from .moving import is_moving, wall_at
+from .reward_forms import overridden_past
 from .rewards import DistanceFunction, SetReward, _depths, measured_positions
 from .wall_base import Wall
 
@@ -152,8 +153,11 @@ class GoalReward(SetReward):
 
     @property
     def state_sup(self) -> float:  # type: ignore[override]
-        """``0``: no set scores above a point at the goal."""
-        return 0.0
+        """``0``: no set scores above a point at the goal.
+
+        ``inf`` for a subclass that overrides a numeric form and not this bound.
+        """
+        return np.inf if overridden_past(self, "state_sup") else 0.0
 
     @property
     def input_sup(self) -> float:  # type: ignore[override]
@@ -212,8 +216,8 @@ class GoalReward(SetReward):
 
     def state_bounds(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
                      lower: DistanceFunction, upper: DistanceFunction
-                     ) -> tuple[np.ndarray, np.ndarray]:
-        """The exact value twice: it costs no distance solve.
+                     ) -> tuple[np.ndarray, np.ndarray] | None:
+        """The exact value twice: it costs no distance solve (``None`` past an override).
 
         Parameters
         ----------
@@ -227,6 +231,8 @@ class GoalReward(SetReward):
         r_lo, r_hi : numpy.ndarray, shape (B,)
             Both :meth:`values_of`.
         """
+        if overridden_past(self, "state_bounds"):
+            return None
         value = self.values_of(centers, shapes)
         return value, value.copy()
 
@@ -346,8 +352,11 @@ class ClearanceReward(SetReward):
 
     @property
     def state_sup(self) -> float:  # type: ignore[override]
-        """``0``: a set clear of every wall."""
-        return 0.0
+        """``0``: a set clear of every wall.
+
+        ``inf`` for a subclass that overrides a numeric form and not this bound.
+        """
+        return np.inf if overridden_past(self, "state_sup") else 0.0
 
     @property
     def input_sup(self) -> float:  # type: ignore[override]
@@ -467,8 +476,10 @@ class ClearanceReward(SetReward):
 
     def state_bounds(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
                      lower: DistanceFunction, upper: DistanceFunction
-                     ) -> tuple[np.ndarray, np.ndarray]:
+                     ) -> tuple[np.ndarray, np.ndarray] | None:
         """Bounds of ``r`` from ``d_lo ≤ d ≤ d_hi``: ``r`` does not decrease with ``d``.
+
+        ``None`` for a subclass that overrides a numeric form and not this method.
 
         Parameters
         ----------
@@ -482,6 +493,8 @@ class ClearanceReward(SetReward):
         r_lo, r_hi : numpy.ndarray, shape (B,)
             ``r(d_lo)`` (with the depth) and ``r(d_hi)``.
         """
+        if overridden_past(self, "state_bounds"):
+            return None
         pos_c, pos_x = self.measured_ellipsoids(centers, shapes, covs)
         d_lo = np.maximum(lower(pos_c, pos_x, self.walls), 0.0)
         d_hi = np.maximum(upper(pos_c, pos_x, self.walls), d_lo)

@@ -106,6 +106,9 @@ def test_inherited_bounds_are_dropped_for_the_override():
     c, x = np.array([[0.0, 0.3, 0.0]]), np.eye(3)[None] * 1e-4
     assert override.state_bounds(c, x, x, AUTO, AUTO) is None
     assert plain.state_bounds(c, x, x, AUTO, AUTO) is not None
+    shifted = ShiftedClearance(WALL, 0.05)
+    assert shifted.state_sup == np.inf and shifted.state_bounds(c, x, x, AUTO, AUTO) is None
+    assert ClearanceReward(WALL, 0.05).state_sup == 0.0
 
 
 @pytest.mark.parametrize("cls", [KeepTwentyCentimetres, KeepTwentyDeclared])
