@@ -649,3 +649,17 @@ def test_a_numpy_integer_is_an_integer(factory, name):
     with pytest.raises(sn.InvalidTypeError) as info:
         factory(**{name: float(default)})
     assert info.value.argument == name
+
+
+@pytest.mark.parametrize("factory, name", [
+    (lane_scenario, "steering_deg"), (lane_scenario, "start"), (corridor_scenario, "speeds"),
+    (corridor_scenario, "turn_rates_deg"), (corridor_scenario, "beacons"),
+    (corridor_scenario, "obstacle"), (paper_scenario, "landmarks"), (paper_scenario, "inputs_deg"),
+    (paper_scenario, "start")])
+def test_a_numpy_array_is_a_sequence(factory, name):
+    """Not a false rejection: a numpy array where a tuple is the default (``if not array``
+    raised numpy's ambiguous-truth ValueError for the lane's steering angles)."""
+    default = next(f.default for f in dataclasses.fields(factory(**{}).parameters)
+                   if f.name == name)
+    built = factory(**{name: np.asarray(default)})
+    np.testing.assert_array_equal(np.asarray(getattr(built.parameters, name)), default)
