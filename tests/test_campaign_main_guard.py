@@ -11,6 +11,7 @@ import multiprocessing
 import subprocess
 import sys
 import textwrap
+import types
 from concurrent.futures import Executor, Future
 from concurrent.futures.process import BrokenProcessPool
 
@@ -57,16 +58,46 @@ def test_a_guarded_script_runs_its_campaign_on_the_pool(tmp_path):
     assert len(rows) == 1 + 2
 
 
-def test_a_script_on_standard_input_is_refused_before_anything_runs(tmp_path):
-    """``python - < script.py``: the workers could not import a main module without a file."""
-    proc = subprocess.run([sys.executable, "-"], input=HEADER + CALL + "\n", cwd=tmp_path,
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 1, proc.stderr
-    last = proc.stderr.strip().splitlines()[-1]
-    assert last.startswith("setnmpc.errors.CampaignError: run_campaign cannot start its pool's "
-                           "workers"), last
-    assert "'<stdin>' does not exist" in last and "BrokenProcessPool" not in proc.stderr
-    assert list(tmp_path.iterdir()) == []
+def run_as_main(monkeypatch, path, source, spec_name):
+    """Run ``source`` as the main module (file ``path``, ``python -m spec_name`` or, for
+    ``None``, a script), in this process: what the guard reads of ``sys.modules``."""
+    main = types.ModuleType("__main__")
+    main.__file__ = str(path)
+    main.__spec__ = None if spec_name is None else types.SimpleNamespace(name=spec_name)
+    monkeypatch.setitem(sys.modules, "__main__", main)
+    exec(compile(source, str(path), "exec"), main.__dict__)
+
+
+GUARD_ONLY = ("from solvers.experiments._main_guard import check_main_guard\n\n"
+              "check_main_guard('run_campaign')\n")
+
+
+@pytest.mark.parametrize("spec_name, refused", [
+    (None, True),                 # python mine.py: the workers run the file again
+    ("mine", True),               # python -m mine: the workers import mine again
+    ("mine.__main__", False),     # python -m mine (a package): the workers skip it
+])
+def test_the_guard_is_checked_as_the_workers_import_the_main_module(
+        tmp_path, monkeypatch, spec_name, refused):
+    path = tmp_path / "mine.py"
+    path.write_text(GUARD_ONLY)
+    if refused:
+        with pytest.raises(CampaignError, match="line 3, outside") as info:
+            run_as_main(monkeypatch, path, GUARD_ONLY, spec_name)
+        assert info.value.reason == "main-guard"
+    else:
+        run_as_main(monkeypatch, path, GUARD_ONLY, spec_name)
+    guarded = "if __name__ == '__main__':\n    " + GUARD_ONLY.replace("\n\n", "\n    ")
+    path.write_text(guarded)
+    _guarded_lines.cache_clear()
+    run_as_main(monkeypatch, path, guarded, spec_name)   # never refused under the guard
+
+
+def test_a_script_on_standard_input_is_refused_before_anything_runs(tmp_path, monkeypatch):
+    """``python - < script.py``: no worker could import a main module without a file."""
+    with pytest.raises(CampaignError, match="'<stdin>' does not exist") as info:
+        run_as_main(monkeypatch, "<stdin>", GUARD_ONLY, None)
+    assert info.value.reason == "main-file"
 
 
 def test_a_worker_importing_the_script_refuses_the_call(tmp_path, monkeypatch):

@@ -9,8 +9,9 @@ the parent sees a ``BrokenProcessPool``. Three checks turn that into a
 
 * in the parent, before the pool starts: the line of the script that leads to the
   campaign is not inside an ``if __name__ == "__main__":`` block (read from the
-  script's source with :mod:`ast`; a script without a source file, an interactive
-  session or a notebook is not checked, as its workers do not import it);
+  script's source with :mod:`ast`; an interactive session, a notebook and a
+  package run with ``python -m pkg`` are not checked, as their workers do not
+  import them again);
 * in the parent, before the pool starts: the main module names a file that does
   not exist (a script piped to ``python -``), so no worker could import it;
 * in a worker, while it imports the script (``multiprocessing``'s own test for a
@@ -59,8 +60,11 @@ def check_main_guard(what: str) -> None:
             f"{what} was called in a worker process of a campaign while the worker imported "
             f"the script that started the campaign, which calls it at its top level: {FIX}",
             reason="main-guard")
+    how = _how_workers_import_main()
+    if how is None:
+        return
     main_file = getattr(sys.modules.get("__main__"), "__file__", None)
-    if isinstance(main_file, str) and not Path(main_file).is_file():
+    if how == "path" and isinstance(main_file, str) and not Path(main_file).is_file():
         raise CampaignError(
             f"{what} cannot start its pool's workers: they import the main module, and its "
             f"file {main_file!r} does not exist (a script read from standard input, say); "
@@ -96,6 +100,23 @@ def broken_pool_error(what: str, exc: BaseException) -> CampaignError:
         "When the campaign is started from a script, the usual cause is a call outside "
         f"`if __name__ == \"__main__\":`: {FIX}. Otherwise a worker was killed (out of "
         "memory, a signal); its own error, if any, is printed above", reason="worker-died")
+
+
+def _how_workers_import_main() -> str | None:
+    """How a spawned worker imports the main module: ``"path"``, ``"module"`` or not at all.
+
+    As :mod:`multiprocessing.spawn` decides it: a main module with a spec (``python -m
+    name``) is run again by name, except a package's ``__main__`` (``python -m pkg``),
+    which the workers skip; one without a spec (``python script.py``) by its file.
+    """
+    main = sys.modules.get("__main__")
+    if main is None:
+        return None
+    spec = getattr(main, "__spec__", None)
+    name = getattr(spec, "name", None)
+    if name is not None:
+        return None if name == "__main__" or name.endswith(".__main__") else "module"
+    return "path" if isinstance(getattr(main, "__file__", None), str) else None
 
 
 def _unguarded_main_line() -> tuple[str, int] | None:
