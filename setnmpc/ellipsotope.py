@@ -54,6 +54,12 @@ CONTAIN_DIRECTIONS = 1024
 #: Most iterations of the projected-gradient distance of :meth:`Ellipsotope.distance_to`.
 DISTANCE_ITERATIONS = MAX_ITERATIONS
 
+#: Most iterations of :meth:`Ellipsotope.contains` in 3-D and more (undecided: accepted).
+CONTAIN_ITERATIONS = 20_000
+
+#: Relative distance within which :meth:`Ellipsotope.contains` accepts (module notes).
+CONTAIN_RTOL = 1e-7
+
 
 def outer_sum_shape(shapes: Sequence[np.ndarray], weights: np.ndarray | None = None
                     ) -> np.ndarray:
@@ -584,8 +590,8 @@ class Ellipsotope:
                                  f"{np.shape(points)}", argument="points")
         return x
 
-    def _distance(self, x: np.ndarray, iterations: int, decide: float | None
-                  ) -> tuple[np.ndarray, np.ndarray]:
+    def _distance(self, x: np.ndarray, iterations: int,
+                  decide: tuple[float, float] | None) -> tuple[np.ndarray, np.ndarray]:
         blocks = [self._generators, *self._terms]
         if sum(b.shape[1] for b in blocks) == 0:
             gap = np.linalg.norm(x - self._center, axis=1)
@@ -608,14 +614,20 @@ class Ellipsotope:
         bool or numpy.ndarray of bool
             ``True`` unless the point is provably farther than ``tol`` from ``M``
             (its certified lower bound ``aᵀx − h(a)`` exceeds ``tol``). A member is
-            never rejected: ``aᵀx ≤ h(a)`` for every ``x ∈ M`` and every ``a``.
+            never rejected: ``aᵀx ≤ h(a)`` for every ``x ∈ M`` and every ``a``. In
+            3-D and more a point is iterated until it is decided, and accepted once
+            a member lies within ``max(tol, CONTAIN_RTOL · scale)`` of it (a point on
+            the boundary would otherwise take ever more iterations to certify):
+            points farther than ``CONTAIN_RTOL · scale`` outside are rejected.
         """
         tol = as_real(tol, "tol", minimum=0.0)
         single = np.ndim(points) == 1
         if self.dim <= 2:
             out = self._gap_2d(np.atleast_2d(as_float_array(points, "points"))) <= tol
         else:
-            _, lower = self._distance(self._points(points), DISTANCE_ITERATIONS, tol)
+            scale = float(np.abs(self._generators).sum() + pad_norm(self._terms))
+            _, lower = self._distance(self._points(points), CONTAIN_ITERATIONS,
+                                      (tol, max(tol, CONTAIN_RTOL * scale)))
             out = lower <= tol
         return bool(out[0]) if single else out
 

@@ -49,7 +49,7 @@ def project_blocks(z: np.ndarray, sizes: list[int]) -> np.ndarray:
 
 def distance_bounds(center: np.ndarray, blocks: list[np.ndarray],
                     support: Callable[[np.ndarray], np.ndarray], x: np.ndarray,
-                    iterations: int, decide: float | None = None
+                    iterations: int, decide: tuple[float, float] | None = None
                     ) -> tuple[np.ndarray, np.ndarray]:
     """``(upper, lower)`` of the distance of each row of ``x`` (module notes).
 
@@ -65,9 +65,9 @@ def distance_bounds(center: np.ndarray, blocks: list[np.ndarray],
         The points.
     iterations : int
         The most iterations per point.
-    decide : float, optional
-        Stop a point once ``upper ≤ decide`` or ``lower > decide`` (containment);
-        default: once ``upper − lower ≤ GAP · scale``.
+    decide : (float, float), optional
+        ``(reject, accept)``: stop a point once ``lower > reject`` or
+        ``upper ≤ accept`` (containment); default: once ``upper − lower ≤ GAP · scale``.
 
     Returns
     -------
@@ -106,6 +106,6 @@ def distance_bounds(center: np.ndarray, blocks: list[np.ndarray],
         if decide is None:
             settled = upper[live] - lower[live] <= GAP * scale
         else:
-            settled = (upper[live] <= decide) | (lower[live] > decide)
+            settled = (lower[live] > decide[0]) | (upper[live] <= decide[1])
         live = live[~settled]
     return upper, np.maximum(lower, 0.0)
