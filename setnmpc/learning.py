@@ -41,9 +41,10 @@ it is also *learned*, as in the two-stage estimator (Friedland [1]_, Ignagni [2]
 ``λ_i⁻¹ (χ_r √(u_iᵀ Q u_i) + Σ |u_iᵀ A_gen| + Σ ‖u_iᵀ A_term‖)`` is below the
 prior's ``h_Θ(u_i)`` (``Q = Cov(g)``): in the order of that ratio, the prefix (the
 empty one — the carried set — included) whose set has the smallest bounding box on
-``x`` (log-volume). The choice depends on ``M``, ``Q`` and ``A`` only (not on the data,
-for a linear model), so the χ² statement holds, and the reported set is never
-wider (in that measure) than the carried one. Directions with ``λ_i = 0`` (unobservable) keep
+``x`` (log-volume), made at each update and kept until the next. The choice
+depends on ``M``, ``Q`` and ``A`` only (not on the data, for a linear model), so the
+χ² statement holds, and at an update the reported set is never wider (in that
+measure) than the carried one. Directions with ``λ_i = 0`` (unobservable) keep
 ``P``'s bound exactly: their support is ``h_Θ``. The set is an outer bound of
 ``Θ ∩ {θ : ‖Λ_O^{-1/2} U_Oᵀ (M θ + Σ A ζ − y)‖ ≤ χ}`` (the ellipsoid is cut by the
 prior along the directions it does not improve; the slab cuts along the others are
@@ -219,7 +220,8 @@ def confidence_radius(confidence: float, over: Over, updates: int, df: int) -> f
 
 
 def learned_view(ms: Ellipsotope, learned: Learned, noise: np.ndarray, confidence: float,
-                 over: Over, updates: int, score_rows: np.ndarray) -> Ellipsotope:
+                 over: Over, updates: int, score_rows: np.ndarray,
+                 choice: dict[int, int] | None = None) -> Ellipsotope:
     """The learned mean set over ``z`` (the module notes' substitution).
 
     Parameters
@@ -236,6 +238,10 @@ def learned_view(ms: Ellipsotope, learned: Learned, noise: np.ndarray, confidenc
         Updates accumulated (``0``: nothing learned, the carried rows of ``z``).
     score_rows : numpy.ndarray
         The rows (of ``z``) whose bounding box's log-volume picks ``O``.
+    choice : dict, optional
+        The prefix length chosen after each number of updates: when ``updates`` is
+        in it, that choice is reused (predictions between updates do not change what
+        the data say; any prefix is sound), otherwise it is made and stored.
 
     Returns
     -------
@@ -276,7 +282,17 @@ def learned_view(ms: Ellipsotope, learned: Learned, noise: np.ndarray, confidenc
                      np.inf)
     order = [int(i) for i in np.argsort(ratio) if ratio[i] < 1.0]
     carried = ms._project(np.arange(size))
+    if choice is not None and updates in choice:
+        count = min(choice[updates], len(order))
+        if count == 0:
+            return carried
+        chosen = np.zeros(r, dtype=bool)
+        chosen[order[:count]] = True
+        return _substitute(ms, learned, theta, vec, lam, chosen, noise, gen_mask,
+                           confidence_radius(confidence, over, updates, count))
     if not order:
+        if choice is not None:
+            choice[updates] = 0
         return carried
     # score every candidate on the scored rows only (the substitution is row-wise)
     rows = np.concatenate([score_rows, np.arange(size, ms.dim)])
@@ -292,6 +308,8 @@ def learned_view(ms: Ellipsotope, learned: Learned, noise: np.ndarray, confidenc
         score = _score(view, np.arange(score_rows.size))
         if score < best_score:
             best_count, best_score = count, score
+    if choice is not None:
+        choice[updates] = best_count
     if best_count == 0:
         return carried
     chosen = np.zeros(r, dtype=bool)

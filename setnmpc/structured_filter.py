@@ -209,6 +209,7 @@ class StructuredSetFilter:
         self._state = initial_structured_state(initial_set, self.layout)
         self.updates = 0
         self._view: tuple[StructuredState, Ellipsotope] | None = None
+        self._choice: dict[int, int] = {}
         self.validity_limits = _validity_limits(validity_limits, model.nx)
         self.validity_kappa = as_real(validity_kappa, "validity_kappa", minimum=0.0)
         self.last_residual = 0.0
@@ -244,7 +245,8 @@ class StructuredSetFilter:
             noise = np.zeros((0, 0)) if s.moments is None else s.moments.noise
             self._view = (s, learned_view(s.mean_set, s.learned, noise,
                                           self.learning_confidence, self.confidence_over,
-                                          self.updates, np.arange(self.model.nx)))
+                                          self.updates, np.arange(self.model.nx),
+                                          self._choice))
         return self._view[1]
 
     @property
