@@ -12,10 +12,11 @@ upper bound of everything it could still collect,
 
     acc + (N − d)·sup q + (N − d − 1)·sup r + sup r_T,
 
-cannot reach the tie band ``V* − TIE_RTOL·|V*|`` of the best complete sequence
-found so far ``V*`` (the incumbent: the shifted previous plan or, for large trees,
-the best leaf of a best-first beam dive), so a subtree is cut before its children
-are predicted. Of the sequences whose value ties with the best (within
+can no longer become the plan — beat the best complete sequence found so far
+``V*`` (the incumbent: the shifted previous plan or, for large trees, the best leaf
+of a best-first beam dive) when the subtree lies after it in the input set's order,
+reach its tie band ``V* − TIE_RTOL·|V*|`` when it holds it or lies before it — so a
+subtree is cut before its children are predicted. Of the sequences whose value ties with the best (within
 :data:`solvers.planning._ties.TIE_RTOL`, 1e-9 relative), the plan is the first in
 the input set's order (lexicographic in the indices into ``U``), so a decision does
 not hang on the last bit of a reward (another BLAS kernel, another compiler).
@@ -148,6 +149,7 @@ class DiscreteMaxMinPlanner:
         self._distance_exact = is_exact(distance)
         self._active: LevelKernel | None = None
         self._kernel_rewards = False
+        self._incumbent_seq: np.ndarray | None = None
 
     def reset(self) -> None:
         """Forget the previous plan (no warm start for the next solve)."""
@@ -282,7 +284,7 @@ class DiscreteMaxMinPlanner:
             bounds = reward.state_bounds(c, x, cov, self._lower, self._upper)
             if bounds is not None:
                 lo, hi = bounds
-                keep = acc + hi + remaining >= incumbent - tie_band(incumbent)
+                keep = acc + hi + remaining >= self._cut(paths, incumbent)
                 known = keep & (lo == hi)
                 values[known] = lo[known]
                 stats["bound_decided"] += int(np.count_nonzero(known))
@@ -297,8 +299,33 @@ class DiscreteMaxMinPlanner:
                                   problem.terminal_reward is not None else "stage_reward")
         acc = acc + np.where(keep, values, 0.0)
         if self.prune and np.isfinite(incumbent):
-            keep &= acc + remaining >= incumbent - tie_band(incumbent)
+            keep &= acc + remaining >= self._cut(paths, incumbent)
         return acc, keep
+
+    def _cut(self, paths: np.ndarray, incumbent: float) -> np.ndarray:
+        """The least upper bound with which a row may still become the plan.
+
+        A subtree that lies wholly after the incumbent sequence in the input set's
+        order must beat it (``> V*``: a tie goes to the incumbent); one that holds it
+        or lies before it must reach its tie band ``V* − TIE_RTOL·|V*|`` (a tie goes
+        to the earlier sequence). Without an incumbent sequence, the band for all.
+        """
+        seq = self._incumbent_seq
+        low = incumbent - tie_band(incumbent)
+        if seq is None or paths.shape[1] == 0:
+            return np.full(len(paths), low)
+        depth = paths.shape[1]
+        head = seq[:depth]
+        differs = paths != head
+        first = np.argmax(differs, axis=1)
+        rows = np.arange(len(paths))
+        after = differs[rows, first] & (paths[rows, first] > head[first])
+        # a node on the incumbent's own path holds earlier sequences only if the
+        # incumbent's remaining indices are not all 0 (the first completion)
+        on_path = ~differs.any(axis=1)
+        if not np.any(seq[depth:] > 0):
+            after |= on_path
+        return np.where(after, np.nextafter(incumbent, np.inf), low)
 
     def _root(self, problem: PlanningProblem, state_set: GaussianSet,
               dist: DistanceFunction) -> Level:
@@ -405,17 +432,22 @@ class DiscreteMaxMinPlanner:
                 if value > best:
                     best_seq, best, incumbent_levels = seq, value, path
         levels = [root]
+        self._incumbent_seq = None if best_seq is None else np.asarray(best_seq)
         for depth in range(n):
             levels.append(self._expand(problem, levels[-1], depth, dist, best, stats))
             if len(levels[-1].acc) == 0:
                 break
         leaves = levels[-1]
         if len(leaves.acc) and leaves.paths.shape[1] == n:
-            # the first leaf (in the input set's order) that ties with the best value:
-            # every sequence within the band survived the cuts above
+            # the first sequence (in the input set's order) that ties with the best
+            # value, of the leaves and the incumbent: every other sequence within the
+            # band survived the cuts above
             top = max(best, float(np.max(leaves.acc)))
             tied = np.flatnonzero(leaves.acc >= top - tie_band(top))
-            if tied.size:
+            keep_incumbent = (best_seq is not None and best >= top - tie_band(top)
+                              and (not tied.size
+                                   or tuple(best_seq) <= tuple(leaves.paths[tied[0]])))
+            if tied.size and not keep_incumbent:
                 best_seq, best = leaves.paths[tied[0]], float(leaves.acc[tied[0]])
         stats["exact_solves"] += dist.count
         if not self._distance_exact:
