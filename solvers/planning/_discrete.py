@@ -16,8 +16,9 @@ can no longer become the plan — beat the best complete sequence found so far
 ``V*`` (the incumbent: the shifted previous plan or, for large trees, the best leaf
 of a best-first beam dive) when the subtree lies after it in the input set's order,
 reach its tie band ``V* − TIE_RTOL·|V*|`` when it holds it or lies before it — so a
-subtree is cut before its children are predicted. Of the sequences whose value ties with the best (within
-:data:`solvers.planning._ties.TIE_RTOL`, 1e-9 relative), the plan is the first in
+subtree is cut before its children are predicted. Of the sequences whose value
+ties with the best (within :data:`solvers.planning._ties.TIE_RTOL`, 1e-9
+relative), the plan is the first in
 the input set's order (lexicographic in the indices into ``U``), so a decision does
 not hang on the last bit of a reward (another BLAS kernel, another compiler).
 ``sup r``, ``sup q`` and ``sup r_T`` are the bounds the rewards declare
