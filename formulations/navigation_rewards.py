@@ -380,7 +380,13 @@ class ClearanceReward(SetReward):
         -------
         SetReward
             The reward at that time.
+
+        Raises
+        ------
+        InvalidTypeError
+            If ``time`` is not a number (``argument="time"``).
         """
+        as_real(time, "time")
         if not self.time_varying:
             return self
         return replace(self, walls=wall_at(self.walls, time))

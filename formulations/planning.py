@@ -435,7 +435,10 @@ class PlanningProblem:
                 or not np.all(np.isfinite(u)):
             raise DimensionError(f"inputs must be finite rows ({len(c)}, {self.model.nu}), "
                                  f"got shape {u.shape}", argument="inputs")
-        return self._predict_step(c, x, cov, u, as_int(step, "step", minimum=1))
+        step = as_int(step, "step", minimum=1)
+        if len(c) == 0:  # an empty batch predicts to an empty batch
+            return c.copy(), x.copy(), cov.copy()
+        return self._predict_step(c, x, cov, u, step)
 
     def _predict_step(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
                       inputs: np.ndarray, step: int
@@ -498,7 +501,20 @@ class PlanningProblem:
         -------
         GaussianSet
             ``state_set`` or ``(E(c, X_b), C)``.
+
+        Raises
+        ------
+        InvalidTypeError
+            If ``state_set`` is not a :class:`~setnmpc.GaussianSet`.
+        DimensionError
+            If its dimension is not the model's ``nx`` (``argument="state_set"``).
         """
+        if not isinstance(state_set, GaussianSet):
+            raise InvalidTypeError("state_set must be a GaussianSet, got "
+                                   f"{type(state_set).__name__}", argument="state_set")
+        if state_set.dim != self.model.nx:
+            raise DimensionError(f"state_set has dimension {state_set.dim}, the model "
+                                 f"{self.model.nx} states", argument="state_set")
         if not state_set.is_structured:
             return state_set
         ms = state_set.mean_set
@@ -595,7 +611,8 @@ class PlanningProblem:
         final = self.terminal_at().state_values(c[-1:], x[-1:], cov[-1:], dist)
         value = float(np.sum(stage) + final[0])
         if not np.isfinite(value):
-            raise InvalidInputError("the reward returned a non-finite value")
+            raise InvalidInputError("the reward returned a non-finite value",
+                                    argument="stage_reward")
         return value
 
 

@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING, cast
 import numpy as np
 
 from setnmpc.errors import InvalidInputError, InvalidTypeError
+from setnmpc.validation import as_real
 
 from .reward_forms import symbolic_form, symbolic_input_form
 from .symbolic_rewards import NotSymbolic
@@ -120,7 +121,13 @@ class SetReward(ABC):
         -------
         SetReward
             ``self``.
+
+        Raises
+        ------
+        InvalidTypeError
+            If ``time`` is not a number (``argument="time"``).
         """
+        as_real(time, "time")
         return self
 
     def obstacles(self) -> tuple[tuple[Wall, tuple[int, ...]], ...]:
@@ -453,7 +460,13 @@ class SumReward(SetReward):
         -------
         SetReward
             The sum at that time.
+
+        Raises
+        ------
+        InvalidTypeError
+            If ``time`` is not a number (``argument="time"``).
         """
+        as_real(time, "time")
         if not self.time_varying:
             return self
         return SumReward(tuple(p.at_time(time) for p in self.parts), self.weights)

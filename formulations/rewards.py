@@ -409,7 +409,13 @@ class WallFollowingReward(SetReward):
         -------
         SetReward
             ``dataclasses.replace(self, wall=wall_at(self.wall, time))`` or ``self``.
+
+        Raises
+        ------
+        InvalidTypeError
+            If ``time`` is not a number (``argument="time"``).
         """
+        as_real(time, "time")
         if not self.time_varying:
             return self
         return replace(self, wall=wall_at(self.wall, time))
@@ -633,7 +639,7 @@ class WorstMemberReward(SetReward):
         out = np.empty(len(centers))
         for b in range(len(centers)):  # a user callable: one call per set, not per point
             vals = np.asarray(self.member_reward(pts[b], covs[b]), dtype=float)
-            if vals.shape != (pts.shape[1],) or np.any(np.isnan(vals)):
+            if vals.shape != (pts.shape[1],) or not np.all(np.isfinite(vals)):
                 raise InvalidInputError("member_reward must return one finite value per mean",
                                         argument='member_reward')
             out[b] = vals.min()

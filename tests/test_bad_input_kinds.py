@@ -150,8 +150,7 @@ case("ContinuousPlanner(relinearize='no')", lambda: pl.ContinuousPlanner(relinea
      "relinearize")
 case("ClosedLoopSettings(set_kappa='x')", lambda: ex.ClosedLoopSettings(set_kappa="x"),
      "set_kappa")
-case("SetReward.at_time(time='x')", lambda: SC.reward().at_time("x"), "time",
-     blocked="formulations/rewards.py: SetReward.at_time takes any time (as_real(time, 'time'))")
+case("SetReward.at_time(time='x')", lambda: SC.reward().at_time("x"), "time")
 
 # --- a state set of the wrong dimension -------------------------------------------------
 case("predict(state_set of dim 2)",
@@ -180,12 +179,9 @@ case("ContinuousPlanner.solve(state_set of dim 2)",
 case("MultiStagePlanner.solve(state_set of dim 2)",
      lambda: pl.MultiStagePlanner().solve(SC.problem(horizon=2), G2), "state_set")
 case("PlanningProblem.evaluate(state_set of dim 2)",
-     lambda: SC.problem(horizon=2).evaluate(G2, [0.0, 0.0]), "state_set",
-     blocked="formulations/planning.py: evaluate/predict_sequence name 'centers' (check "
-             "state_set.dim == model.nx first, argument='state_set')")
+     lambda: SC.problem(horizon=2).evaluate(G2, [0.0, 0.0]), "state_set")
 case("PlanningProblem.planning_set(state_set of dim 2)",
-     lambda: SC.problem(horizon=2).planning_set(G2), "state_set",
-     blocked="formulations/planning.py: planning_set accepts a set of another dimension")
+     lambda: SC.problem(horizon=2).planning_set(G2), "state_set")
 case("simulate(initial_set of dim 2)",
      lambda: ex.simulate(dataclasses.replace(SC, initial_set=G2), "ekf", 0,
                          ex.ClosedLoopSettings(steps=2)), "initial_set")
@@ -263,8 +259,7 @@ case("runs_table(metrics without the columns)", lambda: ex.runs_table({"ekf": {"
      "metrics")
 case("DiscreteMaxMinPlanner.solve(warm_start=ragged)",
      lambda: pl.DiscreteMaxMinPlanner().solve(SC.problem(horizon=2), S0, warm_start=RAGGED),
-     "warm_start", blocked="solvers/planning/_discrete.py: solve(warm_start=) reaches "
-                           "np.asarray (as_float_array(warm_start, 'warm_start'))")
+     "warm_start")
 case("SimulatedPlant(bias_jump=())",
      lambda: SimulatedPlant(SC.model, S0, SC.noise_cov, SC.bias_set, bias_jump=()), "bias_jump")
 case("SimulatedPlant(sensors='ranges')",
@@ -274,12 +269,6 @@ case("Model.jacobians(x=zeros((0, 3)))",
      lambda: SC.model.jacobians(np.zeros((0, 3)), np.zeros((0, 1))), "x")
 case("Box(center=[], half_widths=[])", lambda: sn.Box([], []), "center",
      blocked="setnmpc/systematic.py: Box accepts dimension 0 (refuse an empty center)")
-case("PlanningProblem.predict_step(empty batch)",
-     lambda: SC.problem(horizon=2).predict_step(np.zeros((0, 3)), np.zeros((0, 3, 3)),
-                                                np.zeros((0, 3, 3)), np.zeros((0, 1)), 1),
-     "centers",
-     blocked="formulations/planning.py: predict_step of B = 0 reaches the kernel (return "
-             "empty arrays, as predict_batch does, or refuse naming centers)")
 
 # --- singular geometry: a range measured at its landmark --------------------------------
 AT_LANDMARK = sn.GaussianSet(sn.Ellipsoid([0.0, 1.0, 0.0], np.diag([1e-4, 1e-4, 0.0])),
@@ -454,31 +443,27 @@ class MinusInfiniteInput(fm.SetReward):
 
 MEMBER_INF = fm.WorstMemberReward(lambda means, covs: np.full(len(means), -np.inf), state_sup=0.0)
 EVALUATE = "formulations/planning.py: PlanningProblem.evaluate refuses it without argument "
-for name, reward in [("SetReward", MinusInfinity()), ("WorstMemberReward", MEMBER_INF)]:
+# a WorstMemberReward refuses its member rewards' -inf itself, naming member_reward
+for name, reward, at_fault in [("SetReward", MinusInfinity(), "stage_reward"),
+                               ("WorstMemberReward", MEMBER_INF, "member_reward")]:
     case(f"PlanningProblem.evaluate(stage_reward {name} -inf)",
          lambda reward=reward: box_problem(reward, SC.inputs).evaluate(S0, [0.0, 0.0]),
-         "stage_reward", blocked=EVALUATE + "(argument='stage_reward')")
+         at_fault)
     case(f"DiscreteMaxMinPlanner.solve(stage_reward {name} -inf)",
          lambda reward=reward: pl.DiscreteMaxMinPlanner().solve(box_problem(reward, SC.inputs),
-                                                                S0), "stage_reward",
-         blocked="solvers/planning/_discrete.py: the PlanningError of a non-finite reward "
-                 "does not name it (PlanningError(..., argument='stage_reward'))")
+                                                                S0), at_fault)
     case(f"MultiStagePlanner.solve(stage_reward {name} -inf)",
          lambda reward=reward: pl.MultiStagePlanner().solve(box_problem(reward, SC.inputs), S0),
-         "stage_reward", blocked="solvers/planning/_multistage.py: refused without argument")
+         at_fault)
 case("WorstMemberReward.state_values(member_reward -inf)",
      lambda: MEMBER_INF.state_values(S0.center[None], S0.mean_set.shape[None], S0.cov[None],
-                                     None), "member_reward",
-     blocked="formulations/rewards.py: WorstMemberReward.state_values refuses NaN only "
-             "(np.isfinite, not np.isnan, of the member rewards; argument='member_reward')")
+                                     None), "member_reward")
 case("ContinuousPlanner.solve(stage_reward -inf)",
      lambda: pl.ContinuousPlanner().solve(box_problem(MinusInfinity()), S0, warm_start=[0, 0]),
-     "stage_reward", blocked=EVALUATE + "(the continuous planner scores through it)")
+     "stage_reward")
 case("DiscreteMaxMinPlanner.solve(input reward -inf)",
      lambda: pl.DiscreteMaxMinPlanner().solve(box_problem(MinusInfiniteInput(), SC.inputs), S0),
-     "stage_reward",
-     blocked="solvers/planning/_discrete.py: input_values of -inf accepted (plan value -inf); "
-             "check the input rewards once per solve (SetReward.check_input_values)")
+     "stage_reward")
 
 
 def _folders():
@@ -663,3 +648,9 @@ def test_a_numpy_array_is_a_sequence(factory, name):
                    if f.name == name)
     built = factory(**{name: np.asarray(default)})
     np.testing.assert_array_equal(np.asarray(getattr(built.parameters, name)), default)
+
+
+def test_an_empty_batch_predicts_to_an_empty_batch():
+    c, x, cov = SC.problem(horizon=2).predict_step(np.zeros((0, 3)), np.zeros((0, 3, 3)),
+                                                   np.zeros((0, 3, 3)), np.zeros((0, 1)), 1)
+    assert (c.shape, x.shape, cov.shape) == ((0, 3), (0, 3, 3), (0, 3, 3))

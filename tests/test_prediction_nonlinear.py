@@ -173,7 +173,7 @@ def test_non_finite_result_raises_with_the_batch_index():
     centers = np.array([[1.0], [-1.0]])
     with pytest.raises(ValueError, match="batch index 1"):
         sn.predict_batch(centers, np.zeros((2, 1, 1)), np.zeros((2, 1, 1)), [0.0], model,
-                         np.zeros((0, 0)), sn.Ellipsoid(np.zeros(0), np.zeros((0, 0))))
+                         np.zeros((0, 0)), sn.Ellipsoid.zero_dimensional())
 
 
 @settings(derandomize=True, deadline=None, max_examples=10)

@@ -61,7 +61,7 @@ from formulations.planning import PlanningProblem
 from formulations.rewards import DistanceFunction
 from setnmpc import GaussianSet
 from setnmpc.errors import BatchError, InvalidInputError, PlanningError
-from setnmpc.validation import as_bool, as_choice, as_int
+from setnmpc.validation import as_bool, as_choice, as_float_array, as_int
 
 from ..distance import CountingDistance, distance_function, is_exact
 from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel
@@ -295,7 +295,9 @@ class DiscreteMaxMinPlanner:
         bad = keep & ~np.isfinite(values)
         if np.any(bad):
             raise PlanningError("the reward returned a non-finite value",
-                                prefix(problem, paths, int(np.flatnonzero(bad)[0])))
+                                prefix(problem, paths, int(np.flatnonzero(bad)[0])),
+                                argument="terminal_reward" if terminal and
+                                problem.terminal_reward is not None else "stage_reward")
         reward.check_state_values(values[keep], "terminal_reward" if terminal and
                                   problem.terminal_reward is not None else "stage_reward")
         acc = acc + np.where(keep, values, 0.0)
@@ -338,7 +340,8 @@ class DiscreteMaxMinPlanner:
         else:
             r0 = problem.stage_reward_at(0).state_values(c, x, cov, dist)
         if not np.all(np.isfinite(r0)):
-            raise PlanningError("the reward of the current set is not finite", ())
+            raise PlanningError("the reward of the current set is not finite", (),
+                                argument="stage_reward")
         return Level(np.zeros((1, 0), dtype=int), c, x, cov, r0)
 
     def _follow(self, problem: PlanningProblem, root: Level, seq: np.ndarray,
@@ -404,8 +407,12 @@ class DiscreteMaxMinPlanner:
         check_tree_arguments(problem, state_set, "DiscreteMaxMinPlanner")
         state_set = problem.planning_set(state_set)
         inputs = input_set(problem)
-        problem.stage_reward.check_input_values(problem.stage_reward.input_values(inputs),
-                                                "stage_reward")
+        input_values = np.asarray(problem.stage_reward.input_values(inputs), dtype=float)
+        if not np.all(np.isfinite(input_values)):
+            bad = inputs[np.flatnonzero(~np.isfinite(input_values))[0]]
+            raise InvalidInputError("the stage reward's input part q(u) is not finite for "
+                                    f"input {bad}", argument="stage_reward")
+        problem.stage_reward.check_input_values(input_values, "stage_reward")
         n, k = len(problem.block_lengths), len(inputs)
         tree = int(sum(k**d for d in range(1, n + 1)))
         stats: dict[str, Any] = {"nodes_evaluated": 0, "nodes_pruned": 0, "nodes_skipped": 0,
@@ -497,6 +504,7 @@ class DiscreteMaxMinPlanner:
         n, k = problem.horizon, len(input_set(problem))
         starts = list(problem.block_starts)
         if warm_start is not None:
+            as_float_array(warm_start, "warm_start")  # a ragged list: typed, naming it
             seq = np.asarray(warm_start)
             if seq.shape != (n,) or not np.issubdtype(seq.dtype, np.integer) or \
                     np.any(seq < 0) or np.any(seq >= k):

@@ -285,7 +285,8 @@ class MultiStagePlanner:
             if depth == 0:
                 root_q = qval[0]
         if not np.all(np.isfinite(value)):
-            raise InvalidInputError("the reward returned a non-finite value in the scenario tree")
+            raise InvalidInputError("the reward returned a non-finite value in the scenario tree",
+                                    argument="stage_reward")
         # the nominal branch's path: branch 0 at every branching stage
         path, rows, at = [], [], 0
         for depth in range(n):
