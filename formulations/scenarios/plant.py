@@ -455,6 +455,35 @@ class RangeSensingExperiment:
         return SetOfDensitiesFilter(self.model, self.initial_set, self.noise_cov, self.bias_set,
                                     {self.sensor_name: self.measurement_noise_cov}, **options)
 
+    def parameter_ekf(self, model: Model, parameter_variance: float) -> BiasAugmentedEKF:
+        """The EKF of :meth:`bias_ekf` with the model's constant parameters ``p`` as states.
+
+        The baseline a navigation engineer builds when told a measurement error is a
+        constant (a landmark's survey offset): the state ``(x, d, p)``, ``p`` with zero
+        process noise and prior ``N(0, σ_p² I)``, the sensor's own ``R`` (the error no
+        longer added to it).
+
+        Parameters
+        ----------
+        model : Model
+            The scenario's model with the parameters ``p`` in its measurements.
+        parameter_variance : float
+            ``σ_p²``, the prior variance of each parameter.
+
+        Returns
+        -------
+        BiasAugmentedEKF
+            A new filter at that prior.
+        """
+        init = self.initial_set
+        n_par = model.n_parameters
+        return BiasAugmentedEKF(
+            model, init.center, init.cov + 0.25 * init.mean_set.shape, self.noise_cov,
+            self.bias_set.center, self.bias_set.shape / 3.0, self.ekf_bias_sigma,
+            {self.sensor_name: self.measurement_noise_cov},
+            parameter_mean=np.zeros(n_par),
+            parameter_cov=float(parameter_variance) * np.eye(n_par))
+
     def bias_ekf(self) -> BiasAugmentedEKF:
         """The paper's baseline: an EKF on ``(x, d)`` with a random-walk bias.
 

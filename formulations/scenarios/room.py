@@ -373,13 +373,7 @@ class RoomScenario(RangeSensingExperiment):
                                     "beacon_offset_bound is 0 in this room",
                                     argument="beacon_offset_bound")
         model = room_model(np.asarray(par.beacons, dtype=float), beacon_parameters=True)
-        init = self.initial_set
-        n_par = model.n_parameters
-        return BiasAugmentedEKF(
-            model, init.center, init.cov + 0.25 * init.mean_set.shape, self.noise_cov,
-            self.bias_set.center, self.bias_set.shape / 3.0, self.ekf_bias_sigma,
-            {self.sensor_name: self.measurement_noise_cov},
-            parameter_mean=np.zeros(n_par), parameter_cov=b**2 / 4.0 * np.eye(n_par))
+        return self.parameter_ekf(model, b**2 / 4.0)
 
     def problem(self, horizon: int | None = None, use: str = "set", kappa: float = 0.0,
                 **options: object) -> PlanningProblem:

@@ -443,13 +443,7 @@ class WalkingRobot(RangeSensingExperiment):
                                     argument='landmark_offset_bound')
         model = walking_robot_model(par.step_size, self.landmarks, par.symbolic,
                                     landmark_parameters=True)
-        init = self.initial_set
-        n_par = model.n_parameters
-        return BiasAugmentedEKF(
-            model, init.center, init.cov + 0.25 * init.mean_set.shape, self.noise_cov,
-            self.bias_set.center, self.bias_set.shape / 3.0, self.ekf_bias_sigma,
-            {self.sensor_name: self.measurement_noise_cov},
-            parameter_mean=np.zeros(n_par), parameter_cov=b**2 / 3.0 * np.eye(n_par))
+        return self.parameter_ekf(model, b**2 / 3.0)
 
     def plant(self, settings: object = None) -> SimulatedPlant:
         """The true system; with a survey error the ranges go to the true landmarks.
