@@ -229,3 +229,17 @@ def test_learning_what_no_measurement_sees_is_refused() -> None:
         sn.StructuredSetFilter(model, init, CW, sn.Constant(sn.Box([0.0], [0.1]), learn=True),
                                R[:1, :1], parameters=sn.Constant(box))
     assert info.value.argument == "errors"
+
+
+def test_committed_coverage_result_meets_its_statements() -> None:
+    """docs/results/learned-coverage.json (docs/learned_coverage.py, 10⁴ runs): the
+    nominal coverage within 3 binomial sd of its level, the bounded one ≥ its level."""
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "results" / "learned-coverage.json"
+    record = json.loads(path.read_text(encoding="utf-8"))
+    nominal, bounded = record["nominal"], record["bounded"]
+    assert abs(nominal["inside_last_step"] - nominal["level"]) <= 3 * nominal["binomial_sd"]
+    assert bounded["inside_every_step"] >= bounded["level"]
+    assert bounded["median_learned_over_prior_width"] < 1.0
