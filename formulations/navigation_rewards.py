@@ -40,7 +40,7 @@ if TYPE_CHECKING:
 
 __all__ = ["ClearanceReward", "GoalReward", "farthest_squared_distances"]
 
-#: Cap of the Newton iterations of :func:`farthest_squared_distances` (it stops once
+#: Cap of the Newton iterations of ``farthest_squared_distances`` (it stops once
 #: every step is below round-off; ~5–8 typical).
 FARTHEST_MAX_STEPS = 60
 
@@ -108,7 +108,7 @@ class GoalReward(SetReward):
 
     For the ellipsoid ``M = E(c, X)`` with the position block ``P = Pos X Posᵀ`` and
     ``a = Pos c − g`` that is ``−w · max_{‖v‖≤1} ‖a + L v‖²``, ``L Lᵀ = P``
-    (:func:`farthest_squared_distances`: exact, to round-off). The covariance does not
+    (``farthest_squared_distances``: exact, to round-off). The covariance does not
     enter (the reward scores the means). ``state_sup = 0`` (a point at the goal).
 
     Parameters
@@ -532,7 +532,7 @@ class ClearanceReward(SetReward):
         ------
         NotSymbolic
             For a wall member without a closed form (see
-            :func:`formulations.symbolic_rewards.wall_distance`).
+            ``formulations.symbolic_rewards.wall_distance``).
         """
         import casadi as ca
 

@@ -142,7 +142,7 @@ class PlanningProblem:
     ------
     TypeError
         If ``model`` is not a :class:`~setnmpc.Model`, a reward not a
-        :class:`~formulations.rewards.SetReward`, an entry of ``measurements`` not a
+        ``formulations.rewards.SetReward``, an entry of ``measurements`` not a
         :class:`ScheduledMeasurement`, ``horizon`` or ``points_per_axis`` not an
         integer, or ``jacobian_weight`` not a number.
     ValueError
@@ -327,7 +327,7 @@ class PlanningProblem:
         """Warn (or raise) when the mean set of ``state_set`` meets a wall the rewards measure.
 
         Every wall member of the rewards' :meth:`~SetReward.obstacles` (moving ones at
-        :attr:`time`) is measured against the mean set's position projection
+        ``time``) is measured against the mean set's position projection
         ``E(Pos c, Pos X Posᵀ)``: a centre inside the member, or a zero distance,
         is an overlap. A bounding-ball bound decides most members without a solve.
 
@@ -339,7 +339,7 @@ class PlanningProblem:
             Raise instead of warning.
         distance : DistanceFunction, optional
             Exact distance for the members the bound does not decide; default
-            :func:`reference_distance`.
+            ``reference_distance``.
 
         Returns
         -------

@@ -374,7 +374,7 @@ class SumReward(SetReward):
     ``state_sup``/``input_sup`` are ``Σⱼ wⱼ sup`` of the parts' (``inf`` when one has
     none); :meth:`state_bounds` adds the parts' bounds when every part gives them;
     :meth:`symbolic` is the weighted sum of the parts' forms when every part has one
-    (else :class:`NotSymbolic` naming the part); ``required_dim`` is the largest of
+    (else ``NotSymbolic`` naming the part); ``required_dim`` is the largest of
     the parts'. A part that reads a state coordinate the model lacks is refused by
     :class:`~formulations.PlanningProblem`, naming the part.
 

@@ -445,7 +445,7 @@ class Ellipsotope:
             (e.g. a projection) the fold is tight where it is read; default the
             identity.
         method : {"smallest", "adjacent"}
-            Which terms are folded (:mod:`setnmpc.folding`): the smallest into one
+            Which terms are folded (``setnmpc.folding``): the smallest into one
             (default), or neighbouring ones in arrival order.
 
         Returns
@@ -557,7 +557,7 @@ class Ellipsotope:
 
         Minimizes ``‖c + G ξ + Σ_j L_j v_j − x‖`` over the box and balls by
         accelerated projected gradient with restart
-        (:func:`setnmpc.ellipsotope_distance.distance_bounds`); the separating
+        (``setnmpc.ellipsotope_distance.distance_bounds``); the separating
         direction ``a = (x − y)/‖x − y‖`` of the iterate ``y`` gives the lower bound
         ``aᵀx − h(a)`` (weak duality), so ``lower ≤ dist ≤ upper``; a point stops once
         the two are ``1e-10 · scale`` apart.

@@ -118,7 +118,7 @@ class StructuredSetFilter:
         The most foldable terms kept exactly (``>= 1``; default
         ``DEFAULT_WINDOW``); constant errors are never folded.
     fold : {"smallest", "adjacent"}
-        Which terms a full window folds (:mod:`setnmpc.folding`): ``"smallest"``
+        Which terms a full window folds (``setnmpc.folding``): ``"smallest"``
         (default, today's results) or ``"adjacent"`` (neighbours in arrival order;
         on a double integrator ×1.44 of the exact per-step part after 2,000
         predictions at window 40, against ×9.7 for ``"smallest"``).
@@ -131,7 +131,7 @@ class StructuredSetFilter:
         ``κ`` of the validity check.
     learning_confidence : float
         ``1 − α`` in ``(0, 1)`` of the learned constants' sets (default 0.999; used
-        only with ``Constant(..., learn=True)``, see :mod:`setnmpc.learning`).
+        only with ``Constant(..., learn=True)``, see ``setnmpc.learning``).
     confidence_over : {"run", "step"}
         ``"run"`` (default): the truth lies in the learned set at every step of the
         run with probability ``≥ 1 − α`` (union bound, ``α_k = 6α/(π²k²)`` at the

@@ -12,12 +12,12 @@ filter (:class:`setnmpc.StructuredSetFilter`) carries each kind exactly:
   state with identity dynamics whose set is the bound forever (box: generators
   ``diag(h)``; ellipsoid: a persistent term ``D^{1/2}``), never folded;
   ``Constant(bound, learn=True)`` is also learned from the data
-  (:mod:`setnmpc.learning`);
+  (``setnmpc.learning``);
 - ``Drift(bound, rate)``: ``|d_{k+1,i} − d_{k,i}| ≤ rate_i`` and
   ``|d_{k,i} − d̂_i| ≤ h_i``: an error state whose per-step increment is a term
   (a segment per component), with the amplitude bound kept by a sound intersection
   (see :func:`setnmpc.structured_prediction.clamp_drift`). A drift is not learned:
-  what the data say about it ages at ``rate`` per step (see :mod:`setnmpc.learning`).
+  what the data say about it ages at ``rate`` per step (see ``setnmpc.learning``).
 """
 
 from __future__ import annotations
@@ -136,7 +136,7 @@ class Constant:
     learn : bool, optional
         ``False`` (default): the value is *carried* — its set is ``bound`` for the
         whole run. ``True``: it is also *learned* from the innovations (the two-stage
-        bias filter, :mod:`setnmpc.learning`): the filter reports the set of the
+        bias filter, ``setnmpc.learning``): the filter reports the set of the
         value shrunk by the data at its ``learning_confidence``; directions the
         data do not see keep ``bound`` exactly.
 

@@ -12,7 +12,7 @@ the robot's way (:class:`formulations.MovingWall`). Ranges to beacons on the wal
 are measured every ``measurement_period``-th step; each beacon stands up to
 ``beacon_offset_bound`` from where the map puts it, a constant survey error the
 set filter carries as constant measurement parameters (the plant measures to the
-true beacons: :class:`~formulations.scenarios.survey_error.SurveyErrorPlant`).
+true beacons: ``formulations.scenarios.survey_error.SurveyErrorPlant``).
 
 The reward is the navigation reward a user writes for it: the goal reward of the
 member farthest from the goal plus the clearance reward (zero while the worst
@@ -297,7 +297,7 @@ class RoomScenario(RangeSensingExperiment):
         Returns
         -------
         SimulatedPlant
-            A :class:`~formulations.scenarios.survey_error.SurveyErrorPlant`.
+            A ``formulations.scenarios.survey_error.SurveyErrorPlant``.
         """
         beacons = np.asarray(self.parameters.beacons, dtype=float)
         return SurveyErrorPlant(self.model, self.initial_set, self.noise_cov, self.bias_set,

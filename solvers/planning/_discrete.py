@@ -402,6 +402,10 @@ class DiscreteMaxMinPlanner:
             (or an input above ``input_sup``): the pruning bound would be wrong.
         PlanningError
             If a prediction or a reward is not finite, naming the input prefix.
+        InvalidInputError
+            If the stage reward's input part ``q(u)`` is not finite for an input of the
+            set, or ``warm_start`` is not ``N`` indices into it
+            (``argument="stage_reward"`` / ``"warm_start"``).
         """
         t0 = time.perf_counter()
         check_tree_arguments(problem, state_set, "DiscreteMaxMinPlanner")
