@@ -15,6 +15,17 @@ where the generic kernel costs nothing measurable.
 
 A user who sets ``OPENBLAS_CORETYPE`` keeps their choice; other architectures
 (arm64) are left alone.
+
+The tree planners break reward ties by a stated tolerance and the input set's order
+(:mod:`solvers.planning._ties`), which removed one cause. What still makes a row
+hang on the kernel is a threshold met exactly: the wall-following reward's heading
+cap (``|φ̂ − φ_wall| > φ_max``) is reached exactly by headings summed from grid
+inputs (``±2°, ±4°`` against a cap of 20°) before the first measurement moves the
+centre off the grid, and round-off decides the comparison (seed 20089 of
+``frontier-switching``, ``set_kappa=0``: step 4 takes another input under the
+AVX2 kernels). A tolerance on that comparison makes both kernels agree but moves
+committed rows (seed 135 of ``campaign-adversarial``), so it waits for the folders
+to be regenerated.
 """
 
 from __future__ import annotations
