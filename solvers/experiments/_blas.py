@@ -17,7 +17,7 @@ A user who sets ``OPENBLAS_CORETYPE`` keeps their choice; other architectures
 (arm64) are left alone.
 
 The tree planners break reward ties by a stated tolerance and the input set's order
-(:mod:`solvers.planning._ties`), which removed one cause. What still makes a row
+(``solvers.planning._ties``), which removed one cause. What still makes a row
 hang on the kernel is a threshold met exactly: the wall-following reward's heading
 cap (``|φ̂ − φ_wall| > φ_max``) is reached exactly by headings summed from grid
 inputs (``±2°, ±4°`` against a cap of 20°) before the first measurement moves the
