@@ -46,7 +46,8 @@ class Box:
     Raises
     ------
     ValueError
-        If the half-widths are negative, not finite or of another length.
+        If ``center`` is empty, or the half-widths are negative, not finite or of
+        another length.
     """
 
     center: np.ndarray
@@ -54,6 +55,9 @@ class Box:
 
     def __init__(self, center: object, half_widths: object) -> None:
         c = as_vector(center, "center")
+        if c.size == 0:
+            raise InvalidInputError("a Box needs at least one component: center is empty",
+                                    argument="center")
         h = as_vector(half_widths, "half_widths", c.size)
         if np.any(h < 0):
             raise InvalidInputError(f"half_widths must be >= 0, got {h.tolist()}",

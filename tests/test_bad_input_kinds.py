@@ -267,8 +267,7 @@ case("SimulatedPlant(sensors='ranges')",
      "sensors")
 case("Model.jacobians(x=zeros((0, 3)))",
      lambda: SC.model.jacobians(np.zeros((0, 3)), np.zeros((0, 1))), "x")
-case("Box(center=[], half_widths=[])", lambda: sn.Box([], []), "center",
-     blocked="setnmpc/systematic.py: Box accepts dimension 0 (refuse an empty center)")
+case("Box(center=[], half_widths=[])", lambda: sn.Box([], []), "center")
 
 # --- singular geometry: a range measured at its landmark --------------------------------
 AT_LANDMARK = sn.GaussianSet(sn.Ellipsoid([0.0, 1.0, 0.0], np.diag([1e-4, 1e-4, 0.0])),

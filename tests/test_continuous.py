@@ -203,10 +203,7 @@ def _symbolic_reward_missing():
 @pytest.mark.parametrize(("case", "error", "argument", "match"), [
     pytest.param(lambda p: (make_problem(2, bounds=False), STARTS["paper"], None),
                  sn.InvalidInputError, "problem", "problem.input_bounds is None",
-                 id="no-input-bounds",
-                 marks=pytest.mark.xfail(strict=True, reason=(
-                     "ContinuousPlanner.solve raises this without argument='problem' "
-                     "(solvers/planning/_continuous.py; reported, not this test's file)"))),
+                 id="no-input-bounds"),
     pytest.param(lambda p: ("problem", STARTS["paper"], None), sn.InvalidTypeError,
                  "problem", "PlanningProblem", id="problem-not-a-problem"),
     pytest.param(lambda p: (p, np.zeros(3), None), sn.InvalidTypeError, "state_set",

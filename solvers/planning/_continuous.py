@@ -178,7 +178,7 @@ class ContinuousPlanner:
                                    argument='problem')
         if problem.input_bounds is None:
             raise InvalidInputError("ContinuousPlanner needs a box of inputs: problem.input_bounds "
-                                    "is None")
+                                    "is None", argument="problem")
         if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
             raise InvalidTypeError("state_set must be a GaussianSet of dimension "
                                    f"{problem.model.nx}", argument='state_set')
