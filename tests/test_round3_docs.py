@@ -1,0 +1,57 @@
+"""docs/round3.md: its table and prose re-derived from the frontier folders' runs files."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+PAGE = (ROOT / "docs" / "round3.md").read_text(encoding="utf-8")
+RESULTS = ROOT / "docs" / "results"
+
+
+def _wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The Wilson score interval, written out here (not the library's)."""
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def _points(folder: str):
+    root = RESULTS / folder
+    for point in json.loads((root / "frontier.json").read_text())["points"]:
+        with (root / point["folder"] / "runs.csv").open(newline="") as handle:
+            yield point, list(csv.DictReader(handle))
+
+
+def _mean_distance(rows) -> float:
+    return float(np.mean([float(r["mean_distance [m]"]) for r in rows]))
+
+
+def test_the_landmark_bias_table_matches_the_runs():
+    assert ("--runs 200 --seed 50000 --out docs/results/round3-landmark-bias-baselines"
+            in PAGE)
+    for point, rows in _points("round3-landmark-bias-baselines"):
+        below = sum(int(r["violation_steps"]) > 0 for r in rows)
+        lo, hi = _wilson(below, len(rows))
+        knob = ", ".join(f"{k} {v}" for k, v in point["knobs"].items())
+        line = (f"| {point['controller']} | {knob} | {len(rows)} | {below} "
+                f"({100 * below / len(rows):.1f} %) | {100 * lo:.1f}–{100 * hi:.1f} % | "
+                f"{100 * _mean_distance(rows):.2f} |")
+        assert line in PAGE, line
+        assert {int(r["seed"]) for r in rows} == set(range(50000, 50200))
+
+
+def test_the_comparison_with_round_two_is_the_files():
+    def at(folder, kappa):
+        return {p["controller"]: f"{100 * _mean_distance(rows):.2f}"
+                for p, rows in _points(folder) if kappa in p["knobs"].values()}
+
+    new, old = at("round3-landmark-bias-baselines", 3.5), at("fresh-landmark-bias", 3.5)
+    assert (f"keep {new['ekf-margin']} and {new['multi-stage']} cm from the wall" in PAGE)
+    assert f"against {old['ekf-margin']} and {old['multi-stage']} cm" in PAGE
