@@ -91,3 +91,22 @@ def test_the_prose_numbers_are_the_tables():
     assert f"about it ({offsets[8]})" in prose
     assert f"goes below `s` in {offsets[4]} runs, down to {offsets[6]} cm" in prose
     assert all(c[1] == "100" for c in (sets, ekf, margin, offsets))  # every run reached it
+
+
+def test_the_long_runs_are_the_file():
+    record = json.loads((ROOT / "docs" / "results" / "room-long.json").read_text())
+    runs = {(r["controller"], r["seed"]): r for r in record["runs"]}
+    section = PAGE.split("## Beyond the task", 1)[1].split("## Your own", 1)[0]
+    s0, s7 = runs[("sets-of-densities", 0)], runs[("sets-of-densities", 7)]
+    e0, e7 = runs[("ekf-offsets", 0)], runs[("ekf-offsets", 7)]
+
+    def cm(run, at):
+        return f"{100 * run['position_half_width'][at]:.1f}"
+
+    assert f"from {cm(s0, '100')} and {cm(s7, '100')} cm" in section
+    assert f"to {cm(s0, '200')} and {cm(s7, '200')} cm at step 200" in section
+    assert min(s0["position_half_width"]["last"], s7["position_half_width"]["last"]) > 1.0
+    assert f"crashes at\nsteps {s0['crash_step']} and {s7['crash_step']}" in section
+    assert cm(e0, "last") == cm(e7, "last") and f"keeps {cm(e0, 'last')} cm" in section
+    assert e0["crash_step"] == e7["crash_step"] == -1 and e0["steps"] == record["steps"] == 400
+    assert f"runs all {record['steps']}" in section
