@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 PAGE = (ROOT / "docs" / "round3.md").read_text(encoding="utf-8")
@@ -33,10 +34,11 @@ def _mean_distance(rows) -> float:
     return float(np.mean([float(r["mean_distance [m]"]) for r in rows]))
 
 
-def test_the_landmark_bias_table_matches_the_runs():
-    assert ("--runs 200 --seed 50000 --out docs/results/round3-landmark-bias-baselines"
-            in PAGE)
-    for point, rows in _points("round3-landmark-bias-baselines"):
+@pytest.mark.parametrize("folder", ["round3-landmark-bias-baselines",
+                                    "round3-landmark-bias-offsets"])
+def test_the_landmark_bias_tables_match_the_runs(folder):
+    assert f"--runs 200 --seed 50000 --out docs/results/{folder}" in PAGE
+    for point, rows in _points(folder):
         below = sum(int(r["violation_steps"]) > 0 for r in rows)
         lo, hi = _wilson(below, len(rows))
         knob = ", ".join(f"{k} {v}" for k, v in point["knobs"].items())
