@@ -35,8 +35,9 @@ def _mean_distance(rows) -> float:
 
 
 @pytest.mark.parametrize("folder", ["round3-landmark-bias-baselines",
-                                    "round3-landmark-bias-offsets"])
-def test_the_landmark_bias_tables_match_the_runs(folder):
+                                    "round3-landmark-bias-offsets",
+                                    "round3-adversarial-baselines"])
+def test_the_tables_match_the_runs(folder):
     assert f"--runs 200 --seed 50000 --out docs/results/{folder}" in PAGE
     for point, rows in _points(folder):
         below = sum(int(r["violation_steps"]) > 0 for r in rows)
