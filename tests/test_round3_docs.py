@@ -36,7 +36,8 @@ def _mean_distance(rows) -> float:
 
 @pytest.mark.parametrize("folder", ["round3-landmark-bias-baselines",
                                     "round3-landmark-bias-offsets",
-                                    "round3-adversarial-baselines"])
+                                    "round3-adversarial-baselines",
+                                    "round3-adversarial-walk001"])
 def test_the_tables_match_the_runs(folder):
     assert f"--runs 200 --seed 50000 --out docs/results/{folder}" in PAGE
     for point, rows in _points(folder):
