@@ -39,6 +39,7 @@ from setnmpc.update import Gain, _update_batch, measurement_rows
 from setnmpc.validation import as_bool, as_choice, as_float_array, as_int, as_psd, as_real
 
 from .distance import batch_sqrt, distance_socp
+from .error_states import ErrorStates, carry_errors
 from .geometry import Wall
 from .moving import wall_at
 from .rewards import DistanceFunction, SetReward
@@ -105,8 +106,19 @@ class PlanningProblem:
         Symbolic dynamics ``x⁺ = a(x, u, w, d)`` (and measurements).
     noise_cov : ndarray
         Covariance ``C_w`` of the stochastic noise ``w``.
-    bias_set : Ellipsoid
-        Bound ``E(d̂, D)`` of the systematic error ``d``.
+    bias_set : Ellipsoid, ErrorModel or sequence of ErrorModel
+        Bound ``E(d̂, D)`` of the systematic error ``d``, new at every predicted step
+        (an :class:`~setnmpc.Ellipsoid` means :class:`~setnmpc.PerStep`); or the error
+        models themselves (:class:`~setnmpc.Constant`, :class:`~setnmpc.Drift`,
+        :class:`~setnmpc.PerStep`, one per consecutive block of ``d``). With a
+        constant or drifting error the problem plans over the error states
+        (:mod:`formulations.error_states`): ``model`` becomes the augmented model over
+        ``z = (x, e_c, e_r)``, ``bias_set`` the bound of the per-step inputs, and
+        :attr:`error_states` says where ``x`` and the errors live; a constant then keeps
+        its set (learned or not) and its correlation with ``x`` through the horizon,
+        and the planners take a set over ``z``
+        (:meth:`~formulations.error_states.ErrorStates.planning_state` of the
+        filter's ``augmented_state``).
     horizon : int
         ``N ≥ 1``.
     stage_reward : SetReward
@@ -137,6 +149,9 @@ class PlanningProblem:
         of ``N``; ``None`` (default) gives every step its own input. The value ``V``
         is unchanged: :meth:`evaluate` of the held sequence of ``N`` inputs
         (:meth:`held_sequence`) scores a blocked plan.
+    error_states : ErrorStates or None
+        Set at construction when ``bias_set`` holds constant or drifting error models
+        (``None`` otherwise); not given by users.
 
     Raises
     ------
@@ -172,12 +187,29 @@ class PlanningProblem:
     gain_weight: float = 1.0
     blocks: tuple[int, ...] | None = None
     time: int = 0
+    error_states: ErrorStates | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, Model):
             raise InvalidTypeError("model must be a setnmpc.Model, got "
                                    f"{type(self.model).__name__}",
                                    argument='model')
+        if not isinstance(self.bias_set, Ellipsoid):
+            if self.error_states is not None:
+                raise InvalidInputError("this problem already plans over error states; "
+                                        "give bias_set as the Ellipsoid of its per-step "
+                                        "inputs, or build the problem from the user's "
+                                        "model", argument="bias_set")
+            model, bias, states = carry_errors(self.model, self.bias_set)
+            object.__setattr__(self, "model", model)
+            object.__setattr__(self, "bias_set", bias)
+            object.__setattr__(self, "error_states", states)
+        elif self.error_states is not None and (
+                not isinstance(self.error_states, ErrorStates)
+                or self.error_states.size != self.model.nx):
+            raise InvalidInputError("error_states does not describe this problem's model "
+                                    "(it is set by PlanningProblem from error models)",
+                                    argument="error_states")
         if not isinstance(self.bias_set, Ellipsoid) or self.bias_set.dim != self.model.nd:
             raise InvalidInputError(f"bias_set must be an Ellipsoid of dimension {self.model.nd}",
                                     argument='bias_set')
@@ -230,7 +262,11 @@ class PlanningProblem:
                                         f"1..{self.horizon}, "
                                         f"got {meas.step}")
             if meas.name not in self.model.measurement_names:
-                raise InvalidInputError(f"the model has no measurement {meas.name!r}")
+                extra = ("" if self.error_states is None else
+                         " (over error states a measurement that reads measurement "
+                         "parameters p cannot be scheduled: p is not a planning state)")
+                raise InvalidInputError(f"the model has no measurement {meas.name!r}{extra}",
+                                        argument="measurements")
             k = self.model.measurement_dim(meas.name)
             if meas.noise_cov.shape != (k, k):
                 raise DimensionError(f"the scheduled measurement {meas.name!r} has {k} "
@@ -360,7 +396,7 @@ class PlanningProblem:
         """
         if not isinstance(state_set, GaussianSet) or state_set.dim != self.model.nx:
             raise InvalidTypeError(f"state_set must be a GaussianSet of dimension "
-                                   f"{self.model.nx}", argument="state_set")
+                                   f"{self.model.nx}{self.state_hint}", argument="state_set")
         dist = reference_distance if distance is None else distance
         state_set = self.planning_set(state_set)
         found: list[str] = []
@@ -482,6 +518,14 @@ class PlanningProblem:
     #: another branch) still call it.
     predict_step_trusted = _predict_step
 
+    @property
+    def state_hint(self) -> str:
+        """What a planner's start set must be, for error messages ('' without error states)."""
+        if self.error_states is None:
+            return ""
+        return (" (x and the error states: pass problem.error_states.planning_state("
+                "filter.augmented_state))")
+
     def planning_set(self, state_set: GaussianSet) -> GaussianSet:
         """The ellipsoidal set the planners predict from (``state_set`` when it is one).
 
@@ -514,13 +558,48 @@ class PlanningProblem:
                                    f"{type(state_set).__name__}", argument="state_set")
         if state_set.dim != self.model.nx:
             raise DimensionError(f"state_set has dimension {state_set.dim}, the model "
-                                 f"{self.model.nx} states", argument="state_set")
+                                 f"{self.model.nx} states{self.state_hint}",
+                                 argument="state_set")
         if not state_set.is_structured:
             return state_set
         ms = state_set.mean_set
         direction = self.stage_reward.tight_direction(state_set.center)
-        shape = ms._bounding_shape(direction, PLANNING_TIGHTNESS_MIX)  # type: ignore[attr-defined]
+        if self.error_states is not None and direction is not None:
+            shape = ms._bounding_shape_along(  # type: ignore[attr-defined]
+                self._horizon_directions(state_set.center, direction), PLANNING_TIGHTNESS_MIX)
+        else:
+            shape = ms._bounding_shape(direction, PLANNING_TIGHTNESS_MIX)  # type: ignore[attr-defined]
         return GaussianSet._new(state_set.center, shape, state_set.cov)
+
+    def _horizon_directions(self, center: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """The wall normal pulled back to ``z_0`` along the horizon: rows ``ℓ_0..ℓ_N``.
+
+        ``ℓ_0 = n`` and ``ℓ_kᵀ = nᵀ J_{k−1} ⋯ J_0`` with ``J_i = ∂a/∂z`` along the
+        centre's trajectory under the middle input of :attr:`inputs` (zero noise, the
+        per-step errors at their centre). Over error states a constant reaches the
+        wall only through the predicted steps (``ℓ_0`` has no error component), so a
+        bound tight along ``ℓ_0`` alone may be loose by several times along the
+        constants; tight along every ``ℓ_k`` it is near-exact where the rewards look
+        (:meth:`setnmpc.Ellipsotope._bounding_shape_along`).
+        """
+        if self.inputs is not None:
+            u = self.inputs[len(self.inputs) // 2]
+        elif self.input_bounds is not None:
+            u = 0.5 * (self.input_bounds[0] + self.input_bounds[1])
+        else:
+            u = np.zeros(self.model.nu)
+        d = self.bias_set.center
+        z = np.asarray(center, dtype=float)
+        jac = np.eye(z.shape[0])
+        rows = [normal]
+        for _ in range(self.horizon):
+            a_z, _, _ = self.model.jacobians(z, u, None, d)
+            jac = a_z @ jac
+            z = np.asarray(self.model.step(z, u, None, d), dtype=float)
+            rows.append(normal @ jac)
+        eye = np.eye(z.shape[0])
+        rows.extend(eye[self.error_states.nx:])  # type: ignore[union-attr]
+        return np.array(rows)
 
     def predict_sequence(self, state_set: GaussianSet, inputs: ArrayLike) -> list[GaussianSet]:
         """``[S_0, S_1, …, S_N]`` along one input sequence of length ``N``.

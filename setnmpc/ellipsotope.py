@@ -427,6 +427,38 @@ class Ellipsotope:
         out = float(np.sum(p[keep])) * (mat @ mat.T)
         return 0.5 * (out + out.T)
 
+    def _bounding_shape_along(self, directions: np.ndarray, mix: float) -> np.ndarray:
+        """A bounding shape tight along several directions at once.
+
+        With ``a_ij = ‖ℓ_iᵀ L_j‖`` and the exact supports ``h_i = Σ_j a_ij`` (rows of
+        ``directions`` with ``h_i = 0`` are skipped), the weights
+
+            p_j = (a_1j + μ ‖L_j‖_F) / h_1 + Σ_{i ≥ 2} a_ij / h_i
+
+        give the bound ``(Σ p_j) Σ_j L_j L_jᵀ / p_j``, whose support along every ``ℓ_i``
+        is at most ``√(Σ_j p_j) · h_i`` (each ``a_ij² / p_j ≤ a_ij h_i``): the first
+        direction weighted as :meth:`_bounding_shape` with ``mix``, every further one
+        within a factor ``√(Σ p_j)`` of exact.
+        """
+        blocks = self._blocks()
+        if not blocks:
+            return np.zeros((self.dim, self.dim))
+        fro = np.array([np.sqrt(np.sum(b * b)) for b in blocks])
+        along = np.array([[np.sqrt(np.sum((ell @ b) ** 2)) for b in blocks]
+                          for ell in np.atleast_2d(directions)])
+        h = along.sum(axis=1)
+        p = np.zeros(len(blocks))
+        for i, (a, hi) in enumerate(zip(along, h, strict=True)):
+            if hi > 0.0:
+                p += (a + mix * fro) / hi if i == 0 else a / hi
+        p = np.where(p > 0.0, p, 1e-9 * fro / max(float(fro.sum()), 1e-300))
+        keep = p > 0.0
+        if not np.any(keep):
+            return np.zeros((self.dim, self.dim))
+        mat = np.hstack([b / np.sqrt(w) for b, w, k in zip(blocks, p, keep, strict=True) if k])
+        out = float(np.sum(p[keep])) * (mat @ mat.T)
+        return 0.5 * (out + out.T)
+
     def fold(self, window: int, keep: int = 0, weigh: np.ndarray | None = None,
              method: str = "smallest") -> Ellipsotope:
         """Keep at most ``window`` terms: fold some into outer ellipsoids.

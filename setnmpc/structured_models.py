@@ -159,8 +159,23 @@ def _symbols(model: Model) -> Any:
     return ca.SX if model.is_sx else ca.MX
 
 
-def dynamics_model(model: Model, errors: tuple[ErrorModel, ...], lay: Layout) -> Model:
+def dynamics_model(model: Model, errors: tuple[ErrorModel, ...], lay: Layout, *,
+                   measurements: bool = False) -> Model:
     """The prediction's model over ``(x, e_c, e_r)`` with per-step input ``(d_s, δ)``.
+
+    Parameters
+    ----------
+    model : Model
+        The user's model.
+    errors : tuple of ErrorModel
+        Its systematic errors, covering ``model.nd``.
+    lay : Layout
+        :func:`layout` of ``model`` and ``errors``.
+    measurements : bool
+        Also give the augmented model every measurement of ``model`` that does not
+        read measurement parameters, as ``h(z) = h(x)`` (the planners' scheduled
+        updates need them; the filter updates in :func:`measurement_model`'s
+        coordinates instead).
 
     Returns
     -------
@@ -191,7 +206,12 @@ def dynamics_model(model: Model, errors: tuple[ErrorModel, ...], lay: Layout) ->
         parts.append(z[n:n + n_c])
     if n_r:
         parts.append(z[n + n_c:lay.n_dyn] + step[col:col + n_r])
-    return Model(z, u, w, step, ca.vertcat(*parts), name=f"{model.name} (error states)")
+    meas = None
+    if measurements:
+        meas = {name: model.measurement_function(name)(z[:n])
+                for name in model.measurement_names if name not in model._meas_p}
+    return Model(z, u, w, step, ca.vertcat(*parts), meas or None,
+                 name=f"{model.name} (error states)")
 
 
 def measurement_model(model: Model, lay: Layout) -> Model:

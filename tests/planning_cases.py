@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
+import pytest
 
 import setnmpc as sn
 from formulations import HalfPlane
@@ -39,3 +42,19 @@ def random_start(rng, near_wall=True):
     x = f @ f.T
     cov = np.diag([0.005, 0.005, 0.01]) ** 2
     return sn.GaussianSet(sn.Ellipsoid(c, x), cov)
+
+
+def assert_planner_equals_enumeration(problem, state, kernel):
+    """The tree planner (with :func:`halfplane_distance`) against every input sequence
+    scored by ``problem.evaluate``: equal value and an optimal sequence (1e-12
+    relative); the kernel asked for ran with the batched user distance. Returns the plan."""
+    from solvers import DiscreteMaxMinPlanner
+
+    values = {seq: problem.evaluate(state, problem.inputs[list(seq)], distance=halfplane_distance)
+              for seq in itertools.product(range(len(problem.inputs)), repeat=problem.horizon)}
+    best = max(values.values())
+    plan = DiscreteMaxMinPlanner(distance=halfplane_distance, kernel=kernel).solve(problem, state)
+    assert plan.value == pytest.approx(best, rel=1e-12, abs=1e-15)
+    assert values[tuple(plan.indices)] == pytest.approx(best, rel=1e-12, abs=1e-15)
+    assert plan.stats["path"] == f"{kernel}+batched"
+    return plan

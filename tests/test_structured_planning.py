@@ -9,7 +9,12 @@ import pytest
 
 import setnmpc as sn
 from solvers import DiscreteMaxMinPlanner
-from tests.planning_cases import WALL, halfplane_distance, robot_problem
+from tests.planning_cases import (
+    WALL,
+    assert_planner_equals_enumeration,
+    halfplane_distance,
+    robot_problem,
+)
 
 
 def structured_start(rng):
@@ -28,14 +33,7 @@ def test_planner_on_structured_sets_equals_enumeration(horizon, kernel):
     _, problem = robot_problem(horizon)
     rng = np.random.default_rng(100 + horizon)
     state = structured_start(rng)
-    values = {seq: problem.evaluate(state, problem.inputs[list(seq)], distance=halfplane_distance)
-              for seq in itertools.product(range(len(problem.inputs)), repeat=horizon)}
-    best = max(values.values())
-    plan = DiscreteMaxMinPlanner(distance=halfplane_distance, kernel=kernel).solve(problem, state)
-    assert plan.value == pytest.approx(best, rel=1e-12, abs=1e-15)
-    assert values[tuple(plan.indices)] == pytest.approx(best, rel=1e-12, abs=1e-15)
-    # the kernel asked for ran; with a user distance the batched rewards score its sets
-    assert plan.stats["path"] == f"{kernel}+batched"
+    plan = assert_planner_equals_enumeration(problem, state, kernel)
     reasons = plan.stats["fallback_reason"].split("; ")
     assert reasons[-1].startswith("distance=<function halfplane_distance")
     assert reasons[:-1] == ([] if kernel == "compiled" else ["interpreted path requested"])

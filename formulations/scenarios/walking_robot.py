@@ -41,7 +41,14 @@ from setnmpc import (
 )
 from setnmpc.errors import InvalidInputError
 from setnmpc.systematic import ErrorModel
-from setnmpc.validation import as_float_array, as_points, as_positive, as_real, check_finite
+from setnmpc.validation import (
+    as_bool,
+    as_float_array,
+    as_points,
+    as_positive,
+    as_real,
+    check_finite,
+)
 
 from ..geometry import HalfPlane
 from ..planning import PlanningProblem, check_blocks
@@ -149,6 +156,12 @@ class WalkingRobotParameters:
     bounded range bias new at every update, in ``E(0, L b² I)``) or ``"constant"``
     (each landmark's offset a constant measurement parameter in the disc of radius
     ``b``: :class:`setnmpc.StructuredSetFilter` with :class:`setnmpc.Constant`)."""
+    learn_constants: bool = False
+    """Whether the structured filter learns its constants from the data
+    (``Constant(..., learn=True)``, ``setnmpc.learning``): the steering bias of
+    ``bias_model="constant"`` and the offsets of ``landmark_model="constant"``.
+    ``False`` (the default, as every folder made before learning) carries them at their
+    bounds; the ``adversarial`` and ``landmark-bias`` presets learn."""
     heading_validity_deg: float | None = 30.0
     """The set-of-densities filter reports :class:`setnmpc.EstimateLost` once the
     heading half-width of its mean set ⊕ 3σ exceeds this many degrees: the fits then
@@ -195,6 +208,7 @@ class WalkingRobotParameters:
         if self.landmark_model == "constant" and self.landmark_offset_bound == 0:
             raise InvalidInputError("landmark_model='constant' needs a survey error to carry: "
                                     "landmark_offset_bound is 0", argument='landmark_model')
+        as_bool(self.learn_constants, "learn_constants")
         if self.penalty not in ("graded", "flat"):
             raise InvalidInputError(f"penalty must be 'graded' or 'flat', got {self.penalty!r}",
                                     argument='penalty')
@@ -491,7 +505,7 @@ class WalkingRobot(RangeSensingExperiment):
         par = self.parameters
         box = Box([0.0], [par.bias_bound])
         if par.bias_model == "constant":
-            return Constant(box)
+            return Constant(box, learn=bool(par.learn_constants))
         if par.bias_model == "drift":
             return Drift(box, [4.0 * par.bias_bound / par.drift_period])
         return PerStep(self.bias_set)
@@ -536,7 +550,8 @@ class WalkingRobot(RangeSensingExperiment):
             model = walking_robot_model(par.step_size, self.landmarks, par.symbolic,
                                         landmark_parameters=True)
             disc = Ellipsoid(np.zeros(2), b * b * np.eye(2))
-            parameters = [Constant(disc) for _ in range(len(self.landmarks))]
+            parameters = [Constant(disc, learn=bool(par.learn_constants))
+                          for _ in range(len(self.landmarks))]
         elif b > 0:
             options.setdefault("measurement_bias", {self.sensor_name: self.measurement_bias_shape})
         return StructuredSetFilter(model, self.initial_set, self.noise_cov, self.error_models(),
@@ -619,16 +634,18 @@ PRESETS = {
                             {**_PAPER, "bias_bound": 0.3 * _DEG, "range_sigma": 0.02},
                             {"steps": 300}),
     "landmark-bias": ScenarioPreset(paper_scenario, {**_PAPER, "landmark_offset_bound": 0.03,
-                                                     "landmark_model": "constant"},
+                                                     "landmark_model": "constant",
+                                                     "learn_constants": True},
                                     {"steps": 300}),
     "switching": ScenarioPreset(paper_scenario, {**_PAPER, "ekf_bias_walk_factor": 0.32},
                                 {"steps": 300, "bias_jump_min": 3, "bias_jump_max": 10}),
     "adversarial": ScenarioPreset(paper_scenario, {**_PAPER, "bias_profile": "toward-wall",
-                                                   "bias_model": "constant"},
-                                  {"steps": 300}),
+                                                   "bias_model": "constant",
+                                                   "learn_constants": True},
+                                  {"steps": 300, "plan_error_states": True}),
     "drift": ScenarioPreset(paper_scenario, {**_PAPER, "bias_profile": "drift",
                                              "bias_model": "drift"},
-                            {"steps": 300}),
+                            {"steps": 300, "plan_error_states": True}),
     "long": ScenarioPreset(paper_scenario, _PAPER, {"steps": 1500}),
     "long-mapped": ScenarioPreset(
         paper_scenario, {**_PAPER, "landmarks": tuple((3.0 * i, 1.0) for i in range(11))},

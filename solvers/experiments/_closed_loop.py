@@ -117,7 +117,8 @@ def _run(log: ClosedLoopLog, sc: Any, ctrl: Controller, plant: Any,
         plan = getattr(ctrl, "last_plan", None)
         log.plan_seconds.append(float(getattr(ctrl, "plan_seconds", 0.0)))
         log.plan_stats.append(plan.stats if plan is not None else {})
-        log.planned_sets.append(plan.predicted if plan is not None else [])
+        log.planned_sets.append(_state_part(plan.predicted, sc.model.nx)
+                                if plan is not None else [])
         log.inputs.append(u)
         log.true_bias.append(plant.bias(k))
         x = plant.step(k, u)
@@ -189,3 +190,17 @@ def _log_state(log: ClosedLoopLog, scenario: Any, ctrl: Controller, x: np.ndarra
         center, half = bias()
         log.bias_estimates.append((np.atleast_1d(np.asarray(center, dtype=float)),
                                    np.atleast_1d(np.asarray(half, dtype=float))))
+
+
+def _state_part(sets: list[GaussianSet], nx: int) -> list[GaussianSet]:
+    """The planned sets projected onto ``x`` (a plan over error states predicts ``z``)."""
+    out = []
+    rows = np.arange(nx)
+    for s in sets:
+        if s.dim == nx:
+            out.append(s)
+        else:
+            ms = s.mean_set
+            out.append(GaussianSet._new(ms.center[rows], ms.shape[np.ix_(rows, rows)],
+                                        s.cov[np.ix_(rows, rows)]))
+    return out

@@ -72,6 +72,13 @@ class MaxMinController:
         The scenario's scheduled sensors (``name``, ``noise_cov``, ``measured_at(t)``).
     measurement_aware : bool
         Apply the sensors' updates to the predicted sets inside the horizon.
+    carry_errors : bool
+        Plan over the estimator's error states when it has constant or drifting errors
+        (its ``error_models()``): the problem is given the error models instead of its
+        per-step bias set and the planner the estimator's ``planning_state``, so a
+        constant keeps its (learned) set and its correlation with ``x`` through the
+        horizon (:mod:`formulations.error_states`). ``False``: the paper's planner,
+        which re-draws the bias set at every predicted step.
 
     Raises
     ------
@@ -84,7 +91,7 @@ class MaxMinController:
 
     def __init__(self, name: str, estimator: Callable[[], object], problem: PlanningProblem,
                  planner: Callable[[], Any] | None = None, sensors: Sequence[Any] = (),
-                 measurement_aware: bool = False) -> None:
+                 measurement_aware: bool = False, carry_errors: bool = False) -> None:
         if not isinstance(problem, PlanningProblem):
             raise InvalidTypeError("problem must be a PlanningProblem, got "
                                    f"{type(problem).__name__}",
@@ -97,6 +104,7 @@ class MaxMinController:
                 raise InvalidTypeError(f"{arg} must be a callable that builds one, got "
                                        f"{type(factory).__name__}", argument=arg)
         measurement_aware = as_bool(measurement_aware, "measurement_aware")
+        self.carry_errors = as_bool(carry_errors, "carry_errors")
         self.name = name
         self.problem = problem
         self._make_estimator = estimator
@@ -209,7 +217,11 @@ class MaxMinController:
         problem = self.problem
         changes: dict[str, object] = {}
         bias = getattr(self.estimator, "planning_bias_set", lambda: None)()
-        if bias is not None:
+        errors = (getattr(self.estimator, "error_models", lambda: None)()
+                  if self.carry_errors else None)
+        if errors is not None:
+            changes["bias_set"] = errors  # plan over the error states
+        elif bias is not None:
             changes["bias_set"] = bias
         if problem.time_varying:
             changes["time"] = step  # moving walls: S_i is measured at time step + i
@@ -220,8 +232,12 @@ class MaxMinController:
                           for j in range(1, problem.horizon + 1) for s in self.sensors
                           if s.measured_at(step + j))
             problem = replace(problem, measurements=sched)
+        state = self.estimator.estimate
+        if problem.error_states is not None:
+            state = problem.error_states.planning_state(
+                getattr(self.estimator, "augmented_state"))  # noqa: B009 (not in the protocol)
         t0 = time.perf_counter()
-        plan = self.planner.solve(problem, self.estimator.estimate)
+        plan = self.planner.solve(problem, state)
         self.plan_seconds = time.perf_counter() - t0
         self.last_plan = plan
         u = np.asarray(plan.inputs, dtype=float).reshape(problem.horizon, -1)[0]
@@ -248,7 +264,8 @@ def sets_of_densities(scenario: Any, settings: ClosedLoopSettings) -> MaxMinCont
         lambda: scenario.set_filter(gain=settings.filter_gain, lam=settings.filter_gain_weight,
                                     inflate=settings.filter_inflate),
         scenario.problem(use="set", kappa=settings.set_kappa), _planner(settings, scenario),
-        getattr(scenario, "sensors", ()), settings.measurement_aware)
+        getattr(scenario, "sensors", ()), settings.measurement_aware,
+        carry_errors=settings.plan_error_states)
 
 
 def ekf(scenario: Any, settings: ClosedLoopSettings) -> MaxMinController:

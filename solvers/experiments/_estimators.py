@@ -13,6 +13,7 @@ from setnmpc import (
     StructuredSetFilter,
 )
 from setnmpc.errors import InvalidTypeError
+from setnmpc.systematic import ErrorModel, PerStep
 
 from ._protocols import Estimator
 
@@ -92,6 +93,35 @@ class SetFilterEstimator:
         """
         b = self.filter.bias_set
         return b.center.copy(), np.sqrt(np.diag(b.shape))
+
+    def error_models(self) -> tuple[ErrorModel, ...] | None:
+        """The error models a planner carries as error states, if any are not per-step.
+
+        Returns
+        -------
+        tuple of ErrorModel or None
+            The structured filter's ``errors`` when one of them is a
+            :class:`~setnmpc.Constant` or :class:`~setnmpc.Drift`; ``None`` for the
+            ellipsoidal filter and for per-step errors only.
+        """
+        f = self.filter
+        if isinstance(f, StructuredSetFilter) and any(
+                not isinstance(m, PerStep) for m in f.errors):
+            return f.errors
+        return None
+
+    @property
+    def augmented_state(self) -> GaussianSet:
+        """The filter's set over ``x`` and its error states (:attr:`estimate` without any).
+
+        Returns
+        -------
+        GaussianSet
+            :attr:`setnmpc.StructuredSetFilter.augmented_state` (learned constants at
+            their learned sets), or the ellipsoidal filter's state.
+        """
+        f = self.filter
+        return f.augmented_state if isinstance(f, StructuredSetFilter) else f.state
 
     def planning_bias_set(self) -> Ellipsoid | None:
         """The bias set the planner should use instead of the problem's.

@@ -34,6 +34,8 @@ LEGACY_DEFAULTS: dict[tuple[str, str], object] = {
     ("parameters", "bias_model"): "per-step",
     ("parameters", "landmark_model"): "per-update",
     ("parameters", "drift_period"): 240,
+    # before learned constants the structured filter carried every constant at its bound
+    ("parameters", "learn_constants"): False,
     # before move blocking every step of the horizon was its own decision
     ("parameters", "blocks"): None,
     # before the multi-stage controller (campaign-paper, -harsh, -corridor): its
@@ -41,6 +43,9 @@ LEGACY_DEFAULTS: dict[tuple[str, str], object] = {
     ("settings", "multistage_kappa"): 2.0,
     ("settings", "robust_horizon"): 1,
     ("settings", "multistage_aggregate"): "mean",
+    # before the planner carried the structured filter's error states it re-drew every
+    # systematic error from its bound at each predicted step
+    ("settings", "plan_error_states"): False,
 }
 
 #: Sections of a record that hold fields.

@@ -61,6 +61,13 @@ class ClosedLoopSettings:
     """``λ`` of the combined gain."""
     filter_inflate: bool = True
     """Inflate the filter's mean set by the fit residuals (keeps it an enclosure)."""
+    plan_error_states: bool = False
+    """The sets-of-densities planner predicts the structured filter's error states: a
+    constant (learned or not) keeps its set and its correlation with the state through
+    the horizon, a drift grows by its rate (``formulations.error_states``; the
+    ``adversarial`` and ``drift`` presets do). ``False`` (the default, as every folder
+    made before error states): every systematic error is re-drawn from its bound at
+    each predicted step, the paper's planner."""
 
     def __post_init__(self) -> None:
         from solvers.distance import backend_names, exact_methods
@@ -80,5 +87,5 @@ class ClosedLoopSettings:
         as_choice(self.distance, "distance",
                   tuple(exact_methods()) + tuple(backend_names(exact=False)))
         for name in ("measurement_aware", "stop_on_crash", "stop_on_estimate_lost",
-                     "filter_inflate"):
+                     "filter_inflate", "plan_error_states"):
             as_bool(getattr(self, name), name)

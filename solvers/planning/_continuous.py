@@ -181,7 +181,8 @@ class ContinuousPlanner:
                                     "is None", argument="problem")
         if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
             raise InvalidTypeError("state_set must be a GaussianSet of dimension "
-                                   f"{problem.model.nx}", argument='state_set')
+                                   f"{problem.model.nx}{problem.state_hint}",
+                                   argument='state_set')
         rewards = (("stage_reward", problem.stage_reward), ("terminal_reward", problem.terminal))
         if not all(isinstance(reward, WallFollowingReward) for _, reward in rewards):
             try:

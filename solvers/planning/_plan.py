@@ -91,5 +91,6 @@ def check_tree_arguments(problem: object, state_set: object, planner: str) -> No
     if problem.inputs is None:
         raise InvalidInputError(f"{planner} needs a discrete input set (problem.inputs)")
     if not isinstance(state_set, GaussianSet) or state_set.dim != problem.model.nx:
-        raise InvalidTypeError(f"state_set must be a GaussianSet of dimension {problem.model.nx}",
+        raise InvalidTypeError("state_set must be a GaussianSet of dimension "
+                               f"{problem.model.nx}{problem.state_hint}",
                                argument='state_set')
