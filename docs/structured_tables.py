@@ -25,11 +25,14 @@ from solvers.experiments._stats import bootstrap_mean_interval, wilson_interval
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
 
-#: The campaign pairs of the page: (label, folder), the structured folder first.
+#: The campaigns of the page per scenario: (label, folder), the preset's folder first
+#: (learned constants since issue 30), then the older set-filter models on the same seeds.
 PAIRS = {
-    "landmark-bias": (("Constant offsets", "campaign-landmark-bias"),
+    "landmark-bias": (("Constant offsets, learned", "campaign-landmark-bias"),
+                      ("Constant offsets, carried", "campaign-landmark-bias-carried"),
                       ("per-update (before)", "campaign-landmark-bias-per-update")),
-    "adversarial": (("Constant bias", "campaign-adversarial"),
+    "adversarial": (("Constant bias, learned, planned over", "campaign-adversarial"),
+                    ("Constant bias, carried", "campaign-adversarial-carried"),
                     ("per-step (before)", "campaign-adversarial-per-step")),
     "drift": (("Drift bias", "campaign-drift"),
               ("per-step (before)", "campaign-drift-per-step")),
@@ -67,13 +70,13 @@ def controller_row(folder: str, label: str, controller: str) -> str:
 
 
 def campaign_rows(scenario: str) -> list[str]:
-    """The rows of one scenario's pair of campaigns: the set controller of each (its
-    filter's error model differs), then the baselines once (identical in both, same
-    seeds and disturbances; their label is ``—``)."""
-    (label, folder), (before_label, before) = PAIRS[scenario]
+    """The rows of one scenario's campaigns: the set controller of each (its filter's
+    error model differs), then the baselines once (identical in all, same seeds and
+    disturbances; their label is ``—``)."""
+    (label, folder), *others = PAIRS[scenario]
     summary = json.loads((RESULTS / folder / "summary.json").read_text(encoding="utf-8"))
-    rows = [controller_row(folder, label, SET_CONTROLLER),
-            controller_row(before, before_label, SET_CONTROLLER)]
+    rows = [controller_row(folder, label, SET_CONTROLLER)]
+    rows += [controller_row(f, lab, SET_CONTROLLER) for lab, f in others]
     rows += [controller_row(folder, "—", c) for c in summary["controllers"]
              if c != SET_CONTROLLER]
     return rows

@@ -219,3 +219,17 @@ def test_the_closed_loop_plans_over_the_learned_constant():
     assert all(s.dim == 3 for sets in log.planned_sets for s in sets)  # logged over x
     off = simulate(sc, "sets-of-densities", 3, replace(settings, plan_error_states=False))
     assert len(off.inputs) == 6
+
+
+def test_the_continuous_planner_plans_over_error_states():
+    from solvers import ContinuousPlanner
+
+    _, problem = constant_problem(3)
+    state, _ = start_set(np.random.default_rng(1))
+    plan = ContinuousPlanner().solve(problem, state)
+    inputs = np.asarray(plan.inputs).reshape(3, 1)
+    lo, hi = problem.input_bounds
+    assert np.all(inputs >= lo - 1e-9) and np.all(inputs <= hi + 1e-9)
+    assert plan.value == pytest.approx(problem.evaluate(state, inputs), rel=1e-6, abs=1e-9)
+    grid = DiscreteMaxMinPlanner().solve(problem, state)
+    assert plan.value >= grid.value - 1e-9  # the grid's sequences are inside the box

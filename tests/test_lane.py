@@ -72,3 +72,30 @@ def test_an_unknown_parameter_is_refused_by_name():
         lane_scenario(speed=10.0, wheelbase_m=2.0)
     assert info.value.argument == "wheelbase_m"
     assert "['wheelbase_m']" in str(info.value) and "'wheelbase'" in str(info.value)
+
+
+def test_the_preset_learns_the_steering_offset_and_the_default_carries_it_per_step():
+    import setnmpc as sn
+
+    preset = PRESETS["lane"]
+    assert preset.parameters == {"steering_model": "constant", "learn_constants": True}
+    assert preset.simulation["plan_error_states"] is True
+    learned = preset.factory(**preset.parameters).set_filter()
+    assert isinstance(learned, sn.StructuredSetFilter)
+    (offset,) = learned.errors
+    assert isinstance(offset, sn.Constant) and offset.learn
+    assert np.allclose(offset.bound.half_widths, [0.5 * np.pi / 180.0])
+    assert isinstance(lane_scenario().set_filter(), sn.SetOfDensitiesFilter)
+    carried = lane_scenario(steering_model="constant").set_filter()
+    assert not carried.errors[0].learn
+    with pytest.raises(InvalidTypeError):
+        preset.factory(**preset.parameters).set_filter(errors=offset)
+
+
+@pytest.mark.parametrize(("overrides", "argument"), [
+    ({"steering_model": "drift"}, "steering_model"),
+    ({"learn_constants": "yes"}, "learn_constants")])
+def test_a_bad_offset_model_is_refused_by_name(overrides, argument):
+    with pytest.raises((InvalidInputError, InvalidTypeError)) as info:
+        lane_scenario(**overrides)
+    assert info.value.argument == argument

@@ -39,7 +39,7 @@ def test_every_table_of_the_page_is_rendered_from_its_files(tables):
 
 
 def test_landmark_bias_sentences_match_the_campaigns():
-    after = _summary("campaign-landmark-bias")["controllers"]
+    after = _summary("campaign-landmark-bias-carried")["controllers"]
     before = _summary("campaign-landmark-bias-per-update")["controllers"]
     s, b, m = after["sets-of-densities"], before["sets-of-densities"], after["ekf-margin"]
     assert b["estimates_lost"] == b["runs"] == 200 and s["estimates_lost"] == 0
@@ -56,7 +56,7 @@ def test_landmark_bias_sentences_match_the_campaigns():
 
 def test_readme_sentence_matches_the_landmark_bias_campaign():
     readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
-    s = _summary("campaign-landmark-bias")["controllers"]["sets-of-densities"]
+    s = _summary("campaign-landmark-bias-carried")["controllers"]["sets-of-densities"]
     assert s["estimates_lost"] == 0
     assert ("carried as `Constant` parameters ([structured mean sets](docs/structured.md)) "
             "none halts") in readme
@@ -87,7 +87,7 @@ def test_speed_sentence_matches_the_benchmark():
                         .read_text(encoding="utf-8"))
     c = record["cases"]
     assert f"prediction costs {c['predict']['ratio']:.2f}× the ellipsoid's" in TEXT
-    camp = _summary("campaign-landmark-bias")["controllers"]
+    camp = _summary("campaign-landmark-bias-carried")["controllers"]
     sets, margin = (1e3 * camp[k]["mean_plan_seconds"] for k in ("sets-of-densities", "ekf-margin"))
     assert f"plans in {sets:.2f} ms per step on average, ekf-margin in {margin:.2f} ms" in TEXT
     over = [k for k, v in c.items() if v["ratio"] > 2.0]
@@ -95,7 +95,7 @@ def test_speed_sentence_matches_the_benchmark():
 
 
 def test_adversarial_sentences_match_the_campaigns():
-    a = _summary("campaign-adversarial")["controllers"]
+    a = _summary("campaign-adversarial-carried")["controllers"]
     b = _summary("campaign-adversarial-per-step")["controllers"]
     s, p, m = a["sets-of-densities"], b["sets-of-densities"], a["ekf-margin"]
     assert (f"it goes below `s` in {s['runs_with_violation']} of {s['runs']} runs at "
@@ -148,7 +148,7 @@ CAMPAIGN_TABLES = ("landmark-bias", "adversarial", "drift")
 @pytest.mark.parametrize("scenario", CAMPAIGN_TABLES)
 def test_the_campaign_tables_are_what_the_runs_give(scenario):
     rows = pn.table(pn.block(PAGE, f"campaign {scenario}"))
-    assert len(rows) == 4
+    assert len(rows) == {"drift": 4}.get(scenario, 5)
     for row in rows:
         runs = [r for r in pn.runs(RESULTS / row["campaign"] / "runs.csv")
                 if r["controller"] == row["controller"]]

@@ -18,23 +18,44 @@ lateral position, a heading reference); its lateral value carries a bias ``e``
 that drifts slowly within ``|e| ≤ e_max`` (a bounded random walk, clipped). The set
 filter carries ``e`` as a bounded measurement bias ``E(0, diag(e_max², 0))``; the
 EKF baselines widen ``R`` by ``e_max²/3`` (the variance of a uniform bias). The
-steering offset is drawn once per run, uniform in ``±d_max``; the set filter
-carries it as the per-step bounded bias ``d ∈ E(0, d_max²)`` (today's
-systematic-error model, which re-inflates it at every step), the EKF as a random
-walk.
+steering offset is drawn once per run, uniform in ``±d_max``. With
+``steering_model="constant"`` (the preset) the set filter is
+:class:`setnmpc.StructuredSetFilter` with the offset a :class:`setnmpc.Constant` in
+``[−d_max, d_max]``, learned from the data when ``learn_constants`` (``setnmpc.learning``),
+and the planner predicts it as an error state (``plan_error_states``); with
+``"per-step"`` (the default, as every folder made before) the filter carries it as the
+per-step bounded bias ``d ∈ E(0, d_max²)``, re-inflated at every step. The EKF
+baselines carry it as a random walk. The sensor bias stays a bounded measurement bias
+new at every update in either model (a drifting measurement bias is not an error
+model the structured filter takes: its parameters are constants).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
 
-from setnmpc import Ellipsoid, GaussianSet, Model
+from setnmpc import (
+    Box,
+    Constant,
+    Ellipsoid,
+    GaussianSet,
+    Model,
+    SetOfDensitiesFilter,
+    StructuredSetFilter,
+)
 from setnmpc.errors import InvalidInputError
-from setnmpc.validation import as_float_array, as_positive, as_real, check_finite
+from setnmpc.validation import (
+    as_bool,
+    as_choice,
+    as_float_array,
+    as_positive,
+    as_real,
+    check_finite,
+)
 
 from ..geometry import HalfPlane, Walls
 from ..planning import PlanningProblem
@@ -107,6 +128,13 @@ class LaneParameters:
     """Predicted headings beyond ±this many degrees score like a violation."""
     ekf_bias_walk_factor: float = 0.1
     """σ_b of the EKF baselines' offset random walk as a fraction of ``offset_bound``."""
+    steering_model: str = "per-step"
+    """How the set filter carries the steering offset: ``"per-step"`` (a new bounded
+    bias at every step, :class:`setnmpc.SetOfDensitiesFilter`) or ``"constant"``
+    (:class:`setnmpc.StructuredSetFilter` with a :class:`setnmpc.Constant`)."""
+    learn_constants: bool = False
+    """With ``steering_model="constant"``: learn the offset from the data
+    (``Constant(..., learn=True)``); ``False`` carries it at its bound."""
 
     def __post_init__(self) -> None:
         for name in ("speed", "wheelbase", "dt", "half_width", "offset_bound",
@@ -128,6 +156,8 @@ class LaneParameters:
             raise InvalidInputError("steering_deg must be a non-empty sequence of angles, "
                                     f"got {self.steering_deg!r}", argument="steering_deg")
         check_finite(steering, "steering_deg")
+        as_choice(self.steering_model, "steering_model", ("per-step", "constant"))
+        as_bool(self.learn_constants, "learn_constants")
 
 
 def bicycle_model(speed: float = 8.0, wheelbase: float = 2.7, dt: float = 0.25,
@@ -225,6 +255,42 @@ class LaneScenario(RangeSensingExperiment):
     def ekf_measurement_noise_cov(self) -> np.ndarray:
         """``R + diag(e_max²/3, 0)``: the EKF treats the bias as extra white noise."""
         return self.measurement_noise_cov + self.measurement_bias_shape / 3.0
+
+    @property
+    def structured(self) -> bool:
+        """Whether the set filter carries the steering offset as a constant."""
+        return self.parameters.steering_model == "constant"
+
+    def set_filter(self, **options: Any) -> SetOfDensitiesFilter | StructuredSetFilter:
+        """The set-of-densities filter of the car.
+
+        Parameters
+        ----------
+        **options
+            Keyword arguments of the filter (``gain``, ``lam``, ``inflate``, ...); the
+            lateral sensor's bias bound is its ``measurement_bias`` unless given.
+
+        Returns
+        -------
+        SetOfDensitiesFilter or StructuredSetFilter
+            With ``steering_model="per-step"`` the paper's filter; with ``"constant"``
+            the structured filter with ``Constant(Box([0], [d_max]), learn=...)``.
+
+        Raises
+        ------
+        TypeError
+            For an option the filter does not take, or one this method sets.
+        """
+        if not self.structured:
+            return super().set_filter(**options)
+        check_options(options, StructuredSetFilter, "set filter",
+                      taken=("model", "initial_set", "noise_cov", "errors",
+                             "measurement_noise", "parameters"))
+        options.setdefault("measurement_bias", {self.sensor_name: self.measurement_bias_shape})
+        par = self.parameters
+        offset = Constant(Box([0.0], [par.offset_bound]), learn=bool(par.learn_constants))
+        return StructuredSetFilter(self.model, self.initial_set, self.noise_cov, offset,
+                                   {self.sensor_name: self.measurement_noise_cov}, **options)
 
     def bias_jump(self, settings: object = None) -> tuple[int, int]:
         """One piece for any run length: the steering offset is constant over a run.
@@ -332,5 +398,8 @@ def lane_scenario(**overrides: object) -> LaneScenario:
 
 lane_scenario.parameter_type = LaneParameters  # type: ignore[attr-defined]
 
-#: The lane preset: the defaults of :class:`LaneParameters`, 120 steps (30 s).
-PRESETS = {"lane": ScenarioPreset(lane_scenario, {}, {"steps": 120})}
+#: The lane preset: the defaults of :class:`LaneParameters` with the steering offset a
+#: learned constant the planner carries, 120 steps (30 s).
+PRESETS = {"lane": ScenarioPreset(lane_scenario,
+                                  {"steering_model": "constant", "learn_constants": True},
+                                  {"steps": 120, "plan_error_states": True})}

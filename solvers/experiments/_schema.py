@@ -36,6 +36,7 @@ LEGACY_DEFAULTS: dict[tuple[str, str], object] = {
     ("parameters", "drift_period"): 240,
     # before learned constants the structured filter carried every constant at its bound
     ("parameters", "learn_constants"): False,
+    ("parameters", "steering_model"): "per-step",
     # before move blocking every step of the horizon was its own decision
     ("parameters", "blocks"): None,
     # before the multi-stage controller (campaign-paper, -harsh, -corridor): its
