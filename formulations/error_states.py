@@ -26,10 +26,11 @@ import threading
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 
-from setnmpc import Ellipsoid, GaussianSet, Model
+from setnmpc import Ellipsoid, Ellipsotope, GaussianSet, Model
 from setnmpc.errors import DimensionError, InvalidTypeError
 from setnmpc.structured_models import Layout, dynamics_model, layout
 from setnmpc.systematic import Box, Constant, Drift, ErrorModel, PerStep, as_error_models
@@ -93,15 +94,52 @@ class ErrorStates:
                                  f"(x, constant and drifting errors) has {self.size}: pass "
                                  "the filter's augmented_state, not its state",
                                  argument="augmented")
-        if augmented.dim == self.size:
-            return augmented
         rows = np.arange(self.size)
-        if augmented.is_structured:
-            return GaussianSet._new_structured(augmented.mean_set._project(rows),  # type: ignore[attr-defined]
-                                               augmented.cov[np.ix_(rows, rows)])
-        ms = augmented.mean_set
-        return GaussianSet._new(ms.center[rows], ms.shape[np.ix_(rows, rows)],
-                                augmented.cov[np.ix_(rows, rows)])
+        if not augmented.is_structured:
+            if augmented.dim == self.size:
+                return augmented
+            ms = augmented.mean_set
+            return GaussianSet._new(ms.center[rows], ms.shape[np.ix_(rows, rows)],
+                                    augmented.cov[np.ix_(rows, rows)])
+        mean_set = cast(Ellipsotope, augmented.mean_set)  # structured: an Ellipsotope
+        if augmented.dim > self.size:
+            mean_set = mean_set._project(rows)
+        return GaussianSet._new_structured(self._drifts_in_their_boxes(mean_set),
+                                           augmented.cov[np.ix_(rows, rows)])
+
+    def _drifts_in_their_boxes(self, mean_set: Ellipsotope) -> Ellipsotope:
+        """Each drift's rows reset to its box where the carried set is wider than it.
+
+        A drift never leaves its box ``B`` (``Drift``), but the filter's set of ``e_r``
+        grows by the rate at every step and is not cut by ``B``. Where it is wider than
+        ``B`` along any coordinate, the drift's rows of every generator and term are
+        zeroed and ``B`` is appended as its own generators: the set
+        ``Π_{¬r} M × B ⊇ M ∩ {e_r ∈ B}`` holds every member the truth can be (sound),
+        without the drift's correlation with ``x``, which a set wider than ``B`` no
+        longer carries usefully.
+        """
+        center = mean_set.center.copy()
+        gens = mean_set._generators.copy()
+        terms = [t.copy() for t in mean_set._terms]
+        changed = False
+        for rows, _, model in self.layout.drifts:
+            bound = model.bound
+            if not isinstance(bound, Box):
+                continue
+            half = mean_set._project(rows).half_widths()
+            if not np.any(half > bound.half_widths):
+                continue
+            changed = True
+            gens[rows] = 0.0
+            for t in terms:
+                t[rows] = 0.0
+            center[rows] = bound.center
+            box = np.zeros((mean_set.dim, len(rows)))
+            box[rows, np.arange(len(rows))] = bound.half_widths
+            gens = np.hstack([gens, box])
+        if not changed:
+            return mean_set
+        return Ellipsotope(center, gens, terms)
 
 
 _CACHE: weakref.WeakKeyDictionary[Model, list[tuple[tuple, Model, ErrorStates]]] = (

@@ -233,3 +233,24 @@ def test_the_continuous_planner_plans_over_error_states():
     assert plan.value == pytest.approx(problem.evaluate(state, inputs), rel=1e-6, abs=1e-9)
     grid = DiscreteMaxMinPlanner().solve(problem, state)
     assert plan.value >= grid.value - 1e-9  # the grid's sequences are inside the box
+
+
+def test_a_drift_wider_than_its_box_is_planned_from_its_box_and_stays_sound():
+    rng = np.random.default_rng(51)
+    _, problem = drift_problem(3, 4 * B / 240)
+    state, parts = start_set(rng, half=3 * B)  # the carried drift set: 3x its box
+    planned = problem.error_states.planning_state(state)
+    assert planned.mean_set.half_widths()[3] == pytest.approx(B, rel=1e-12)
+    z = sample_members(parts, rng, 5000)
+    kept = z[np.abs(z[:, 3]) <= B]  # the members the truth can be: inside the box
+    assert len(kept) > 500
+    dirs = rng.normal(size=(400, 4))
+    assert np.all(kept @ dirs.T <= planned.mean_set.support(dirs)[None] + 1e-12)
+    # the x part is exactly the carried one
+    for ell in np.eye(4)[:3]:
+        assert planned.mean_set.support(ell) == pytest.approx(state.mean_set.support(ell),
+                                                              rel=1e-12)
+    narrow, _ = start_set(rng)  # within its box: kept as carried, correlation and all
+    assert problem.error_states.planning_state(narrow) is narrow or np.allclose(
+        problem.error_states.planning_state(narrow).mean_set.support(dirs),
+        narrow.mean_set.support(dirs))

@@ -33,7 +33,7 @@ def width_rows() -> list[str]:
 
 
 def test_campaign_tables_match_their_files():
-    for folder in ("campaign-lane", "campaign-lane-kappa0"):
+    for folder in ("campaign-lane", "campaign-lane-per-step", "campaign-lane-kappa0"):
         for row in campaign_rows(folder):
             assert row in PAGE, f"docs/lane.md lacks the measured row {row!r} of {folder}"
         assert f"--out docs/results/{folder}" in PAGE
@@ -69,10 +69,27 @@ def test_kappa0_sentence_matches_its_campaign():
 
 def test_width_sentences_match_their_file():
     v = json.loads((RESULTS / "lane-widths.json").read_text(encoding="utf-8"))["variants"]
-    shipped, no_e, no_d = v["as shipped"], v["e_max = 1 mm"], v["d_max = 0.001°"]
+    learned = v["learned Constant offset (the preset)"]
+    shipped, no_e, no_d = (v["per-step offset (before)"], v["per-step, e_max = 1 mm"],
+                           v["per-step, d_max = 0.001°"])
     # "the mean set's half-width along Y is about e_max" (10 cm) and falls with e_max
     assert 0.08 < shipped["half_width_m"] < 0.15 and no_e["half_width_m"] < 0.01
     # "the steering offset hardly widens the estimate": the heading stays below 0.2°
     assert shipped["heading_half_width_deg"] < 0.2
     # "shrinking d_max moves the car closer to the marking than shrinking e_max does"
     assert no_d["mean_distance_m"] < no_e["mean_distance_m"] < shipped["mean_distance_m"]
+    gain = 100 * (shipped["mean_distance_m"] - learned["mean_distance_m"])
+    assert f"the car drives {gain:.0f} cm nearer on this seed" in TEXT
+    assert (f"({100 * learned['half_width_m']:.1f} against {100 * shipped['half_width_m']:.1f} "
+            "cm") in TEXT
+    extra = 100 * (learned["mean_distance_m"] - no_d["mean_distance_m"])
+    assert f"so it stays {extra:.0f} cm further out than a known offset" in TEXT
+
+
+def test_learning_sentence_matches_the_campaigns():
+    now = summary("campaign-lane")["controllers"]["sets-of-densities"]
+    before = summary("campaign-lane-per-step")["controllers"]["sets-of-densities"]
+    assert (f"from {100 * before['mean_distance']:.2f} to {100 * now['mean_distance']:.2f} cm "
+            "from the marking") in TEXT
+    assert now["runs_with_violation"] == 0 and now["containment_rate"] == 1.0
+    assert now["mean_distance"] > 0.50  # "the target ... (<= 50 cm) is missed"

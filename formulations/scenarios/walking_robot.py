@@ -645,7 +645,7 @@ PRESETS = {
                                   {"steps": 300, "plan_error_states": True}),
     "drift": ScenarioPreset(paper_scenario, {**_PAPER, "bias_profile": "drift",
                                              "bias_model": "drift"},
-                            {"steps": 300, "plan_error_states": True}),
+                            {"steps": 300}),
     "long": ScenarioPreset(paper_scenario, _PAPER, {"steps": 1500}),
     "long-mapped": ScenarioPreset(
         paper_scenario, {**_PAPER, "landmarks": tuple((3.0 * i, 1.0) for i in range(11))},

@@ -13,7 +13,7 @@ from setnmpc import (
     StructuredSetFilter,
 )
 from setnmpc.errors import InvalidTypeError
-from setnmpc.systematic import ErrorModel, PerStep
+from setnmpc.systematic import Constant, ErrorModel, PerStep
 
 from ._protocols import Estimator
 
@@ -91,7 +91,10 @@ class SetFilterEstimator:
         half_width : numpy.ndarray, shape (nd,)
             ``√diag D``, the bound's half-width along each coordinate.
         """
-        b = self.filter.bias_set
+        f = self.filter
+        if isinstance(f, StructuredSetFilter):
+            return _structured_bias(f)
+        b = f.bias_set
         return b.center.copy(), np.sqrt(np.diag(b.shape))
 
     def error_models(self) -> tuple[ErrorModel, ...] | None:
@@ -267,3 +270,27 @@ def as_estimator(obj: object) -> Estimator:
         return obj
     raise InvalidTypeError(f"{type(obj).__name__} is not an Estimator (predict, update, estimate, "
                            "bias_estimate)")
+
+
+def _structured_bias(f: StructuredSetFilter) -> tuple[np.ndarray, np.ndarray]:
+    """The current set of ``d`` per block: a per-step block's bound, a constant's set
+    (learned when it is learned, :meth:`setnmpc.StructuredSetFilter.constant_set`), a
+    drift's rows of the augmented mean set; centre and half-width per coordinate."""
+    center, half = [], []
+    constants = iter(range(len(f.layout.constants)))
+    drifts = iter(f.layout.drifts)
+    mean_set = None
+    for m in f.errors:
+        if isinstance(m, PerStep):
+            center.append(m.bound.center)
+            half.append(np.sqrt(np.diag(m.bound.shape)))
+            continue
+        if isinstance(m, Constant):
+            part = f.constant_set(next(constants))
+        else:
+            rows, _, _ = next(drifts)
+            mean_set = f.augmented_state.mean_set if mean_set is None else mean_set
+            part = mean_set._project(rows)  # type: ignore[attr-defined]
+        center.append(part.center)
+        half.append(part.half_widths())
+    return np.concatenate(center), np.concatenate(half)

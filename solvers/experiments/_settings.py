@@ -65,9 +65,10 @@ class ClosedLoopSettings:
     """The sets-of-densities planner predicts the structured filter's error states: a
     constant (learned or not) keeps its set and its correlation with the state through
     the horizon, a drift grows by its rate (``formulations.error_states``; the
-    ``adversarial`` and ``drift`` presets do). ``False`` (the default, as every folder
-    made before error states): every systematic error is re-drawn from its bound at
-    each predicted step, the paper's planner."""
+    ``adversarial`` and ``lane`` presets do; ``drift`` does not: a drift's box is its
+    per-step bound, so carrying it buys nothing). ``False`` (the default, as every
+    folder made before error states): every systematic error is re-drawn from its
+    bound at each predicted step, the paper's planner."""
 
     def __post_init__(self) -> None:
         from solvers.distance import backend_names, exact_methods
