@@ -172,3 +172,20 @@ def test_the_speed_table_is_what_the_benchmark_gives():
         assert pn.same(row["ellipsoid [ms]"], case["ellipsoid_ms"])
         assert pn.same(row["structured / ellipsoid"],
                        case["structured_ms"] / case["ellipsoid_ms"])
+
+
+def test_learned_adversarial_sentences_match_the_campaigns():
+    learned = _summary("campaign-adversarial")["controllers"]["sets-of-densities"]
+    carried = _summary("campaign-adversarial-carried")["controllers"]["sets-of-densities"]
+    margin = _summary("campaign-adversarial")["controllers"]["ekf-margin"]
+    assert (f"moves the same point to {learned['runs_with_violation']} of {learned['runs']} "
+            f"runs below `s` at {100 * learned['mean_distance']:.2f} cm (the truth inside its "
+            f"own 3σ set on {100 * learned['containment_rate']:.1f} % of the steps)") in TEXT
+    assert learned["runs_with_violation"] < carried["runs_with_violation"]
+    gap = 100 * (learned["mean_distance"] - carried["mean_distance"])
+    assert f"for {gap:.2f} cm of distance" in TEXT
+    assert f"still far from ekf-margin's {margin['runs_with_violation']}" in TEXT
+    study = json.loads((RESULTS / "learned-adversarial.json").read_text(encoding="utf-8"))
+    assert f"{study['summary']['bias_set_over_bound_median']:.2f} of its bound" in TEXT
+    plans = (1e3 * learned["mean_plan_seconds"], 1e3 * carried["mean_plan_seconds"])
+    assert f"plans in {plans[0]:.2f} ms per step on average here against {plans[1]:.2f} ms" in TEXT
