@@ -34,10 +34,16 @@ def _mean_distance(rows) -> float:
     return float(np.mean([float(r["mean_distance [m]"]) for r in rows]))
 
 
-@pytest.mark.parametrize("folder", ["round3-landmark-bias-baselines",
-                                    "round3-landmark-bias-offsets",
-                                    "round3-adversarial-baselines",
-                                    "round3-adversarial-walk001"])
+FOLDERS = sorted(p.name for p in RESULTS.glob("round3-*") if p.is_dir())
+
+
+def test_every_round_three_folder_has_its_table():
+    assert len(FOLDERS) >= 5
+    for folder in FOLDERS:
+        assert f"<!-- table {folder} -->" in PAGE, folder
+
+
+@pytest.mark.parametrize("folder", FOLDERS)
 def test_the_tables_match_the_runs(folder):
     assert f"--runs 200 --seed 50000 --out docs/results/{folder}" in PAGE
     for point, rows in _points(folder):
