@@ -189,3 +189,17 @@ def test_learned_adversarial_sentences_match_the_campaigns():
     assert f"{study['summary']['bias_set_over_bound_median']:.2f} of its bound" in TEXT
     plans = (1e3 * learned["mean_plan_seconds"], 1e3 * carried["mean_plan_seconds"])
     assert f"plans in {plans[0]:.2f} ms per step on average here against {plans[1]:.2f} ms" in TEXT
+
+
+def test_error_state_plan_sentence_matches_the_benchmark():
+    record = json.loads((ROOT / "benchmarks" / "results" / "error_state_plan.json")
+                        .read_text(encoding="utf-8"))
+    n3, n5 = record["cases"]["N=3"], record["cases"]["N=5"]
+    assert (f"one plan takes {n3['error_states_ms']:.2f} ms at N = 3 and "
+            f"{n5['error_states_ms']:.2f} ms at N = 5") in TEXT
+    assert (f"against {n3['per_step_ms']:.2f} and {n5['per_step_ms']:.2f} ms for the paper's "
+            f"planner") in TEXT
+    assert (f"({n3['error states / per step']:.2f}× and {n5['error states / per step']:.2f}×, "
+            "within the 2× target)") in TEXT
+    assert all(c["error states / per step"] <= 2.0 for c in record["cases"].values())
+    assert f"at a load of {record['load_average']:.1f} on 2 cores" in TEXT
