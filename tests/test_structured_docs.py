@@ -213,8 +213,8 @@ def test_learned_constants_sentences_match_their_files():
     assert (f"inside at every step in {100 * b['inside_every_step']:.2f} % of {b['runs']:,} runs, "
             f"at a learned half-width of {b['median_learned_over_prior_width']:.2f}") in TEXT
     adv = json.loads((RESULTS / "learned-adversarial.json").read_text(encoding="utf-8"))["summary"]
-    assert (f"from y {adv['carried_y_cm_300_median']:.2f} to {adv['learned_y_cm_300_median']:.2f} cm "
-            f"and heading {adv['carried_heading_deg_300_median']:.2f}° to "
+    assert (f"from y {adv['carried_y_cm_300_median']:.2f} to "
+            f"{adv['learned_y_cm_300_median']:.2f} cm and heading {adv['carried_heading_deg_300_median']:.2f}° to "
             f"{adv['learned_heading_deg_300_median']:.2f}°") in TEXT
     runs = len(json.loads((RESULTS / "learned-adversarial.json").read_text())["runs"])
     assert (f"in {adv['bias_inside_every_step']} of {runs} runs and no estimate lost" in TEXT
@@ -222,7 +222,8 @@ def test_learned_constants_sentences_match_their_files():
     lb = json.loads((RESULTS / "learned-filter-only.json").read_text(encoding="utf-8"))
     learned, carried = lb["filters"]["learned"]["summary"], lb["filters"]["preset"]["summary"]
     assert (f"y {learned['y_cm_300']['median']:.2f} cm and heading "
-            f"{learned['heading_deg_300']['median']:.1f}° (medians of {learned['runs']} seeds)") in TEXT
+            f"{learned['heading_deg_300']['median']:.1f}° (medians of {learned['runs']} "
+            "seeds)") in TEXT
     assert abs(learned["y_cm_300"]["median"] - carried["y_cm_300"]["median"]) < 1e-6
     assert learned["lost"] == 0 and learned["offsets_inside_every_step"] == learned["runs"]
     assert f"the learned set {learned['oracle_ratio']['median']:.2f}× the Gaussian batch" in TEXT
