@@ -214,7 +214,8 @@ def test_learned_constants_sentences_match_their_files():
             f"at a learned half-width of {b['median_learned_over_prior_width']:.2f}") in TEXT
     adv = json.loads((RESULTS / "learned-adversarial.json").read_text(encoding="utf-8"))["summary"]
     assert (f"from y {adv['carried_y_cm_300_median']:.2f} to "
-            f"{adv['learned_y_cm_300_median']:.2f} cm and heading {adv['carried_heading_deg_300_median']:.2f}° to "
+            f"{adv['learned_y_cm_300_median']:.2f} cm and heading "
+            f"{adv['carried_heading_deg_300_median']:.2f}° to "
             f"{adv['learned_heading_deg_300_median']:.2f}°") in TEXT
     runs = len(json.loads((RESULTS / "learned-adversarial.json").read_text())["runs"])
     assert (f"in {adv['bias_inside_every_step']} of {runs} runs and no estimate lost" in TEXT
