@@ -24,7 +24,7 @@ inputs (``±2°, ±4°`` against a cap of 20°) before the first measurement mov
 centre off the grid, and round-off decides the comparison (seed 20089 of
 ``frontier-switching``, ``set_kappa=0``: step 4 takes another input under the
 AVX2 kernels). A tolerance on that comparison makes both kernels agree but moves
-committed rows (seed 135 of ``campaign-adversarial``), so it waits for the folders
+committed rows (seed 135 of ``campaign-adversarial-carried``), so it waits for the folders
 to be regenerated.
 """
 
