@@ -232,6 +232,66 @@ class SetReward(ABC):
         """
         return np.zeros(len(inputs))
 
+    def approach_state(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray
+                       ) -> np.ndarray | None:
+        """What a set tells of the reward every later set can reach, or ``None``.
+
+        A reward that declares how fast what it reads can change per step (the
+        wall-following reward's :class:`formulations.reach.WallApproach`) returns
+        one row per set here; :meth:`state_sup_after` turns a row into a bound of
+        the reward ``j`` steps later and :meth:`check_approach` checks a step
+        against the declaration. The base class declares nothing: the planner
+        bounds every later step by :attr:`state_sup`.
+
+        Parameters
+        ----------
+        centers : numpy.ndarray, shape (B, n)
+            Centres ``cᵦ`` of the mean sets.
+        shapes : numpy.ndarray, shape (B, n, n)
+            Shapes ``Xᵦ`` of the mean sets.
+        covs : numpy.ndarray, shape (B, n, n)
+            Covariances ``Cᵦ``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, m), or None
+            The rows; ``None`` when the reward declares no rate.
+        """
+        return None
+
+    def state_sup_after(self, state: np.ndarray, steps: int) -> np.ndarray:
+        """Upper bounds of ``r`` over every set ``j = 1 … steps`` steps after ``state``.
+
+        Parameters
+        ----------
+        state : numpy.ndarray, shape (B, m)
+            :meth:`approach_state` rows.
+        steps : int
+            The last ``j`` (``≥ 1``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, steps)
+            Column ``j − 1`` bounds ``r`` ``j`` steps later, at most :attr:`state_sup`;
+            the base class returns :attr:`state_sup` everywhere.
+        """
+        return np.full((len(state), steps), float(self.state_sup))
+
+    def check_approach(self, parent: np.ndarray, child: np.ndarray,
+                       argument: str = "stage_reward") -> None:
+        """Raise :class:`RewardBoundError` unless each step keeps the declared rates.
+
+        The base class declares none, so every step passes.
+
+        Parameters
+        ----------
+        parent, child : numpy.ndarray, shape (B, m)
+            :meth:`approach_state` rows of each step's first and second set.
+        argument : str
+            The argument the reward was passed as.
+        """
+        return None
+
     def state_bounds(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray,
                      lower: DistanceFunction, upper: DistanceFunction
                      ) -> tuple[np.ndarray, np.ndarray] | None:

@@ -24,7 +24,7 @@ References
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, Literal, cast
 
 import numpy as np
@@ -36,6 +36,7 @@ from setnmpc.validation import as_float_array, as_indices, as_int, as_real, chec
 from . import symbolic_rewards as sym
 from .geometry import HALFSPACE, HYPERPLANE
 from .moving import is_moving, wall_at
+from .reach import WallApproach, signed_distances
 from .reward_base import DistanceFunction as DistanceFunction
 from .reward_base import RewardBoundError as RewardBoundError
 from .reward_base import SetReward as SetReward
@@ -212,6 +213,13 @@ class WallFollowingReward(SetReward):
         Which ellipsoid is measured (see above).
     kappa : float
         Stochastic margin in standard deviations, ``>= 0``.
+    approach : WallApproach or None
+        Declared per-step rates of the approach to the wall
+        (:mod:`formulations.reach`): with them the planners bound what a node's
+        subtree can still collect by how close to ``s`` its sets can come in the
+        steps left, instead of ``−s²`` per step (:meth:`state_sup_after`), and
+        check every step they evaluate against them. ``None`` (default): no rate,
+        the bound ``−s²``. Left out of the ``repr`` (it changes no reward).
 
     Raises
     ------
@@ -237,6 +245,8 @@ class WallFollowingReward(SetReward):
     heading_cap: float | None = None
     use: Literal["set", "mean"] = "set"
     kappa: float = 0.0
+    approach: WallApproach | None = field(default=None, repr=False)
+    _approach_bounds: bool = field(default=False, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.wall, Wall):
@@ -267,6 +277,13 @@ class WallFollowingReward(SetReward):
         if self.heading_index is not None:
             object.__setattr__(self, "heading_index",
                                as_int(self.heading_index, "heading_index", minimum=0))
+        if self.approach is not None and not isinstance(self.approach, WallApproach):
+            raise InvalidTypeError("approach must be a WallApproach or None, got "
+                                   f"{type(self.approach).__name__}", argument="approach")
+        # whether the declared rates bound this reward (fixed per instance and class)
+        object.__setattr__(self, "_approach_bounds", self.approach is not None
+                           and not self.time_varying
+                           and overridden_past(self, "state_sup") is None)
 
     # -- the pieces ------------------------------------------------------------
     @property
@@ -285,6 +302,78 @@ class WallFollowingReward(SetReward):
     def input_sup(self) -> float:  # type: ignore[override]
         """The reward has no input term."""
         return 0.0
+
+    def approach_state(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray
+                       ) -> np.ndarray | None:
+        """``(ς, δ)`` per set: signed distance to the wall and heading deviation.
+
+        ``ς`` is the measured ellipsoid's signed distance and ``δ`` the centre
+        heading's deviation ``|φ̂ − φ_wall|`` (NaN without a heading); ``None`` without an :attr:`approach`, for a moving wall, a wall member with
+        no closed-form distance, or a subclass that overrides a numeric form and not
+        :attr:`state_sup` (the bound is this class's).
+
+        Parameters
+        ----------
+        centers : numpy.ndarray, shape (B, n)
+            Centres ``cᵦ`` of the mean sets.
+        shapes : numpy.ndarray, shape (B, n, n)
+            Shapes ``Xᵦ`` of the mean sets.
+        covs : numpy.ndarray, shape (B, n, n)
+            Covariances ``Cᵦ``.
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, 2), or None
+            The rows (:func:`formulations.reach.signed_distances` and ``δ``).
+        """
+        if not self._approach_bounds:
+            return None
+        if self.kappa > 0:
+            pos_c, pos_x = self.measured_ellipsoids(centers, shapes, covs)
+            sigma = signed_distances(pos_c, pos_x, self.wall)
+        else:  # the projection is linear: measured along the wall normals in place
+            sigma = signed_distances(centers, np.zeros_like(shapes) if self.use == "mean"
+                                     else shapes, self.wall, self.position_indices)
+        if sigma is None:
+            return None
+        dev = np.full(len(centers), np.nan) if self.heading_index is None else \
+            np.abs(centers[:, self.heading_index] - float(self.wall_heading))
+        return np.stack([sigma, dev], axis=1)
+
+    def state_sup_after(self, state: np.ndarray, steps: int) -> np.ndarray:
+        """The bounds of :meth:`formulations.reach.WallApproach.sup_after` (at most ``−s²``).
+
+        Parameters
+        ----------
+        state : numpy.ndarray, shape (B, 2)
+            :meth:`approach_state` rows.
+        steps : int
+            The last ``j`` (``≥ 1``).
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, steps)
+            Column ``j − 1``: ``max(−max(s, ς_lo)², −C²) − α max(0, δ − jω)``, or
+            ``−s²`` without an :attr:`approach`.
+        """
+        if self.approach is None:
+            return super().state_sup_after(state, steps)
+        return self.approach.sup_after(state, steps, self.safety_distance,
+                                       self.penalty_value, self.alpha)
+
+    def check_approach(self, parent: np.ndarray, child: np.ndarray,
+                       argument: str = "stage_reward") -> None:
+        """Raise :class:`RewardBoundError` where a step breaks the declared :attr:`approach`.
+
+        Parameters
+        ----------
+        parent, child : numpy.ndarray, shape (B, 2)
+            :meth:`approach_state` rows of each step's first and second set.
+        argument : str
+            The argument the reward was passed as.
+        """
+        if self.approach is not None:
+            self.approach.check(parent, child, type(self).__name__, argument)
 
     def required_dim(self) -> int:
         """Smallest state dimension that has every coordinate this reward reads.

@@ -52,6 +52,7 @@ from setnmpc.validation import (
 
 from ..geometry import HalfPlane
 from ..planning import PlanningProblem, check_blocks
+from ..reach import WallApproach
 from ..rewards import WallFollowingReward
 from .drift_bias import DriftPlant
 from .plant import FigureStyle, RangeSensingExperiment, SimulatedPlant, planar_pose_set
@@ -317,6 +318,35 @@ class WalkingRobot(RangeSensingExperiment):
     def safety_distance(self) -> float:
         """``s``, the distance to keep from the wall."""
         return self.parameters.safety_distance
+
+    def approach(self, spread: float = 0.003) -> WallApproach:
+        """The robot's declared approach rates to its wall (:mod:`formulations.reach`).
+
+        The centre of a predicted set moves ``T sin(φ̂⁺)`` towards the wall per step:
+        the fit's intercept is the mean of the dynamics over axis points symmetric
+        about the centre, and ``sin(h + δ) + sin(h − δ) = 2 sin h cos δ``; its heading
+        turns by ``u + d̂`` exactly (the heading dynamics are linear). So ``speed = T``
+        and ``turn = max |u| + |d̂|``. ``spread``, the growth of the set's half-width
+        along the normal per step, is declared, not derived (the outer sum's
+        inflation depends on the whole shape); the default 3 mm is 2.5 times the
+        largest growth of any step of the full ``N = 4`` trees of the four fixed
+        states of ``benchmarks/bench_hard_states.py`` (1.2 mm). The planner checks
+        every step it evaluates against all three.
+
+        Parameters
+        ----------
+        spread : float, optional
+            ``g`` in metres per step, ``>= 0``.
+
+        Returns
+        -------
+        WallApproach
+            ``WallApproach(speed=T, spread=spread, turn=max |u| + |d̂|)``.
+        """
+        turn = float(np.max(np.abs(np.asarray(self.inputs, dtype=float))))
+        center = getattr(self.bias_set, "center", np.zeros(1))
+        turn += float(np.max(np.abs(np.asarray(center, dtype=float)), initial=0.0))
+        return WallApproach(speed=self.step_size, spread=spread, turn=turn)
 
     def reward(self, use: str = "set", kappa: float = 0.0, penalty: str | None = None
                ) -> WallFollowingReward:

@@ -25,7 +25,13 @@ not hang on the last bit of a reward (another BLAS kernel, another compiler).
 (:attr:`SetReward.state_sup`; the wall-following reward's is ``−s²``, a user
 reward's default ``+∞`` means none), checked on every evaluated set: a value above
 its bound raises
-:class:`formulations.rewards.RewardBoundError` naming the reward. Cheap distance
+:class:`formulations.rewards.RewardBoundError` naming the reward. A reward that
+declares how fast what it reads can change per step (the wall-following reward's
+``approach``, :mod:`formulations.reach`) replaces ``sup r`` at each remaining step
+by a bound from the node's own last set (how near the safety distance its sets can
+still come), which is what cuts on states far from the optimum's reward
+(:mod:`solvers.planning._reach`); every evaluated step is checked against the
+declared rates. Cheap distance
 bounds (bounding ball below, sampled boundary above) bound each new node's reward
 before any exact distance is solved, so exact solves are spent only on nodes that
 survive them.
@@ -66,6 +72,7 @@ from setnmpc.validation import as_bool, as_choice, as_float_array, as_int
 from ..distance import CountingDistance, distance_function, is_exact
 from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel
 from ._plan import Plan, check_tree_arguments
+from ._reach import ApproachBounds
 from ._ties import tie_band
 from ._tree_level import Level, Sets, count_pruned, path_sets, prefix
 
@@ -151,6 +158,7 @@ class DiscreteMaxMinPlanner:
         self._active: LevelKernel | None = None
         self._kernel_rewards = False
         self._incumbent_seq: np.ndarray | None = None
+        self._approach: ApproachBounds | None = None
 
     def reset(self) -> None:
         """Forget the previous plan (no warm start for the next solve)."""
@@ -188,6 +196,10 @@ class DiscreteMaxMinPlanner:
         k, m = len(choices), len(level.acc)
         paths = np.concatenate([np.repeat(level.paths, k, axis=0),
                                 np.tile(choices, m)[:, None]], axis=1)
+        # the declared rates bound (and are checked) only where the search can cut
+        bounds = self._approach if np.isfinite(incumbent) else None
+        reach = None if bounds is None or level.reach is None else \
+            ApproachBounds.repeat(level.reach, k)
         u = inputs[paths[:, -1]]
         stats[counter] += len(u)
         first, length = problem.block_starts[depth], problem.block_lengths[depth]
@@ -200,14 +212,24 @@ class DiscreteMaxMinPlanner:
             if j:
                 trail.append(sets)
                 sets, values = self._held_step(problem, paths, sets, u, first + j + 1, stats)
+            remaining = None
+            if bounds is not None and reach is not None:
+                # the rows of the new sets, checked against their parents' (or the
+                # held step's previous set's) before they bound anything
+                after = bounds.states(*sets)
+                bounds.check(reach, after)
+                reach = after
+                remaining = bounds.remaining(problem, first + j + 1, reach, len(paths))
             acc, keep = self._score(problem, paths, sets, values, acc + q, first + j + 1,
-                                    incumbent, dist, stats)
+                                    incumbent, dist, stats, remaining)
             if not np.all(keep):
                 count_pruned(stats, int(np.count_nonzero(~keep)), below, len(inputs))
                 paths, u, q, acc = paths[keep], u[keep], q[keep], acc[keep]
                 sets = (sets[0][keep], sets[1][keep], sets[2][keep])
                 trail = [(c[keep], x[keep], v[keep]) for c, x, v in trail]
-        return Level(paths, *sets, acc, trail)
+                if reach is not None:
+                    reach = ApproachBounds.take(reach, keep)
+        return Level(paths, *sets, acc, trail, reach)
 
     def _first_step(self, problem: PlanningProblem, level: Level, paths: np.ndarray,
                     choices: np.ndarray, only: ArrayLike | None, step: int, stats: dict
@@ -268,16 +290,21 @@ class DiscreteMaxMinPlanner:
 
     def _score(self, problem: PlanningProblem, paths: np.ndarray, sets: Sets,
                values: np.ndarray, acc: np.ndarray, step: int, incumbent: float,
-               dist: DistanceFunction, stats: dict) -> tuple[np.ndarray, np.ndarray]:
+               dist: DistanceFunction, stats: dict,
+               remaining: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``acc + r(S_step)`` (``r_T`` at ``N``) and which rows survive the bounds.
 
         ``values`` are the kernel's rewards, or NaN where they are still to be
-        computed: the distance bounds may decide or cut a row first.
+        computed: the distance bounds may decide or cut a row first. ``remaining``
+        is each row's bound of what it can still collect from the rewards' declared
+        rates (:mod:`solvers.planning._reach`); ``None``: the constant
+        :meth:`_remaining_sup`.
         """
         terminal = step == problem.horizon
         # the rewards at the plant's time of S_step (moving walls; itself otherwise)
         reward = problem.terminal_at() if terminal else problem.stage_reward_at(step)
-        remaining = self._remaining_sup(problem, step)
+        remaining_bound: np.ndarray | float = self._remaining_sup(problem, step) \
+            if remaining is None else remaining
         keep = np.ones(len(acc), dtype=bool)
         c, x, cov = sets
         if self._bounds and np.isfinite(incumbent) and np.all(np.isnan(values)):
@@ -285,7 +312,7 @@ class DiscreteMaxMinPlanner:
             bounds = reward.state_bounds(c, x, cov, self._lower, self._upper)
             if bounds is not None:
                 lo, hi = bounds
-                keep = acc + hi + remaining >= self._cut(paths, incumbent)
+                keep = acc + hi + remaining_bound >= self._cut(paths, incumbent)
                 known = keep & (lo == hi)
                 values[known] = lo[known]
                 stats["bound_decided"] += int(np.count_nonzero(known))
@@ -302,7 +329,7 @@ class DiscreteMaxMinPlanner:
                                   problem.terminal_reward is not None else "stage_reward")
         acc = acc + np.where(keep, values, 0.0)
         if self.prune and np.isfinite(incumbent):
-            keep &= acc + remaining >= self._cut(paths, incumbent)
+            keep &= acc + remaining_bound >= self._cut(paths, incumbent)
         return acc, keep
 
     def _cut(self, paths: np.ndarray, incumbent: float) -> np.ndarray:
@@ -342,7 +369,9 @@ class DiscreteMaxMinPlanner:
         if not np.all(np.isfinite(r0)):
             raise PlanningError("the reward of the current set is not finite", (),
                                 argument="stage_reward")
-        return Level(np.zeros((1, 0), dtype=int), c, x, cov, r0)
+        self._approach = ApproachBounds.of(problem, c, x, cov) if self.prune else None
+        reach = None if self._approach is None else self._approach.states(c, x, cov)
+        return Level(np.zeros((1, 0), dtype=int), c, x, cov, r0, reach=reach)
 
     def _follow(self, problem: PlanningProblem, root: Level, seq: np.ndarray,
                 dist: DistanceFunction, stats: dict) -> tuple[float, list[Level]]:
@@ -358,17 +387,28 @@ class DiscreteMaxMinPlanner:
         """A beam dive: the ``beam_width`` best nodes kept at each level, their best
         leaf a first incumbent (and the levels along it).
 
-        Width 1 is the greedy dive. All nodes of a level have the same remaining
-        bound, so the best by collected reward are the best by bound.
+        Width 1 is the greedy dive; the nodes are ranked by the reward they
+        collected (without declared rates every node of a level has the same
+        remaining bound, so these are the best by bound).
         """
         levels = [root]
         for depth in range(len(problem.block_lengths)):
             level = self._expand(problem, levels[-1], depth, dist, -np.inf, stats,
                                  counter="incumbent_evaluations")
             width = min(beam_width, len(level.acc))
-            levels.append(level.take(np.argsort(-level.acc, kind="stable")[:width]))
+            levels.append(level.take(np.argsort(-self._promise(problem, level, depth),
+                                                kind="stable")[:width]))
         best = int(np.argmax(levels[-1].acc))
         return levels[-1].paths[best], float(levels[-1].acc[best]), levels
+
+    def _promise(self, problem: PlanningProblem, level: Level, depth: int) -> np.ndarray:
+        """What each node of ``level`` collected, plus its bound of what it can still
+        collect when a reward declares rates (the same for all nodes otherwise)."""
+        if self._approach is None or len(level.acc) == 0:
+            return level.acc
+        step = problem.block_starts[depth] + problem.block_lengths[depth]
+        state = self._approach.states(level.centers, level.shapes, level.covs)
+        return level.acc + self._approach.remaining(problem, step, state, len(level.acc))
 
     # -- the search -----------------------------------------------------------------
     def solve(self, problem: PlanningProblem, state_set: GaussianSet,

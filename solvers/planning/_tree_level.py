@@ -8,6 +8,7 @@ from formulations.planning import PlanningProblem
 from setnmpc import GaussianSet
 
 from ._level_kernel import input_set, trusted_set
+from ._reach import ApproachBounds, States
 
 Sets = tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -17,18 +18,23 @@ class Level:
 
     ``trail`` holds, for a level whose input is held ``b > 1`` steps, the ``b − 1``
     sets each node passed through before its own (one ``(c, X, C)`` batch per step).
+    ``reach`` holds the rewards' approach rows of each node's last set
+    (:mod:`solvers.planning._reach`), ``None`` when no reward declares rates.
     """
 
     def __init__(self, paths: np.ndarray, centers: np.ndarray, shapes: np.ndarray,
-                 covs: np.ndarray, acc: np.ndarray, trail: list[Sets] | None = None) -> None:
+                 covs: np.ndarray, acc: np.ndarray, trail: list[Sets] | None = None,
+                 reach: States | None = None) -> None:
         self.paths, self.centers, self.shapes, self.covs, self.acc = (
             paths, centers, shapes, covs, acc)
         self.trail = trail or []
+        self.reach = reach
         self.factors: Sets | None = None
 
     def take(self, keep: np.ndarray) -> Level:
         return Level(self.paths[keep], self.centers[keep], self.shapes[keep], self.covs[keep],
-                      self.acc[keep], [(c[keep], x[keep], v[keep]) for c, x, v in self.trail])
+                     self.acc[keep], [(c[keep], x[keep], v[keep]) for c, x, v in self.trail],
+                     None if self.reach is None else ApproachBounds.take(self.reach, keep))
 
 
 def count_pruned(stats: dict, pruned: int, below: int, k: int) -> None:
