@@ -10,6 +10,11 @@ Fixed states, each planned from scratch (no warm start from a previous plan):
 * ``rank-one`` — a structured (singular) set: the means spread along the heading
   only (±6°), 7 cm from the wall.
 
+The reward declares the robot's approach rates (:meth:`WalkingRobot.approach`,
+:mod:`formulations.reach`), so the planner bounds each node's subtree by how near
+the safety distance its sets can still come (issue 34); ``--constant-bound``
+plans without them (the bound ``−s²`` per remaining step, as before).
+
 Horizons ``N = 3 … 8`` (one tree level per step) and blocked horizons of 10 and 15
 steps (``blocks = (1, 1, 2, 2, 4)`` and ``(1, 2, 3, 4, 5)``: five levels each).
 Per plan: the median CPU and wall-clock time of
@@ -23,7 +28,7 @@ round (median ``make_step`` over its own closed loop from the state's centre, CP
 and wall clock). CPU time is the process's: on a machine loaded beyond its cores
 the wall clock measures the load more than the planner.
 
-Run: ``python benchmarks/bench_hard_states.py [--quick]``; writes
+Run: ``python benchmarks/bench_hard_states.py [--quick] [--constant-bound]``; writes
 ``benchmarks/results/planner_hard.json``; ``--table`` prints the markdown table.
 """
 
@@ -31,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 from pathlib import Path
 
@@ -45,6 +51,8 @@ HORIZONS = [*((f"N = {n}", n, None) for n in range(3, 9)),
 TARGETS_MS = {"N = 5": 1.5, "N = 6": 4.0, "N = 10 blocked (1, 1, 2, 2, 4)": 5.0}
 TARGET_NODE_FRACTION_N6 = 0.25
 TARGET_DO_MPC_RATIO = 3.0
+#: Issue 34: at least this ratio at ``N = 3 … 6``.
+TARGET_DO_MPC_RATIO_34 = 2.0
 
 
 def states() -> dict:
@@ -78,7 +86,19 @@ def _plan_times(planner, problem, state, rounds: int
     return wall, cpu, plan
 
 
-def bench(rounds: int, steps: int, quick: bool) -> list[dict]:
+def hard_problem(sc: object, horizon: int, blocks: tuple[int, ...] | None,
+                 approach: bool) -> object:
+    """The scenario's problem, its reward declaring the robot's approach rates or not."""
+    from dataclasses import replace
+
+    problem = sc.problem(horizon=horizon, blocks=blocks)  # type: ignore[attr-defined]
+    if not approach:
+        return problem
+    return replace(problem, stage_reward=replace(
+        problem.stage_reward, approach=sc.approach()))  # type: ignore[attr-defined]
+
+
+def bench(rounds: int, steps: int, quick: bool, approach: bool = True) -> list[dict]:
     """One row per (state, horizon), setnmpc and do-mpc interleaved round by round."""
     from bench_planner import do_mpc_controller, do_mpc_loop  # benchmarks/ is on the path
 
@@ -89,7 +109,7 @@ def bench(rounds: int, steps: int, quick: bool) -> list[dict]:
     horizons = HORIZONS[:4] + HORIZONS[6:7] if quick else HORIZONS
     rows = []
     for label, horizon, blocks in horizons:
-        problem = sc.problem(horizon=horizon, blocks=blocks)
+        problem = hard_problem(sc, horizon, blocks, approach)
         planner = DiscreteMaxMinPlanner(kernel="compiled")
         mpc = do_mpc_controller(sc, horizon)
         big = horizon >= 7 and blocks is None
@@ -145,6 +165,12 @@ def targets(rows: list[dict]) -> dict:
         if ratios:
             out[f"do-mpc / setnmpc {clock} >= {TARGET_DO_MPC_RATIO} at every horizon"] = {
                 "value": min(ratios), "met": min(ratios) >= TARGET_DO_MPC_RATIO}
+        short = [_ms(r, "do_mpc", clock) / _ms(r, "setnmpc", clock)
+                 for r in hard.values() if r["do_mpc_ms"] and r["blocks"] is None
+                 and 3 <= r["horizon"] <= 6]
+        if short:
+            out[f"do-mpc / setnmpc {clock} >= {TARGET_DO_MPC_RATIO_34} at N = 3-6"] = {
+                "value": min(short), "met": min(short) >= TARGET_DO_MPC_RATIO_34}
     if "N = 6" in hard:
         frac = hard["N = 6"]["nodes_evaluated"] / hard["N = 6"]["tree_size"]
         out[f"N = 6 nodes evaluated <= {TARGET_NODE_FRACTION_N6:.0%} of the tree"] = {
@@ -180,6 +206,13 @@ def targets_sentence(results: dict) -> str:
         (met if ratios[worst] >= TARGET_DO_MPC_RATIO else missed).append(
             f"do-mpc / setnmpc CPU time at least {ratios[worst]:.2f} (at {worst}; target "
             f"{TARGET_DO_MPC_RATIO:g} at every horizon)")
+        short = {k: v for k, v in ratios.items()
+                 if hard[k]["blocks"] is None and 3 <= hard[k]["horizon"] <= 6}
+        if short:
+            low = min(short, key=short.__getitem__)
+            (met if short[low] >= TARGET_DO_MPC_RATIO_34 else missed).append(
+                f"do-mpc / setnmpc CPU time at least {short[low]:.2f} at N = 3–6 (at {low}; "
+                f"target {TARGET_DO_MPC_RATIO_34:g})")
     return (f"On the hardest fixed state (8 cm from the wall, heading −5°; CPU time of the "
             f"process, wall clock in brackets, load average {results['load_average']:.1f} "
             f"on {results['cpus']} cores) the targets met are: {'; '.join(met) or 'none'}; "
@@ -208,6 +241,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer horizons and rounds")
     parser.add_argument("--table", action="store_true", help="print the table only")
+    parser.add_argument("--constant-bound", action="store_true",
+                        help="no declared approach rates (the bound -s^2 per step)")
     args = parser.parse_args()
     if args.table:
         print(table(json.loads(RESULTS.read_text())))
@@ -216,8 +251,13 @@ def main() -> None:
     from bench_planner import _do_mpc_version
 
     rounds, steps = (1, 5) if args.quick else (3, 10)
-    rows = bench(rounds, steps, args.quick)
-    results = {**machine_record(), "do_mpc": _do_mpc_version(), "rows": rows}
+    from formulations.scenarios import paper_scenario
+
+    approach = not args.constant_bound
+    rows = bench(rounds, steps, args.quick, approach)
+    results = {**machine_record(), "do_mpc": _do_mpc_version(),
+               "approach": repr(paper_scenario().approach()) if approach else None,
+               "rows": rows, "load_average_end": os.getloadavg()[0]}
     results["targets"] = targets(rows)
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")

@@ -19,6 +19,10 @@ it calls):
 * **Python** — the rest of the solve (argument checks, path selection, the root,
   the plan), which does not grow with the tree.
 
+Each horizon is profiled twice: with the constant bound ``−s²`` per remaining step,
+and with the reward's declared approach rates (:mod:`formulations.reach`), which
+cut most of the tree; the second also times the bound's own work.
+
 The kernel call is split into prediction, distance, reward and overhead with the
 C time per row of three functions measured in one compiled C loop over the
 level's own rows: the kernel, the kernel without its rewards, and the distance
@@ -178,16 +182,30 @@ def _distance_function(problem: object, n: int) -> ca.Function:
     return ca.Function("setnmpc_distance", [c, x], [d], ["c", "X"], ["d"])
 
 
-def profile(horizon: int, rounds: int) -> tuple[dict, dict]:
+def hard_problem(horizon: int, approach: bool) -> object:
+    """The paper's problem at ``horizon``, with the robot's declared approach rates or not."""
+    from dataclasses import replace
+
+    from formulations.scenarios import paper_scenario
+
+    sc = paper_scenario()
+    problem = sc.problem(horizon=horizon)
+    if not approach:
+        return problem
+    return replace(problem, stage_reward=replace(problem.stage_reward,
+                                                 approach=sc.approach()))
+
+
+def profile(horizon: int, rounds: int, approach: bool = False) -> tuple[dict, dict]:
     """Exclusive CPU time per category of ``rounds`` plans, and the largest kernel batch."""
     from bench_hard_states import states
 
     import solvers.planning._discrete as disc
     import solvers.planning._level_kernel as lk
-    from formulations.scenarios import paper_scenario
     from setnmpc.prediction.kernel_map import MappedKernel
+    from solvers.planning._reach import ApproachBounds
 
-    problem = paper_scenario().problem(horizon=horizon)
+    problem = hard_problem(horizon, approach)
     state = states()["edge-towards"]
     planner = disc.DiscreteMaxMinPlanner(kernel="compiled")
     plan = planner.solve(problem, state)  # compile, maps, caches
@@ -217,6 +235,10 @@ def profile(horizon: int, rounds: int) -> tuple[dict, dict]:
                (disc.DiscreteMaxMinPlanner, "_score", "bookkeeping"),
                (disc.DiscreteMaxMinPlanner, "_cut", "bound"),
                (disc.DiscreteMaxMinPlanner, "_remaining_sup", "bound"),
+               (ApproachBounds, "states", "bound"),
+               (ApproachBounds, "check", "bound"),
+               (ApproachBounds, "remaining", "bound"),
+               (disc.DiscreteMaxMinPlanner, "_promise", "bound"),
                (lk.LevelKernel, "_rows", "bookkeeping"),
                (lk.LevelKernel, "_finish", "bookkeeping"),
                (lk.LevelKernel, "factor", "prediction: parent factorization (numpy eigh)"),
@@ -313,7 +335,7 @@ def table(results: dict) -> str:
     """Markdown: µs per evaluated node of each part, per horizon."""
     rows = results["rows"]
     keys = list(rows[0]["us_per_node"])
-    head = " | ".join(f"N = {r['horizon']}" for r in rows)
+    head = " | ".join(f"N = {r['horizon']}, {r.get('bound', 'constant')}" for r in rows)
     lines = [f"| µs per evaluated node | {head} |", "|---|" + "---:|" * len(rows)]
     for key in keys:
         lines.append(f"| {key} | " + " | ".join(f"{r['us_per_node'][key]:.2f}" for r in rows)
@@ -357,9 +379,12 @@ def main() -> None:
 
     results: dict = {**machine_record(), "state": "edge-towards", "rows": []}
     contexts = {}
-    for horizon in HORIZONS:
-        record, contexts[horizon] = profile(horizon, args.rounds)
-        results["rows"].append(record)
+    for approach in (False, True):
+        for horizon in HORIZONS:
+            record, context = profile(horizon, args.rounds, approach)
+            record["bound"] = "declared approach" if approach else "constant"
+            contexts.setdefault(horizon, context)
+            results["rows"].append(record)
     with tempfile.TemporaryDirectory(prefix="setnmpc-floor-") as tmp:
         fl = floor(contexts[5], tmp, repeats=20)
     fl["horizon"] = 5

@@ -207,15 +207,21 @@ class WallApproach:
             (module docstring), raised by ``1e-9`` relative and at most ``−s²``.
         """
         sigma, dev = state[:, :1], state[:, 1:]
-        heading = bool(len(dev)) and not np.isnan(dev[0, 0])
-        _, _, turn = self._rates()
-        j = np.arange(1, steps + 1, dtype=float)[None, :]
-        turned = dev + j * turn if heading and turn is not None else None
-        low = sigma - np.cumsum(np.broadcast_to(self._fall(turned), (len(sigma), steps)),
-                                axis=1)
+        speed, spread, turn = self._rates()
+        heading = turn is not None and bool(len(dev)) and not np.isnan(dev[0, 0])
         s, big = float(safety_distance), float(penalty_value)
-        bound = np.maximum(-np.maximum(s, low) ** 2, -big**2)
+        turned: np.ndarray = np.zeros((1, steps))
         if heading and turn is not None:
-            bound -= alpha * np.maximum(dev - j * turn, 0.0)
-        bound += RATE_RTOL * np.abs(bound)
-        return np.minimum(bound, -s**2)
+            turned = (np.arange(1, steps + 1) * turn)[None, :]  # jω
+            fall = speed * np.sin(np.minimum(dev + turned, np.pi / 2)) + spread
+        else:
+            fall = np.full((1, steps), speed + spread)
+        # the running sums of the falls, as one product with a triangular matrix
+        low = np.maximum(sigma - fall @ np.triu(np.ones((steps, steps))), s)
+        bound = -(low * low)
+        if sigma.size and float(sigma.max()) > big:  # a violation (d̃ ≥ C) may score higher
+            bound = np.maximum(bound, -big**2)
+        if heading:
+            bound -= alpha * np.maximum(dev - turned, 0.0)
+        # every bound is negative: raise it by RATE_RTOL of itself, at most to −s²
+        return np.minimum(bound * (1.0 - RATE_RTOL), -s**2)

@@ -308,8 +308,9 @@ class WallFollowingReward(SetReward):
         """``(ς, δ)`` per set: signed distance to the wall and heading deviation.
 
         ``ς`` is the measured ellipsoid's signed distance and ``δ`` the centre
-        heading's deviation ``|φ̂ − φ_wall|`` (NaN without a heading); ``None`` without an :attr:`approach`, for a moving wall, a wall member with
-        no closed-form distance, or a subclass that overrides a numeric form and not
+        heading's deviation ``|φ̂ − φ_wall|`` (NaN without a heading). ``None``
+        without an :attr:`approach`, for a moving wall, a wall member with no
+        closed-form distance, or a subclass that overrides a numeric form and not
         :attr:`state_sup` (the bound is this class's).
 
         Parameters

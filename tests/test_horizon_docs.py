@@ -64,14 +64,13 @@ def test_readme_says_which_planner_targets_are_not_met():
     readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
     t = results["targets"]
     assert not t["N = 5 cpu ms <= 1.5"]["met"]
-    row = next(r for r in results["rows"]
-               if r["state"] == "edge-towards" and r["horizon_label"] == "N = 5")
-    assert (f"N = 5 takes {t['N = 5 cpu ms <= 1.5']['value']:.1f} ms of CPU against a 1.5 ms "
-            f"target and N = 6 evaluates "
+    assert t["N = 6 nodes evaluated <= 25% of the tree"]["met"]
+    assert results["approach"] is not None  # planned with the declared approach rates
+    assert (f"N = 6 evaluates "
             f"{100 * t['N = 6 nodes evaluated <= 25% of the tree']['value']:.0f} % of its tree "
-            f"against 25 %") in readme
-    assert (f"N = 5 still evaluates {row['nodes_evaluated_optimal_incumbent']:,} of its "
-            f"{row['tree_size']:,} nodes") in readme
+            f"against 25 % (61 % with the constant bound), but N = 5 takes "
+            f"{t['N = 5 cpu ms <= 1.5']['value']:.1f} ms of CPU against a 1.5 ms "
+            f"target") in readme
 
 
 def test_longer_horizon_sentence_matches_the_comparison():
