@@ -128,3 +128,26 @@ def test_declarations_are_checked_and_default_to_none():
     # the signed distance is the exact distance where apart, minus the depth where not
     got = signed_distances(c[:, :2], x[:, :2, :2], WALL)
     assert got == pytest.approx(0.08 - 0.01)
+
+
+@pytest.mark.parametrize("approach", [False, True])
+def test_reusing_the_dives_complete_levels_changes_no_bit(approach, monkeypatch):
+    import solvers.planning._discrete as disc
+
+    sc = paper_scenario()
+    problem = sc.problem(horizon=5)
+    if approach:
+        problem = replace(problem, stage_reward=replace(problem.stage_reward,
+                                                        approach=sc.approach()))
+    state = random_start(np.random.default_rng(3))
+    reused = DiscreteMaxMinPlanner(kernel="interpreted").solve(problem, state)
+    dive = disc.DiscreteMaxMinPlanner._greedy
+    monkeypatch.setattr(disc.DiscreteMaxMinPlanner, "_greedy",
+                        lambda self, *a: (*dive(self, *a)[:3], []))
+    fresh = DiscreteMaxMinPlanner(kernel="interpreted").solve(problem, state)
+    assert reused.stats["nodes_reused"] == 155 and fresh.stats["nodes_reused"] == 0
+    assert reused.value == fresh.value and tuple(reused.indices) == tuple(fresh.indices)
+    for a, b in zip(reused.predicted, fresh.predicted, strict=True):
+        assert np.array_equal(a.center, b.center)
+        assert np.array_equal(a.mean_set.shape, b.mean_set.shape)
+    assert reused.stats["nodes_evaluated"] == fresh.stats["nodes_evaluated"]

@@ -36,6 +36,11 @@ bounds (bounding ball below, sampled boundary above) bound each new node's rewar
 before any exact distance is solved, so exact solves are spent only on nodes that
 survive them.
 
+The beam dive's first levels hold every node (five, twenty-five, a hundred and
+twenty-five with ``|U| = 5`` and 25 kept); the level search takes those levels from
+the dive and applies its cut instead of predicting them again
+(``Plan.stats["nodes_reused"]``).
+
 With move blocking (``PlanningProblem.blocks``) level ``j`` of the tree is
 decision ``j``, its input held ``b_j`` steps: each child is predicted ``b_j`` steps
 (the later ones by the kernel's held-input function, one child per row), collects
@@ -383,23 +388,71 @@ class DiscreteMaxMinPlanner:
         return float(levels[-1].acc[0]), levels
 
     def _greedy(self, problem: PlanningProblem, root: Level, dist: DistanceFunction,
-                stats: dict, beam_width: int) -> tuple[np.ndarray, float, list[Level]]:
+                stats: dict, beam_width: int
+                ) -> tuple[np.ndarray, float, list[Level], list[Level]]:
         """A beam dive: the ``beam_width`` best nodes kept at each level, their best
         leaf a first incumbent (and the levels along it).
 
         Width 1 is the greedy dive; the nodes are ranked by the reward they
         collected (without declared rates every node of a level has the same
-        remaining bound, so these are the best by bound).
+        remaining bound, so these are the best by bound). A level that keeps
+        every node keeps them in the tree's order. Also returns the *complete*
+        levels: every child of a level that kept every node, one step each (no
+        move blocking), which the level search takes instead of predicting them
+        again (:meth:`_reuse`).
         """
-        levels = [root]
+        levels, complete = [root], []
+        whole = True  # every node of levels[-1] was kept
         for depth in range(len(problem.block_lengths)):
             level = self._expand(problem, levels[-1], depth, dist, -np.inf, stats,
                                  counter="incumbent_evaluations")
-            width = min(beam_width, len(level.acc))
+            whole = whole and problem.block_lengths[depth] == 1
+            if whole:
+                complete.append(level)
+            if beam_width >= len(level.acc):
+                levels.append(level)
+                continue
+            whole = False
             levels.append(level.take(np.argsort(-self._promise(problem, level, depth),
-                                                kind="stable")[:width]))
+                                                kind="stable")[:beam_width]))
         best = int(np.argmax(levels[-1].acc))
-        return levels[-1].paths[best], float(levels[-1].acc[best]), levels
+        return levels[-1].paths[best], float(levels[-1].acc[best]), levels, complete
+
+    def _reuse(self, problem: PlanningProblem, parents: Level, complete: Level, depth: int,
+               incumbent: float, stats: dict) -> Level:
+        """The children of ``parents`` taken from a complete dive level, cut as :meth:`_expand`
+        cuts them.
+
+        ``complete`` holds every child of every node at ``depth`` in the tree's order
+        (parent by parent, children in the input set's order), each predicted and
+        scored exactly as :meth:`_expand` would (one step, the same kernel rows), so
+        taking the rows of the surviving ``parents`` and applying the same cut gives
+        the level :meth:`_expand` would return, bit for bit. Counted as evaluated
+        (the search covers them) and in ``stats["nodes_reused"]``.
+        """
+        k = len(input_set(problem))
+        # a node's row among all nodes of its depth: its path read as a base-k number
+        rank = parents.paths @ (k ** np.arange(depth - 1, -1, -1)) if depth else \
+            np.zeros(1, dtype=int)
+        rows = (rank[:, None] * k + np.arange(k)[None, :]).ravel()
+        level = complete.take(rows)
+        stats["nodes_evaluated"] += len(rows)
+        stats["nodes_reused"] += len(rows)
+        step = problem.block_starts[depth] + 1
+        remaining: np.ndarray | float = self._remaining_sup(problem, step)
+        bounds = self._approach if np.isfinite(incumbent) else None
+        if bounds is not None and parents.reach is not None:
+            level.reach = bounds.states(level.centers, level.shapes, level.covs)
+            bounds.check(ApproachBounds.repeat(parents.reach, k), level.reach)
+            remaining = bounds.remaining(problem, step, level.reach, len(rows))
+        if not (self.prune and np.isfinite(incumbent)):
+            return level
+        keep = level.acc + remaining >= self._cut(level.paths, incumbent)
+        if not np.all(keep):
+            below = len(problem.block_lengths) - depth - 1
+            count_pruned(stats, int(np.count_nonzero(~keep)), below, k)
+            level = level.take(keep)
+        return level
 
     def _promise(self, problem: PlanningProblem, level: Level, depth: int) -> np.ndarray:
         """What each node of ``level`` collected, plus its bound of what it can still
@@ -459,7 +512,8 @@ class DiscreteMaxMinPlanner:
         problem.stage_reward.check_input_values(input_values, "stage_reward")
         n, k = len(problem.block_lengths), len(inputs)
         tree = int(sum(k**d for d in range(1, n + 1)))
-        stats: dict[str, Any] = {"nodes_evaluated": 0, "nodes_pruned": 0, "nodes_skipped": 0,
+        stats: dict[str, Any] = {"nodes_evaluated": 0, "nodes_reused": 0, "nodes_pruned": 0,
+                 "nodes_skipped": 0,
                  "incumbent_evaluations": 0, "bound_decided": 0, "exact_solves": 0,
                  "approximate_evaluations": 0, "tree_size": tree, "levels": n}
         stats.update(self._select_path(problem))
@@ -467,6 +521,7 @@ class DiscreteMaxMinPlanner:
         root = self._root(problem, state_set, dist)
 
         best_seq, best, incumbent_levels = None, -np.inf, None
+        complete: list[Level] = []
         if self.prune:
             # On the kernel path a small tree is evaluated whole faster than an
             # incumbent is found; from INCUMBENT_MIN_TREE nodes on the greedy dive
@@ -480,13 +535,17 @@ class DiscreteMaxMinPlanner:
                 # with a warm start the greedy dive suffices (a beam costs more than
                 # it saves in closed loop); from scratch the beam finds a better one
                 width = self.beam_width if start is None else 1
-                seq, value, path = self._greedy(problem, root, dist, stats, width)
+                seq, value, path, complete = self._greedy(problem, root, dist, stats, width)
                 if value > best:
                     best_seq, best, incumbent_levels = seq, value, path
         levels = [root]
         self._incumbent_seq = None if best_seq is None else np.asarray(best_seq)
         for depth in range(n):
-            levels.append(self._expand(problem, levels[-1], depth, dist, best, stats))
+            if depth < len(complete):
+                levels.append(self._reuse(problem, levels[-1], complete[depth], depth, best,
+                                          stats))
+            else:
+                levels.append(self._expand(problem, levels[-1], depth, dist, best, stats))
             if len(levels[-1].acc) == 0:
                 break
         leaves = levels[-1]

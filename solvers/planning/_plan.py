@@ -45,6 +45,11 @@ class Plan:
         - ``incumbent_evaluations``: nodes predicted by the dives that find a
           first incumbent (the shifted previous plan, the greedy dive), which the
           search evaluates again and counts in ``nodes_evaluated``;
+        - ``nodes_reused``: of those, the nodes of the levels the beam dive
+          predicted whole (every child of every node), which the search takes from
+          the dive instead of predicting them again (bit for bit the same); they
+          count in ``nodes_evaluated`` too, so the nodes predicted are
+          ``nodes_evaluated + incumbent_evaluations − nodes_reused``;
         - ``bound_decided``: nodes whose reward the distance bounds fixed without
           an exact solve;
         - ``exact_solves``: exact distance evaluations (on the compiled kernel

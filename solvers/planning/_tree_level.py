@@ -32,9 +32,13 @@ class Level:
         self.factors: Sets | None = None
 
     def take(self, keep: np.ndarray) -> Level:
-        return Level(self.paths[keep], self.centers[keep], self.shapes[keep], self.covs[keep],
-                     self.acc[keep], [(c[keep], x[keep], v[keep]) for c, x, v in self.trail],
-                     None if self.reach is None else ApproachBounds.take(self.reach, keep))
+        """The rows ``keep`` (a mask or indices), with their factors if already computed."""
+        level = Level(self.paths[keep], self.centers[keep], self.shapes[keep], self.covs[keep],
+                      self.acc[keep], [(c[keep], x[keep], v[keep]) for c, x, v in self.trail],
+                      None if self.reach is None else ApproachBounds.take(self.reach, keep))
+        if self.factors is not None:
+            level.factors = (self.factors[0][keep], self.factors[1][keep], self.factors[2][keep])
+        return level
 
 
 def count_pruned(stats: dict, pruned: int, below: int, k: int) -> None:
