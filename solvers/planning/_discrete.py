@@ -164,6 +164,7 @@ class DiscreteMaxMinPlanner:
         self._kernel_rewards = False
         self._incumbent_seq: np.ndarray | None = None
         self._approach: ApproachBounds | None = None
+        self._sups: dict[int, float] = {}
 
     def reset(self) -> None:
         """Forget the previous plan (no warm start for the next solve)."""
@@ -185,6 +186,12 @@ class DiscreteMaxMinPlanner:
         if n - step - 1 > 0:
             total += (n - step - 1) * stage.state_sup
         return float(total)
+
+    def _remaining_at(self, problem: PlanningProblem, step: int) -> float:
+        """:meth:`_remaining_sup`, once per step and solve."""
+        if step not in self._sups:
+            self._sups[step] = self._remaining_sup(problem, step)
+        return self._sups[step]
 
     def _expand(self, problem: PlanningProblem, level: Level, depth: int,
                 dist: DistanceFunction, incumbent: float, stats: dict,
@@ -308,7 +315,7 @@ class DiscreteMaxMinPlanner:
         terminal = step == problem.horizon
         # the rewards at the plant's time of S_step (moving walls; itself otherwise)
         reward = problem.terminal_at() if terminal else problem.stage_reward_at(step)
-        remaining_bound: np.ndarray | float = self._remaining_sup(problem, step) \
+        remaining_bound: np.ndarray | float = self._remaining_at(problem, step) \
             if remaining is None else remaining
         keep = np.ones(len(acc), dtype=bool)
         c, x, cov = sets
@@ -317,7 +324,7 @@ class DiscreteMaxMinPlanner:
             bounds = reward.state_bounds(c, x, cov, self._lower, self._upper)
             if bounds is not None:
                 lo, hi = bounds
-                keep = acc + hi + remaining_bound >= self._cut(paths, incumbent)
+                keep = self._survives(paths, acc + hi + remaining_bound, incumbent)
                 known = keep & (lo == hi)
                 values[known] = lo[known]
                 stats["bound_decided"] += int(np.count_nonzero(known))
@@ -334,8 +341,19 @@ class DiscreteMaxMinPlanner:
                                   problem.terminal_reward is not None else "stage_reward")
         acc = acc + np.where(keep, values, 0.0)
         if self.prune and np.isfinite(incumbent):
-            keep &= acc + remaining_bound >= self._cut(paths, incumbent)
+            keep &= self._survives(paths, acc + remaining_bound, incumbent)
         return acc, keep
+
+    def _survives(self, paths: np.ndarray, bound: np.ndarray, incumbent: float) -> np.ndarray:
+        """``bound >= _cut(paths, incumbent)``, the input order looked at only where it
+        decides: every row's cut is the tie band's edge or just above ``V*``."""
+        low = incumbent - tie_band(incumbent)
+        keep = bound >= low
+        band = keep & (bound < np.nextafter(incumbent, np.inf))
+        if np.any(band):
+            rows = np.flatnonzero(band)
+            keep[rows] = bound[rows] >= self._cut(paths[rows], incumbent)
+        return keep
 
     def _cut(self, paths: np.ndarray, incumbent: float) -> np.ndarray:
         """The least upper bound with which a row may still become the plan.
@@ -439,7 +457,7 @@ class DiscreteMaxMinPlanner:
         stats["nodes_evaluated"] += len(rows)
         stats["nodes_reused"] += len(rows)
         step = problem.block_starts[depth] + 1
-        remaining: np.ndarray | float = self._remaining_sup(problem, step)
+        remaining: np.ndarray | float = self._remaining_at(problem, step)
         bounds = self._approach if np.isfinite(incumbent) else None
         if bounds is not None and parents.reach is not None:
             level.reach = bounds.states(level.centers, level.shapes, level.covs)
@@ -447,7 +465,7 @@ class DiscreteMaxMinPlanner:
             remaining = bounds.remaining(problem, step, level.reach, len(rows))
         if not (self.prune and np.isfinite(incumbent)):
             return level
-        keep = level.acc + remaining >= self._cut(level.paths, incumbent)
+        keep = self._survives(level.paths, level.acc + remaining, incumbent)
         if not np.all(keep):
             below = len(problem.block_lengths) - depth - 1
             count_pruned(stats, int(np.count_nonzero(~keep)), below, k)
@@ -518,6 +536,7 @@ class DiscreteMaxMinPlanner:
                  "approximate_evaluations": 0, "tree_size": tree, "levels": n}
         stats.update(self._select_path(problem))
         dist = CountingDistance(self._distance)
+        self._sups = {}
         root = self._root(problem, state_set, dist)
 
         best_seq, best, incumbent_levels = None, -np.inf, None
