@@ -47,6 +47,7 @@ kernel's distance cannot put a set above it.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any, cast
 
 import numpy as np
@@ -103,6 +104,16 @@ def signed_distances(centers: np.ndarray, shapes: np.ndarray, wall: Wall,
             gap = np.abs(gap)
         out = np.minimum(out, gap - sigma)
     return out
+
+
+@lru_cache(maxsize=64)
+def _steps(steps: int, turn: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(jω)_{j=1…steps}`` as a row, and the upper-triangular ones whose product with a
+    row of falls is their running sums."""
+    turned = (np.arange(1, steps + 1) * turn)[None, :]
+    running = np.triu(np.ones((steps, steps)))
+    turned.flags.writeable = running.flags.writeable = False
+    return turned, running
 
 
 @dataclass(frozen=True)
@@ -210,14 +221,12 @@ class WallApproach:
         speed, spread, turn = self._rates()
         heading = turn is not None and bool(len(dev)) and not np.isnan(dev[0, 0])
         s, big = float(safety_distance), float(penalty_value)
-        turned: np.ndarray = np.zeros((1, steps))
-        if heading and turn is not None:
-            turned = (np.arange(1, steps + 1) * turn)[None, :]  # jω
+        turned, running = _steps(steps, 0.0 if turn is None else turn)
+        if heading:
             fall = speed * np.sin(np.minimum(dev + turned, np.pi / 2)) + spread
         else:
             fall = np.full((1, steps), speed + spread)
-        # the running sums of the falls, as one product with a triangular matrix
-        low = np.maximum(sigma - fall @ np.triu(np.ones((steps, steps))), s)
+        low = np.maximum(sigma - fall @ running, s)
         bound = -(low * low)
         if sigma.size and float(sigma.max()) > big:  # a violation (d̃ ≥ C) may score higher
             bound = np.maximum(bound, -big**2)

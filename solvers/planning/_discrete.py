@@ -392,8 +392,8 @@ class DiscreteMaxMinPlanner:
         if not np.all(np.isfinite(r0)):
             raise PlanningError("the reward of the current set is not finite", (),
                                 argument="stage_reward")
-        self._approach = ApproachBounds.of(problem, c, x, cov) if self.prune else None
-        reach = None if self._approach is None else self._approach.states(c, x, cov)
+        declared = ApproachBounds.of(problem, c, x, cov) if self.prune else None
+        self._approach, reach = (None, None) if declared is None else declared
         return Level(np.zeros((1, 0), dtype=int), c, x, cov, r0, reach=reach)
 
     def _follow(self, problem: PlanningProblem, root: Level, seq: np.ndarray,

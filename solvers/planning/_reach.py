@@ -38,8 +38,9 @@ class ApproachBounds:
 
     @staticmethod
     def of(problem: PlanningProblem, centers: np.ndarray, shapes: np.ndarray,
-           covs: np.ndarray) -> ApproachBounds | None:
-        """The bounds of ``problem`` if a reward declares rates for these sets, else ``None``.
+           covs: np.ndarray) -> tuple[ApproachBounds, States] | None:
+        """The bounds of ``problem`` and the rows of these sets if a reward declares
+        rates for them, else ``None``.
 
         Time-varying problems (moving walls) get none: their rewards change with the
         step.
@@ -47,8 +48,8 @@ class ApproachBounds:
         if problem.time_varying:
             return None
         bounds = ApproachBounds(problem.stage_reward, problem.terminal, problem.horizon)
-        stage, term = bounds.states(centers, shapes, covs)
-        return None if stage is None and term is None else bounds
+        state = bounds.states(centers, shapes, covs)
+        return None if state[0] is None and state[1] is None else (bounds, state)
 
     def states(self, centers: np.ndarray, shapes: np.ndarray, covs: np.ndarray) -> States:
         """The approach rows of ``B`` sets for the stage and the terminal reward."""
