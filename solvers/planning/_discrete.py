@@ -37,9 +37,9 @@ before any exact distance is solved, so exact solves are spent only on nodes tha
 survive them.
 
 The beam dive's first levels hold every node (five, twenty-five, a hundred and
-twenty-five with ``|U| = 5`` and 25 kept); the level search takes those levels from
-the dive and applies its cut instead of predicting them again
-(``Plan.stats["nodes_reused"]``).
+twenty-five with ``|U| = 5`` and 25 kept); when the kernel scores the sets (each row
+on its own), the level search takes those levels from the dive and applies its cut
+instead of predicting them again (``Plan.stats["nodes_reused"]``).
 
 With move blocking (``PlanningProblem.blocks``) level ``j`` of the tree is
 decision ``j``, its input held ``b_j`` steps: each child is predicted ``b_j`` steps
@@ -555,6 +555,10 @@ class DiscreteMaxMinPlanner:
                 # it saves in closed loop); from scratch the beam finds a better one
                 width = self.beam_width if start is None else 1
                 seq, value, path, complete = self._greedy(problem, root, dist, stats, width)
+                if not self._kernel_rewards:
+                    # rewards scored in batches (a distance like the SOCP may depend on
+                    # the batch, the distance bounds decide some): predicted again
+                    complete = []
                 if value > best:
                     best_seq, best, incumbent_levels = seq, value, path
         levels = [root]

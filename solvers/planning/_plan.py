@@ -47,7 +47,8 @@ class Plan:
           search evaluates again and counts in ``nodes_evaluated``;
         - ``nodes_reused``: of those, the nodes of the levels the beam dive
           predicted whole (every child of every node), which the search takes from
-          the dive instead of predicting them again (bit for bit the same); they
+          the dive instead of predicting them again when the kernel scores the sets
+          (bit for bit the same); they
           count in ``nodes_evaluated`` too, so the nodes predicted are
           ``nodes_evaluated + incumbent_evaluations − nodes_reused``;
         - ``bound_decided``: nodes whose reward the distance bounds fixed without
