@@ -25,10 +25,21 @@ not hang on the last bit of a reward (another BLAS kernel, another compiler).
 (:attr:`SetReward.state_sup`; the wall-following reward's is ``−s²``, a user
 reward's default ``+∞`` means none), checked on every evaluated set: a value above
 its bound raises
-:class:`formulations.rewards.RewardBoundError` naming the reward. Cheap distance
+:class:`formulations.rewards.RewardBoundError` naming the reward. A reward that
+declares how fast what it reads can change per step (the wall-following reward's
+``approach``, :mod:`formulations.reach`) replaces ``sup r`` at each remaining step
+by a bound from the node's own last set (how near the safety distance its sets can
+still come), which is what cuts on states far from the optimum's reward
+(:mod:`solvers.planning._reach`); every evaluated step is checked against the
+declared rates. Cheap distance
 bounds (bounding ball below, sampled boundary above) bound each new node's reward
 before any exact distance is solved, so exact solves are spent only on nodes that
 survive them.
+
+The beam dive's first levels hold every node (five, twenty-five, a hundred and
+twenty-five with ``|U| = 5`` and 25 kept); when the kernel scores the sets (each row
+on its own), the level search takes those levels from the dive and applies its cut
+instead of predicting them again (``Plan.stats["nodes_reused"]``).
 
 With move blocking (``PlanningProblem.blocks``) level ``j`` of the tree is
 decision ``j``, its input held ``b_j`` steps: each child is predicted ``b_j`` steps
@@ -66,6 +77,7 @@ from setnmpc.validation import as_bool, as_choice, as_float_array, as_int
 from ..distance import CountingDistance, distance_function, is_exact
 from ._level_kernel import KernelUnavailable, LevelKernel, input_set, level_kernel
 from ._plan import Plan, check_tree_arguments
+from ._reach import ApproachBounds
 from ._ties import tie_band
 from ._tree_level import Level, Sets, count_pruned, path_sets, prefix
 
@@ -151,6 +163,8 @@ class DiscreteMaxMinPlanner:
         self._active: LevelKernel | None = None
         self._kernel_rewards = False
         self._incumbent_seq: np.ndarray | None = None
+        self._approach: ApproachBounds | None = None
+        self._sups: dict[int, float] = {}
 
     def reset(self) -> None:
         """Forget the previous plan (no warm start for the next solve)."""
@@ -173,6 +187,12 @@ class DiscreteMaxMinPlanner:
             total += (n - step - 1) * stage.state_sup
         return float(total)
 
+    def _remaining_at(self, problem: PlanningProblem, step: int) -> float:
+        """:meth:`_remaining_sup`, once per step and solve."""
+        if step not in self._sups:
+            self._sups[step] = self._remaining_sup(problem, step)
+        return self._sups[step]
+
     def _expand(self, problem: PlanningProblem, level: Level, depth: int,
                 dist: DistanceFunction, incumbent: float, stats: dict,
                 only: ArrayLike | None = None, counter: str = "nodes_evaluated") -> Level:
@@ -188,6 +208,10 @@ class DiscreteMaxMinPlanner:
         k, m = len(choices), len(level.acc)
         paths = np.concatenate([np.repeat(level.paths, k, axis=0),
                                 np.tile(choices, m)[:, None]], axis=1)
+        # the declared rates bound (and are checked) only where the search can cut
+        bounds = self._approach if np.isfinite(incumbent) else None
+        reach = None if bounds is None or level.reach is None else \
+            ApproachBounds.repeat(level.reach, k)
         u = inputs[paths[:, -1]]
         stats[counter] += len(u)
         first, length = problem.block_starts[depth], problem.block_lengths[depth]
@@ -200,14 +224,24 @@ class DiscreteMaxMinPlanner:
             if j:
                 trail.append(sets)
                 sets, values = self._held_step(problem, paths, sets, u, first + j + 1, stats)
+            remaining = None
+            if bounds is not None and reach is not None:
+                # the rows of the new sets, checked against their parents' (or the
+                # held step's previous set's) before they bound anything
+                after = bounds.states(*sets)
+                bounds.check(reach, after)
+                reach = after
+                remaining = bounds.remaining(problem, first + j + 1, reach, len(paths))
             acc, keep = self._score(problem, paths, sets, values, acc + q, first + j + 1,
-                                    incumbent, dist, stats)
+                                    incumbent, dist, stats, remaining)
             if not np.all(keep):
                 count_pruned(stats, int(np.count_nonzero(~keep)), below, len(inputs))
                 paths, u, q, acc = paths[keep], u[keep], q[keep], acc[keep]
                 sets = (sets[0][keep], sets[1][keep], sets[2][keep])
                 trail = [(c[keep], x[keep], v[keep]) for c, x, v in trail]
-        return Level(paths, *sets, acc, trail)
+                if reach is not None:
+                    reach = ApproachBounds.take(reach, keep)
+        return Level(paths, *sets, acc, trail, reach)
 
     def _first_step(self, problem: PlanningProblem, level: Level, paths: np.ndarray,
                     choices: np.ndarray, only: ArrayLike | None, step: int, stats: dict
@@ -268,16 +302,21 @@ class DiscreteMaxMinPlanner:
 
     def _score(self, problem: PlanningProblem, paths: np.ndarray, sets: Sets,
                values: np.ndarray, acc: np.ndarray, step: int, incumbent: float,
-               dist: DistanceFunction, stats: dict) -> tuple[np.ndarray, np.ndarray]:
+               dist: DistanceFunction, stats: dict,
+               remaining: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``acc + r(S_step)`` (``r_T`` at ``N``) and which rows survive the bounds.
 
         ``values`` are the kernel's rewards, or NaN where they are still to be
-        computed: the distance bounds may decide or cut a row first.
+        computed: the distance bounds may decide or cut a row first. ``remaining``
+        is each row's bound of what it can still collect from the rewards' declared
+        rates (:mod:`solvers.planning._reach`); ``None``: the constant
+        :meth:`_remaining_sup`.
         """
         terminal = step == problem.horizon
         # the rewards at the plant's time of S_step (moving walls; itself otherwise)
         reward = problem.terminal_at() if terminal else problem.stage_reward_at(step)
-        remaining = self._remaining_sup(problem, step)
+        remaining_bound: np.ndarray | float = self._remaining_at(problem, step) \
+            if remaining is None else remaining
         keep = np.ones(len(acc), dtype=bool)
         c, x, cov = sets
         if self._bounds and np.isfinite(incumbent) and np.all(np.isnan(values)):
@@ -285,7 +324,7 @@ class DiscreteMaxMinPlanner:
             bounds = reward.state_bounds(c, x, cov, self._lower, self._upper)
             if bounds is not None:
                 lo, hi = bounds
-                keep = acc + hi + remaining >= self._cut(paths, incumbent)
+                keep = self._survives(paths, acc + hi + remaining_bound, incumbent)
                 known = keep & (lo == hi)
                 values[known] = lo[known]
                 stats["bound_decided"] += int(np.count_nonzero(known))
@@ -302,8 +341,19 @@ class DiscreteMaxMinPlanner:
                                   problem.terminal_reward is not None else "stage_reward")
         acc = acc + np.where(keep, values, 0.0)
         if self.prune and np.isfinite(incumbent):
-            keep &= acc + remaining >= self._cut(paths, incumbent)
+            keep &= self._survives(paths, acc + remaining_bound, incumbent)
         return acc, keep
+
+    def _survives(self, paths: np.ndarray, bound: np.ndarray, incumbent: float) -> np.ndarray:
+        """``bound >= _cut(paths, incumbent)``, the input order looked at only where it
+        decides: every row's cut is the tie band's edge or just above ``V*``."""
+        low = incumbent - tie_band(incumbent)
+        keep = bound >= low
+        band = keep & (bound < np.nextafter(incumbent, np.inf))
+        if np.any(band):
+            rows = np.flatnonzero(band)
+            keep[rows] = bound[rows] >= self._cut(paths[rows], incumbent)
+        return keep
 
     def _cut(self, paths: np.ndarray, incumbent: float) -> np.ndarray:
         """The least upper bound with which a row may still become the plan.
@@ -342,7 +392,9 @@ class DiscreteMaxMinPlanner:
         if not np.all(np.isfinite(r0)):
             raise PlanningError("the reward of the current set is not finite", (),
                                 argument="stage_reward")
-        return Level(np.zeros((1, 0), dtype=int), c, x, cov, r0)
+        declared = ApproachBounds.of(problem, c, x, cov) if self.prune else None
+        self._approach, reach = (None, None) if declared is None else declared
+        return Level(np.zeros((1, 0), dtype=int), c, x, cov, r0, reach=reach)
 
     def _follow(self, problem: PlanningProblem, root: Level, seq: np.ndarray,
                 dist: DistanceFunction, stats: dict) -> tuple[float, list[Level]]:
@@ -354,21 +406,80 @@ class DiscreteMaxMinPlanner:
         return float(levels[-1].acc[0]), levels
 
     def _greedy(self, problem: PlanningProblem, root: Level, dist: DistanceFunction,
-                stats: dict, beam_width: int) -> tuple[np.ndarray, float, list[Level]]:
+                stats: dict, beam_width: int
+                ) -> tuple[np.ndarray, float, list[Level], list[Level]]:
         """A beam dive: the ``beam_width`` best nodes kept at each level, their best
         leaf a first incumbent (and the levels along it).
 
-        Width 1 is the greedy dive. All nodes of a level have the same remaining
-        bound, so the best by collected reward are the best by bound.
+        Width 1 is the greedy dive; the nodes are ranked by the reward they
+        collected (without declared rates every node of a level has the same
+        remaining bound, so these are the best by bound). A level that keeps
+        every node keeps them in the tree's order. Also returns the *complete*
+        levels: every child of a level that kept every node, one step each (no
+        move blocking), which the level search takes instead of predicting them
+        again (:meth:`_reuse`).
         """
-        levels = [root]
+        levels, complete = [root], []
+        whole = True  # every node of levels[-1] was kept
         for depth in range(len(problem.block_lengths)):
             level = self._expand(problem, levels[-1], depth, dist, -np.inf, stats,
                                  counter="incumbent_evaluations")
-            width = min(beam_width, len(level.acc))
-            levels.append(level.take(np.argsort(-level.acc, kind="stable")[:width]))
+            whole = whole and problem.block_lengths[depth] == 1
+            if whole:
+                complete.append(level)
+            if beam_width >= len(level.acc):
+                levels.append(level)
+                continue
+            whole = False
+            levels.append(level.take(np.argsort(-self._promise(problem, level, depth),
+                                                kind="stable")[:beam_width]))
         best = int(np.argmax(levels[-1].acc))
-        return levels[-1].paths[best], float(levels[-1].acc[best]), levels
+        return levels[-1].paths[best], float(levels[-1].acc[best]), levels, complete
+
+    def _reuse(self, problem: PlanningProblem, parents: Level, complete: Level, depth: int,
+               incumbent: float, stats: dict) -> Level:
+        """The children of ``parents`` taken from a complete dive level, cut as :meth:`_expand`
+        cuts them.
+
+        ``complete`` holds every child of every node at ``depth`` in the tree's order
+        (parent by parent, children in the input set's order), each predicted and
+        scored exactly as :meth:`_expand` would (one step, the same kernel rows), so
+        taking the rows of the surviving ``parents`` and applying the same cut gives
+        the level :meth:`_expand` would return, bit for bit. Counted as evaluated
+        (the search covers them) and in ``stats["nodes_reused"]``.
+        """
+        k = len(input_set(problem))
+        # a node's row among all nodes of its depth: its path read as a base-k number
+        rank = parents.paths @ (k ** np.arange(depth - 1, -1, -1)) if depth else \
+            np.zeros(1, dtype=int)
+        rows = (rank[:, None] * k + np.arange(k)[None, :]).ravel()
+        level = complete.take(rows)
+        stats["nodes_evaluated"] += len(rows)
+        stats["nodes_reused"] += len(rows)
+        step = problem.block_starts[depth] + 1
+        remaining: np.ndarray | float = self._remaining_at(problem, step)
+        bounds = self._approach if np.isfinite(incumbent) else None
+        if bounds is not None and parents.reach is not None:
+            level.reach = bounds.states(level.centers, level.shapes, level.covs)
+            bounds.check(ApproachBounds.repeat(parents.reach, k), level.reach)
+            remaining = bounds.remaining(problem, step, level.reach, len(rows))
+        if not (self.prune and np.isfinite(incumbent)):
+            return level
+        keep = self._survives(level.paths, level.acc + remaining, incumbent)
+        if not np.all(keep):
+            below = len(problem.block_lengths) - depth - 1
+            count_pruned(stats, int(np.count_nonzero(~keep)), below, k)
+            level = level.take(keep)
+        return level
+
+    def _promise(self, problem: PlanningProblem, level: Level, depth: int) -> np.ndarray:
+        """What each node of ``level`` collected, plus its bound of what it can still
+        collect when a reward declares rates (the same for all nodes otherwise)."""
+        if self._approach is None or len(level.acc) == 0:
+            return level.acc
+        step = problem.block_starts[depth] + problem.block_lengths[depth]
+        state = self._approach.states(level.centers, level.shapes, level.covs)
+        return level.acc + self._approach.remaining(problem, step, state, len(level.acc))
 
     # -- the search -----------------------------------------------------------------
     def solve(self, problem: PlanningProblem, state_set: GaussianSet,
@@ -419,14 +530,17 @@ class DiscreteMaxMinPlanner:
         problem.stage_reward.check_input_values(input_values, "stage_reward")
         n, k = len(problem.block_lengths), len(inputs)
         tree = int(sum(k**d for d in range(1, n + 1)))
-        stats: dict[str, Any] = {"nodes_evaluated": 0, "nodes_pruned": 0, "nodes_skipped": 0,
+        stats: dict[str, Any] = {"nodes_evaluated": 0, "nodes_reused": 0, "nodes_pruned": 0,
+                 "nodes_skipped": 0,
                  "incumbent_evaluations": 0, "bound_decided": 0, "exact_solves": 0,
                  "approximate_evaluations": 0, "tree_size": tree, "levels": n}
         stats.update(self._select_path(problem))
         dist = CountingDistance(self._distance)
+        self._sups = {}
         root = self._root(problem, state_set, dist)
 
         best_seq, best, incumbent_levels = None, -np.inf, None
+        complete: list[Level] = []
         if self.prune:
             # On the kernel path a small tree is evaluated whole faster than an
             # incumbent is found; from INCUMBENT_MIN_TREE nodes on the greedy dive
@@ -440,13 +554,21 @@ class DiscreteMaxMinPlanner:
                 # with a warm start the greedy dive suffices (a beam costs more than
                 # it saves in closed loop); from scratch the beam finds a better one
                 width = self.beam_width if start is None else 1
-                seq, value, path = self._greedy(problem, root, dist, stats, width)
+                seq, value, path, complete = self._greedy(problem, root, dist, stats, width)
+                if not self._kernel_rewards:
+                    # rewards scored in batches (a distance like the SOCP may depend on
+                    # the batch, the distance bounds decide some): predicted again
+                    complete = []
                 if value > best:
                     best_seq, best, incumbent_levels = seq, value, path
         levels = [root]
         self._incumbent_seq = None if best_seq is None else np.asarray(best_seq)
         for depth in range(n):
-            levels.append(self._expand(problem, levels[-1], depth, dist, best, stats))
+            if depth < len(complete):
+                levels.append(self._reuse(problem, levels[-1], complete[depth], depth, best,
+                                          stats))
+            else:
+                levels.append(self._expand(problem, levels[-1], depth, dist, best, stats))
             if len(levels[-1].acc) == 0:
                 break
         leaves = levels[-1]
