@@ -2,6 +2,7 @@
 from the committed files (``docs/structured_tables.py``), the prose numbers recomputed
 here from the same files."""
 
+import csv
 import json
 from pathlib import Path
 
@@ -231,3 +232,20 @@ def test_learned_constants_sentences_match_their_files():
     ideal = learned["ideal_y_cm_median"]
     assert (f"would be {ideal['0']:.2f} cm, with all but the weakest" in TEXT
             and f"still {ideal['1']:.2f} cm" in TEXT)
+
+
+def test_learned_landmark_bias_changes_no_run():
+    def rows(folder):
+        with (RESULTS / folder / "runs.csv").open(encoding="utf-8") as handle:
+            # every metric; not the campaign's id, the planning time or goal_step (a
+            # column the older file does not have; this scenario has no goal)
+            return {r["seed"]: {k: v for k, v in r.items()
+                                if "seconds" not in k and k not in ("campaign", "goal_step")}
+                    for r in csv.DictReader(handle) if r["controller"] == "sets-of-densities"}
+
+    learned, carried = rows("campaign-landmark-bias"), rows("campaign-landmark-bias-carried")
+    assert len(learned) == 200 and learned == carried
+    assert "all 200 of the set controller's rows" in TEXT
+    plans = [1e3 * _summary(f)["controllers"]["sets-of-densities"]["mean_plan_seconds"]
+             for f in ("campaign-landmark-bias", "campaign-landmark-bias-carried")]
+    assert f"It plans in {plans[0]:.2f} ms per step against {plans[1]:.2f} ms carried" in TEXT
