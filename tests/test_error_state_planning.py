@@ -254,3 +254,29 @@ def test_a_drift_wider_than_its_box_is_planned_from_its_box_and_stays_sound():
     assert problem.error_states.planning_state(narrow) is narrow or np.allclose(
         problem.error_states.planning_state(narrow).mean_set.support(dirs),
         narrow.mean_set.support(dirs))
+
+
+def _learned_filter(steps: int = 140):
+    """adversarial's filter, the bias learned, after ``steps`` of the reference path."""
+    from formulations.scenarios.reference_path import reference_path
+
+    sc = paper_scenario(bias_profile="toward-wall", bias_model="constant", learn_constants=True)
+    filt = sc.set_filter(gain="kalman")
+    path = reference_path(sc, steps, seed=3)
+    for k in range(steps):
+        filt.predict([path.inputs[k]])
+        if (k + 1) % sc.parameters.measurement_period == 0:
+            filt.update(path.ranges[k], "ranges")
+    return sc, filt
+
+
+@pytest.mark.parametrize("horizon", [1, 2, 3])
+@pytest.mark.parametrize("kernel", ["compiled", "interpreted"])
+def test_planner_from_a_learned_filter_equals_enumeration(horizon, kernel):
+    sc, filt = _learned_filter()
+    assert filt.constant_set(0).half_widths()[0] < sc.parameters.bias_bound  # learned
+    _, problem = robot_problem(horizon)
+    problem = replace(problem, bias_set=filt.errors)
+    state = problem.error_states.planning_state(filt.augmented_state)
+    assert state.is_structured and state.dim == 4
+    assert_planner_equals_enumeration(problem, state, kernel)
