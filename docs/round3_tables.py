@@ -49,13 +49,54 @@ def table(folder: str) -> str:
     return "\n".join(lines)
 
 
+#: The one configuration of each family (round two's rule, docs/blind.md): folder
+#: suffix and knobs of the point.
+ONE = {"sets-of-densities": ("set-one", {"set_kappa": 3.0, "filter_gain": "kalman"}),
+       "ekf-margin": ("baselines", {"margin_kappa": 3.5}),
+       "multi-stage": ("baselines", {"multistage_kappa": 3.5})}
+
+
+def _point_rows(folder: str, controller: str, knobs: dict) -> list[dict[str, str]] | None:
+    """The runs of one point of a frontier folder (``None`` when it is not there)."""
+    root = RESULTS / folder
+    if not (root / "frontier.json").exists():
+        return None
+    for point in json.loads((root / "frontier.json").read_text(encoding="utf-8"))["points"]:
+        if point["controller"] == controller and point["knobs"] == knobs:
+            with (root / point["folder"] / "runs.csv").open(newline="", encoding="utf-8") as fh:
+                return list(csv.DictReader(fh))
+    return None
+
+
+def one_configuration_table() -> str:
+    """Rows = scenarios with the set family's point run, columns = families at their one
+    configuration: "runs below s [Wilson interval] at mean distance"."""
+    lines = ["| scenario | " + " | ".join(ONE) + " |", "|---|" + "---:|" * len(ONE)]
+    for scenario in ("paper", "switching", "adversarial", "drift", "landmark-bias", "lane"):
+        cells = []
+        for controller, (suffix, knobs) in ONE.items():
+            rows = _point_rows(f"round3-{scenario}-{suffix}", controller, knobs)
+            if rows is None:
+                cells.append("—")
+                continue
+            below = sum(int(r["violation_steps"]) > 0 for r in rows)
+            lo, hi = wilson(below, len(rows))
+            mean = sum(float(r["mean_distance [m]"]) for r in rows) / len(rows)
+            cells.append(f"{below}/{len(rows)} [{100 * lo:.1f}–{100 * hi:.1f} %] at "
+                         f"{100 * mean:.2f} cm")
+        if cells[0] != "—":
+            lines.append(f"| {scenario} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def write() -> None:
     """Replace every marked table of the page by the one its folder gives."""
     text = PAGE.read_text(encoding="utf-8")
 
     def fill(match: re.Match[str]) -> str:
         folder = match.group(1)
-        return f"<!-- table {folder} -->\n{table(folder)}\n<!-- end {folder} -->"
+        body = one_configuration_table() if folder == "one-configuration" else table(folder)
+        return f"<!-- table {folder} -->\n{body}\n<!-- end {folder} -->"
 
     PAGE.write_text(re.sub(r"<!-- table (\S+) -->\n.*?<!-- end \1 -->", fill, text,
                            flags=re.S), encoding="utf-8")

@@ -65,3 +65,32 @@ def test_the_comparison_with_round_two_is_the_files():
     new, old = at("round3-landmark-bias-baselines", 3.5), at("fresh-landmark-bias", 3.5)
     assert (f"keep {new['ekf-margin']} and {new['multi-stage']} cm from the wall" in PAGE)
     assert f"against {old['ekf-margin']} and {old['multi-stage']} cm" in PAGE
+
+
+def test_the_one_configuration_table_is_the_files():
+    block = PAGE.split("<!-- table one-configuration -->")[1].split("<!-- end")[0]
+    lines = [ln for ln in block.strip().splitlines()[2:] if ln.startswith("| ")]
+    points = {"sets-of-densities": ("set-one", {"set_kappa": 3.0, "filter_gain": "kalman"}),
+              "ekf-margin": ("baselines", {"margin_kappa": 3.5}),
+              "multi-stage": ("baselines", {"multistage_kappa": 3.5})}
+    header = [c.strip() for c in block.strip().splitlines()[0].strip("|").split("|")]
+    assert header == ["scenario", *points]
+    scenarios = [ln.strip("|").split("|")[0].strip() for ln in lines]
+    have = [f.removeprefix("round3-").removesuffix("-set-one") for f in FOLDERS
+            if f.endswith("-set-one")]
+    assert sorted(scenarios) == sorted(have) and len(scenarios) >= 3
+    for line in lines:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        for cell, (controller, (suffix, knobs)) in zip(cells[1:], points.items(), strict=True):
+            folder = f"round3-{cells[0]}-{suffix}"
+            found = [rows for p, rows in _points(folder)
+                     if p["controller"] == controller and p["knobs"] == knobs] if (
+                RESULTS / folder / "frontier.json").exists() else []
+            if not found:
+                assert cell == "—"
+                continue
+            rows = found[0]
+            below = sum(int(r["violation_steps"]) > 0 for r in rows)
+            lo, hi = _wilson(below, len(rows))
+            assert cell == (f"{below}/{len(rows)} [{100 * lo:.1f}–{100 * hi:.1f} %] at "
+                            f"{100 * _mean_distance(rows):.2f} cm"), (cells[0], controller)
