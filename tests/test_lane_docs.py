@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
 PAGE = (ROOT / "docs" / "lane.md").read_text(encoding="utf-8")
@@ -93,3 +95,23 @@ def test_learning_sentence_matches_the_campaigns():
             "from the marking") in TEXT
     assert now["runs_with_violation"] == 0 and now["containment_rate"] == 1.0
     assert now["mean_distance"] > 0.50  # "the target ... (<= 50 cm) is missed"
+
+
+def test_long_run_sentences_match_their_file():
+    v = json.loads((RESULTS / "lane-long.json").read_text(encoding="utf-8"))
+    assert v["command"] == "python docs/lane_long.py --steps 1500" and v["blas_kernel"]
+    learned = v["variants"]["learned Constant offset (the preset)"]
+    per_step = v["variants"]["per-step offset (before)"]
+    assert f"the car crashes at step {per_step['crash_step']}" in TEXT
+    assert learned["crash_step"] == -1 and learned["steps_run"] == 1500
+    assert (f"goes below `s` on {learned['violation_steps']} of them (minimum "
+            f"{100 * learned['min_distance_m']:.2f} cm)") in TEXT
+    at = {e["step"]: e for e in learned["every_100"]}
+    assert (f"from {100 * at[100]['half_width_y_m']:.1f} cm at step 100 to "
+            f"{at[1000]['half_width_y_m']:.2f} m at step 1,000") in TEXT
+    assert f"±{at[100]['offset_half_width_deg']:.3f}° at step 100" in TEXT
+    assert at[200]["offset_half_width_deg"] == pytest.approx(0.5)
+    assert (f"{100 * learned['mean_distance_after_200_m']:.2f} cm from the nearer marking on "
+            f"average over steps 200 on (learned) and "
+            f"{100 * per_step['mean_distance_after_200_m']:.2f} cm (per step)") in TEXT
+    assert all(abs(e["center_y_m"]) < 0.2 for e in learned["every_100"] if e["step"] >= 200)
