@@ -112,12 +112,12 @@ class PlanningProblem:
         models themselves (:class:`~setnmpc.Constant`, :class:`~setnmpc.Drift`,
         :class:`~setnmpc.PerStep`, one per consecutive block of ``d``). With a
         constant or drifting error the problem plans over the error states
-        (:mod:`formulations.error_states`): ``model`` becomes the augmented model over
+        (``formulations.error_states``): ``model`` becomes the augmented model over
         ``z = (x, e_c, e_r)``, ``bias_set`` the bound of the per-step inputs, and
-        :attr:`error_states` says where ``x`` and the errors live; a constant then keeps
+        ``error_states`` says where ``x`` and the errors live; a constant then keeps
         its set (learned or not) and its correlation with ``x`` through the horizon,
         and the planners take a set over ``z``
-        (:meth:`~formulations.error_states.ErrorStates.planning_state` of the
+        (``ErrorStates.planning_state`` of the
         filter's ``augmented_state``).
     horizon : int
         ``N ≥ 1``.

@@ -237,7 +237,7 @@ class SetReward(ABC):
         """What a set tells of the reward every later set can reach, or ``None``.
 
         A reward that declares how fast what it reads can change per step (the
-        wall-following reward's :class:`formulations.reach.WallApproach`) returns
+        wall-following reward's ``formulations.reach.WallApproach``) returns
         one row per set here; :meth:`state_sup_after` turns a row into a bound of
         the reward ``j`` steps later and :meth:`check_approach` checks a step
         against the declaration. The base class declares nothing: the planner
@@ -279,7 +279,7 @@ class SetReward(ABC):
 
     def check_approach(self, parent: np.ndarray, child: np.ndarray,
                        argument: str = "stage_reward") -> None:
-        """Raise :class:`RewardBoundError` unless each step keeps the declared rates.
+        """Raise ``RewardBoundError`` unless each step keeps the declared rates.
 
         The base class declares none, so every step passes.
 

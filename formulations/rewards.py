@@ -215,7 +215,7 @@ class WallFollowingReward(SetReward):
         Stochastic margin in standard deviations, ``>= 0``.
     approach : WallApproach or None
         Declared per-step rates of the approach to the wall
-        (:mod:`formulations.reach`): with them the planners bound what a node's
+        (``formulations.reach``): with them the planners bound what a node's
         subtree can still collect by how close to ``s`` its sets can come in the
         steps left, instead of ``−s²`` per step (:meth:`state_sup_after`), and
         check every step they evaluate against them. ``None`` (default): no rate,
@@ -309,7 +309,7 @@ class WallFollowingReward(SetReward):
 
         ``ς`` is the measured ellipsoid's signed distance and ``δ`` the centre
         heading's deviation ``|φ̂ − φ_wall|`` (NaN without a heading). ``None``
-        without an :attr:`approach`, for a moving wall, a wall member with no
+        without an ``approach``, for a moving wall, a wall member with no
         closed-form distance, or a subclass that overrides a numeric form and not
         :attr:`state_sup` (the bound is this class's).
 
@@ -325,7 +325,7 @@ class WallFollowingReward(SetReward):
         Returns
         -------
         numpy.ndarray, shape (B, 2), or None
-            The rows (:func:`formulations.reach.signed_distances` and ``δ``).
+            The rows (``formulations.reach.signed_distances`` and ``δ``).
         """
         if not self._approach_bounds:
             return None
@@ -342,7 +342,7 @@ class WallFollowingReward(SetReward):
         return np.stack([sigma, dev], axis=1)
 
     def state_sup_after(self, state: np.ndarray, steps: int) -> np.ndarray:
-        """The bounds of :meth:`formulations.reach.WallApproach.sup_after` (at most ``−s²``).
+        """The bounds of ``formulations.reach.WallApproach.sup_after`` (at most ``−s²``).
 
         Parameters
         ----------
@@ -355,7 +355,7 @@ class WallFollowingReward(SetReward):
         -------
         numpy.ndarray, shape (B, steps)
             Column ``j − 1``: ``max(−max(s, ς_lo)², −C²) − α max(0, δ − jω)``, or
-            ``−s²`` without an :attr:`approach`.
+            ``−s²`` without an ``approach``.
         """
         if self.approach is None:
             return super().state_sup_after(state, steps)
@@ -364,7 +364,7 @@ class WallFollowingReward(SetReward):
 
     def check_approach(self, parent: np.ndarray, child: np.ndarray,
                        argument: str = "stage_reward") -> None:
-        """Raise :class:`RewardBoundError` where a step breaks the declared :attr:`approach`.
+        """Raise ``RewardBoundError`` where a step breaks the declared ``approach``.
 
         Parameters
         ----------

@@ -320,7 +320,7 @@ class WalkingRobot(RangeSensingExperiment):
         return self.parameters.safety_distance
 
     def approach(self, spread: float = 0.003) -> WallApproach:
-        """The robot's declared approach rates to its wall (:mod:`formulations.reach`).
+        """The robot's declared approach rates to its wall (``formulations.reach``).
 
         The centre of a predicted set moves ``T sin(φ̂⁺)`` towards the wall per step:
         the fit's intercept is the mean of the dynamics over axis points symmetric

@@ -77,7 +77,7 @@ class MaxMinController:
         (its ``error_models()``): the problem is given the error models instead of its
         per-step bias set and the planner the estimator's ``planning_state``, so a
         constant keeps its (learned) set and its correlation with ``x`` through the
-        horizon (:mod:`formulations.error_states`). ``False``: the paper's planner,
+        horizon (``formulations.error_states``). ``False``: the paper's planner,
         which re-draws the bias set at every predicted step.
 
     Raises
