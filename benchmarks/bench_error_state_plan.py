@@ -17,14 +17,12 @@ ratio, and the plans' values. Run: ``python benchmarks/bench_error_state_plan.py
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from _machine import machine_record
+from _machine import rounds_main
 
 from formulations.scenarios import paper_scenario
 from formulations.scenarios.reference_path import reference_path
@@ -76,14 +74,7 @@ def measure(rounds: int, horizons: tuple[int, ...] = (3, 5)) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="5 rounds instead of 40")
-    args = parser.parse_args()
-    rounds = 5 if args.quick else 40
-    record = {**machine_record(), "rounds": rounds, "cases": measure(rounds)}
-    RESULTS.write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
-    print(json.dumps(record["cases"], indent=1))
-    print(f"wrote {RESULTS}")
+    rounds_main(__doc__, measure, RESULTS, 40)
 
 
 if __name__ == "__main__":

@@ -20,14 +20,12 @@ Run: ``python benchmarks/bench_learned.py [--quick]``; writes
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from _machine import machine_record
+from _machine import rounds_main
 
 from formulations.scenarios import paper_scenario
 from formulations.scenarios.reference_path import reference_path
@@ -106,14 +104,7 @@ def measure(rounds: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="5 rounds instead of 60")
-    args = parser.parse_args()
-    rounds = 5 if args.quick else 60
-    record = {**machine_record(), "rounds": rounds, "cases": measure(rounds)}
-    RESULTS.write_text(json.dumps(record, indent=1) + "\n", encoding="utf-8")
-    print(json.dumps(record["cases"], indent=1))
-    print(f"wrote {RESULTS}")
+    rounds_main(__doc__, measure, RESULTS, 60)
 
 
 if __name__ == "__main__":
