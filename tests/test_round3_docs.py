@@ -94,3 +94,15 @@ def test_the_one_configuration_table_is_the_files():
             lo, hi = _wilson(below, len(rows))
             assert cell == (f"{below}/{len(rows)} [{100 * lo:.1f}–{100 * hi:.1f} %] at "
                             f"{100 * _mean_distance(rows):.2f} cm"), (cells[0], controller)
+
+
+def test_the_learned_against_carried_sentence_is_the_files():
+    def one(folder):
+        (rows,) = [rows for _, rows in _points(folder)]
+        return sum(int(r["violation_steps"]) > 0 for r in rows), 100 * _mean_distance(rows)
+
+    (b_c, d_c), (b_l, d_l) = one("round3-adversarial-set-one-carried"), one(
+        "round3-adversarial-set-one")
+    text = " ".join(PAGE.split())
+    assert (f"from {b_c} runs of 200 below `s` at {d_c:.2f} cm to {b_l} at {d_l:.2f} cm" in text)
+    assert b_l < b_c and 0.5 < d_l - d_c < 1.5  # "safer, and about 1 cm further"
