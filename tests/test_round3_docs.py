@@ -106,3 +106,15 @@ def test_the_learned_against_carried_sentence_is_the_files():
     text = " ".join(PAGE.split())
     assert (f"from {b_c} runs of 200 below `s` at {d_c:.2f} cm to {b_l} at {d_l:.2f} cm" in text)
     assert b_l < b_c and 0.5 < d_l - d_c < 1.5  # "safer, and about 1 cm further"
+
+
+def test_learning_the_offsets_changes_no_run_on_fresh_seeds():
+    def metrics(folder):
+        (rows,) = [rows for _, rows in _points(folder)]
+        return {r["seed"]: {k: v for k, v in r.items()
+                            if "seconds" not in k and k not in ("campaign", "goal_step")}
+                for r in rows}
+
+    assert metrics("round3-landmark-bias-set-one") == metrics(
+        "round3-landmark-bias-set-one-carried")
+    assert "On `landmark-bias` learning the offsets changes no run" in " ".join(PAGE.split())
