@@ -420,6 +420,10 @@ class Ellipsotope:
         if ell is not None:
             along = np.array([np.sqrt(np.sum((ell @ b) ** 2)) for b in blocks])
             p = along + mix * p if mix > 0 else np.maximum(along, 1e-9 * p)
+        return self._weighted_bound(blocks, p)
+
+    def _weighted_bound(self, blocks: list[np.ndarray], p: np.ndarray) -> np.ndarray:
+        """``(Σ p_j) Σ_j L_j L_jᵀ / p_j`` over the blocks with ``p_j > 0`` (zero if none)."""
         keep = p > 0.0
         if not np.any(keep):
             return np.zeros((self.dim, self.dim))
@@ -452,12 +456,7 @@ class Ellipsotope:
             if hi > 0.0:
                 p += (a + mix * fro) / hi if i == 0 else a / hi
         p = np.where(p > 0.0, p, 1e-9 * fro / max(float(fro.sum()), 1e-300))
-        keep = p > 0.0
-        if not np.any(keep):
-            return np.zeros((self.dim, self.dim))
-        mat = np.hstack([b / np.sqrt(w) for b, w, k in zip(blocks, p, keep, strict=True) if k])
-        out = float(np.sum(p[keep])) * (mat @ mat.T)
-        return 0.5 * (out + out.T)
+        return self._weighted_bound(blocks, p)
 
     def fold(self, window: int, keep: int = 0, weigh: np.ndarray | None = None,
              method: str = "smallest") -> Ellipsotope:
