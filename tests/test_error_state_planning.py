@@ -156,6 +156,18 @@ def test_a_learned_constant_is_carried_not_redrawn_at_its_prior():
         start_e, rel=1e-9)
 
 
+def pulled_back_normals(center, horizon, step_size=0.01):
+    """The wall normal (0, 1, 0, 0) pulled back to z_0 along the centre's trajectory under
+    the middle input (0) with the oracle's own Jacobians, then the constant's axis."""
+    z, jac, rows = np.asarray(center, dtype=float), np.eye(4), [np.array([0.0, 1.0, 0, 0])]
+    for _ in range(horizon):
+        value, a = dynamics(z, 0.0, step_size)
+        step = np.vstack([a, [0.0, 0.0, 0.0, 1.0]])  # the constant's row: e⁺ = e
+        jac, z = step @ jac, np.append(value, z[3])
+        rows.append(rows[0] @ jac)
+    return np.array([*rows, [0.0, 0.0, 0.0, 1.0]])
+
+
 def test_the_bound_of_a_structured_start_is_near_exact_along_the_horizon():
     rng = np.random.default_rng(41)
     _, problem = constant_problem(5)
@@ -163,7 +175,7 @@ def test_the_bound_of_a_structured_start_is_near_exact_along_the_horizon():
         state, _ = start_set(rng)
         exact = state.mean_set
         bound = problem.planning_set(state)
-        dirs = problem._horizon_directions(state.center, np.array([0.0, 1.0, 0.0, 0.0]))
+        dirs = pulled_back_normals(state.center, problem.horizon)
         for i, ell in enumerate(-dirs):  # towards the wall, then the constant's axis
             h_exact = exact.support(ell) - ell @ exact.center
             h_bound = np.sqrt(ell @ bound.mean_set.shape @ ell)
