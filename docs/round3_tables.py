@@ -89,8 +89,87 @@ def one_configuration_table() -> str:
     return "\n".join(lines)
 
 
+#: The README's verdict columns: family label, then per scenario the folder suffix,
+#: controller and knobs of its one configuration (``None``: not run on that scenario).
+#: The tuned EKF is each scenario's strongest specialised EKF at its one configuration
+#: (κ 3.5): the random walk tuned for the jumps, a near-constant bias or offset state,
+#: the landmark offsets as constant states.
+_SETS = ("set-one", "sets-of-densities", {"set_kappa": 3.0, "filter_gain": "kalman"})
+_MARGIN = ("baselines", "ekf-margin", {"margin_kappa": 3.5})
+_STAGE = ("baselines", "multi-stage", {"multistage_kappa": 3.5})
+VERDICT_COLUMNS: dict[str, dict[str, tuple[str, str, dict] | None]] = {
+    "sets of densities (Kalman gain, κ 3)": dict.fromkeys(SCENARIOS := (
+        "paper", "switching", "adversarial", "drift", "landmark-bias", "lane"), _SETS),
+    "ekf-margin (κ 3.5)": {**dict.fromkeys(SCENARIOS, _MARGIN),
+                           "lane": ("baselines", "ekf-margin", {"margin_kappa": 3.5})},
+    "multi-stage (κ 3.5)": {**dict.fromkeys(SCENARIOS, _STAGE), "lane": None},
+    "tuned EKF (κ 3.5)": {
+        "paper": None,
+        "switching": ("walk003", "ekf-margin", {"margin_kappa": 3.5}),
+        "adversarial": ("walk001", "ekf-margin", {"margin_kappa": 3.5}),
+        "drift": ("walk001", "ekf-margin", {"margin_kappa": 3.5}),
+        "landmark-bias": ("offsets", "ekf-offsets", {"margin_kappa": 3.5}),
+        "lane": ("walk001", "ekf-margin", {"margin_kappa": 3.5})},
+}
+README = ROOT / "README.md"
+
+
+def cell_stats(rows: list[dict[str, str]]) -> tuple[int, int, float, float, float, float, float]:
+    """Runs below ``s``, runs, Wilson interval, and the mean distance with its normal 95 %
+    interval ``d̄ ± 1.96 σ/√n`` over runs (metres)."""
+    below, n = sum(int(r["violation_steps"]) > 0 for r in rows), len(rows)
+    lo, hi = wilson(below, n)
+    d = [float(r["mean_distance [m]"]) for r in rows]
+    mean = sum(d) / n
+    sd = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1))
+    half = 1.96 * sd / math.sqrt(n)
+    return below, n, lo, hi, mean, mean - half, mean + half
+
+
+def beats(a: tuple, b: tuple) -> bool:
+    """Whether cell ``a`` beats cell ``b``: safer with the Wilson intervals apart, or, the
+    intervals overlapping, nearer the wall with the distance intervals apart."""
+    if a[3] < b[2]:
+        return True
+    return not b[3] < a[2] and a[6] < b[5]
+
+
+def verdict_table() -> str:
+    """Rows = scenarios, columns = families at their one configuration; each cell "runs
+    below s [Wilson 95 %] at mean distance [95 %]"; bold: the cells no other cell of the
+    row beats (:func:`beats`), marked only where some cell is beaten."""
+    lines = ["| scenario | " + " | ".join(VERDICT_COLUMNS) + " |",
+             "|---|" + "---:|" * len(VERDICT_COLUMNS)]
+    for scenario in SCENARIOS:
+        stats: list[tuple | None] = []
+        for column in VERDICT_COLUMNS.values():
+            spec = column[scenario]
+            rows = None if spec is None else _point_rows(f"round3-{scenario}-{spec[0]}",
+                                                          spec[1], spec[2])
+            stats.append(None if rows is None else cell_stats(rows))
+        have = [s for s in stats if s is not None]
+        beaten = [s is not None and any(beats(o, s) for o in have if o is not s)
+                  for s in stats]
+        cells = []
+        for s, lost in zip(stats, beaten, strict=True):
+            if s is None:
+                cells.append("—")
+                continue
+            text = (f"{s[0]}/{s[1]} [{100 * s[2]:.1f}–{100 * s[3]:.1f} %] at "
+                    f"{100 * s[4]:.2f} cm [{100 * s[5]:.2f}, {100 * s[6]:.2f}]")
+            cells.append(f"**{text}**" if any(beaten) and not lost else text)
+        lines.append(f"| `{scenario}` | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def write() -> None:
-    """Replace every marked table of the page by the one its folder gives."""
+    """Replace every marked table of the page (and the README's verdict) by the one its
+    folders give."""
+    readme = README.read_text(encoding="utf-8")
+    README.write_text(re.sub(r"<!-- table round3-verdict -->\n.*?<!-- end round3-verdict -->",
+                             lambda _: ("<!-- table round3-verdict -->\n" + verdict_table()
+                                        + "\n<!-- end round3-verdict -->"),
+                             readme, flags=re.S), encoding="utf-8")
     text = PAGE.read_text(encoding="utf-8")
 
     def fill(match: re.Match[str]) -> str:
@@ -102,9 +181,46 @@ def write() -> None:
                            flags=re.S), encoding="utf-8")
 
 
+#: Curve labels of the folders that vary the scenario (by folder suffix).
+VARIANTS = {"carried": "{curve}, carried", "walk001": "{curve} (sigma_b=0.01 d_max)",
+            "walk003": "{curve} (sigma_b=0.03 d_max)"}
+FIGURE = ROOT / "docs" / "figures" / "round3-all.png"
+
+
+def record(scenario: str) -> dict:
+    """Every round-three folder of ``scenario`` as one frontier record (points merged,
+    curves of the folders that vary the scenario labelled by :data:`VARIANTS`)."""
+    points: list[dict] = []
+    head: dict | None = None
+    for root in sorted(RESULTS.glob(f"round3-{scenario}-*")):
+        rest = root.name.removeprefix(f"round3-{scenario}-")
+        if not (root / "frontier.json").exists():
+            continue
+        rec = json.loads((root / "frontier.json").read_text(encoding="utf-8"))
+        head = head or rec
+        if (rec["seed"], rec["runs"]) != (head["seed"], head["runs"]):
+            raise ValueError(f"{root.name} ran other seeds than the other folders")
+        label = next((v for k, v in VARIANTS.items() if rest.endswith(k)), "{curve}")
+        points += [{**p, "curve": label.format(curve=p["curve"]),
+                    "folder": f"../{root.name}/{p['folder']}"} for p in rec["points"]]
+    if head is None:
+        raise ValueError(f"no round-three folder of {scenario}")
+    return {**head, "scenario": scenario, "points": points}
+
+
+def draw() -> None:
+    """The README's frontier figure: one panel per scenario, every family's points."""
+    sys.path.insert(0, str(ROOT))
+    from solvers.experiments._frontier_plots import plot_frontier_panels
+
+    plot_frontier_panels({sc: record(sc) for sc in SCENARIOS}, FIGURE,
+                         title="round three: seeds 50000-50199, 200 runs per point")
+
+
 if __name__ == "__main__":
     if "--write" in sys.argv[1:]:
         write()
+        draw()
     else:
         for name in sorted(p.name for p in RESULTS.glob("round3-*")):
             print(f"## {name}\n\n{table(name)}\n")
