@@ -5,5 +5,5 @@
 # docs/results/tune3-adversarial docs/results/tune-landmark-bias docs/results/tune-drift
 set -euo pipefail
 cd "$(dirname "$0")/.."
-setnmpc frontier --scenario adversarial --sweep docs/scenarios/sweep-tune3-learned.toml \
+setnmpc frontier --scenario docs/scenarios/adversarial-round2-defaults.toml --sweep docs/scenarios/sweep-tune3-learned.toml \
     --runs 200 --seed 20000 --out docs/results/tune3-adversarial --workers "${WORKERS:-2}"

@@ -233,7 +233,7 @@ def timescale_readme(record: dict) -> str:
     if len(runs) != 1 or len(seeds) != 1:
         raise ValueError("the timescale campaigns ran different runs or seeds")
     (n,), ((first, last),) = runs, seeds
-    return (f"The error-timescale sweep ([figure](docs/figures/timescale.png); the steering "
+    return (f"The error-timescale sweep ([figure](figures/timescale.png); the steering "
             f"bias redrawn in its bound every T steps, every family at the rule's one "
             f"configuration, {n} runs per period on seeds {first}–{last}). "
             + timescale_sentence(record))
@@ -294,7 +294,7 @@ def main() -> None:
     for name, table in blocks:
         text = _replace(text, name, table)
     PAGE.write_text(text, encoding="utf-8")
-    readme = ROOT / "README.md"
+    readme = ROOT / "docs" / "verdicts.md"  # the README's earlier verdict, moved there
     text = _replace(readme.read_text(encoding="utf-8"), "blind-readme",
                     readme_sentence("blind2" if second else "blind"))
     readme.write_text(_replace(text, "timescale-readme", timescale_readme(record)),

@@ -21,7 +21,8 @@ interval entirely below the baseline's interpolated one) with the truth in its o
 the distance a family gives up at the same safety level can be read off.
 
 Run: ``python docs/fresh.py`` prints the tables; ``--write`` puts them into
-``docs/fresh.md`` and the README's ``fresh-readme`` block and draws
+``docs/fresh.md`` and the ``fresh-readme`` block of ``docs/verdicts.md`` (the
+README's before round three) and draws
 ``docs/figures/fresh-SCENARIO.png`` (every curve of the scenario, the near-constant
 EKF's included) and ``docs/figures/fresh-all.png`` (every scenario's runs below ``s``,
 one panel each).
@@ -46,8 +47,8 @@ from solvers.experiments._tables import (
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
 PAGE = ROOT / "docs" / "fresh.md"
-README = ROOT / "README.md"
-#: Every fresh-seed frontier in one figure (the README's).
+VERDICTS = ROOT / "docs" / "verdicts.md"
+#: Every fresh-seed frontier in one figure (in docs/verdicts.md).
 PANELS = ROOT / "docs" / "figures" / "fresh-all.png"
 SCENARIOS = ("landmark-bias", "adversarial", "drift")
 #: Scenarios with the per-step error of the presets: goal "no worse than today's set curves".
@@ -356,8 +357,8 @@ def main() -> None:
     plot_frontier_panels({sc: record(sc) for sc in present()}, PANELS,
                          title="Frontiers on seeds 40000–40199 (no knob tuned on them); "
                          "points labelled with the curve's knob (κ)")
-    readme = README.read_text(encoding="utf-8")
-    README.write_text(_replace(readme, "fresh-readme", readme_sentence()), encoding="utf-8")
+    verdicts = VERDICTS.read_text(encoding="utf-8")
+    VERDICTS.write_text(_replace(verdicts, "fresh-readme", readme_sentence()), encoding="utf-8")
 
 
 if __name__ == "__main__":

@@ -75,8 +75,10 @@ def update_page(path: Path) -> None:
         head = lines.index(f"## `{name}`")
         lines = _replace_table(lines, head, frontier_table(record))
         for k in range(head, len(lines)):
-            if name in SCENARIOS and lines[k].startswith(f"`setnmpc frontier --scenario {name} "):
-                lines[k] = (f"`setnmpc frontier --scenario {name} --runs {record['runs']} "
+            scenario = f"docs/scenarios/{name}-round2-defaults.toml"  # as it was made
+            command = f"`setnmpc frontier --scenario {scenario} "
+            if name in SCENARIOS and lines[k].startswith(command):
+                lines[k] = (f"`setnmpc frontier --scenario {scenario} --runs {record['runs']} "
                             f"--seed {record['seed']} --out docs/results/frontier-{name} "
                             "--workers 2`")
                 break

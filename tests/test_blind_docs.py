@@ -75,7 +75,7 @@ def test_tables_are_rendered_from_the_campaign_folders(blind):
     for table in (full, worst):
         for line in table.splitlines():
             assert line in PAGE, f"docs/blind.md lacks the row {line!r}"
-    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    readme = " ".join((ROOT / "docs" / "verdicts.md").read_text(encoding="utf-8").split())
     second = any((RESULTS / f"blind2-{sc}" / "runs.csv").exists() for sc in SCENARIOS)
     assert " ".join(blind.readme_sentence("blind2" if second else "blind").split()) in readme
     sentence = blind.verdict_sentence()
@@ -90,7 +90,7 @@ def test_tables_are_rendered_from_the_campaign_folders(blind):
         assert (ROOT / "docs" / "figures" / "timescale.png").exists()
         line = blind.timescale_readme(record)
         assert f"<!-- table timescale-readme -->\n{line}\n<!-- end timescale-readme -->" in \
-            (ROOT / "README.md").read_text(encoding="utf-8")
+            (ROOT / "docs" / "verdicts.md").read_text(encoding="utf-8")
         runs = {p["runs"] for pts in record["families"].values() for p in pts}
         assert f"{runs.pop()} runs per period on seeds 40000–" in line
 
@@ -158,6 +158,31 @@ def test_the_rule_on_every_tuning_frontier(blind):
         for line in table.splitlines():
             assert line in PAGE
     assert " ".join(blind.verdict_sentence("blind2").split()) in " ".join(PAGE.split())
+
+
+def test_the_defaults_are_the_rule_s_configuration():
+    """``run``/``compare`` default to each family's one configuration (issue 31.5): the
+    knobs the rule picks on all five tuning frontiers (re-derived here by
+    ``_chosen``), and the README says which point that is and what the old one cost."""
+    from solvers.experiments import ClosedLoopSettings
+    from solvers.experiments._settings import ROUND_TWO_DEFAULTS
+
+    defaults = ClosedLoopSettings()
+    for family, (knobs, _, _) in _chosen(TUNING_ALL).items():
+        for name, value in knobs.items():
+            assert getattr(defaults, name) == value, (family, name)
+    # the round-two defaults, which the *-round2-defaults.toml files pin
+    for path in (ROOT / "docs" / "scenarios").glob("*-round2-defaults.toml"):
+        sim = tomllib.loads(path.read_text("utf-8"))["simulation"]
+        assert sim == ROUND_TWO_DEFAULTS, path.name
+    old = json.loads((RESULTS / "fresh-paper" / "frontier.json").read_text("utf-8"))
+    (point,) = [p for p in old["points"] if p["knobs"] == {
+        "set_kappa": ROUND_TWO_DEFAULTS["set_kappa"],
+        "filter_gain": ROUND_TWO_DEFAULTS["filter_gain"]}]
+    readme = " ".join((ROOT / "README.md").read_text("utf-8").split())
+    assert (f"which goes below `s` in {point['below_s']['count']} of {point['runs']} "
+            "`paper` runs on seeds 40000–40199") in readme
+    assert "Kalman gain and `set_kappa` 3, ekf-margin and multi-stage with a 3.5σ" in readme
 
 
 def test_the_timescale_sweep_runs_the_rule_s_configuration(blind):

@@ -19,7 +19,8 @@ from .scripts import load_script
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "docs" / "results"
 PAGE = (ROOT / "docs" / "fresh.md").read_text(encoding="utf-8")
-README = (ROOT / "README.md").read_text(encoding="utf-8")
+#: The README's verdict before round three, moved to the verdicts page.
+README = (ROOT / "docs" / "verdicts.md").read_text(encoding="utf-8")
 #: folder -> the sweep file its documented command names
 FOLDERS = {"fresh-landmark-bias": "sweep-fresh-landmark-bias.toml",
            "fresh-adversarial": "sweep-fresh-adversarial.toml",
@@ -57,7 +58,7 @@ def test_the_page_holds_every_block_rendered_from_the_files(fresh):
         assert f"<!-- table {name} -->\n{body}\n<!-- end {name} -->" in PAGE, name
     assert fresh.readme_sentence() in README
     # the README's figure is the one --write draws from every fresh frontier
-    assert "(docs/figures/fresh-all.png)" in README and fresh.PANELS.exists()
+    assert "(figures/fresh-all.png)" in README and fresh.PANELS.exists()
 
 
 def test_the_goal_check_reads_the_comparisons(fresh):

@@ -63,7 +63,8 @@ def test_verdict_operating_points_match_the_frontiers():
         # made before structured mean sets: the preset has changed, a TOML file keeps
         # the model these two frontiers were made with
         scenario = {"landmark-bias": "docs/scenarios/landmark-bias-per-update.toml",
-                    "adversarial": "docs/scenarios/adversarial-per-step.toml"}.get(name, name)
+                    "adversarial": "docs/scenarios/adversarial-per-step.toml"}.get(
+                name, f"docs/scenarios/{name}-round2-defaults.toml")  # the knobs as made
         assert (f"setnmpc frontier --scenario {scenario} --runs {r['runs']} --seed {r['seed']} "
                 f"--out docs/results/frontier-{name}") in VERDICTS + PAGE.read_text("utf-8")
 
@@ -177,8 +178,9 @@ def test_verdict_prose_quotes_the_comparisons(name, curve, kappa, own, other):
     ("switching-walk003", "combined", 2.0, True, True),
 ])
 def test_readme_verdict_quotes_the_comparisons(name, curve, kappa, own, other):
-    """The README's short verdict quotes the same figures."""
-    _quotes(README, name, curve, kappa, own, other)
+    """The README's short verdict of rounds one and two (now on the verdicts page) quotes
+    the same figures."""
+    _quotes(VERDICTS, name, curve, kappa, own, other)
 
 
 def test_long_runs_crash_counts():
@@ -211,7 +213,7 @@ def test_landmark_bias_sentences_match_the_runs():
     assert (f"Every one of the {len(lost):,} runs of the twelve set points halts with its "
             f"estimate lost, between steps {min(lost)} and {max(lost)}") in text
     assert (f"every one of the {len(lost):,} runs of the twelve set points halts with its "
-            "estimate lost") in " ".join(README.split())
+            "estimate lost") in text
     ekf = next(p for p in record["points"] if p["curve"] == "ekf-margin"
                and p["knobs"]["margin_kappa"] == 3.0)
     assert (f"ekf-margin reaches {100 * ekf['below_s']['value']:.0f} % below `s` at "

@@ -157,7 +157,7 @@ def test_readme_verdict_on_long_runs_matches_the_campaign():
                          .read_text())["controllers"]
     sets, ekf, margin = summary["sets-of-densities"], summary["ekf"], summary["ekf-margin"]
     assert sets["crashes"] == 0 and ekf["crashes"] == margin["crashes"] == ekf["runs"]
-    text = " ".join(README.split())
+    text = " ".join((ROOT / "docs" / "verdicts.md").read_text(encoding="utf-8").split())
     assert (f"the set controller crashes in none of {sets['runs']} runs and halts in all "
             f"{sets['estimates_lost']} when its estimate is lost; both EKF controllers crash "
             f"in all {ekf['runs']}") in text

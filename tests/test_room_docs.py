@@ -17,8 +17,8 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PAGE = (ROOT / "docs" / "room.md").read_text(encoding="utf-8")
 FOLDER = ROOT / "docs" / "results" / "campaign-room"
-COMMAND = ("setnmpc compare --scenario room --runs 100 --seed 0 "
-           "--out docs/results/campaign-room --workers 2")
+COMMAND = ("setnmpc compare --scenario docs/scenarios/room-round2-defaults.toml --runs 100 "
+           "--seed 0 --out docs/results/campaign-room --workers 2")
 
 
 def _rows() -> dict[str, list[dict[str, str]]]:

@@ -56,10 +56,10 @@ def test_landmark_bias_sentences_match_the_campaigns():
 
 
 def test_readme_sentence_matches_the_landmark_bias_campaign():
-    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    readme = " ".join((ROOT / "docs" / "verdicts.md").read_text(encoding="utf-8").split())
     s = _summary("campaign-landmark-bias-carried")["controllers"]["sets-of-densities"]
     assert s["estimates_lost"] == 0
-    assert ("carried as `Constant` parameters ([structured mean sets](docs/structured.md)) "
+    assert ("carried as `Constant` parameters ([structured mean sets](structured.md)) "
             "none halts") in readme
 
 

@@ -12,6 +12,14 @@ from setnmpc.validation import as_bool, as_choice, as_int, as_real
 class ClosedLoopSettings:
     """How a closed-loop run is simulated.
 
+    The controllers' knobs default to each family's one configuration, the point the
+    committed rule (``setnmpc select``, ``docs/blind.md``) chose on the tuning frontiers
+    of every scenario: sets of densities with the Kalman gain and ``set_kappa = 3``, the
+    EKFs with a 3.5σ margin. Before round three (issue 31) they were ``set_kappa = 2``
+    with the combined gain, ``margin_kappa = 3`` and ``multistage_kappa = 2``
+    (:data:`ROUND_TWO_DEFAULTS`; every folder made then records its values, and
+    ``docs/scenarios/*-round2-defaults.toml`` pin them for the documented commands).
+
     Raises
     ------
     ValueError
@@ -27,14 +35,14 @@ class ClosedLoopSettings:
     """Fewest steps between two jumps of the true systematic error (plants that jump)."""
     bias_jump_max: int = 120
     """Most steps between two jumps of the true systematic error."""
-    margin_kappa: float = 3.0
+    margin_kappa: float = 3.5
     """``κ`` of the built-in ``ekf-margin`` controller."""
-    set_kappa: float = 2.0
+    set_kappa: float = 3.0
     """Stochastic margin of the sets-of-densities controller: its mean sets are
     enlarged by the κ-σ ellipse of the covariance (0 = the paper's reward). With the
     combined gain the mean set is tight and the covariance carries more of the
     uncertainty, so the reward must see it (``docs/filter_stability.md``)."""
-    multistage_kappa: float = 2.0
+    multistage_kappa: float = 3.5
     """``κ`` of the built-in ``multi-stage`` controller: each branch's predicted mean
     keeps a κ-σ margin from the wall."""
     robust_horizon: int = 1
@@ -54,9 +62,10 @@ class ClosedLoopSettings:
     :class:`setnmpc.EstimateLost`: its sets no longer mean anything, and a robot that
     no longer knows where it is stops. Estimators without a validity check (the
     EKF) never report it."""
-    filter_gain: str = "combined"
-    """Gain of the set-of-densities filter: ``"combined"`` (minimises ``C' + λ X'``,
-    keeps the mean set small; default) or ``"kalman"`` (the paper's)."""
+    filter_gain: str = "kalman"
+    """Gain of the set-of-densities filter: ``"kalman"`` (the paper's; default, the one
+    configuration's) or ``"combined"`` (minimises ``C' + λ X'``, keeps the mean set
+    small)."""
     filter_gain_weight: float = 1.0
     """``λ`` of the combined gain."""
     filter_inflate: bool = True
@@ -90,3 +99,9 @@ class ClosedLoopSettings:
         for name in ("measurement_aware", "stop_on_crash", "stop_on_estimate_lost",
                      "filter_inflate", "plan_error_states"):
             as_bool(getattr(self, name), name)
+
+
+#: The controllers' knobs as they defaulted before round three (issue 31), which the
+#: folders made then were simulated with.
+ROUND_TWO_DEFAULTS: dict[str, object] = {"set_kappa": 2.0, "filter_gain": "combined",
+                                         "margin_kappa": 3.0, "multistage_kappa": 2.0}
