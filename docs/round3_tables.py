@@ -112,6 +112,7 @@ VERDICT_COLUMNS: dict[str, dict[str, tuple[str, str, dict] | None]] = {
         "lane": ("walk001", "ekf-margin", {"margin_kappa": 3.5})},
 }
 README = ROOT / "README.md"
+VERDICTS = ROOT / "docs" / "verdicts.md"
 
 
 def cell_stats(rows: list[dict[str, str]]) -> tuple[int, int, float, float, float, float, float]:
@@ -162,6 +163,106 @@ def verdict_table() -> str:
     return "\n".join(lines)
 
 
+def operating_points(scenario: str,
+                     target: float = 0.05) -> list[tuple[str, dict, int, int, float]]:
+    """Per curve of :func:`record`, the least conservative point (smallest mean distance)
+    with at most ``target`` of its runs below ``s``: curve, knobs, runs below ``s``,
+    runs, mean distance [m]; curves with no such point are left out."""
+    out = []
+    curves: dict[str, list[dict]] = {}
+    for p in record(scenario)["points"]:
+        curves.setdefault(p["curve"], []).append(p)
+    for curve, pts in curves.items():
+        ok = [p for p in pts if p["below_s"]["count"] <= target * p["runs"]]
+        if ok:
+            best = min(ok, key=lambda p: p["mean_distance"]["value"])
+            out.append((curve, best["knobs"], best["below_s"]["count"], best["runs"],
+                        best["mean_distance"]["value"]))
+    return sorted(out, key=lambda row: row[4])
+
+
+def operating_points_table() -> str:
+    """Every scenario's curves at their least conservative point with ≤ 5 % of runs
+    below ``s``, nearest the wall first."""
+    lines = ["| scenario | curve | point | runs below s | mean distance [cm] |",
+             "|---|---|---|---:|---:|"]
+    for scenario in SCENARIOS:
+        for curve, knobs, below, n, mean in operating_points(scenario):
+            knob = ", ".join(f"{k} {v}" for k, v in knobs.items())
+            lines.append(f"| `{scenario}` | {curve} | {knob} | {below}/{n} | {100 * mean:.2f} |")
+    return "\n".join(lines)
+
+
+#: The causes the removal study takes away (docs/scenarios/removal-SCENARIO-CAUSE.toml).
+CAUSES = {"margin": "the κσ margin (set_kappa 0, margin_kappa 0)",
+          "bias0": "the steering bias (its bound 0)",
+          "offset0": "the steering offset (its bound 1 µrad)",
+          "survey1mm": "the survey error (its bound 1 mm, not 3 cm)",
+          "sensor1mm": "the lane sensor's bias (its bound 1 mm, not 10 cm)",
+          "horizon1": "the horizon's growth (N = 1, not 3)",
+          "finer-u": "the input set's step (halved)",
+          "nocap": "the reward's heading cap"}
+#: The families the removal study runs, with the folder and point that keep every cause.
+REMOVAL_FAMILIES = {"sets-of-densities": ("set-one", {"set_kappa": 3.0, "filter_gain": "kalman"}),
+                    "ekf-margin": ("baselines", {"margin_kappa": 3.5})}
+REMOVAL_SEEDS = range(50000, 50050)
+REMOVAL_SCENARIOS = ("paper", "switching", "landmark-bias", "lane")
+
+
+def _mean_cm(rows: list[dict[str, str]]) -> float:
+    return 100 * sum(float(r["mean_distance [m]"]) for r in rows) / len(rows)
+
+
+def removal_rows(scenario: str) -> list[tuple[str, dict[str, tuple[int, int, float] | None]]]:
+    """The removal study of ``scenario``: per cause (``"none"`` first: the round-three
+    folders' runs on the same 50 seeds), per family, runs below ``s``, runs and the mean
+    distance [cm]; ``None`` where the family's folder is not there."""
+    out: list[tuple[str, dict[str, tuple[int, int, float] | None]]] = []
+    base: dict[str, tuple[int, int, float] | None] = {}
+    for family, (suffix, knobs) in REMOVAL_FAMILIES.items():
+        rows = _point_rows(f"round3-{scenario}-{suffix}", family, knobs)
+        rows = None if rows is None else [r for r in rows if int(r["seed"]) in REMOVAL_SEEDS]
+        base[family] = None if not rows else (
+            sum(int(r["violation_steps"]) > 0 for r in rows), len(rows), _mean_cm(rows))
+    out.append(("none", base))
+    for cause in CAUSES:
+        path = RESULTS / f"removal-{scenario}-{cause}" / "runs.csv"
+        if not path.exists() or not (path.parent / "summary.json").exists():
+            continue
+        with path.open(newline="", encoding="utf-8") as fh:
+            rows = list(csv.DictReader(fh))
+        cells: dict[str, tuple[int, int, float] | None] = {}
+        for family in REMOVAL_FAMILIES:
+            mine = [r for r in rows if r["controller"] == family]
+            cells[family] = None if not mine else (
+                sum(int(r["violation_steps"]) > 0 for r in mine), len(mine), _mean_cm(mine))
+        out.append((cause, cells))
+    return out
+
+
+def removal_table(scenario: str) -> str:
+    """One scenario's removal study: the mean distance with each cause removed and its
+    change against the same seeds with every cause kept (runs below ``s`` in brackets)."""
+    rows = removal_rows(scenario)
+    base = rows[0][1]
+    lines = ["| removed | " + " | ".join(REMOVAL_FAMILIES) + " |",
+             "|---|" + "---:|" * len(REMOVAL_FAMILIES)]
+    for cause, cells in rows:
+        text = []
+        for family, cell in cells.items():
+            if cell is None:
+                text.append("—")
+            elif cause == "none":
+                text.append(f"{cell[2]:.2f} cm ({cell[0]}/{cell[1]} below s)")
+            else:
+                ref = base[family]
+                delta = "" if ref is None else f", {cell[2] - ref[2]:+.2f}"
+                text.append(f"{cell[2]:.2f} cm{delta} ({cell[0]}/{cell[1]} below s)")
+        label = "nothing (every cause kept)" if cause == "none" else CAUSES[cause]
+        lines.append(f"| {label} | " + " | ".join(text) + " |")
+    return "\n".join(lines)
+
+
 def write() -> None:
     """Replace every marked table of the page (and the README's verdict) by the one its
     folders give."""
@@ -170,6 +271,15 @@ def write() -> None:
                              lambda _: ("<!-- table round3-verdict -->\n" + verdict_table()
                                         + "\n<!-- end round3-verdict -->"),
                              readme, flags=re.S), encoding="utf-8")
+    verdicts = VERDICTS.read_text(encoding="utf-8")
+    bodies = [("round3-verdict", verdict_table()),
+              ("round3-operating-points", operating_points_table())]
+    bodies += [(f"removals-{sc}", removal_table(sc)) for sc in REMOVAL_SCENARIOS]
+    for name, body in bodies:
+        verdicts = re.sub(rf"<!-- table {name} -->\n.*?<!-- end {name} -->",
+                          lambda _, n=name, b=body: f"<!-- table {n} -->\n{b}\n<!-- end {n} -->",
+                          verdicts, flags=re.S)
+    VERDICTS.write_text(verdicts, encoding="utf-8")
     text = PAGE.read_text(encoding="utf-8")
 
     def fill(match: re.Match[str]) -> str:

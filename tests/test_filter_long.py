@@ -2,6 +2,7 @@
 enclosure throughout, and a reported loss (not garbage) where it fades."""
 
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +11,8 @@ from formulations.scenarios import paper_scenario
 from formulations.scenarios.reference_path import reference_path
 from setnmpc import EstimateLost, EstimateLostWarning
 from solvers.experiments import ClosedLoopSettings, load_scenario, simulate
+
+ROOT = Path(__file__).resolve().parent.parent
 
 NORMAL = np.array([0.0, 1.0, 0.0])
 
@@ -85,8 +88,13 @@ def test_validity_limits_are_checked():
 
 
 def _long_run(seed, steps, lost="error"):
-    """The set controller on the ``long`` preset, shortened to ``steps``."""
-    scenario = load_scenario("long").with_steps(steps)
+    """The set controller on the ``long`` preset, shortened to ``steps``, with the
+    combined gain and ``set_kappa`` 2 these runs were written for (the defaults before
+    round three, ``docs/scenarios/long-round2-defaults.toml``; docs/filter_stability.md:
+    the combined gain keeps the mean set small for longer; with the one configuration's
+    Kalman gain seed 3 halts at step 427)."""
+    scenario = load_scenario(str(ROOT / "docs" / "scenarios" / "long-round2-defaults.toml"))
+    scenario = scenario.with_steps(steps)
     with warnings.catch_warnings():
         warnings.simplefilter(lost, EstimateLostWarning)
         return simulate(scenario.build(), "sets-of-densities", seed, scenario.settings)

@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from .scripts import load_script
+
 ROOT = Path(__file__).resolve().parent.parent
 PAGE = (ROOT / "docs" / "round3.md").read_text(encoding="utf-8")
 RESULTS = ROOT / "docs" / "results"
@@ -118,3 +120,158 @@ def test_learning_the_offsets_changes_no_run_on_fresh_seeds():
     assert metrics("round3-landmark-bias-set-one") == metrics(
         "round3-landmark-bias-set-one-carried")
     assert "On `landmark-bias` learning the offsets changes no run" in " ".join(PAGE.split())
+
+
+# ---------------------------------------------------------------------------------------
+# The README's verdict table and the verdicts page's round-three section, re-derived here
+# from the runs files with this file's own interval arithmetic and dominance rule.
+
+README = (ROOT / "README.md").read_text(encoding="utf-8")
+VERDICTS = (ROOT / "docs" / "verdicts.md").read_text(encoding="utf-8")
+SCENARIOS = ("paper", "switching", "adversarial", "drift", "landmark-bias", "lane")
+#: column -> scenario -> (folder suffix, controller, knobs) of its one configuration
+COLUMNS = {
+    "sets of densities (Kalman gain, κ 3)": {sc: ("set-one", "sets-of-densities", {
+        "set_kappa": 3.0, "filter_gain": "kalman"}) for sc in SCENARIOS},
+    "ekf-margin (κ 3.5)": {sc: ("baselines", "ekf-margin", {"margin_kappa": 3.5})
+                           for sc in SCENARIOS},
+    "multi-stage (κ 3.5)": {sc: ("baselines", "multi-stage", {"multistage_kappa": 3.5})
+                            for sc in SCENARIOS if sc != "lane"},
+    "tuned EKF (κ 3.5)": {"switching": ("walk003", "ekf-margin", {"margin_kappa": 3.5}),
+                          "adversarial": ("walk001", "ekf-margin", {"margin_kappa": 3.5}),
+                          "drift": ("walk001", "ekf-margin", {"margin_kappa": 3.5}),
+                          "landmark-bias": ("offsets", "ekf-offsets", {"margin_kappa": 3.5}),
+                          "lane": ("walk001", "ekf-margin", {"margin_kappa": 3.5})},
+}
+
+
+def _cell(scenario, spec):
+    if spec is None or not (RESULTS / f"round3-{scenario}-{spec[0]}" / "frontier.json").exists():
+        return None
+    found = [rows for p, rows in _points(f"round3-{scenario}-{spec[0]}")
+             if p["controller"] == spec[1] and p["knobs"] == spec[2]]
+    if not found:
+        return None
+    rows = found[0]
+    k, n = sum(int(r["violation_steps"]) > 0 for r in rows), len(rows)
+    d = np.array([float(r["mean_distance [m]"]) for r in rows])
+    half = 1.96 * d.std(ddof=1) / math.sqrt(n)
+    return (k, n, *_wilson(k, n), d.mean(), d.mean() - half, d.mean() + half)
+
+
+def _table_rows(text, marker):
+    block = text.split(f"<!-- table {marker} -->")[1].split(f"<!-- end {marker} -->")[0]
+    return [[c.strip() for c in ln.strip().strip("|").split("|")]
+            for ln in block.strip().splitlines()]
+
+
+@pytest.mark.parametrize("text", [README, VERDICTS], ids=["README", "verdicts"])
+def test_the_verdict_table_is_the_files(text):
+    rows = _table_rows(text, "round3-verdict")
+    assert rows[0] == ["scenario", *COLUMNS]
+    assert [r[0] for r in rows[2:]] == [f"`{sc}`" for sc in SCENARIOS]
+    for row, scenario in zip(rows[2:], SCENARIOS, strict=True):
+        cells = [_cell(scenario, col.get(scenario)) for col in COLUMNS.values()]
+
+        def beaten(a, b):  # a is beaten by b: safer, intervals apart, or as safe and nearer
+            if b[3] < a[2]:
+                return True
+            apart = a[3] < b[2]
+            return not apart and b[6] < a[5]
+
+        have = [c for c in cells if c is not None]
+        lost = [c is not None and any(beaten(c, o) for o in have if o is not c) for c in cells]
+        for shown, c, is_lost in zip(row[1:], cells, lost, strict=True):
+            if c is None:
+                assert shown == "—"
+                continue
+            body = (f"{c[0]}/{c[1]} [{100 * c[2]:.1f}–{100 * c[3]:.1f} %] at "
+                    f"{100 * c[4]:.2f} cm [{100 * c[5]:.2f}, {100 * c[6]:.2f}]")
+            bold = any(lost) and not is_lost
+            assert shown == (f"**{body}**" if bold else body), (scenario, shown)
+
+
+def test_the_operating_points_are_the_files():
+    rows = _table_rows(VERDICTS, "round3-operating-points")[2:]
+    expected = []
+    for scenario in SCENARIOS:
+        curves = {}
+        for folder in sorted(p.name for p in RESULTS.glob(f"round3-{scenario}-*")):
+            if not (RESULTS / folder / "frontier.json").exists():
+                continue
+            label = ("{}, carried" if folder.endswith("carried") else
+                     "{} (sigma_b=0.01 d_max)" if folder.endswith("walk001") else
+                     "{} (sigma_b=0.03 d_max)" if folder.endswith("walk003") else "{}")
+            for point, runs in _points(folder):
+                below = sum(int(r["violation_steps"]) > 0 for r in runs)
+                curves.setdefault(label.format(point["curve"]), []).append(
+                    (point["knobs"], below, len(runs), _mean_distance(runs)))
+        ops = []
+        for curve, pts in curves.items():
+            ok = [p for p in pts if p[1] <= 0.05 * p[2]]
+            if ok:
+                ops.append((curve, *min(ok, key=lambda p: p[3])))
+        for curve, knobs, below, n, mean in sorted(ops, key=lambda r: r[4]):
+            knob = ", ".join(f"{k} {v}" for k, v in knobs.items())
+            expected.append([f"`{scenario}`", curve, knob, f"{below}/{n}", f"{100 * mean:.2f}"])
+    assert rows == expected
+
+
+REMOVALS = sorted(p.name for p in RESULTS.glob("removal-*") if (p / "summary.json").exists())
+
+
+def _removal_cell(rows):
+    below = sum(int(r["violation_steps"]) > 0 for r in rows)
+    return below, len(rows), 100 * float(np.mean([float(r["mean_distance [m]"]) for r in rows]))
+
+
+@pytest.mark.parametrize("scenario", ["paper", "switching", "landmark-bias", "lane"])
+def test_the_removal_tables_are_the_files(scenario):
+    rows = _table_rows(VERDICTS, f"removals-{scenario}")
+    assert rows[0] == ["removed", "sets-of-densities", "ekf-margin"]
+    keep = {"sets-of-densities": ("set-one", {"set_kappa": 3.0, "filter_gain": "kalman"}),
+            "ekf-margin": ("baselines", {"margin_kappa": 3.5})}
+    base = {}
+    for family, (suffix, knobs) in keep.items():
+        folder = f"round3-{scenario}-{suffix}"
+        found = [[r for r in runs if 50000 <= int(r["seed"]) < 50050]
+                 for p, runs in (_points(folder) if (RESULTS / folder / "frontier.json")
+                                 .exists() else [])
+                 if p["controller"] == family and p["knobs"] == knobs]
+        base[family] = _removal_cell(found[0]) if found else None
+    first = rows[2]
+    assert first[0] == "nothing (every cause kept)"
+    for shown, family in zip(first[1:], keep, strict=True):
+        b = base[family]
+        assert shown == ("—" if b is None else f"{b[2]:.2f} cm ({b[0]}/{b[1]} below s)")
+    folders = [f for f in REMOVALS if f.startswith(f"removal-{scenario}-")]
+    assert len(rows) - 3 == len(folders) and folders
+    for row in rows[3:]:
+        (folder,) = [f for f in folders if _label(f.removeprefix(f"removal-{scenario}-"))
+                     == row[0]]
+        with (RESULTS / folder / "runs.csv").open(newline="") as handle:
+            runs = list(csv.DictReader(handle))
+        assert {int(r["seed"]) for r in runs} == set(range(50000, 50050))
+        for shown, family in zip(row[1:], keep, strict=True):
+            c, b = _removal_cell([r for r in runs if r["controller"] == family]), base[family]
+            delta = "" if b is None else f", {c[2] - b[2]:+.2f}"
+            assert shown == f"{c[2]:.2f} cm{delta} ({c[0]}/{c[1]} below s)", (folder, family)
+
+
+def _label(cause):
+    """The row label of a cause: the page's wording (the numbers are re-derived here)."""
+    return load_script(ROOT / "docs" / "round3_tables.py", "round3_tables").CAUSES[cause]
+
+
+@pytest.mark.parametrize("folder", REMOVALS)
+def test_each_removal_folder_is_its_scenario_file(folder):
+    import tomllib
+
+    path = ROOT / "docs" / "scenarios" / f"{folder}.toml"
+    data = tomllib.loads(path.read_text("utf-8"))
+    record = json.loads((RESULTS / folder / "campaign.json").read_text("utf-8"))
+    for key, value in data.get("scenario", {}).items():  # false: None (no cap)
+        assert record["parameters"][key] == (None if value is False else value), (folder, key)
+    for key, value in data["simulation"].items():
+        assert record["settings"][key] == value, (folder, key)
+    assert "--runs 50 --seed 50000 --out docs/results/removal-SCENARIO-CAUSE" in VERDICTS
