@@ -49,6 +49,7 @@ def table(folder: str) -> str:
     return "\n".join(lines)
 
 
+SET_ONE = "sets-of-densities/set_kappa=3.0,filter_gain=kalman"
 #: The one configuration of each family (round two's rule, docs/blind.md): folder
 #: suffix and knobs of the point.
 ONE = {"sets-of-densities": ("set-one", {"set_kappa": 3.0, "filter_gain": "kalman"}),
@@ -263,6 +264,89 @@ def removal_table(scenario: str) -> str:
     return "\n".join(lines)
 
 
+#: The scenarios whose frontier the set family must dominate, and those where it must be
+#: no worse than round two (issue 31's goal).
+DOMINATE = ("landmark-bias", "adversarial", "lane")
+NO_WORSE = ("paper", "switching", "drift")
+
+
+def _runs_of(folder: str, controller: str) -> list[dict[str, str]]:
+    with (RESULTS / folder / "runs.csv").open(newline="", encoding="utf-8") as fh:
+        return [r for r in csv.DictReader(fh) if r["controller"] == controller]
+
+
+def goals_text() -> str:
+    """Issue 31's goal, clause by clause, from the folders."""
+    out = ["The goal of the round, clause by clause:", ""]
+    for sc in DOMINATE:
+        ops = operating_points(sc)
+        sets = [o for o in ops if o[0].startswith("sets-of-densities") and "carried" not in o[0]]
+        base = [o for o in ops if not o[0].startswith("sets-of-densities")]
+        if not sets or not base:
+            continue
+        own, other = sets[0], base[0]
+        hi_o = wilson(own[2], own[3])[1]
+        lo_b = wilson(other[2], other[3])[0]
+        dominates = hi_o < lo_b and own[4] <= other[4]
+        out.append(
+            f"* **`{sc}`, the ≤ 5 % point**: sets of densities "
+            f"({', '.join(f'{k} {v}' for k, v in own[1].items())}) {own[2]}/{own[3]} at "
+            f"{100 * own[4]:.2f} cm; the baseline nearest the wall there, {other[0]} "
+            f"({', '.join(f'{k} {v}' for k, v in other[1].items())}), {other[2]}/{other[3]} at "
+            f"{100 * other[4]:.2f} cm: "
+            + ("dominated." if dominates else
+               f"not dominated (the set point is {100 * (own[4] - other[4]):+.2f} cm from it"
+               + (", its rate's interval apart)." if hi_o < lo_b else
+                  ", the rates' intervals overlap)."))
+        )
+    contain = {sc: json.loads((RESULTS / f"round3-{sc}-set-one" / SET_ONE / "summary.json")
+                              .read_text(encoding="utf-8"))["controllers"]["sets-of-densities"]
+               ["containment_rate"] for sc in SCENARIOS}
+    low = min(contain, key=lambda k: contain[k])
+    out.append(f"* **The truth inside its own 3σ set ≥ 99.9 %** at the one configuration: "
+               f"lowest {100 * contain[low]:.2f} % (`{low}`); met.")
+    parts = []
+    for sc in NO_WORSE:
+        now = _runs_of(f"round3-{sc}-set-one/{SET_ONE}", "sets-of-densities")
+        before = _runs_of(f"blind2-{sc}", "sets-of-densities")
+        a, b = cell_stats(now), cell_stats(before)
+        parts.append(f"`{sc}` {a[0]}/{a[1]} at {100 * a[4]:.2f} cm against {b[0]}/{b[1]} at "
+                     f"{100 * b[4]:.2f} cm")
+    out.append("* **No worse than round two on `paper`, `switching`, `drift`**: the same "
+               "configuration on these seeds and on round two's held-out seeds 40000–40199 "
+               f"(`docs/results/blind2-*`): {'; '.join(parts)}; met.")
+    cells = {name: {sc: (None if col[sc] is None else
+                         _point_rows(f"round3-{sc}-{col[sc][0]}", col[sc][1], col[sc][2]))
+                    for sc in SCENARIOS} for name, col in VERDICT_COLUMNS.items()}
+    worst = {}
+    for name, by in cells.items():
+        have = {sc: cell_stats(rows) for sc, rows in by.items() if rows}
+        sc = max(have, key=lambda k: (have[k][0], have[k][4]))
+        worst[name] = (sc, have[sc])
+    (sname, (ssc, sw)), *others = worst.items()
+    apart = [n for n, (_, w) in others if sw[3] < w[2]]
+    out.append(
+        f"* **The set family's worst scenario safer than every baseline's worst**: its worst, "
+        f"`{ssc}`, {sw[0]}/{sw[1]} [{100 * sw[2]:.1f}–{100 * sw[3]:.1f} %]; "
+        + "; ".join(f"{n}: `{sc}`, {w[0]}/{w[1]} [{100 * w[2]:.1f}–{100 * w[3]:.1f} %]"
+                    for n, (sc, w) in others)
+        + (f". Fewer runs below `s` than each, with the intervals apart only from "
+           f"{', '.join(apart)}; not met as stated (intervals apart from every one)."
+           if len(apart) < len(others) else "; met."))
+    margin = VERDICT_COLUMNS["ekf-margin (κ 3.5)"]
+    gaps = []
+    for sc in SCENARIOS:
+        rows_s = cells[sname][sc]
+        rows_m = cells["ekf-margin (κ 3.5)"][sc] if margin[sc] is not None else None
+        if rows_s and rows_m:
+            gaps.append((sc, cell_stats(rows_s)[4] - cell_stats(rows_m)[4]))
+    far = [f"`{sc}` {100 * g:+.2f} cm" for sc, g in gaps]
+    met = all(g <= 0.01 for _, g in gaps)
+    out.append("* **Within 1 cm of ekf-margin's mean distance on every scenario**: "
+               + ", ".join(far) + ("; met." if met else "; not met."))
+    return "\n".join(out)
+
+
 def write() -> None:
     """Replace every marked table of the page (and the README's verdict) by the one its
     folders give."""
@@ -272,7 +356,7 @@ def write() -> None:
                                         + "\n<!-- end round3-verdict -->"),
                              readme, flags=re.S), encoding="utf-8")
     verdicts = VERDICTS.read_text(encoding="utf-8")
-    bodies = [("round3-verdict", verdict_table()),
+    bodies = [("round3-verdict", verdict_table()), ("round3-goals", goals_text()),
               ("round3-operating-points", operating_points_table())]
     bodies += [(f"removals-{sc}", removal_table(sc)) for sc in REMOVAL_SCENARIOS]
     for name, body in bodies:

@@ -180,7 +180,7 @@ def test_the_defaults_are_the_rule_s_configuration():
         "set_kappa": ROUND_TWO_DEFAULTS["set_kappa"],
         "filter_gain": ROUND_TWO_DEFAULTS["filter_gain"]}]
     readme = " ".join((ROOT / "README.md").read_text("utf-8").split())
-    assert (f"which goes below `s` in {point['below_s']['count']} of {point['runs']} "
+    assert (f"went below `s` in {point['below_s']['count']} of {point['runs']} "
             "`paper` runs on seeds 40000–40199") in readme
     assert "Kalman gain and `set_kappa` 3, ekf-margin and multi-stage with a 3.5σ" in readme
 

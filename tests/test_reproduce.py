@@ -51,7 +51,11 @@ def _legacy_copy(tmp_path):
 def test_a_legacy_folder_resumes_as_complete_when_its_defaults_reproduce_it(tmp_path):
     folder = _legacy_copy(tmp_path)
     before = (folder / "campaign.json").read_bytes(), (folder / "runs.csv").read_bytes()
-    result = run_campaign("paper", 100, 0, folder, workers=1, progress=False)
+    # the command that made it, with the controllers' knobs of its time (the defaults
+    # moved in round three; docs/scenarios/paper-round2-defaults.toml pins the old ones)
+    made_by = str(Path(__file__).resolve().parent.parent / "docs" / "scenarios"
+                  / "paper-round2-defaults.toml")
+    result = run_campaign(made_by, 100, 0, folder, workers=1, progress=False)
     assert (result.simulated, result.resumed) == (0, 300)
     assert ((folder / "campaign.json").read_bytes(), (folder / "runs.csv").read_bytes()) == before
 

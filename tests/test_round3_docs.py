@@ -275,3 +275,76 @@ def test_each_removal_folder_is_its_scenario_file(folder):
     for key, value in data["simulation"].items():
         assert record["settings"][key] == value, (folder, key)
     assert "--runs 50 --seed 50000 --out docs/results/removal-SCENARIO-CAUSE" in VERDICTS
+
+
+def test_the_goal_clauses_are_the_files():
+    """Each clause of the goal re-derived: the ≤ 5 % points of the set curves and the
+    baselines nearest the wall, containment, round two's runs, worst scenarios, gaps."""
+    text = " ".join(VERDICTS.split("<!-- table round3-goals -->")[1]
+                    .split("<!-- end round3-goals -->")[0].split())
+    ops: dict[str, list[list[str]]] = {}
+    for r in _table_rows(VERDICTS, "round3-operating-points")[2:]:
+        ops.setdefault(r[0].strip("`"), []).append(r)
+    for sc in ("landmark-bias", "adversarial", "lane"):
+        sets = next(r for r in ops[sc] if r[1].startswith("sets-of-densities")
+                    and "carried" not in r[1])
+        base = next(r for r in ops[sc] if not r[1].startswith("sets-of-densities"))
+        assert f"sets of densities ({sets[2]}) {sets[3]} at {sets[4]} cm" in text
+        # not dominated: the set point is further from the wall than the baseline's
+        assert float(sets[4]) > float(base[4])
+        assert f"{base[3]} at {base[4]} cm: not dominated" in text
+    lowest = min(json.loads((RESULTS / f"round3-{sc}-set-one" / "sets-of-densities" /
+                             "set_kappa=3.0,filter_gain=kalman" / "summary.json").read_text())
+                 ["controllers"]["sets-of-densities"]["containment_rate"] for sc in SCENARIOS)
+    assert lowest >= 0.999 and f"lowest {100 * lowest:.2f} %" in text
+    for sc in ("paper", "switching", "drift"):
+        with (RESULTS / f"blind2-{sc}" / "runs.csv").open(newline="") as handle:
+            old = [r for r in csv.DictReader(handle) if r["controller"] == "sets-of-densities"]
+        (new,) = [rows for p, rows in _points(f"round3-{sc}-set-one")]
+        for rows in (new, old):
+            below = sum(int(r["violation_steps"]) > 0 for r in rows)
+            assert f"{below}/{len(rows)} at {100 * _mean_distance(rows):.2f} cm" in text
+    sets = {sc: _cell(sc, spec) for sc, spec in COLUMNS["sets of densities (Kalman gain, κ 3)"]
+            .items()}
+    margin = {sc: _cell(sc, spec) for sc, spec in COLUMNS["ekf-margin (κ 3.5)"].items()}
+    for sc in SCENARIOS:
+        if sets[sc] and margin[sc]:
+            assert f"`{sc}` {100 * (sets[sc][4] - margin[sc][4]):+.2f} cm" in text
+    assert "; not met." in text  # the gaps above exceed 1 cm on paper, drift, landmark-bias
+
+
+def _gap_text(gaps):
+    lo, hi = min(gaps), max(gaps)
+    return f"{lo:.2f}" if f"{lo:.2f}" == f"{hi:.2f}" else f"{lo:.2f}–{hi:.2f}"
+
+
+def test_the_readme_sentences_are_the_files():
+    """The README's sentence per scenario and its goal paragraph, from the runs."""
+    text = " ".join(README.split())
+    c = {name: {sc: _cell(sc, col.get(sc)) for sc in SCENARIOS} for name, col in COLUMNS.items()}
+    sets, margin, stage, tuned = (c[name] for name in COLUMNS)
+
+    def nearer(sc, *others):
+        return _gap_text([100 * (sets[sc][4] - o[sc][4]) for o in others])
+
+    assert f"3.5σ margin are as safe, {nearer('paper', margin, stage)} cm nearer" in text
+    assert f"(σ_b = 0.03 d_max) is as safe, {nearer('switching', tuned)} cm nearer" in text
+    far = _gap_text([100 * (o["adversarial"][4] - sets["adversarial"][4]) for o in (margin, stage)])
+    assert f"multi-stage and {far} cm nearer (intervals apart)" in text
+    assert f"is as safe and {nearer('adversarial', tuned)} cm nearer than the sets" in text
+    assert f"are as safe, {nearer('drift', margin, stage)} cm nearer" in text
+    assert f"goes below `s` in {tuned['drift'][0]} of {tuned['drift'][1]} runs" in text
+    assert f"every EKF is as safe, {nearer('landmark-bias', margin, stage, tuned)} cm" in text
+    gaps = [f"{100 * (sets[sc][4] - margin[sc][4]):+.2f}" for sc in
+            ("paper", "switching", "drift", "landmark-bias")]
+    assert f"({gaps[0]}, {gaps[1]}, {gaps[2]}, {gaps[3]} cm on `paper`" in text
+    goals = " ".join(VERDICTS.split("<!-- table round3-goals -->")[1].split())
+    for sc in ("landmark-bias", "adversarial", "lane"):
+        line = goals.split(f"**`{sc}`, the ≤ 5 % point**")[1].split("* **")[0]
+        shown = line.split("the set point is ")[1].split(" cm")[0]
+        assert f"{shown} cm on `{sc}`" in text, sc
+    rows = dict(removal_rows := [(r[0], r[1:]) for r in _table_rows(VERDICTS, "removals-paper")])
+    bias = rows["the steering bias (its bound 0)"]
+    own, ekf = (float(cell.split(", ")[1].split(" ")[0]) for cell in bias)
+    assert removal_rows and f"comes {-own:.2f} cm nearer on `paper` (ekf-margin {-ekf:.2f} cm)" \
+        in text

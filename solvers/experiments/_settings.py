@@ -17,7 +17,7 @@ class ClosedLoopSettings:
     of every scenario: sets of densities with the Kalman gain and ``set_kappa = 3``, the
     EKFs with a 3.5σ margin. Before round three (issue 31) they were ``set_kappa = 2``
     with the combined gain, ``margin_kappa = 3`` and ``multistage_kappa = 2``
-    (:data:`ROUND_TWO_DEFAULTS`; every folder made then records its values, and
+    (``ROUND_TWO_DEFAULTS`` in this module; every folder made then records its values, and
     ``docs/scenarios/*-round2-defaults.toml`` pin them for the documented commands).
 
     Raises
