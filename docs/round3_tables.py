@@ -49,7 +49,6 @@ def table(folder: str) -> str:
     return "\n".join(lines)
 
 
-SET_ONE = "sets-of-densities/set_kappa=3.0,filter_gain=kalman"
 #: The one configuration of each family (round two's rule, docs/blind.md): folder
 #: suffix and knobs of the point.
 ONE = {"sets-of-densities": ("set-one", {"set_kappa": 3.0, "filter_gain": "kalman"}),
@@ -95,12 +94,15 @@ def one_configuration_table() -> str:
 #: The tuned EKF is each scenario's strongest specialised EKF at its one configuration
 #: (κ 3.5): the random walk tuned for the jumps, a near-constant bias or offset state,
 #: the landmark offsets as constant states.
-_SETS = ("set-one", "sets-of-densities", {"set_kappa": 3.0, "filter_gain": "kalman"})
+#: The set family's one configuration with learned constants (the rule on the learned
+#: tuning frontiers, "The rule with learned constants" in docs/round3.md).
+_SETS = ("sets", "sets-of-densities", {"set_kappa": 2.5, "filter_gain": "kalman"})
 _MARGIN = ("baselines", "ekf-margin", {"margin_kappa": 3.5})
 _STAGE = ("baselines", "multi-stage", {"multistage_kappa": 3.5})
 VERDICT_COLUMNS: dict[str, dict[str, tuple[str, str, dict] | None]] = {
-    "sets of densities (Kalman gain, κ 3)": dict.fromkeys(SCENARIOS := (
+    "sets of densities (Kalman gain, κ 2.5)": {**dict.fromkeys(SCENARIOS := (
         "paper", "switching", "adversarial", "drift", "landmark-bias", "lane"), _SETS),
+        "lane": ("sets-kalman", *_SETS[1:])},
     "ekf-margin (κ 3.5)": {**dict.fromkeys(SCENARIOS, _MARGIN),
                            "lane": ("baselines", "ekf-margin", {"margin_kappa": 3.5})},
     "multi-stage (κ 3.5)": {**dict.fromkeys(SCENARIOS, _STAGE), "lane": None},
@@ -200,7 +202,7 @@ CAUSES = {"margin": "the κσ margin (set_kappa 0, margin_kappa 0)",
           "offset0": "the steering offset (its bound 1 µrad)",
           "survey1mm": "the survey error (its bound 1 mm, not 3 cm)",
           "sensor1mm": "the lane sensor's bias (its bound 1 mm, not 10 cm)",
-          "horizon1": "the horizon's growth (N = 1, not 3)",
+          "horizon1": "the horizon (N = 1, not 3: no growth over it, no look-ahead)",
           "finer-u": "the input set's step (halved)",
           "nocap": "the reward's heading cap"}
 #: The families the removal study runs, with the folder and point that keep every cause.
@@ -264,6 +266,22 @@ def removal_table(scenario: str) -> str:
     return "\n".join(lines)
 
 
+#: The tuning frontiers of the rule with learned constants: adversarial's learned
+#: frontier and its survivor on drift and landmark-bias replace round two's.
+TUNING3 = ("frontier-paper", "frontier-switching", "tune3-adversarial", "tune3-drift",
+           "tune3-landmark-bias")
+
+
+def rule3_table() -> str:
+    """``setnmpc select`` on :data:`TUNING3` (the folders that are there)."""
+    sys.path.insert(0, str(ROOT))
+    from solvers.experiments._select import load_frontiers, select_configurations, selection_table
+
+    folders = [RESULTS / f for f in TUNING3 if (RESULTS / f / "frontier.json").exists()]
+    return selection_table(select_configurations(load_frontiers(folders)), "below_s",
+                           "mean_distance")
+
+
 #: The scenarios whose frontier the set family must dominate, and those where it must be
 #: no worse than round two (issue 31's goal).
 DOMINATE = ("landmark-bias", "adversarial", "lane")
@@ -299,22 +317,34 @@ def goals_text() -> str:
                + (", its rate's interval apart)." if hi_o < lo_b else
                   ", the rates' intervals overlap)."))
         )
-    contain = {sc: json.loads((RESULTS / f"round3-{sc}-set-one" / SET_ONE / "summary.json")
-                              .read_text(encoding="utf-8"))["controllers"]["sets-of-densities"]
-               ["containment_rate"] for sc in SCENARIOS}
+    column = VERDICT_COLUMNS["sets of densities (Kalman gain, κ 2.5)"]
+    contain = {}
+    for sc in SCENARIOS:
+        suffix, _, knobs = column[sc]  # type: ignore[misc]
+        rec = json.loads((RESULTS / f"round3-{sc}-{suffix}" / "frontier.json")
+                         .read_text(encoding="utf-8"))
+        (folder,) = [p["folder"] for p in rec["points"] if p["knobs"] == knobs]
+        contain[sc] = json.loads((RESULTS / f"round3-{sc}-{suffix}" / folder / "summary.json")
+                                 .read_text(encoding="utf-8"))["controllers"][
+                                     "sets-of-densities"]["containment_rate"]
     low = min(contain, key=lambda k: contain[k])
     out.append(f"* **The truth inside its own 3σ set ≥ 99.9 %** at the one configuration: "
                f"lowest {100 * contain[low]:.2f} % (`{low}`); met.")
-    parts = []
+    parts, worse = [], []
     for sc in NO_WORSE:
-        now = _runs_of(f"round3-{sc}-set-one/{SET_ONE}", "sets-of-densities")
+        now = _point_rows(f"round3-{sc}-sets", "sets-of-densities",
+                          {"set_kappa": 2.5, "filter_gain": "kalman"}) or []
         before = _runs_of(f"blind2-{sc}", "sets-of-densities")
         a, b = cell_stats(now), cell_stats(before)
+        if a[2] > b[3]:  # less safe, the intervals apart
+            worse.append(sc)
         parts.append(f"`{sc}` {a[0]}/{a[1]} at {100 * a[4]:.2f} cm against {b[0]}/{b[1]} at "
                      f"{100 * b[4]:.2f} cm")
-    out.append("* **No worse than round two on `paper`, `switching`, `drift`**: the same "
-               "configuration on these seeds and on round two's held-out seeds 40000–40199 "
-               f"(`docs/results/blind2-*`): {'; '.join(parts)}; met.")
+    out.append("* **No worse than round two on `paper`, `switching`, `drift`**: the one "
+               "configuration on these seeds against round two's (`set_kappa` 3) on its "
+               f"held-out seeds 40000–40199 (`docs/results/blind2-*`): {'; '.join(parts)}; "
+               + ("met (no rate less safe with the intervals apart)." if not worse else
+                  f"not met on {', '.join(worse)}."))
     cells = {name: {sc: (None if col[sc] is None else
                          _point_rows(f"round3-{sc}-{col[sc][0]}", col[sc][1], col[sc][2]))
                     for sc in SCENARIOS} for name, col in VERDICT_COLUMNS.items()}
@@ -334,6 +364,7 @@ def goals_text() -> str:
            f"{', '.join(apart)}; not met as stated (intervals apart from every one)."
            if len(apart) < len(others) else "; met."))
     margin = VERDICT_COLUMNS["ekf-margin (κ 3.5)"]
+    sname = "sets of densities (Kalman gain, κ 2.5)"
     gaps = []
     for sc in SCENARIOS:
         rows_s = cells[sname][sc]
@@ -368,7 +399,11 @@ def write() -> None:
 
     def fill(match: re.Match[str]) -> str:
         folder = match.group(1)
-        body = one_configuration_table() if folder == "one-configuration" else table(folder)
+        if folder not in ("one-configuration", "rule3") and not (
+                RESULTS / folder / "frontier.json").exists():
+            return match.group(0)  # not run yet: the block stays as it is
+        body = (one_configuration_table() if folder == "one-configuration" else
+                rule3_table() if folder == "rule3" else table(folder))
         return f"<!-- table {folder} -->\n{body}\n<!-- end {folder} -->"
 
     PAGE.write_text(re.sub(r"<!-- table (\S+) -->\n.*?<!-- end \1 -->", fill, text,

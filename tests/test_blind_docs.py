@@ -21,6 +21,8 @@ KNOB = {"sets-of-densities": "set_kappa", "ekf-margin": "margin_kappa",
 SCENARIOS = ("paper", "switching", "adversarial", "landmark-bias", "drift")
 TUNING_ALL = ("frontier-paper", "frontier-switching", "tune-adversarial", "tune-landmark-bias",
               "tune-drift")
+TUNING3 = ("frontier-paper", "frontier-switching", "tune3-adversarial", "tune3-drift",
+           "tune3-landmark-bias")
 
 
 def _chosen(folders=tuple(f"frontier-{sc}" for sc in TUNING)):
@@ -168,7 +170,11 @@ def test_the_defaults_are_the_rule_s_configuration():
     from solvers.experiments._settings import ROUND_TWO_DEFAULTS
 
     defaults = ClosedLoopSettings()
-    for family, (knobs, _, _) in _chosen(TUNING_ALL).items():
+    chosen = _chosen(TUNING_ALL)
+    # with learned constants adversarial's tuning frontier moved (docs/round3.md): the rule
+    # on it and its survivor's drift and landmark-bias frontiers chooses the set family's
+    chosen["sets-of-densities"] = _chosen(TUNING3)["sets-of-densities"]
+    for family, (knobs, _, _) in chosen.items():
         for name, value in knobs.items():
             assert getattr(defaults, name) == value, (family, name)
     # the round-two defaults, which the *-round2-defaults.toml files pin
@@ -182,7 +188,7 @@ def test_the_defaults_are_the_rule_s_configuration():
     readme = " ".join((ROOT / "README.md").read_text("utf-8").split())
     assert (f"went below `s` in {point['below_s']['count']} of {point['runs']} "
             "`paper` runs on seeds 40000–40199") in readme
-    assert "Kalman gain and `set_kappa` 3, ekf-margin and multi-stage with a 3.5σ" in readme
+    assert "Kalman gain and `set_kappa` 2.5, ekf-margin and multi-stage with a 3.5σ" in readme
 
 
 def test_the_timescale_sweep_runs_the_rule_s_configuration(blind):

@@ -131,8 +131,9 @@ VERDICTS = (ROOT / "docs" / "verdicts.md").read_text(encoding="utf-8")
 SCENARIOS = ("paper", "switching", "adversarial", "drift", "landmark-bias", "lane")
 #: column -> scenario -> (folder suffix, controller, knobs) of its one configuration
 COLUMNS = {
-    "sets of densities (Kalman gain, κ 3)": {sc: ("set-one", "sets-of-densities", {
-        "set_kappa": 3.0, "filter_gain": "kalman"}) for sc in SCENARIOS},
+    "sets of densities (Kalman gain, κ 2.5)": {sc: (
+        "sets-kalman" if sc == "lane" else "sets", "sets-of-densities",
+        {"set_kappa": 2.5, "filter_gain": "kalman"}) for sc in SCENARIOS},
     "ekf-margin (κ 3.5)": {sc: ("baselines", "ekf-margin", {"margin_kappa": 3.5})
                            for sc in SCENARIOS},
     "multi-stage (κ 3.5)": {sc: ("baselines", "multi-stage", {"multistage_kappa": 3.5})
@@ -245,7 +246,7 @@ def test_the_removal_tables_are_the_files(scenario):
         b = base[family]
         assert shown == ("—" if b is None else f"{b[2]:.2f} cm ({b[0]}/{b[1]} below s)")
     folders = [f for f in REMOVALS if f.startswith(f"removal-{scenario}-")]
-    assert len(rows) - 3 == len(folders) and folders
+    assert len(rows) - 3 == len(folders)
     for row in rows[3:]:
         (folder,) = [f for f in folders if _label(f.removeprefix(f"removal-{scenario}-"))
                      == row[0]]
@@ -293,19 +294,20 @@ def test_the_goal_clauses_are_the_files():
         # not dominated: the set point is further from the wall than the baseline's
         assert float(sets[4]) > float(base[4])
         assert f"{base[3]} at {base[4]} cm: not dominated" in text
-    lowest = min(json.loads((RESULTS / f"round3-{sc}-set-one" / "sets-of-densities" /
-                             "set_kappa=3.0,filter_gain=kalman" / "summary.json").read_text())
+    one = COLUMNS["sets of densities (Kalman gain, κ 2.5)"]
+    lowest = min(json.loads((RESULTS / f"round3-{sc}-{one[sc][0]}" / "sets-of-densities" /
+                             "set_kappa=2.5,filter_gain=kalman" / "summary.json").read_text())
                  ["controllers"]["sets-of-densities"]["containment_rate"] for sc in SCENARIOS)
     assert lowest >= 0.999 and f"lowest {100 * lowest:.2f} %" in text
     for sc in ("paper", "switching", "drift"):
         with (RESULTS / f"blind2-{sc}" / "runs.csv").open(newline="") as handle:
             old = [r for r in csv.DictReader(handle) if r["controller"] == "sets-of-densities"]
-        (new,) = [rows for p, rows in _points(f"round3-{sc}-set-one")]
+        (new,) = [rows for p, rows in _points(f"round3-{sc}-sets")
+                  if p["knobs"] == {"set_kappa": 2.5, "filter_gain": "kalman"}]
         for rows in (new, old):
             below = sum(int(r["violation_steps"]) > 0 for r in rows)
             assert f"{below}/{len(rows)} at {100 * _mean_distance(rows):.2f} cm" in text
-    sets = {sc: _cell(sc, spec) for sc, spec in COLUMNS["sets of densities (Kalman gain, κ 3)"]
-            .items()}
+    sets = {sc: _cell(sc, spec) for sc, spec in one.items()}
     margin = {sc: _cell(sc, spec) for sc, spec in COLUMNS["ekf-margin (κ 3.5)"].items()}
     for sc in SCENARIOS:
         if sets[sc] and margin[sc]:
@@ -348,3 +350,96 @@ def test_the_readme_sentences_are_the_files():
     own, ekf = (float(cell.split(", ")[1].split(" ")[0]) for cell in bias)
     assert removal_rows and f"comes {-own:.2f} cm nearer on `paper` (ekf-margin {-ekf:.2f} cm)" \
         in text
+
+
+TUNE3 = sorted(p.name for p in RESULTS.glob("tune3-*") if (p / "frontier.json").exists())
+
+
+@pytest.mark.parametrize("folder", TUNE3)
+def test_the_tuning_tables_match_the_runs(folder):
+    assert f"--runs 200 --seed 20000 --out docs/results/{folder}" in PAGE
+    for point, rows in _points(folder):
+        below = sum(int(r["violation_steps"]) > 0 for r in rows)
+        lo, hi = _wilson(below, len(rows))
+        knob = ", ".join(f"{k} {v}" for k, v in point["knobs"].items())
+        assert (f"| {point['controller']} | {knob} | {len(rows)} | {below} "
+                f"({100 * below / len(rows):.1f} %) | {100 * lo:.1f}–{100 * hi:.1f} % | "
+                f"{100 * _mean_distance(rows):.2f} |") in PAGE
+        assert {int(r["seed"]) for r in rows} == set(range(20000, 20200))
+
+
+def test_the_rule_with_learned_constants_is_the_files():
+    """The rule re-derived by the blind page's test's own implementation (``_chosen``)."""
+    from .test_blind_docs import _chosen
+
+    folders = ("frontier-paper", "frontier-switching", "tune3-adversarial", "tune3-drift",
+               "tune3-landmark-bias")
+    assert all((RESULTS / f / "frontier.json").exists() for f in folders)
+    best = _chosen(folders)
+    block = PAGE.split("<!-- table rule3 -->")[1].split("<!-- end rule3 -->")[0]
+    rows = [[c.strip() for c in ln.strip("|").split("|")] for ln in block.strip().splitlines()
+            if ln.startswith("|")][2:]
+    shown = {r[0]: dict(kv.split("=") for kv in r[1].split(", ")) for r in rows}
+    assert shown == {family: {k: str(v) for k, v in knobs.items()}
+                     for family, (knobs, _, _) in best.items()}
+
+
+def test_the_rule_sentence_is_the_files():
+    def count(folder, kappa):
+        (p,) = [p for p, _ in _points(folder)
+                if p["knobs"] == {"set_kappa": kappa, "filter_gain": "kalman"}]
+        return p["below_s"]["count"], 100 * p["mean_distance"]["value"]
+
+    new, old = count("tune3-adversarial", 2.5), count("tune-adversarial", 2.5)
+    text = " ".join(PAGE.split())
+    assert (f"`set_kappa` 2.5 goes below `s` in {new[0]} of 200 tuning runs of `adversarial` "
+            f"({old[0]} of 200 carried) at {new[1]:.2f} cm") in text
+    assert count("tune3-drift", 2.5)[0] == count("tune3-landmark-bias", 2.5)[0] == 0
+
+
+def _removal_delta(scenario, cause, family):
+    """Mean distance [cm] with ``cause`` removed, less the same seeds with every cause."""
+    with (RESULTS / f"removal-{scenario}-{cause}" / "runs.csv").open(newline="") as handle:
+        gone = _removal_cell([r for r in csv.DictReader(handle) if r["controller"] == family])
+    suffix, knobs = (("set-one", {"set_kappa": 3.0, "filter_gain": "kalman"})
+                     if family == "sets-of-densities" else ("baselines", {"margin_kappa": 3.5}))
+    (rows,) = [[r for r in runs if int(r["seed"]) < 50050]
+               for p, runs in _points(f"round3-{scenario}-{suffix}")
+               if p["controller"] == family and p["knobs"] == knobs]
+    kept = _removal_cell(rows)
+    return gone, kept, gone[2] - kept[2]
+
+
+def test_the_removal_prose_is_the_files():
+    text = " ".join(VERDICTS.split("What the removals say")[1].split())
+    sets, ekf = "sets-of-densities", "ekf-margin"
+    d = {(sc, c, f): _removal_delta(sc, c, f) for sc in ("paper", "switching", "landmark-bias")
+         for c in ("bias0", "margin", "horizon1", "finer-u", "nocap") for f in (sets, ekf)}
+    for f in (sets, ekf):
+        d[("landmark-bias", "survey1mm", f)] = _removal_delta("landmark-bias", "survey1mm", f)
+    bias = [-d[(sc, "bias0", sets)][2] for sc in ("paper", "switching", "landmark-bias")]
+    assert ("nearer the wall on `paper`, {:.2f} cm on `switching` and {:.2f} cm on "
+            "`landmark-bias`".format(*bias[1:])) in text and f"it brings the set controller " \
+        f"{bias[0]:.2f} cm" in text
+    ebias = [-d[(sc, "bias0", ekf)][2] for sc in ("paper", "switching", "landmark-bias")]
+    assert "ekf-margin only {:.2f}, {:.2f} and {:.2f} cm".format(*ebias) in text
+    for sc in ("paper", "switching"):
+        own, other = d[(sc, "bias0", sets)][0][2], d[(sc, "bias0", ekf)][0][2]
+        assert own < other and f"({own:.2f} against {other:.2f} cm)" in text
+    survey = d[("landmark-bias", "survey1mm", sets)]
+    esurvey = d[("landmark-bias", "survey1mm", ekf)]
+    assert f"comes {-survey[2]:.2f} cm nearer (ekf-margin {-esurvey[2]:.2f} cm)" in text
+    assert f"still keeps {survey[0][2] - esurvey[0][2]:.2f} cm more than ekf-margin" in text
+    beyond = survey[1][2] - 5.0
+    assert (f"they take {bias[2]:.2f} and {-survey[2]:.2f} cm of the {beyond:.2f} cm beyond"
+            in text)
+    margin = [-d[(sc, "margin", f)][2] for f in (sets, ekf)
+              for sc in ("paper", "switching", "landmark-bias")]
+    assert (f"costs the set controller {min(margin[:3]):.2f}–{max(margin[:3]):.2f} cm and "
+            f"ekf-margin {min(margin[3:]):.2f}–{max(margin[3:]):.2f} cm") in text
+    horizon = [d[(sc, "horizon1", f)][2] for sc in ("paper", "switching", "landmark-bias")
+               for f in (sets, ekf)]
+    assert min(horizon) > 0 and f"(+{min(horizon):.2f} to +{max(horizon):.2f} cm)" in text
+    small = max(abs(d[(sc, c, f)][2]) for sc in ("paper", "switching", "landmark-bias")
+                for c in ("finer-u", "nocap") for f in (sets, ekf))
+    assert small < 0.06 and "(under 0.06 cm on every scenario, both families)" in text

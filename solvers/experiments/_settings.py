@@ -13,9 +13,10 @@ class ClosedLoopSettings:
     """How a closed-loop run is simulated.
 
     The controllers' knobs default to each family's one configuration, the point the
-    committed rule (``setnmpc select``, ``docs/blind.md``) chose on the tuning frontiers
-    of every scenario: sets of densities with the Kalman gain and ``set_kappa = 3``, the
-    EKFs with a 3.5σ margin. Before round three (issue 31) they were ``set_kappa = 2``
+    committed rule (``setnmpc select``, ``docs/blind.md``) chooses on the tuning
+    frontiers of every scenario: sets of densities with the Kalman gain and
+    ``set_kappa = 2.5`` (with learned constants, ``docs/round3.md``; 3 before them),
+    the EKFs with a 3.5σ margin. Before round three (issue 31) they were ``set_kappa = 2``
     with the combined gain, ``margin_kappa = 3`` and ``multistage_kappa = 2``
     (``ROUND_TWO_DEFAULTS`` in this module; every folder made then records its values, and
     ``docs/scenarios/*-round2-defaults.toml`` pin them for the documented commands).
@@ -37,7 +38,7 @@ class ClosedLoopSettings:
     """Most steps between two jumps of the true systematic error."""
     margin_kappa: float = 3.5
     """``κ`` of the built-in ``ekf-margin`` controller."""
-    set_kappa: float = 3.0
+    set_kappa: float = 2.5
     """Stochastic margin of the sets-of-densities controller: its mean sets are
     enlarged by the κ-σ ellipse of the covariance (0 = the paper's reward). With the
     combined gain the mean set is tight and the covariance carries more of the
