@@ -355,14 +355,17 @@ def goals_text() -> str:
         worst[name] = (sc, have[sc])
     (sname, (ssc, sw)), *others = worst.items()
     apart = [n for n, (_, w) in others if sw[3] < w[2]]
+    fewer = [n for n, (_, w) in others if sw[0] < w[0]]
+    more = [n for n, (_, w) in others if sw[0] > w[0]]
     out.append(
         f"* **The set family's worst scenario safer than every baseline's worst**: its worst, "
         f"`{ssc}`, {sw[0]}/{sw[1]} [{100 * sw[2]:.1f}–{100 * sw[3]:.1f} %]; "
         + "; ".join(f"{n}: `{sc}`, {w[0]}/{w[1]} [{100 * w[2]:.1f}–{100 * w[3]:.1f} %]"
                     for n, (sc, w) in others)
-        + (f". Fewer runs below `s` than each, with the intervals apart only from "
-           f"{', '.join(apart)}; not met as stated (intervals apart from every one)."
-           if len(apart) < len(others) else "; met."))
+        + f". Fewer runs below `s` than {', '.join(fewer) or 'none'}"
+        + (f", more than {', '.join(more)}" if more else "")
+        + f"; the intervals apart from {', '.join(apart) or 'none'}; "
+        + ("met." if len(apart) == len(others) else "not met."))
     margin = VERDICT_COLUMNS["ekf-margin (κ 3.5)"]
     sname = "sets of densities (Kalman gain, κ 2.5)"
     gaps = []

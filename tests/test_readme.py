@@ -50,7 +50,7 @@ def corridor_rows() -> list[str]:
 
 
 #: The walking-robot campaign tables of the docs pages: folder under docs/results/.
-WALKING_CAMPAIGNS = ("campaign-paper", "campaign-harsh", "campaign-paper-kalman",
+WALKING_CAMPAIGNS = ("campaign-paper", "campaign-paper-defaults", "campaign-harsh", "campaign-paper-kalman",
                      "campaign-paper-flat", "campaign-long", "campaign-long-seed5000",
                      "campaign-long-mapped")
 
@@ -171,3 +171,20 @@ def test_readme_is_for_users():
     for page in ("verdicts", "frontiers", "long_runs", "campaigns", "corridor", "speed",
                  "contributing"):
         assert f"docs/{page}.md" in README, page
+
+
+def test_the_default_campaign_sentence_matches_its_files():
+    import json
+
+    def summary(folder):
+        return json.loads((ROOT / "docs" / "results" / folder / "summary.json").read_text())[
+            "controllers"]
+
+    new, old = summary("campaign-paper-defaults"), summary("campaign-paper")
+    text = " ".join(CAMPAIGNS_PAGE.split())
+    assert new["sets-of-densities"]["runs_with_violation"] == 0
+    assert new["ekf-margin"]["runs_with_violation"] == 0
+    assert (f"({old['sets-of-densities']['runs_with_violation']} and "
+            f"{old['ekf-margin']['runs_with_violation']} of 100 went below it before)") in text
+    gap = 100 * (new["sets-of-densities"]["mean_distance"] - new["ekf-margin"]["mean_distance"])
+    assert f"the set controller {gap:.2f} cm further from the wall than ekf-margin" in text

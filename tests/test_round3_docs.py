@@ -331,15 +331,22 @@ def test_the_readme_sentences_are_the_files():
 
     assert f"3.5σ margin are as safe, {nearer('paper', margin, stage)} cm nearer" in text
     assert f"(σ_b = 0.03 d_max) is as safe, {nearer('switching', tuned)} cm nearer" in text
-    far = _gap_text([100 * (o["adversarial"][4] - sets["adversarial"][4]) for o in (margin, stage)])
+    far = _gap_text([100 * (o["adversarial"][4] - sets["adversarial"][4])
+                     for o in (margin, stage)])
     assert f"multi-stage and {far} cm nearer (intervals apart)" in text
     assert f"is as safe and {nearer('adversarial', tuned)} cm nearer than the sets" in text
     assert f"are as safe, {nearer('drift', margin, stage)} cm nearer" in text
     assert f"goes below `s` in {tuned['drift'][0]} of {tuned['drift'][1]} runs" in text
     assert f"every EKF is as safe, {nearer('landmark-bias', margin, stage, tuned)} cm" in text
-    gaps = [f"{100 * (sets[sc][4] - margin[sc][4]):+.2f}" for sc in
-            ("paper", "switching", "drift", "landmark-bias")]
-    assert f"({gaps[0]}, {gaps[1]}, {gaps[2]}, {gaps[3]} cm on `paper`" in text
+    gaps = {sc: 100 * (sets[sc][4] - margin[sc][4]) for sc in SCENARIOS}
+    far = [sc for sc in SCENARIOS if gaps[sc] > 1.0]
+    near = [sc for sc in SCENARIOS if gaps[sc] <= 1.0]
+    assert (f"({', '.join(f'{gaps[sc]:+.2f}' for sc in far)} cm on "
+            f"{', '.join(f'`{sc}`' for sc in far)}; within it on "
+            f"{' and '.join(f'`{sc}`' for sc in near)})") in text
+    lane = _gap_text([100 * (sets["lane"][4] - o["lane"][4]) for o in (margin, tuned)])
+    assert (f"go below it in {margin['lane'][0]} and {tuned['lane'][0]} of 200 runs, {lane} cm "
+            "nearer the marking") in text and sets["lane"][0] == 0
     goals = " ".join(VERDICTS.split("<!-- table round3-goals -->")[1].split())
     for sc in ("landmark-bias", "adversarial", "lane"):
         line = goals.split(f"**`{sc}`, the ≤ 5 % point**")[1].split("* **")[0]
