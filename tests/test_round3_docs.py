@@ -418,7 +418,7 @@ def _removal_delta(scenario, cause, family):
 
 
 def test_the_removal_prose_is_the_files():
-    text = " ".join(VERDICTS.split("What the removals say")[1].split())
+    text = " ".join(VERDICTS.split("What the removals say")[1].split("On `lane`")[0].split())
     sets, ekf = "sets-of-densities", "ekf-margin"
     d = {(sc, c, f): _removal_delta(sc, c, f) for sc in ("paper", "switching", "landmark-bias")
          for c in ("bias0", "margin", "horizon1", "finer-u", "nocap") for f in (sets, ekf)}
@@ -449,4 +449,23 @@ def test_the_removal_prose_is_the_files():
     assert min(horizon) > 0 and f"(+{min(horizon):.2f} to +{max(horizon):.2f} cm)" in text
     small = max(abs(d[(sc, c, f)][2]) for sc in ("paper", "switching", "landmark-bias")
                 for c in ("finer-u", "nocap") for f in (sets, ekf))
-    assert small < 0.06 and "(under 0.06 cm on every scenario, both families)" in text
+    assert small < 0.06 and "(under 0.06 cm on each of the three, both families)" in text
+
+
+def test_the_lane_removal_prose_is_the_files():
+    text = " ".join(VERDICTS.split("On `lane` the set controller's")[1].split("\n## ")[0].split())
+    sets, ekf = "sets-of-densities", "ekf-margin"
+    d = {(c, f): _removal_delta("lane", c, f)
+         for c in ("sensor1mm", "offset0", "margin", "horizon1", "finer-u", "nocap")
+         for f in (sets, ekf)}
+    kept = d[("margin", sets)][1][2]
+    assert text.startswith(f"{kept:.2f} cm from the marking ({kept - 25:.2f} cm beyond")
+    assert (f"comes {-d[('sensor1mm', sets)][2]:.2f} cm nearer, without the steering offset "
+            f"{-d[('offset0', sets)][2]:.2f} cm (ekf-margin {-d[('sensor1mm', ekf)][2]:.2f} and "
+            f"{-d[('offset0', ekf)][2]:.2f} cm)") in text
+    assert (f"costs it {-d[('margin', sets)][2]:.2f} cm (ekf-margin {-d[('margin', ekf)][2]:.2f}"
+            f" cm, and without it {d[('margin', ekf)][0][0]} of") in text
+    h = d[("horizon1", sets)]
+    assert f"brings it {-h[2]:.2f} cm nearer but puts {h[0][0]} of its 50 runs" in text
+    assert f"the input step costs {-d[('finer-u', sets)][2]:.2f} cm" in text
+    assert d[("nocap", sets)][2] == 0.0 and d[("nocap", ekf)][2] == 0.0
