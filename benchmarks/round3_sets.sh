@@ -7,12 +7,7 @@
 # Folders: docs/results/round3-SCENARIO-set-one, -set-one-carried, round3-SCENARIO-sets.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-# A bare preset name runs with the controllers' knobs as they were when these folders
-# were made (docs/scenarios/PRESET-round2-defaults.toml; the defaults moved in issue 31).
-scenario() { if [ -f "docs/scenarios/$1-round2-defaults.toml" ]; then
-                 echo "docs/scenarios/$1-round2-defaults.toml"; else echo "$1"; fi; }
-run() { setnmpc frontier --scenario "$(scenario "$1")" --sweep "$2" --runs 200 --seed 50000 --out "$3" \
-            --workers "${WORKERS:-2}" "${@:4}"; }
+. benchmarks/_round3_run.sh
 one=docs/scenarios/sweep-round3-set-one.toml
 for sc in adversarial landmark-bias paper switching drift lane; do
     run "$sc" "$one" "docs/results/round3-$sc-set-one"

@@ -50,9 +50,9 @@ def corridor_rows() -> list[str]:
 
 
 #: The walking-robot campaign tables of the docs pages: folder under docs/results/.
-WALKING_CAMPAIGNS = ("campaign-paper", "campaign-paper-defaults", "campaign-harsh", "campaign-paper-kalman",
-                     "campaign-paper-flat", "campaign-long", "campaign-long-seed5000",
-                     "campaign-long-mapped")
+WALKING_CAMPAIGNS = ("campaign-paper", "campaign-paper-defaults", "campaign-harsh",
+                     "campaign-paper-kalman", "campaign-paper-flat", "campaign-long",
+                     "campaign-long-seed5000", "campaign-long-mapped")
 
 WALKING_HEADER = ("| controller | runs | crashes | estimate lost (halted) | runs below s "
                   "| deep-violation runs | min distance [cm] | mean distance [cm] "

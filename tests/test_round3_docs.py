@@ -45,9 +45,15 @@ def test_every_round_three_folder_has_its_table():
         assert f"<!-- table {folder} -->" in PAGE, folder
 
 
-@pytest.mark.parametrize("folder", FOLDERS)
-def test_the_tables_match_the_runs(folder):
-    assert f"--runs 200 --seed 50000 --out docs/results/{folder}" in PAGE
+TUNE3 = sorted(p.name for p in RESULTS.glob("tune3-*") if (p / "frontier.json").exists())
+
+
+@pytest.mark.parametrize("folder, seed", [*((f, 50000) for f in FOLDERS),
+                                          *((f, 20000) for f in TUNE3)])
+def test_the_tables_match_the_runs(folder, seed):
+    """Every frontier's table (round three on 50000-50199, the learned tuning frontiers
+    on 20000-20199), each row re-derived from its runs file."""
+    assert f"--runs 200 --seed {seed} --out docs/results/{folder}" in PAGE
     for point, rows in _points(folder):
         below = sum(int(r["violation_steps"]) > 0 for r in rows)
         lo, hi = _wilson(below, len(rows))
@@ -56,7 +62,7 @@ def test_the_tables_match_the_runs(folder):
                 f"({100 * below / len(rows):.1f} %) | {100 * lo:.1f}–{100 * hi:.1f} % | "
                 f"{100 * _mean_distance(rows):.2f} |")
         assert line in PAGE, line
-        assert {int(r["seed"]) for r in rows} == set(range(50000, 50200))
+        assert {int(r["seed"]) for r in rows} == set(range(seed, seed + 200))
 
 
 def test_the_comparison_with_round_two_is_the_files():
@@ -358,21 +364,6 @@ def test_the_readme_sentences_are_the_files():
     assert removal_rows and f"comes {-own:.2f} cm nearer on `paper` (ekf-margin {-ekf:.2f} cm)" \
         in text
 
-
-TUNE3 = sorted(p.name for p in RESULTS.glob("tune3-*") if (p / "frontier.json").exists())
-
-
-@pytest.mark.parametrize("folder", TUNE3)
-def test_the_tuning_tables_match_the_runs(folder):
-    assert f"--runs 200 --seed 20000 --out docs/results/{folder}" in PAGE
-    for point, rows in _points(folder):
-        below = sum(int(r["violation_steps"]) > 0 for r in rows)
-        lo, hi = _wilson(below, len(rows))
-        knob = ", ".join(f"{k} {v}" for k, v in point["knobs"].items())
-        assert (f"| {point['controller']} | {knob} | {len(rows)} | {below} "
-                f"({100 * below / len(rows):.1f} %) | {100 * lo:.1f}–{100 * hi:.1f} % | "
-                f"{100 * _mean_distance(rows):.2f} |") in PAGE
-        assert {int(r["seed"]) for r in rows} == set(range(20000, 20200))
 
 
 def test_the_rule_with_learned_constants_is_the_files():
