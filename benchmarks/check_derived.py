@@ -62,7 +62,10 @@ def main() -> int:
 
     tight = load("filter-tightness.json")["after"]
     seeds = range(tight["seeds"][0], tight["seeds"][1] + 1)
-    rerun_tight = filter_tightness.measure(seeds, ClosedLoopSettings(steps=300))
+    # The configuration the entry was measured at is stored with it (the defaults have
+    # moved since: round three made the Kalman gain at set_kappa 2.5 the default).
+    rerun_tight = filter_tightness.measure(seeds, ClosedLoopSettings(steps=300,
+                                                                     **tight["settings"]))
     checks = {
         "filter-growth.json": (load("filter-growth.json"),
                                {v: filter_growth.decompose(v) for v in ("before", "after")}),

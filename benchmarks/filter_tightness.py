@@ -6,9 +6,10 @@ controller; the half-width ``√(nᵀ X_k n)`` of the mean set along the wall no
 Also reported: the fraction of steps whose true position lies in the mean set ⊕ 3σ.
 
 Run ``python benchmarks/filter_tightness.py --label after --out
-docs/results/filter-tightness.json``; ``--filter-gain`` and ``--set-kappa`` select the
-configuration. The script uses only the
-public API, so the same command on an older checkout measures "before".
+docs/results/filter-tightness.json --filter-gain combined --set-kappa 2`` (the committed
+``after`` entry was measured at those, round two's defaults; the configuration is stored
+with each entry); ``--filter-gain`` and ``--set-kappa`` select the configuration. The
+script uses only the public API, so the same command on an older checkout measures "before".
 """
 
 from __future__ import annotations
