@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Where the distance goes (issue 31.4): the set family (Kalman gain, set_kappa 3) and
+# Where the distance goes (issue 31.4): the set family (Kalman gain, set_kappa 2.5) and
 # ekf-margin (margin_kappa 3.5) at their one configuration, each with one cause removed
 # (docs/scenarios/removal-SCENARIO-CAUSE.toml), 50 runs on seeds 50000-50049: paired with
-# the first 50 runs of docs/results/round3-SCENARIO-set-one / -baselines, which keep every
-# cause. One resumable folder per file: docs/results/removal-SCENARIO-CAUSE.
+# the first 50 runs of docs/results/round3-SCENARIO-sets (lane: round3-lane-sets-kalman)
+# and round3-SCENARIO-baselines, which keep every cause. One resumable folder per file:
+# docs/results/removal-SCENARIO-CAUSE.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 for sc in paper switching landmark-bias lane; do

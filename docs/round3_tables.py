@@ -205,8 +205,9 @@ CAUSES = {"margin": "the κσ margin (set_kappa 0, margin_kappa 0)",
           "horizon1": "the horizon (N = 1, not 3: no growth over it, no look-ahead)",
           "finer-u": "the input set's step (halved)",
           "nocap": "the reward's heading cap"}
-#: The families the removal study runs, with the folder and point that keep every cause.
-REMOVAL_FAMILIES = {"sets-of-densities": ("set-one", {"set_kappa": 3.0, "filter_gain": "kalman"}),
+#: The families the removal study runs, with the folder suffix and point that keep every
+#: cause: each family's one configuration (round three's rule).
+REMOVAL_FAMILIES = {"sets-of-densities": ("sets", {"set_kappa": 2.5, "filter_gain": "kalman"}),
                     "ekf-margin": ("baselines", {"margin_kappa": 3.5})}
 REMOVAL_SEEDS = range(50000, 50050)
 REMOVAL_SCENARIOS = ("paper", "switching", "landmark-bias", "lane")
@@ -223,6 +224,8 @@ def removal_rows(scenario: str) -> list[tuple[str, dict[str, tuple[int, int, flo
     out: list[tuple[str, dict[str, tuple[int, int, float] | None]]] = []
     base: dict[str, tuple[int, int, float] | None] = {}
     for family, (suffix, knobs) in REMOVAL_FAMILIES.items():
+        # lane's set point at the Kalman gain has its own folder (its frontier is combined)
+        suffix = "sets-kalman" if (scenario, suffix) == ("lane", "sets") else suffix
         rows = _point_rows(f"round3-{scenario}-{suffix}", family, knobs)
         rows = None if rows is None else [r for r in rows if int(r["seed"]) in REMOVAL_SEEDS]
         base[family] = None if not rows else (

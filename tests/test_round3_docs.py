@@ -236,11 +236,11 @@ def _removal_cell(rows):
 def test_the_removal_tables_are_the_files(scenario):
     rows = _table_rows(VERDICTS, f"removals-{scenario}")
     assert rows[0] == ["removed", "sets-of-densities", "ekf-margin"]
-    keep = {"sets-of-densities": ("set-one", {"set_kappa": 3.0, "filter_gain": "kalman"}),
+    keep = {"sets-of-densities": ("sets", {"set_kappa": 2.5, "filter_gain": "kalman"}),
             "ekf-margin": ("baselines", {"margin_kappa": 3.5})}
     base = {}
     for family, (suffix, knobs) in keep.items():
-        folder = f"round3-{scenario}-{suffix}"
+        folder = _kept_folder(scenario, suffix)
         found = [[r for r in runs if 50000 <= int(r["seed"]) < 50050]
                  for p, runs in (_points(folder) if (RESULTS / folder / "frontier.json")
                                  .exists() else [])
@@ -263,6 +263,12 @@ def test_the_removal_tables_are_the_files(scenario):
             c, b = _removal_cell([r for r in runs if r["controller"] == family]), base[family]
             delta = "" if b is None else f", {c[2] - b[2]:+.2f}"
             assert shown == f"{c[2]:.2f} cm{delta} ({c[0]}/{c[1]} below s)", (folder, family)
+
+
+def _kept_folder(scenario, suffix):
+    """The round-three folder that keeps every cause (lane's Kalman point has its own)."""
+    return f"round3-{scenario}-{suffix}" + ("-kalman" if (scenario, suffix) == ("lane", "sets")
+                                           else "")
 
 
 def _label(cause):
@@ -399,10 +405,10 @@ def _removal_delta(scenario, cause, family):
     """Mean distance [cm] with ``cause`` removed, less the same seeds with every cause."""
     with (RESULTS / f"removal-{scenario}-{cause}" / "runs.csv").open(newline="") as handle:
         gone = _removal_cell([r for r in csv.DictReader(handle) if r["controller"] == family])
-    suffix, knobs = (("set-one", {"set_kappa": 3.0, "filter_gain": "kalman"})
+    suffix, knobs = (("sets", {"set_kappa": 2.5, "filter_gain": "kalman"})
                      if family == "sets-of-densities" else ("baselines", {"margin_kappa": 3.5}))
     (rows,) = [[r for r in runs if int(r["seed"]) < 50050]
-               for p, runs in _points(f"round3-{scenario}-{suffix}")
+               for p, runs in _points(_kept_folder(scenario, suffix))
                if p["controller"] == family and p["knobs"] == knobs]
     kept = _removal_cell(rows)
     return gone, kept, gone[2] - kept[2]
