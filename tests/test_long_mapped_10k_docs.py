@@ -1,0 +1,119 @@
+"""The 10,000-step runs of ``docs/long_runs.md`` against their runs files.
+
+Every row of the ``long-mapped-10k`` table is recomputed here from the ``runs.csv``
+of its folder (counts, the median step of a halt, the mean over runs of the run's mean
+distance, the lowest run's containment), and the prose's numbers from the same rows;
+each folder was made from the scenario file its documented command names.
+"""
+
+import csv
+import json
+import statistics
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+RESULTS = ROOT / "docs" / "results"
+PAGE = (ROOT / "docs" / "long_runs.md").read_text(encoding="utf-8")
+TOML = ROOT / "docs" / "scenarios" / "long-mapped-10k.toml"
+
+#: (controller, configuration as the table names it, runs file under docs/results)
+POINTS = [
+    ("sets-of-densities", "Kalman gain, set_kappa 2.5 (the one configuration)",
+     "campaign-long-mapped-10k/runs.csv"),
+    ("sets-of-densities", "combined gain, set_kappa 2",
+     "frontier-long-mapped-10k-combined/sets-of-densities/"
+     "set_kappa=2.0,filter_gain=combined/runs.csv"),
+    ("sets-of-densities", "combined gain, set_kappa 3",
+     "frontier-long-mapped-10k-combined/sets-of-densities/"
+     "set_kappa=3.0,filter_gain=combined/runs.csv"),
+    ("sets-of-densities", "combined gain, filter_gain_weight 0.1, set_kappa 2.5",
+     "frontier-long-mapped-10k-lam01/sets-of-densities/"
+     "set_kappa=2.5,filter_gain=combined,filter_gain_weight=0.1/runs.csv"),
+    ("ekf-margin", "margin_kappa 3.5 (the one configuration)",
+     "campaign-long-mapped-10k/runs.csv"),
+]
+
+
+def _runs(controller, path):
+    with (RESULTS / path).open(newline="", encoding="utf-8") as handle:
+        return [r for r in csv.DictReader(handle) if r["controller"] == controller]
+
+
+def _table():
+    block = PAGE.split("<!-- table long-mapped-10k -->")[1].split("<!-- end long-mapped-10k")[0]
+    return [[c.strip() for c in line.strip().strip("|").split("|")]
+            for line in block.strip().splitlines() if line.strip().startswith("|")][2:]
+
+
+def _lost(runs):
+    return [int(r["estimate_lost_step"]) for r in runs if int(r["estimate_lost_step"]) >= 0]
+
+
+def test_every_row_is_its_runs_file():
+    rows = _table()
+    assert [r[:2] for r in rows] == [[c, conf] for c, conf, _ in POINTS]
+    for row, (controller, _, path) in zip(rows, POINTS, strict=True):
+        runs = _runs(controller, path)
+        assert {int(r["seed"]) for r in runs} == set(range(60000, 60020))
+        lost = _lost(runs)
+        # a run that did not halt ran all its steps
+        assert all(int(r["steps"]) == 10_000 for r in runs if int(r["estimate_lost_step"]) < 0)
+        mean = 100 * sum(float(r["mean_distance [m]"]) for r in runs) / len(runs)
+        expected = [str(len(runs)), str(sum(r["crash"] == "True" for r in runs)),
+                    str(len(lost)), f"{statistics.median(lost):g}" if lost else "—",
+                    str(sum(int(r["violation_steps"]) > 0 for r in runs)),
+                    str(sum(int(r["violation_steps"]) for r in runs)), f"{mean:.2f}",
+                    f"{100 * min(float(r['containment_rate [fraction]']) for r in runs):.2f} %"]
+        assert row[2:] == expected, path
+
+
+def test_the_prose_is_the_files():
+    text = " ".join(PAGE.split("<!-- end long-mapped-10k -->")[1].split("## Reproducing")[0]
+                    .split())
+    one = _runs("sets-of-densities", POINTS[0][2])
+    lost = _lost(one)
+    assert len(lost) == len(one) == 20 and "in every one of the 20 runs" in text
+    assert (f"median step of {statistics.median(lost):g} (the first at step {min(lost)}), "
+            "never having gone below `s`") in text
+    assert all(int(r["violation_steps"]) == 0 for r in one)
+    k2, k3, lam, ekf = (_runs(c, p) for c, _, p in POINTS[1:])
+    assert all(int(r["violation_steps"]) > 0 for r in k2) and "goes below `s` in every run" in text
+    assert f"at 3 in {sum(int(r['violation_steps']) > 0 for r in k3)} of 20" in text
+    assert (f"ekf-margin runs to the end with {sum(int(r['violation_steps']) > 0 for r in ekf)} "
+            f"of 20 runs below `s` ({sum(int(r['violation_steps']) for r in ekf)} steps)") in text
+    assert (f"with {sum(int(r['violation_steps']) > 0 for r in lam)} of 20 runs below `s` "
+            f"({sum(int(r['violation_steps']) for r in lam)} steps)") in text
+    for runs in (k2, k3, lam, ekf):
+        assert not _lost(runs) and all(int(r["steps"]) == 10_000 for r in runs)
+
+
+@pytest.mark.parametrize("folder", ["campaign-long-mapped-10k",
+                                    "frontier-long-mapped-10k-combined",
+                                    "frontier-long-mapped-10k-lam01"])
+def test_each_folder_is_the_scenario_file(folder):
+    data = tomllib.loads(TOML.read_text("utf-8"))
+    campaigns = ([RESULTS / folder / "campaign.json"] if folder.startswith("campaign")
+                 else sorted((RESULTS / folder).glob("*/*/campaign.json")))
+    assert campaigns
+    for path in campaigns:
+        record = json.loads(path.read_text("utf-8"))
+        assert [list(p) for p in record["parameters"]["landmarks"]] == data["scenario"][
+            "landmarks"]
+        assert record["settings"]["steps"] == data["simulation"]["steps"] == 10_000
+    assert f"--out docs/results/{folder}" in PAGE
+
+
+def test_the_readme_sentence_is_the_files():
+    readme = " ".join((ROOT / "README.md").read_text(encoding="utf-8").split())
+    one = _runs("sets-of-densities", POINTS[0][2])
+    lam, ekf = _runs(*POINTS[3][::2]), _runs(*POINTS[4][::2])
+    lost = _lost(one)
+    assert (f"halts, never below `s`, in {len(lost)} of {len(one)} runs (median step "
+            f"{statistics.median(lost):g})") in readme
+    assert all(int(r["violation_steps"]) == 0 for r in one)
+    assert (f"runs all 10,000 steps with {sum(int(r['violation_steps']) > 0 for r in lam)} of 20 "
+            f"runs below `s`, ekf-margin with {sum(int(r['violation_steps']) > 0 for r in ekf)}"
+            ) in readme
