@@ -9,10 +9,10 @@ each folder was made from the scenario file its documented command names.
 import csv
 import json
 import statistics
-import tomllib
 from pathlib import Path
 
 import pytest
+import tomllib
 
 ROOT = Path(__file__).resolve().parent.parent
 RESULTS = ROOT / "docs" / "results"
