@@ -117,3 +117,51 @@ def test_the_readme_sentence_is_the_files():
     assert (f"runs all 10,000 steps with {sum(int(r['violation_steps']) > 0 for r in lam)} of 20 "
             f"runs below `s`, ekf-margin with {sum(int(r['violation_steps']) > 0 for r in ekf)}"
             ) in readme
+
+
+def _point_runs(folder, controller, knobs):
+    """The runs of one frontier point, read from its own ``runs.csv``."""
+    record = json.loads((RESULTS / folder / "frontier.json").read_text("utf-8"))
+    (point,) = [p for p in record["points"]
+                if p["controller"] == controller and p["knobs"] == knobs]
+    with (RESULTS / folder / point["folder"] / "runs.csv").open(newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def _cell(runs):
+    below = sum(int(r["violation_steps"]) > 0 for r in runs)
+    mean = 100 * sum(float(r["mean_distance [m]"]) for r in runs) / len(runs)
+    return below, len(runs), mean
+
+
+LAM = {"set_kappa": 2.5, "filter_gain": "combined", "filter_gain_weight": 0.1}
+ONE = {"set_kappa": 2.5, "filter_gain": "kalman"}
+#: scenario -> the rule's folder of the one configuration, and of ekf-margin (κ 3.5)
+TUNING = {"paper": ("frontier-paper", "frontier-paper"),
+          "switching": ("frontier-switching", "frontier-switching"),
+          "adversarial": ("tune3-adversarial", "tune-adversarial"),
+          "drift": ("tune3-drift", "tune-drift"),
+          "landmark-bias": ("tune3-landmark-bias", "tune-landmark-bias")}
+
+
+def test_the_tuning_seed_table_is_the_runs_files():
+    block = PAGE.split("<!-- table tune-lam01 -->")[1].split("<!-- end tune-lam01")[0]
+    rows = [[c.strip() for c in line.strip().strip("|").split("|")]
+            for line in block.strip().splitlines() if line.strip().startswith("|")][2:]
+    assert [r[0] for r in rows] == [f"`{sc}`" for sc in TUNING]
+    cells = {}
+    for row, (sc, (sets, ekf)) in zip(rows, TUNING.items(), strict=True):
+        points = [_point_runs(f"tune-lam01-{sc}", "sets-of-densities", LAM),
+                  _point_runs(sets, "sets-of-densities", ONE),
+                  _point_runs(ekf, "ekf-margin", {"margin_kappa": 3.5})]
+        assert all({int(r["seed"]) for r in runs} == set(range(20000, 20200)) for runs in points)
+        got = [_cell(runs) for runs in points]
+        assert row[1:] == [f"{b}/{n} at {m:.2f} cm" for b, n, m in got], sc
+        cells[sc] = got
+    text = " ".join(PAGE.split("<!-- end tune-lam01 -->")[1].split("## Reproducing")[0].split())
+    assert all(lam[2] < one[2] for lam, one, _ in cells.values())   # nearer everywhere
+    lam, _, ekf = cells["switching"]
+    assert lam[0] == 0 and (f"keeps every run above `s` at {lam[2]:.2f} cm, where ekf-margin "
+                            f"is at {ekf[2]:.2f} cm") in text
+    adv = cells["adversarial"][0]
+    assert adv[0] / adv[1] > 0.05 and f"below `s` in {adv[0]} of 200 `adversarial`" in text
