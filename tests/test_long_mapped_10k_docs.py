@@ -187,3 +187,31 @@ def test_the_tuning_seed_table_is_the_runs_files():
     assert worst3 < worst1 and f"here {worst3:.2f} cm against {worst1:.2f} cm" in text
     assert (f"({cells['adversarial'][1][0]} against {cells['adversarial'][2][0]} of 200 on "
             "`adversarial`)") in text
+
+
+def test_the_held_out_table_is_the_runs_files():
+    block = PAGE.split("<!-- table heldout-lam01 -->")[1].split("<!-- end heldout-lam01")[0]
+    rows = [[c.strip() for c in line.strip().strip("|").split("|")]
+            for line in block.strip().splitlines() if line.strip().startswith("|")][2:]
+    scenarios = ["paper", "switching", "adversarial", "drift", "landmark-bias", "lane"]
+    assert [r[0] for r in rows] == [f"`{sc}`" for sc in scenarios]
+    cells = {}
+    for row, sc in zip(rows, scenarios, strict=True):
+        one = "round3-lane-sets-kalman" if sc == "lane" else f"round3-{sc}-sets"
+        points = [_point_runs(f"heldout-lam01-{sc}", "sets-of-densities", LAM3),
+                  _point_runs(one, "sets-of-densities", ONE),
+                  _point_runs(f"round3-{sc}-baselines", "ekf-margin", {"margin_kappa": 3.5})]
+        assert all({int(r["seed"]) for r in runs} == set(range(50000, 50200)) for runs in points)
+        got = [_cell(runs) for runs in points]
+        assert row[1:] == [f"{b}/{n} at {m:.2f} cm" for b, n, m in got], sc
+        cells[sc] = got
+    text = " ".join(PAGE.split("<!-- end heldout-lam01 -->")[1].split("## Reproducing")[0]
+                    .split())
+    gains = [one[2] - cand[2] for cand, one, _ in cells.values()]
+    assert min(gains) > 0 and f"(by {min(gains):.2f} to {max(gains):.2f} cm)" in text
+    worse = [sc for sc, (cand, one, _) in cells.items() if cand[0] > one[0]]
+    assert worse == ["paper"] and (f"on `paper` {cells['paper'][0][0]} against "
+                                   f"{cells['paper'][1][0]} of 200 runs below `s`") in text
+    for sc in ("switching", "adversarial"):
+        cand, _, ekf = cells[sc]
+        assert cand[2] < ekf[2] and cand[0] == ekf[0], sc
